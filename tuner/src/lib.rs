@@ -1,0 +1,3 @@
+//! quadform-tuner: the `quadform` command line, tuning, sensitivity analysis, reports.
+
+pub mod sensitivity;

@@ -1,0 +1,3 @@
+fn main() {
+    println!("quadform {}", env!("CARGO_PKG_VERSION"));
+}
