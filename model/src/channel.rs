@@ -16,8 +16,14 @@ pub enum Channel {
 
 impl Channel {
     /// All channels, outer loop first.
-    pub const ALL: [Channel; 6] =
-        [Channel::X, Channel::Y, Channel::Z, Channel::Roll, Channel::Pitch, Channel::Yaw];
+    pub const ALL: [Channel; 6] = [
+        Channel::X,
+        Channel::Y,
+        Channel::Z,
+        Channel::Roll,
+        Channel::Pitch,
+        Channel::Yaw,
+    ];
 
     /// The channel's name as used in config keys and signal names.
     pub fn name(self) -> &'static str {

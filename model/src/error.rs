@@ -16,7 +16,11 @@ pub struct ConfigError {
 
 impl ConfigError {
     pub fn new(field: impl Into<String>, value: impl ToString, allowed: impl Into<String>) -> Self {
-        Self { field: field.into(), value: value.to_string(), allowed: allowed.into() }
+        Self {
+            field: field.into(),
+            value: value.to_string(),
+            allowed: allowed.into(),
+        }
     }
 
     /// The same error with `prefix.` put before the field name.
@@ -29,12 +33,26 @@ impl ConfigError {
 }
 
 /// Checks that `value` is finite and in `[lo, hi]`.
-pub fn check_range(field: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<(), ConfigError> {
+pub fn check_range(
+    field: &str,
+    value: f64,
+    lo: f64,
+    hi: f64,
+    unit: &str,
+) -> Result<(), ConfigError> {
     if value.is_finite() && value >= lo && value <= hi {
         Ok(())
     } else {
-        let unit = if unit.is_empty() { String::new() } else { format!(" {unit}") };
-        Err(ConfigError::new(field, value, format!("must be in [{lo}, {hi}]{unit}")))
+        let unit = if unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {unit}")
+        };
+        Err(ConfigError::new(
+            field,
+            value,
+            format!("must be in [{lo}, {hi}]{unit}"),
+        ))
     }
 }
 
@@ -43,8 +61,16 @@ pub fn check_positive(field: &str, value: f64, unit: &str) -> Result<(), ConfigE
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        let unit = if unit.is_empty() { String::new() } else { format!(" {unit}") };
-        Err(ConfigError::new(field, value, format!("must be a finite number > 0{unit}")))
+        let unit = if unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {unit}")
+        };
+        Err(ConfigError::new(
+            field,
+            value,
+            format!("must be a finite number > 0{unit}"),
+        ))
     }
 }
 
@@ -53,7 +79,15 @@ pub fn check_nonnegative(field: &str, value: f64, unit: &str) -> Result<(), Conf
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
-        let unit = if unit.is_empty() { String::new() } else { format!(" {unit}") };
-        Err(ConfigError::new(field, value, format!("must be a finite number >= 0{unit}")))
+        let unit = if unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {unit}")
+        };
+        Err(ConfigError::new(
+            field,
+            value,
+            format!("must be a finite number >= 0{unit}"),
+        ))
     }
 }

@@ -137,7 +137,10 @@ impl PlantParams {
 
     /// Total thrust bounds [4 k ω_min², 4 k ω_max²], N.
     pub fn thrust_bounds(&self) -> (f64, f64) {
-        (4.0 * self.k * self.w_min * self.w_min, 4.0 * self.k * self.w_max * self.w_max)
+        (
+            4.0 * self.k * self.w_min * self.w_min,
+            4.0 * self.k * self.w_max * self.w_max,
+        )
     }
 }
 
@@ -167,10 +170,16 @@ mod tests {
 
     #[test]
     fn bad_values_name_the_field() {
-        let p = PlantParams { w_max: 50.0, ..Default::default() };
+        let p = PlantParams {
+            w_max: 50.0,
+            ..Default::default()
+        };
         let e = p.validate().unwrap_err();
         assert_eq!(e.field, "w_max");
-        let p = PlantParams { ixx: -1.0, ..Default::default() };
+        let p = PlantParams {
+            ixx: -1.0,
+            ..Default::default()
+        };
         assert_eq!(p.validate().unwrap_err().field, "ixx");
     }
 }
