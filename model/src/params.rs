@@ -5,10 +5,23 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{check_nonnegative, check_positive, check_range, ConfigError};
 
+/// Which equations of motion to integrate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PlantModel {
+    /// The paper's Eq. 2 exactly as printed (drag on air-relative velocity).
+    #[default]
+    Paper,
+    /// Newton–Euler with body rates, consistent gyroscopic term.
+    Full,
+}
+
 /// Physical parameters of one vehicle. Defaults are the paper's Table 2 plus SPEC §2.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PlantParams {
+    /// Equations of motion: `paper` (Eq. 2 as printed, default) or `full` (Newton–Euler).
+    pub model: PlantModel,
     /// Mass, kg (default 0.468).
     pub m: f64,
     /// Arm length, centre of mass to rotor axis, m (default 0.225).
@@ -50,6 +63,7 @@ pub struct PlantParams {
 impl Default for PlantParams {
     fn default() -> Self {
         Self {
+            model: PlantModel::Paper,
             m: 0.468,
             l: 0.225,
             g: 9.81,

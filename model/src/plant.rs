@@ -21,18 +21,8 @@
 use nalgebra::{Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
+pub use crate::params::PlantModel;
 use crate::params::PlantParams;
-
-/// Which equations of motion to integrate.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum PlantModel {
-    /// The paper's Eq. 2 exactly as printed (drag on air-relative velocity).
-    #[default]
-    Paper,
-    /// Newton–Euler with body rates, consistent gyroscopic term.
-    Full,
-}
 
 /// The 12 rigid-body states plus the four motor speeds (used when τ_m > 0).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -102,12 +92,12 @@ pub struct PlantInput {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Plant {
     pub params: PlantParams,
-    pub model: PlantModel,
 }
 
 impl Plant {
-    pub fn new(params: PlantParams, model: PlantModel) -> Self {
-        Self { params, model }
+    /// The equations of motion selected by `params.model`.
+    pub fn new(params: PlantParams) -> Self {
+        Self { params }
     }
 
     /// Time derivative of the state (SPEC §2). Allocation-free; 3 `sin_cos` calls.
@@ -134,7 +124,7 @@ impl Plant {
         let (spsi, cpsi) = s.euler.z.sin_cos();
         let rates = &s.euler_rates;
 
-        let euler_acc = match self.model {
+        let euler_acc = match self.params.model {
             PlantModel::Paper => Vector3::new(
                 (p.iyy - p.izz) / p.ixx * rates.y * rates.z - p.i_m * w_delta / p.ixx * rates.y
                     + torque.x / p.ixx
@@ -151,7 +141,7 @@ impl Plant {
 
         if input.grounded {
             // Held on the ground: only yaw moves (SPEC §15).
-            let yaw_acc = match self.model {
+            let yaw_acc = match self.params.model {
                 PlantModel::Paper => euler_acc.z,
                 PlantModel::Full => (torque.z - p.a_yaw * rates.z) / p.izz,
             };

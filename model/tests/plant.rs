@@ -18,7 +18,10 @@ fn input(w: Vector4<f64>) -> PlantInput {
 #[test]
 fn hover_is_an_equilibrium_in_both_models() {
     for model in [PlantModel::Paper, PlantModel::Full] {
-        let plant = Plant::new(PlantParams::default(), model);
+        let plant = Plant::new(PlantParams {
+            model,
+            ..Default::default()
+        });
         let w = plant.params.hover_speeds();
         let d = plant.derivatives(&airborne(10.0, w), &input(w));
         for v in d
@@ -37,7 +40,10 @@ fn hover_is_an_equilibrium_in_both_models() {
 fn falls_at_minimum_speed_as_the_linear_ode_says() {
     // z'' = F/m - g - A z'/m with F = 4 k w_min^2: z(t) = z0 + v_inf (t - tau (1 - e^{-t/tau})).
     let p = PlantParams::default();
-    let plant = Plant::new(p.clone(), PlantModel::Paper);
+    let plant = Plant::new(PlantParams {
+        model: PlantModel::Paper,
+        ..p.clone()
+    });
     let w = Vector4::repeat(p.w_min);
     let f = 4.0 * p.k * p.w_min * p.w_min;
     let tau = p.m / p.az;
@@ -65,7 +71,7 @@ fn torque_signs_follow_eq1() {
     let p = PlantParams::default();
     let h = p.hover_speed();
     for model in [PlantModel::Paper, PlantModel::Full] {
-        let plant = Plant::new(p.clone(), model);
+        let plant = Plant::new(PlantParams { model, ..p.clone() });
         // U2 = l k (w4^2 - w2^2) > 0 -> roll accelerates positive.
         let w = Vector4::new(h, h - 10.0, h, h + 10.0);
         let d = plant.derivatives(&airborne(10.0, w), &input(w));
@@ -111,7 +117,10 @@ fn state_error(a: &PlantState, b: &PlantState) -> f64 {
 #[test]
 fn rk4_converges_at_fourth_order() {
     for model in [PlantModel::Paper, PlantModel::Full] {
-        let plant = Plant::new(PlantParams::default(), model);
+        let plant = Plant::new(PlantParams {
+            model,
+            ..Default::default()
+        });
         let t = 1.0;
         let reference = excite(&plant, t / 32000.0, 32000);
         let e1 = state_error(&excite(&plant, t / 100.0, 100), &reference);
@@ -134,8 +143,14 @@ fn rk4_converges_at_fourth_order() {
 /// Euler-angle difference and the largest angle reached.
 fn model_gap(eps: f64) -> (f64, f64) {
     let p = PlantParams::default();
-    let paper = Plant::new(p.clone(), PlantModel::Paper);
-    let full = Plant::new(p.clone(), PlantModel::Full);
+    let paper = Plant::new(PlantParams {
+        model: PlantModel::Paper,
+        ..p.clone()
+    });
+    let full = Plant::new(PlantParams {
+        model: PlantModel::Full,
+        ..p.clone()
+    });
     let hv = p.hover_speed();
     let w = Vector4::new(
         hv + 5.0 * eps,
@@ -190,8 +205,16 @@ fn full_model_gyroscopic_term_matches_its_derivation() {
     let mut s = airborne(10.0, w);
     s.euler_rates = Vector3::new(0.0, 0.4, 0.0);
     let wd = w[0] - w[1] + w[2] - w[3];
-    let full = Plant::new(p.clone(), PlantModel::Full).derivatives(&s, &input(w));
-    let paper = Plant::new(p.clone(), PlantModel::Paper).derivatives(&s, &input(w));
+    let full = Plant::new(PlantParams {
+        model: PlantModel::Full,
+        ..p.clone()
+    })
+    .derivatives(&s, &input(w));
+    let paper = Plant::new(PlantParams {
+        model: PlantModel::Paper,
+        ..p.clone()
+    })
+    .derivatives(&s, &input(w));
     let expected = p.i_m * wd * 0.4 / p.ixx;
     assert!(
         (full.euler_rates.x - expected).abs() < 1e-12,
@@ -205,7 +228,10 @@ fn full_model_gyroscopic_term_matches_its_derivation() {
 #[test]
 fn drag_acts_on_air_relative_velocity() {
     let p = PlantParams::default();
-    let plant = Plant::new(p.clone(), PlantModel::Paper);
+    let plant = Plant::new(PlantParams {
+        model: PlantModel::Paper,
+        ..p.clone()
+    });
     let w = p.hover_speeds();
     let s = airborne(10.0, w);
     let wind = Vector3::new(2.0, -1.0, 0.5);
@@ -221,7 +247,10 @@ fn motor_lag_is_first_order() {
         tau_m: 0.05,
         ..Default::default()
     };
-    let plant = Plant::new(p.clone(), PlantModel::Paper);
+    let plant = Plant::new(PlantParams {
+        model: PlantModel::Paper,
+        ..p.clone()
+    });
     let hv = p.hover_speed();
     let mut s = airborne(10.0, Vector4::repeat(hv));
     let cmd = Vector4::repeat(hv + 50.0);
