@@ -5,13 +5,21 @@
 
 pub mod allocation;
 pub mod channel;
+pub mod control;
 pub mod disturbance;
 pub mod error;
+pub mod formation;
 pub mod fuzzy;
 pub mod metrics;
 pub mod params;
 pub mod plant;
+pub mod reference;
+pub mod scenario;
+pub mod signals;
+pub mod sim;
 
 pub use channel::Channel;
 pub use error::ConfigError;
 pub use params::PlantParams;
+pub use scenario::Scenario;
+pub use sim::{SimError, Simulation, Snapshot};

@@ -53,11 +53,19 @@ impl FuzzyConfig {
     pub fn validate(&self, law: KiLaw) -> Result<(), ConfigError> {
         check_positive("kp_min", self.kp_min, "")?;
         if !(self.kp_max.is_finite() && self.kp_max >= self.kp_min) {
-            return Err(ConfigError::new("kp_max", self.kp_max, format!("must be >= kp_min = {}", self.kp_min)));
+            return Err(ConfigError::new(
+                "kp_max",
+                self.kp_max,
+                format!("must be >= kp_min = {}", self.kp_min),
+            ));
         }
         check_positive("kd_min", self.kd_min, "")?;
         if !(self.kd_max.is_finite() && self.kd_max >= self.kd_min) {
-            return Err(ConfigError::new("kd_max", self.kd_max, format!("must be >= kd_min = {}", self.kd_min)));
+            return Err(ConfigError::new(
+                "kd_max",
+                self.kd_max,
+                format!("must be >= kd_min = {}", self.kd_min),
+            ));
         }
         match law {
             KiLaw::Paper => {
@@ -118,7 +126,11 @@ impl FuzzyScheduler {
     pub fn new(cfg: &FuzzyConfig, law: KiLaw) -> Result<Self, ConfigError> {
         cfg.validate(law)?;
         let system = FuzzySystem::new(&cfg.e_mf, &cfg.de_mf, &cfg.rules)?;
-        Ok(Self { system, cfg: cfg.clone(), law })
+        Ok(Self {
+            system,
+            cfg: cfg.clone(),
+            law,
+        })
     }
 
     /// The inference system (for export and inspection).

@@ -33,7 +33,11 @@ impl PidConfig {
         check_nonnegative("ki", self.ki, "")?;
         check_nonnegative("kd", self.kd, "")?;
         if !(self.u_min.is_finite() && self.u_min < 0.0) {
-            return Err(ConfigError::new("u_min", self.u_min, "must be a finite number < 0"));
+            return Err(ConfigError::new(
+                "u_min",
+                self.u_min,
+                "must be a finite number < 0",
+            ));
         }
         check_positive("u_max", self.u_max, "")?;
         check_positive("i_max", self.i_max, "")?;
@@ -89,7 +93,11 @@ impl PidState {
             self.started = true;
             self.prev_error = e;
             self.derivative = 0.0;
-            self.integral = if frozen { 0.0 } else { (ts * e).clamp(-i_max, i_max) };
+            self.integral = if frozen {
+                0.0
+            } else {
+                (ts * e).clamp(-i_max, i_max)
+            };
         } else {
             let diff = de.unwrap_or(e - self.prev_error);
             self.derivative = (tf * self.derivative + diff) / (tf + ts);
@@ -105,7 +113,11 @@ impl PidState {
             }
             self.prev_error = e;
         }
-        PidTerms { error: e, integral: self.integral, derivative: self.derivative }
+        PidTerms {
+            error: e,
+            integral: self.integral,
+            derivative: self.derivative,
+        }
     }
 }
 
@@ -157,7 +169,10 @@ mod tests {
         s.advance(1.0, None, 0.1, 0.0, 10.0, 1, false);
         assert_eq!(s.integral, before, "blocked in the saturated direction");
         s.advance(-1.0, None, 0.1, 0.0, 10.0, 1, false);
-        assert!((s.integral - (before - 0.1)).abs() < 1e-15, "unwinding allowed");
+        assert!(
+            (s.integral - (before - 0.1)).abs() < 1e-15,
+            "unwinding allowed"
+        );
         s.advance(5.0, None, 0.1, 0.0, 10.0, 0, true);
         assert!((s.integral - (before - 0.1)).abs() < 1e-15, "frozen");
         for _ in 0..1000 {

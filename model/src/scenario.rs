@@ -1,0 +1,401 @@
+//! The one configuration tree (SPEC §1–8): TOML in, JSON out, defaults equal to SPEC.
+//!
+//! Partial tables are completed from the defaults key by key (a `[pid.z]` table that sets only
+//! `kp` keeps z's own defaults for everything else), unknown keys are rejected, and every
+//! error names the dotted key, the value and what is allowed.
+
+use serde::{Deserialize, Serialize};
+
+use crate::channel::Channel;
+use crate::control::{
+    default_fuzzy, default_pid, AllocConfig, ControlConfig, ControllerKind, CtrlTiming,
+    FuzzyConfig, KiLaw, PerChannel, PidConfig,
+};
+use crate::disturbance::DisturbanceConfig;
+use crate::error::{check_range, ConfigError};
+use crate::formation::FormationConfig;
+use crate::params::PlantParams;
+use crate::reference::ReferenceConfig;
+
+/// Integration settings (`[sim]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SimConfig {
+    /// Physics step of the fixed-step RK4, s (default 0.001).
+    pub dt: f64,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        Self { dt: 0.001 }
+    }
+}
+
+/// A complete, self-contained description of one simulation run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Seed of every random process (default 1).
+    pub seed: u64,
+    /// Simulated time, s (default 60).
+    pub duration: f64,
+    /// Law on every channel unless `ctrl.channel.<ch>` overrides: `fuzzy` (default) or `pid`.
+    pub controller: ControllerKind,
+    /// Integral-gain law of the fuzzy PID: `paper` (Eq. 8, default) or `zti`.
+    pub ki_law: KiLaw,
+    pub sim: SimConfig,
+    pub plant: PlantParams,
+    pub ctrl: CtrlTiming,
+    pub alloc: AllocConfig,
+    /// Fixed-gain PID per channel, and the output clamp, integrator bound and derivative
+    /// filter every channel uses (PID or fuzzy).
+    pub pid: PerChannel<PidConfig>,
+    /// Fuzzy gain-scheduling per channel.
+    pub fuzzy: PerChannel<FuzzyConfig>,
+    pub formation: FormationConfig,
+    pub reference: ReferenceConfig,
+    pub disturbance: DisturbanceConfig,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        let plant = PlantParams::default();
+        let g = plant.g;
+        Self {
+            seed: 1,
+            duration: 60.0,
+            controller: ControllerKind::Fuzzy,
+            ki_law: KiLaw::Paper,
+            sim: SimConfig::default(),
+            plant,
+            ctrl: CtrlTiming::default(),
+            alloc: AllocConfig::default(),
+            pid: PerChannel::from_fn(|ch| default_pid(ch, g)),
+            fuzzy: PerChannel::from_fn(default_fuzzy),
+            formation: FormationConfig::default(),
+            reference: ReferenceConfig::default(),
+            disturbance: DisturbanceConfig::default(),
+        }
+    }
+}
+
+type Table = toml::map::Map<String, toml::Value>;
+
+impl Scenario {
+    /// Checks every field; the error's `field` is the full dotted key.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check_range("duration", self.duration, 0.0, 1e6, "s")?;
+        check_range("sim.dt", self.sim.dt, 1e-5, 0.1, "s")?;
+        ControlConfig::validate_timing(self.ctrl.period, self.ctrl.max_tilt_deg)?;
+        let ratio = self.ctrl.period / self.sim.dt;
+        if (ratio - ratio.round()).abs() > 1e-9 * ratio.max(1.0) || ratio.round() < 1.0 {
+            return Err(ConfigError::new(
+                "ctrl.period",
+                self.ctrl.period,
+                format!("must be an integer multiple of sim.dt = {}", self.sim.dt),
+            ));
+        }
+        self.plant.validate().map_err(|e| e.within("plant"))?;
+        let cfg = self.control_config();
+        for ch in Channel::ALL {
+            self.pid
+                .get(ch)
+                .validate()
+                .map_err(|e| e.within(&format!("pid.{ch}")))?;
+            if cfg.kind(ch) == ControllerKind::Fuzzy {
+                self.fuzzy
+                    .get(ch)
+                    .validate(self.ki_law)
+                    .map_err(|e| e.within(&format!("fuzzy.{ch}")))?;
+            }
+        }
+        self.formation
+            .validate()
+            .map_err(|e| e.within("formation"))?;
+        self.reference
+            .validate()
+            .map_err(|e| e.within("reference"))?;
+        self.disturbance
+            .validate()
+            .map_err(|e| e.within("disturbance"))?;
+        Ok(())
+    }
+
+    /// Controller settings as the cascade needs them.
+    pub fn control_config(&self) -> ControlConfig {
+        ControlConfig {
+            controller: self.controller,
+            ki_law: self.ki_law,
+            period: self.ctrl.period,
+            max_tilt_deg: self.ctrl.max_tilt_deg,
+            overrides: self.ctrl.channel.clone(),
+            pid: self.pid.clone(),
+            fuzzy: self.fuzzy.clone(),
+            alloc: self.alloc.clone(),
+        }
+    }
+
+    /// Control period in physics steps.
+    pub fn control_ratio(&self) -> u64 {
+        (self.ctrl.period / self.sim.dt).round() as u64
+    }
+
+    /// Parses TOML, completing it from the defaults, and validates the result.
+    pub fn from_toml_str(text: &str) -> Result<Scenario, ConfigError> {
+        let user: Table = toml::from_str(text)
+            .map_err(|e| ConfigError::new("config", e.message().trim(), "must be valid TOML"))?;
+        Scenario::from_table_over(&Scenario::default(), user)
+    }
+
+    /// Applies a partial TOML table on top of `base`, then validates.
+    pub fn from_table_over(base: &Scenario, user: Table) -> Result<Scenario, ConfigError> {
+        let mut tree = base.to_table();
+        let mut leaves = Vec::new();
+        merge(&mut tree, user, "", &mut leaves)?;
+        let s = from_tree(&tree, base, &leaves)?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// This scenario as a TOML table.
+    pub fn to_table(&self) -> Table {
+        match toml::Table::try_from(self) {
+            Ok(t) => t,
+            Err(e) => unreachable!("a Scenario always serialises to TOML: {e}"),
+        }
+    }
+
+    /// The scenario as TOML text.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(&self.to_table()).unwrap_or_default()
+    }
+
+    /// Sets one dotted key (array elements as `key[i]`) from text: a TOML value (`2.5`,
+    /// `true`, `"pid"`, `[1, 2]`) or a bare word taken as a string. Validates the result.
+    pub fn set(&mut self, key: &str, value: &str) -> Result<(), ConfigError> {
+        let parsed: toml::Value = match toml::from_str::<Table>(&format!("v = {value}")) {
+            Ok(mut t) => t
+                .remove("v")
+                .unwrap_or(toml::Value::String(value.to_string())),
+            Err(_) => toml::Value::String(value.to_string()),
+        };
+        self.set_value(key, parsed)
+    }
+
+    /// Sets one dotted key to a TOML value and validates the result.
+    pub fn set_value(&mut self, key: &str, value: toml::Value) -> Result<(), ConfigError> {
+        let mut tree = self.to_table();
+        set_path(&mut tree, key, value.clone())?;
+        let s = from_tree(&tree, self, &[key.to_string()])?;
+        s.validate()?;
+        *self = s;
+        Ok(())
+    }
+
+    /// Every scalar setting as (dotted key, value), array elements of numeric arrays as
+    /// `key[i]`: the FMU's parameter list. Arrays of arrays (waypoints, offsets, rule
+    /// tables) are not scalar and are left to the TOML `config` string.
+    pub fn scalar_settings(&self) -> Vec<(String, toml::Value)> {
+        let mut out = Vec::new();
+        flatten(&self.to_table(), "", &mut out);
+        out
+    }
+
+    /// The value at a dotted key, if it exists.
+    pub fn get(&self, key: &str) -> Option<toml::Value> {
+        let tree = self.to_table();
+        get_path(&tree, key).cloned()
+    }
+}
+
+fn type_name(v: &toml::Value) -> &'static str {
+    match v {
+        toml::Value::String(_) => "a string",
+        toml::Value::Integer(_) => "an integer",
+        toml::Value::Float(_) => "a number",
+        toml::Value::Boolean(_) => "true or false",
+        toml::Value::Datetime(_) => "a date",
+        toml::Value::Array(_) => "an array",
+        toml::Value::Table(_) => "a table",
+    }
+}
+
+/// Merges `user` into `base` key by key; arrays and scalars replace. Records the dotted keys
+/// of every replaced leaf in `leaves` (to name the culprit of a later error).
+fn merge(
+    base: &mut Table,
+    user: Table,
+    prefix: &str,
+    leaves: &mut Vec<String>,
+) -> Result<(), ConfigError> {
+    for (k, v) in user {
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(u)) => merge(b, u, &path, leaves)?,
+            (Some(b), v) => {
+                let v = coerce(b, v, &path)?;
+                *b = v;
+                leaves.push(path);
+            }
+            (None, v) => {
+                base.insert(k, v);
+                leaves.push(path);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Integer where a float is expected is fine; any other change of kind is an error.
+fn coerce(old: &toml::Value, new: toml::Value, path: &str) -> Result<toml::Value, ConfigError> {
+    use toml::Value as V;
+    match (old, new) {
+        (V::Float(_), V::Integer(i)) => Ok(V::Float(i as f64)),
+        (V::Table(_), n @ V::Table(_)) => Ok(n),
+        (o, n) if std::mem::discriminant(o) == std::mem::discriminant(&n) => Ok(n),
+        (o, n) => Err(ConfigError::new(
+            path,
+            n.to_string(),
+            format!("must be {}", type_name(o)),
+        )),
+    }
+}
+
+/// Deserialises a merged tree; on failure finds which changed key is to blame.
+fn from_tree(tree: &Table, base: &Scenario, leaves: &[String]) -> Result<Scenario, ConfigError> {
+    match tree.clone().try_into::<Scenario>() {
+        Ok(s) => Ok(s),
+        Err(whole) => {
+            let base_tree = base.to_table();
+            for leaf in leaves {
+                let mut t = base_tree.clone();
+                if let Some(v) = get_path(tree, leaf) {
+                    if set_path(&mut t, leaf, v.clone()).is_err() {
+                        continue;
+                    }
+                    if let Err(e) = t.try_into::<Scenario>() {
+                        return Err(ConfigError::new(
+                            leaf.as_str(),
+                            v.to_string(),
+                            clean(e.message()),
+                        ));
+                    }
+                }
+            }
+            Err(ConfigError::new("config", "", clean(whole.message())))
+        }
+    }
+}
+
+fn clean(msg: &str) -> String {
+    msg.trim().replace('\n', " ")
+}
+
+/// Splits `a.b[2]` into ("a.b", Some(2)).
+fn split_index(seg: &str) -> (&str, Option<usize>) {
+    if let Some(open) = seg.find('[') {
+        if seg.ends_with(']') {
+            if let Ok(i) = seg[open + 1..seg.len() - 1].parse() {
+                return (&seg[..open], Some(i));
+            }
+        }
+    }
+    (seg, None)
+}
+
+fn get_path<'a>(tree: &'a Table, key: &str) -> Option<&'a toml::Value> {
+    let mut parts = key.split('.').peekable();
+    let mut table = tree;
+    while let Some(seg) = parts.next() {
+        let (name, idx) = split_index(seg);
+        let mut v = table.get(name)?;
+        if let Some(i) = idx {
+            v = v.as_array()?.get(i)?;
+        }
+        if parts.peek().is_none() {
+            return Some(v);
+        }
+        table = v.as_table()?;
+    }
+    None
+}
+
+fn set_path(tree: &mut Table, key: &str, value: toml::Value) -> Result<(), ConfigError> {
+    let segs: Vec<&str> = key.split('.').collect();
+    let unknown = || {
+        ConfigError::new(
+            key,
+            "",
+            "is not a configuration key (see `quadform config show`)",
+        )
+    };
+    let mut table = tree;
+    for (n, seg) in segs.iter().enumerate() {
+        let (name, idx) = split_index(seg);
+        let last = n + 1 == segs.len();
+        if last {
+            match idx {
+                None => {
+                    let v = match table.get(name) {
+                        Some(old) => coerce(old, value, key)?,
+                        None => value,
+                    };
+                    table.insert(name.to_string(), v);
+                }
+                Some(i) => {
+                    let arr = table
+                        .get_mut(name)
+                        .and_then(|v| v.as_array_mut())
+                        .ok_or_else(unknown)?;
+                    let len = arr.len();
+                    let slot = arr.get_mut(i).ok_or_else(|| {
+                        ConfigError::new(key, i, format!("index must be below {len}"))
+                    })?;
+                    *slot = coerce(slot, value, key)?;
+                }
+            }
+            return Ok(());
+        }
+        let next = match idx {
+            None => {
+                if !table.contains_key(name) {
+                    table.insert(name.to_string(), toml::Value::Table(Table::new()));
+                }
+                table.get_mut(name)
+            }
+            Some(i) => table
+                .get_mut(name)
+                .and_then(|v| v.as_array_mut())
+                .and_then(|a| a.get_mut(i)),
+        };
+        table = next.and_then(|v| v.as_table_mut()).ok_or_else(unknown)?;
+    }
+    Ok(())
+}
+
+fn flatten(table: &Table, prefix: &str, out: &mut Vec<(String, toml::Value)>) {
+    for (k, v) in table {
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            toml::Value::Table(t) => flatten(t, &path, out),
+            toml::Value::Array(a) => {
+                if a.iter()
+                    .all(|x| !matches!(x, toml::Value::Array(_) | toml::Value::Table(_)))
+                {
+                    for (i, x) in a.iter().enumerate() {
+                        out.push((format!("{path}[{i}]"), x.clone()));
+                    }
+                }
+            }
+            other => out.push((path, other.clone())),
+        }
+    }
+}

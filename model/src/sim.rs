@@ -1,0 +1,416 @@
+//! The closed-loop formation simulation (SPEC §2 time grid, §15 order of operations).
+//!
+//! Time is `k·dt` from an integer step counter plus, after an off-grid `step_to`, the length
+//! of one shortened step. Control updates happen at grid steps with `k ≡ 0 (mod period/dt)`,
+//! as soon as the state there is known; outputs at `t` hold the state at `t` and the
+//! controller outputs of the update at `t`.
+
+use nalgebra::{Vector3, Vector4};
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::control::cascade::{Cascade, CascadeState, Measurement, Setpoint};
+use crate::disturbance::Disturbances;
+use crate::error::ConfigError;
+use crate::formation::{slot, Follow};
+use crate::metrics::{Metrics, MetricsRecorder, Sample};
+use crate::plant::{Plant, PlantInput, PlantState};
+use crate::reference::RefPoint;
+use crate::scenario::Scenario;
+use crate::signals::{SignalId, SignalTable};
+
+/// Why a simulation stopped early.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SimError {
+    /// A state became non-finite or a vehicle left the plausible envelope.
+    #[error("simulation diverged at t = {time} s: vehicle {vehicle} {what}")]
+    Diverged {
+        time: f64,
+        vehicle: usize,
+        what: String,
+    },
+    /// `step_to` was asked to go backwards.
+    #[error("cannot step back from t = {now} s to t = {target} s")]
+    Backwards { now: f64, target: f64 },
+}
+
+/// Distance from the origin beyond which a vehicle counts as lost, m.
+const LOST_DISTANCE: f64 = 1.0e4;
+
+/// One vehicle's dynamic state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VehicleState {
+    pub plant: PlantState,
+    pub grounded: bool,
+    pub control: CascadeState,
+    /// What its controller tracked at the last update.
+    pub setpoint: Setpoint,
+    /// Its formation target r_i at the last sample.
+    pub target: RefPoint,
+}
+
+/// Everything that changes while the simulation runs: a complete snapshot.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Snapshot {
+    /// Grid steps taken.
+    pub k: u64,
+    /// Time past grid step k after an off-grid step, s (0 on the grid).
+    pub t_off: f64,
+    pub vehicles: Vec<VehicleState>,
+    pub disturbances: Disturbances,
+    pub recorder: MetricsRecorder,
+    /// Leader reference when `reference.kind = "external"`.
+    pub external: RefPoint,
+    /// Extra wind added to every vehicle (FMU input), m/s.
+    pub extra_wind: Vector3<f64>,
+    /// QP allocations that fell back to the clipped inverse.
+    pub qp_fallbacks: u64,
+}
+
+/// A runnable closed loop built from a validated [`Scenario`].
+pub struct Simulation {
+    scenario: Scenario,
+    plant: Plant,
+    cascades: Vec<Cascade>,
+    offsets: Vec<Vector3<f64>>,
+    dt: f64,
+    ratio: u64,
+    state: Snapshot,
+    signals: SignalTable,
+    // Scratch for the recorder (no allocation per step).
+    positions: Vec<Vector3<f64>>,
+    targets: Vec<Vector3<f64>>,
+    setpoints: Vec<Vector3<f64>>,
+    motors: Vec<Vector4<f64>>,
+}
+
+impl Simulation {
+    /// Validates the scenario and builds the formation at t = 0 (first control update done).
+    pub fn new(scenario: &Scenario) -> Result<Self, ConfigError> {
+        scenario.validate()?;
+        let s = scenario.clone();
+        let plant = Plant::new(s.plant.clone());
+        let offsets = s.formation.offsets();
+        let n = offsets.len();
+        let cfg = s.control_config();
+        let cascades = (0..n)
+            .map(|_| Cascade::new(&cfg, &s.plant))
+            .collect::<Result<Vec<_>, _>>()?;
+        let dt = s.sim.dt;
+        let idle = Vector4::repeat(s.plant.w_min);
+        let vehicles = offsets
+            .iter()
+            .map(|o| VehicleState {
+                plant: PlantState::at_rest(Vector3::new(o.x, o.y, 0.0), 0.0, idle),
+                grounded: true,
+                control: CascadeState::default(),
+                setpoint: Setpoint::default(),
+                target: RefPoint::default(),
+            })
+            .collect();
+        let recorder = MetricsRecorder::new(
+            n,
+            &offsets,
+            &s.reference.segments(s.duration),
+            s.duration,
+            s.plant.w_min,
+            s.plant.w_max,
+        );
+        let state = Snapshot {
+            k: 0,
+            t_off: 0.0,
+            vehicles,
+            disturbances: Disturbances::new(&s.disturbance, n, s.seed, dt),
+            recorder,
+            external: RefPoint::default(),
+            extra_wind: Vector3::zeros(),
+            qp_fallbacks: 0,
+        };
+        let mut sim = Simulation {
+            signals: SignalTable::new(n),
+            ratio: s.control_ratio(),
+            plant,
+            cascades,
+            offsets,
+            dt,
+            state,
+            positions: vec![Vector3::zeros(); n],
+            targets: vec![Vector3::zeros(); n],
+            setpoints: vec![Vector3::zeros(); n],
+            motors: vec![Vector4::zeros(); n],
+            scenario: s,
+        };
+        sim.control_update();
+        sim.record();
+        Ok(sim)
+    }
+
+    /// The scenario this simulation runs.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// Number of vehicles.
+    pub fn vehicles(&self) -> usize {
+        self.offsets.len()
+    }
+
+    /// Current time, s.
+    pub fn time(&self) -> f64 {
+        self.state.k as f64 * self.dt + self.state.t_off
+    }
+
+    /// The physics step, s.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// One vehicle's state.
+    pub fn vehicle(&self, i: usize) -> &VehicleState {
+        &self.state.vehicles[i]
+    }
+
+    /// Sets the leader reference used when `reference.kind = "external"` (m, rad).
+    pub fn set_external_reference(&mut self, position: Vector3<f64>, yaw: f64) {
+        self.state.external = RefPoint { position, yaw };
+    }
+
+    /// Sets an extra wind velocity added at every vehicle, m/s (world frame).
+    pub fn set_extra_wind(&mut self, wind: Vector3<f64>) {
+        self.state.extra_wind = wind;
+    }
+
+    /// Advances to time `t` (SPEC §2): whole steps on the grid, then one shortened step when
+    /// `t` is off the grid; the next call realigns. Times within 1e-6·dt of a grid point
+    /// count as on it.
+    pub fn step_to(&mut self, t: f64) -> Result<(), SimError> {
+        let tol = 1e-6 * self.dt;
+        let now = self.time();
+        if t < now - tol {
+            return Err(SimError::Backwards { now, target: t });
+        }
+        loop {
+            let now = self.time();
+            if now >= t - tol {
+                return Ok(());
+            }
+            let next_grid = (self.state.k + 1) as f64 * self.dt;
+            if next_grid <= t + tol {
+                self.physics_step(next_grid - now)?;
+                self.state.k += 1;
+                self.state.t_off = 0.0;
+                if self.state.k % self.ratio == 0 {
+                    self.control_update();
+                }
+            } else {
+                self.physics_step(t - now)?;
+                self.state.t_off += t - now;
+            }
+            self.record();
+        }
+    }
+
+    /// Runs to `scenario.duration` and returns the metrics.
+    pub fn run(&mut self) -> Result<Metrics, SimError> {
+        self.step_to(self.scenario.duration)?;
+        Ok(self.metrics())
+    }
+
+    /// Metrics of the run so far.
+    pub fn metrics(&self) -> Metrics {
+        self.state.recorder.finish()
+    }
+
+    /// Running formation MSE per axis (the `mse.*` signals).
+    pub fn running_mse(&self) -> Vector3<f64> {
+        self.state.recorder.running_mse()
+    }
+
+    /// A complete copy of the dynamic state.
+    pub fn snapshot(&self) -> Snapshot {
+        self.state.clone()
+    }
+
+    /// Restores a snapshot taken from a simulation of the same scenario.
+    pub fn restore(&mut self, snap: &Snapshot) -> Result<(), ConfigError> {
+        if snap.vehicles.len() != self.vehicles() {
+            return Err(ConfigError::new(
+                "snapshot.vehicles",
+                snap.vehicles.len(),
+                format!("must be {} (the formation's size)", self.vehicles()),
+            ));
+        }
+        self.state = snap.clone();
+        Ok(())
+    }
+
+    /// The signal table (names of SPEC §1).
+    pub fn signals(&self) -> &SignalTable {
+        &self.signals
+    }
+
+    /// All signal names in order.
+    pub fn signal_names(&self) -> Vec<String> {
+        self.signals.names().to_vec()
+    }
+
+    /// Looks a signal up by name.
+    pub fn signal_id(&self, name: &str) -> Option<SignalId> {
+        self.signals.id(name)
+    }
+
+    /// The current value of a signal.
+    pub fn signal(&self, id: SignalId) -> f64 {
+        crate::signals::read(self, id)
+    }
+
+    pub(crate) fn snapshot_ref(&self) -> &Snapshot {
+        &self.state
+    }
+
+    pub(crate) fn offsets(&self) -> &[Vector3<f64>] {
+        &self.offsets
+    }
+
+    fn reference(&self, t: f64) -> RefPoint {
+        self.scenario.reference.at(t, &self.state.external)
+    }
+
+    /// A control update at the current (grid) time, every vehicle from the same instant.
+    fn control_update(&mut self) {
+        let t = self.time();
+        let r = self.reference(t);
+        let n = self.vehicles();
+        let noisy = self.scenario.disturbance.has_sensor_noise();
+        // Measurements: the leader's is what the followers receive.
+        let mut leader = Measurement::default();
+        for i in 0..n {
+            let v = &self.state.vehicles[i];
+            let mut m = Measurement {
+                position: v.plant.position,
+                euler: v.plant.euler,
+            };
+            if noisy {
+                let noise = self.state.disturbances.sample_sensor(i);
+                m.position += noise.position;
+                m.euler += noise.euler;
+            }
+            if i == 0 {
+                leader = m;
+            }
+            let sp = if i == 0 {
+                Setpoint {
+                    position: r.position,
+                    yaw: r.yaw,
+                }
+            } else {
+                match self.scenario.formation.follow {
+                    Follow::Measured => Setpoint {
+                        position: slot(&leader.position, leader.euler.z, &self.offsets[i]),
+                        yaw: leader.euler.z,
+                    },
+                    Follow::Reference => Setpoint {
+                        position: slot(&r.position, r.yaw, &self.offsets[i]),
+                        yaw: r.yaw,
+                    },
+                }
+            };
+            let v = &mut self.state.vehicles[i];
+            let out = self.cascades[i].update(&mut v.control, &m, &sp, v.grounded);
+            v.setpoint = sp;
+            if out.allocation.fallback {
+                self.state.qp_fallbacks += 1;
+            }
+        }
+    }
+
+    /// Integrates every vehicle over `h` with inputs held.
+    fn physics_step(&mut self, h: f64) -> Result<(), SimError> {
+        let t = self.time();
+        let leader_z = self.state.vehicles[0].plant.position.z;
+        self.state.disturbances.advance(t, leader_z, h);
+        let p = &self.plant.params;
+        let weight = p.m * p.g;
+        for i in 0..self.vehicles() {
+            let v = &mut self.state.vehicles[i];
+            let command = v.control.output.motors;
+            if v.grounded {
+                let w = if p.tau_m > 0.0 {
+                    v.plant.motors
+                } else {
+                    command
+                };
+                if p.k * w.component_mul(&w).sum() > weight {
+                    v.grounded = false;
+                }
+            }
+            let wind = self.state.disturbances.wind(v.plant.position.z) + self.state.extra_wind;
+            let input = PlantInput {
+                motor_command: command,
+                wind,
+                force: self.state.disturbances.force(i),
+                torque: self.state.disturbances.torque(i),
+                grounded: v.grounded,
+            };
+            v.plant = self.plant.rk4_step(&v.plant, &input, h);
+            if !v.grounded && v.plant.position.z < 0.0 {
+                touch_down(&mut v.plant);
+                v.grounded = true;
+            }
+            if !v.plant.is_finite() {
+                return Err(SimError::Diverged {
+                    time: t + h,
+                    vehicle: i + 1,
+                    what: "state is not finite".into(),
+                });
+            }
+            if v.plant.position.norm() > LOST_DISTANCE {
+                return Err(SimError::Diverged {
+                    time: t + h,
+                    vehicle: i + 1,
+                    what: format!("is {:.0} m away (lost)", v.plant.position.norm()),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Feeds the current physics sample to the metric accumulators.
+    fn record(&mut self) {
+        let t = self.time();
+        let r = self.reference(t);
+        for i in 0..self.vehicles() {
+            let target = RefPoint {
+                position: slot(&r.position, r.yaw, &self.offsets[i]),
+                yaw: r.yaw,
+            };
+            let v = &mut self.state.vehicles[i];
+            v.target = target;
+            self.positions[i] = v.plant.position;
+            self.targets[i] = target.position;
+            self.setpoints[i] = v.setpoint.position;
+            self.motors[i] = v.control.output.motors;
+        }
+        let sample = Sample {
+            t,
+            position: &self.positions,
+            target: &self.targets,
+            setpoint: &self.setpoints,
+            motors: &self.motors,
+        };
+        self.state.recorder.push(&sample);
+        self.state
+            .recorder
+            .set_qp_fallbacks(self.state.qp_fallbacks);
+    }
+}
+
+/// Touch-down (SPEC §15): z = 0, velocity 0, level and not rotating in roll and pitch.
+fn touch_down(s: &mut PlantState) {
+    s.position.z = 0.0;
+    s.velocity = Vector3::zeros();
+    s.euler.x = 0.0;
+    s.euler.y = 0.0;
+    s.euler_rates.x = 0.0;
+    s.euler_rates.y = 0.0;
+}
