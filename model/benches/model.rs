@@ -1,6 +1,52 @@
-use criterion::{criterion_group, criterion_main, Criterion};
+//! Plant step and closed-loop throughput.
 
-fn placeholder(_c: &mut Criterion) {}
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use nalgebra::{Vector3, Vector4};
+use quadform_model::plant::{Plant, PlantInput, PlantState};
+use quadform_model::{PlantParams, Scenario, Simulation};
+use std::hint::black_box;
 
-criterion_group!(benches, placeholder);
+fn rk4(c: &mut Criterion) {
+    let plant = Plant::new(PlantParams::default());
+    let w = plant.params.hover_speeds() + Vector4::new(3.0, -2.0, 1.0, 0.5);
+    let input = PlantInput {
+        motor_command: w,
+        wind: Vector3::new(1.0, 0.5, 0.0),
+        ..Default::default()
+    };
+    let mut s = PlantState::at_rest(Vector3::new(0.0, 0.0, 10.0), 0.1, w);
+    s.euler_rates = Vector3::new(0.1, 0.2, 0.3);
+    c.bench_function("plant_rk4_step_paper", |b| {
+        b.iter(|| black_box(plant.rk4_step(black_box(&s), &input, 1e-3)))
+    });
+    let full = Plant::new(PlantParams {
+        model: quadform_model::plant::PlantModel::Full,
+        ..Default::default()
+    });
+    c.bench_function("plant_rk4_step_full", |b| {
+        b.iter(|| black_box(full.rk4_step(black_box(&s), &input, 1e-3)))
+    });
+}
+
+fn closed_loop(c: &mut Criterion) {
+    let mut g = c.benchmark_group("closed_loop");
+    for (ctrl, dist) in [("fuzzy", "nominal"), ("pid", "nominal"), ("fuzzy", "wind")] {
+        let mut s = Scenario::default();
+        s.set("controller", ctrl).unwrap();
+        s.set("disturbance.kind", dist).unwrap();
+        s.set("duration", "2.0").unwrap();
+        // 3 vehicles × 2000 physics steps per iteration.
+        g.throughput(Throughput::Elements(3 * 2000));
+        g.sample_size(20);
+        g.bench_function(format!("{ctrl}_{dist}_3_vehicles_2s"), |b| {
+            b.iter(|| {
+                let mut sim = Simulation::new(&s).unwrap();
+                black_box(sim.run().unwrap())
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, rk4, closed_loop);
 criterion_main!(benches);

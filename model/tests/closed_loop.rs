@@ -1,0 +1,182 @@
+//! The closed loop: reaching and holding the step, determinism, snapshots, the time grid,
+//! ground contact.
+
+use quadform_model::{Scenario, Simulation};
+
+fn scenario(controller: &str, disturbance: &str, duration: f64) -> Scenario {
+    let mut s = Scenario::default();
+    s.set("controller", controller).unwrap();
+    s.set("disturbance.kind", disturbance).unwrap();
+    s.set("duration", &duration.to_string()).unwrap();
+    s
+}
+
+/// Mean |target − position| of every vehicle and axis over the last `window` seconds.
+fn final_error(sim: &mut Simulation, window: f64) -> f64 {
+    let t_end = sim.scenario().duration;
+    sim.step_to(t_end - window).unwrap();
+    let n = sim.vehicles();
+    let ids: Vec<_> = (1..=n)
+        .flat_map(|i| ["x", "y", "z"].map(|a| sim.signal_id(&format!("uav{i}.err.{a}")).unwrap()))
+        .collect();
+    let (mut sum, mut count) = (0.0, 0usize);
+    let steps = (window / 0.01).round() as usize;
+    for k in 1..=steps {
+        sim.step_to(t_end - window + k as f64 * 0.01).unwrap();
+        for &id in &ids {
+            sum += sim.signal(id).abs();
+            count += 1;
+        }
+    }
+    sum / count as f64
+}
+
+#[test]
+fn both_controllers_reach_and_hold_the_step_in_every_case() {
+    // Nominal must settle tightly; with sensor noise and wind the error is dominated by the
+    // noise itself (σ = 2 cm on position) and gusts, so the bound is looser.
+    for (dist, bound) in [("nominal", 0.01), ("noise", 0.15), ("wind", 0.3)] {
+        for ctrl in ["pid", "fuzzy"] {
+            let s = scenario(ctrl, dist, 40.0);
+            let mut sim = Simulation::new(&s).unwrap();
+            let err = final_error(&mut sim, 10.0);
+            assert!(
+                err < bound,
+                "{ctrl}/{dist}: mean final error {err} m (bound {bound})"
+            );
+            for i in 0..sim.vehicles() {
+                assert!(
+                    !sim.vehicle(i).grounded,
+                    "{ctrl}/{dist}: vehicle {} on the ground",
+                    i + 1
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn formation_side_error_is_small_in_nominal() {
+    for ctrl in ["pid", "fuzzy"] {
+        let mut sim = Simulation::new(&scenario(ctrl, "nominal", 30.0)).unwrap();
+        let m = sim.run().unwrap();
+        assert!(
+            m.formation.side_rms_error < 0.1,
+            "{ctrl}: side rms {}",
+            m.formation.side_rms_error
+        );
+        assert!(
+            m.formation.min_distance > 0.5,
+            "{ctrl}: min distance {}",
+            m.formation.min_distance
+        );
+    }
+}
+
+#[test]
+fn reruns_are_bit_identical() {
+    for dist in ["nominal", "wind"] {
+        let s = scenario("fuzzy", dist, 5.0);
+        let a = {
+            let mut sim = Simulation::new(&s).unwrap();
+            sim.step_to(5.0).unwrap();
+            sim.snapshot()
+        };
+        let b = {
+            let mut sim = Simulation::new(&s).unwrap();
+            sim.step_to(5.0).unwrap();
+            sim.snapshot()
+        };
+        assert_eq!(a, b, "{dist}");
+    }
+}
+
+#[test]
+fn seeds_change_noisy_runs() {
+    let mut s = scenario("fuzzy", "noise", 2.0);
+    let a = {
+        let mut sim = Simulation::new(&s).unwrap();
+        sim.run().unwrap()
+    };
+    s.set("seed", "2").unwrap();
+    let b = {
+        let mut sim = Simulation::new(&s).unwrap();
+        sim.run().unwrap()
+    };
+    assert_ne!(a.aggregate.mse.z, b.aggregate.mse.z);
+}
+
+#[test]
+fn snapshot_restore_continues_bit_identically() {
+    let s = scenario("fuzzy", "wind", 10.0);
+    let mut sim = Simulation::new(&s).unwrap();
+    sim.step_to(3.0).unwrap();
+    let snap = sim.snapshot();
+    sim.step_to(6.0).unwrap();
+    let first = sim.snapshot();
+    sim.restore(&snap).unwrap();
+    assert_eq!(sim.time(), 3.0);
+    sim.step_to(6.0).unwrap();
+    assert_eq!(sim.snapshot(), first);
+}
+
+#[test]
+fn off_grid_steps_land_exactly_and_realign() {
+    let s = scenario("fuzzy", "nominal", 1.0);
+    let mut sim = Simulation::new(&s).unwrap();
+    sim.step_to(0.0105).unwrap();
+    assert_eq!(sim.time(), 0.0105);
+    sim.step_to(0.012).unwrap();
+    assert_eq!(sim.time(), 0.012, "realigned to the grid");
+    // Whole-step communication points equal one long call exactly.
+    let mut a = Simulation::new(&s).unwrap();
+    let mut b = Simulation::new(&s).unwrap();
+    for k in 1..=100 {
+        a.step_to(k as f64 * 0.01).unwrap();
+    }
+    b.step_to(1.0).unwrap();
+    assert_eq!(a.snapshot(), b.snapshot());
+    assert!(a.step_to(0.5).is_err(), "no stepping back");
+}
+
+#[test]
+fn vehicles_start_grounded_and_lift_off() {
+    let s = scenario("pid", "nominal", 5.0);
+    let mut sim = Simulation::new(&s).unwrap();
+    for i in 0..3 {
+        assert!(sim.vehicle(i).grounded);
+        assert_eq!(sim.vehicle(i).plant.position.z, 0.0);
+    }
+    sim.step_to(3.0).unwrap();
+    for i in 0..3 {
+        assert!(!sim.vehicle(i).grounded);
+        assert!(sim.vehicle(i).plant.position.z > 0.5);
+    }
+}
+
+#[test]
+fn a_reference_on_the_ground_keeps_vehicles_down() {
+    // Commanding z = 0 from the ground: thrust never exceeds the weight, nothing moves.
+    let mut s = scenario("pid", "nominal", 3.0);
+    s.set("reference.step", "[0.0, 0.0, 0.0, 0.0]").unwrap();
+    let mut sim = Simulation::new(&s).unwrap();
+    sim.step_to(3.0).unwrap();
+    for i in 0..3 {
+        let v = sim.vehicle(i);
+        assert!(v.grounded, "vehicle {}", i + 1);
+        assert_eq!(v.plant.position.z, 0.0);
+        assert_eq!(v.plant.velocity.norm(), 0.0);
+    }
+}
+
+#[test]
+fn followers_keep_their_slots_around_the_leader() {
+    let mut sim = Simulation::new(&scenario("fuzzy", "nominal", 40.0)).unwrap();
+    sim.step_to(40.0).unwrap();
+    let p1 = sim.vehicle(0).plant.position;
+    let p2 = sim.vehicle(1).plant.position;
+    let p3 = sim.vehicle(2).plant.position;
+    assert!(((p2 - p1) - nalgebra::Vector3::new(1.0, 0.0, 0.0)).norm() < 0.01);
+    assert!(((p3 - p1) - nalgebra::Vector3::new(0.5, -(3f64.sqrt()) / 2.0, 0.0)).norm() < 0.01);
+    assert!((p1 - nalgebra::Vector3::new(1.0, 1.0, 2.0)).norm() < 0.01);
+}
