@@ -7,6 +7,7 @@ pub mod allocation;
 pub mod channel;
 pub mod control;
 pub mod disturbance;
+pub mod docs;
 pub mod error;
 pub mod formation;
 pub mod fuzzy;

@@ -208,6 +208,11 @@ impl Scenario {
     }
 }
 
+/// The scenario as TOML with a comment line documenting every key.
+pub fn commented_toml(s: &Scenario) -> String {
+    crate::docs::commented(&s.to_toml())
+}
+
 fn type_name(v: &toml::Value) -> &'static str {
     match v {
         toml::Value::String(_) => "a string",

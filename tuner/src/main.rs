@@ -1,3 +1,18 @@
+use clap::Parser;
+use quadform_tuner::cli::{Cli, Command};
+use quadform_tuner::commands;
+use quadform_tuner::error::CliResult;
+
 fn main() {
-    println!("quadform {}", env!("CARGO_PKG_VERSION"));
+    let cli = Cli::parse();
+    let result: CliResult<()> = match &cli.command {
+        Command::Simulate(a) => commands::simulate::run(a),
+        Command::Config(c) => commands::config::run(c),
+        Command::Fis(f) => commands::fis::run(f),
+        Command::Paper(a) => commands::paper::run(a),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(e.exit_code());
+    }
 }

@@ -1,0 +1,5 @@
+fn main() {
+    for (k, v) in quadform_model::Scenario::default().scalar_settings() {
+        println!("{k} = {v}");
+    }
+}

@@ -1,0 +1,152 @@
+//! One line of documentation and the unit of every configuration key: the single source for
+//! `quadform config show`, the FMU's variable descriptions and units, and the README.
+
+use crate::channel::Channel;
+
+/// Documentation of one key.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct KeyDoc {
+    /// What it is, with its default range where useful.
+    pub text: &'static str,
+    /// SI unit as FMI writes it ("" when dimensionless or not a number).
+    pub unit: &'static str,
+}
+
+/// (pattern, unit, text). `<ch>` stands for a channel name; `[]` for an array index.
+const DOCS: &[(&str, &str, &str)] = &[
+    ("seed", "", "seed of every random process; each process draws from its own stream"),
+    ("duration", "s", "simulated time"),
+    ("controller", "", "law on every channel: fuzzy (Mamdani gain-scheduled PID) or pid"),
+    ("ki_law", "", "fuzzy integral-gain law: paper (Eq. 8, Ki = a Kp^2/Kd) or zti (Ki = Kp^2/(a Kd))"),
+    ("sim.dt", "s", "physics step of the fixed-step RK4"),
+    ("plant.model", "", "equations of motion: paper (Eq. 2 as printed) or full (Newton-Euler)"),
+    ("plant.m", "kg", "mass"),
+    ("plant.l", "m", "arm length, centre of mass to rotor axis"),
+    ("plant.g", "m/s2", "gravitational acceleration"),
+    ("plant.i_m", "kg.m2", "rotor inertia"),
+    ("plant.k", "N.s2", "thrust coefficient"),
+    ("plant.b", "N.m.s2", "rotor drag-torque coefficient"),
+    ("plant.ixx", "kg.m2", "body inertia about x"),
+    ("plant.iyy", "kg.m2", "body inertia about y"),
+    ("plant.izz", "kg.m2", "body inertia about z"),
+    ("plant.ax", "kg/s", "translational drag along world x (on air-relative velocity)"),
+    ("plant.ay", "kg/s", "translational drag along world y"),
+    ("plant.az", "kg/s", "translational drag along world z"),
+    ("plant.a_roll", "N.m.s/rad", "rotational drag on roll"),
+    ("plant.a_pitch", "N.m.s/rad", "rotational drag on pitch"),
+    ("plant.a_yaw", "N.m.s/rad", "rotational drag on yaw"),
+    ("plant.w_min", "rad/s", "lowest motor speed"),
+    ("plant.w_max", "rad/s", "highest motor speed"),
+    ("plant.tau_m", "s", "first-order motor time constant (0 = speeds follow the command)"),
+    ("ctrl.period", "s", "control period, an integer multiple of sim.dt"),
+    ("ctrl.max_tilt_deg", "deg", "clamp on the desired roll and pitch"),
+    ("ctrl.channel.<ch>", "", "law override for this channel (pid or fuzzy)"),
+    ("alloc.method", "", "motor allocation: qp (weighted least squares, yaw gives way first) or inverse (clipped)"),
+    ("pid.<ch>.kp", "", "PID proportional gain (m/s2 per m, or rad/s2 per rad)"),
+    ("pid.<ch>.ki", "", "PID integral gain"),
+    ("pid.<ch>.kd", "", "PID derivative gain"),
+    ("pid.<ch>.u_min", "", "lower clamp of the channel output (m/s2 or rad/s2), PID and fuzzy"),
+    ("pid.<ch>.u_max", "", "upper clamp of the channel output (m/s2 or rad/s2), PID and fuzzy"),
+    ("pid.<ch>.i_max", "", "integrator bound |I| <= i_max (m.s or rad.s), PID and fuzzy"),
+    ("pid.<ch>.tf", "s", "derivative filter time constant, PID and fuzzy"),
+    ("fuzzy.<ch>.kp_min", "", "lower bound of the scheduled Kp"),
+    ("fuzzy.<ch>.kp_max", "", "upper bound of the scheduled Kp"),
+    ("fuzzy.<ch>.kd_min", "", "lower bound of the scheduled Kd"),
+    ("fuzzy.<ch>.kd_max", "", "upper bound of the scheduled Kd"),
+    ("fuzzy.<ch>.alpha_min", "", "lower bound of alpha (Ki = alpha Kp^2 / Kd)"),
+    ("fuzzy.<ch>.alpha_max", "", "upper bound of alpha; below 0.5 kd_min^2/kp_max (stability)"),
+    ("fuzzy.<ch>.e_max", "", "error mapped to the edge of the input universe, e_n = 2 e / e_max (m or rad)"),
+    ("fuzzy.<ch>.de_max", "", "error rate mapped to the edge, de_n = 2 D / de_max (m/s or rad/s)"),
+    ("fuzzy.<ch>.e_mf.centers", "", "centers of the error input's NL..PL terms on [-2, 2]"),
+    ("fuzzy.<ch>.e_mf.width", "", "width scale of the error input's terms (1 = meet at the neighbours)"),
+    ("fuzzy.<ch>.e_mf.overlap", "", "overlap ratio of the error input's terms in (0, 1] (1 = triangles)"),
+    ("fuzzy.<ch>.e_mf.shift", "", "shift of the error input's inner centers, in half minimal gaps"),
+    ("fuzzy.<ch>.de_mf.centers", "", "centers of the error-rate input's NL..PL terms on [-2, 2]"),
+    ("fuzzy.<ch>.de_mf.width", "", "width scale of the error-rate input's terms"),
+    ("fuzzy.<ch>.de_mf.overlap", "", "overlap ratio of the error-rate input's terms in (0, 1]"),
+    ("fuzzy.<ch>.de_mf.shift", "", "shift of the error-rate input's inner centers"),
+    ("fuzzy.<ch>.rules.kp", "", "rule table for kp: rows = de label NL..PL, columns = e label"),
+    ("fuzzy.<ch>.rules.kd", "", "rule table for kd"),
+    ("fuzzy.<ch>.rules.alpha", "", "rule table for alpha"),
+    ("formation.shape", "", "triangle (3 vehicles), line, v or custom (formation.offsets)"),
+    ("formation.vehicles", "", "number of vehicles including the leader"),
+    ("formation.d", "m", "side length / spacing"),
+    ("formation.follow", "", "followers track the leader's measured state (paper) or its reference"),
+    ("formation.offsets", "m", "offsets [x, y, z] in the leader's yaw frame for shape = custom"),
+    ("reference.kind", "", "leader reference: step, waypoints, circle or external (FMU inputs)"),
+    ("reference.step", "", "step target [x, y, z, yaw] (m, m, m, rad)"),
+    ("reference.waypoints", "", "rows [t, x, y, z, yaw] (s, m, m, m, rad), piecewise constant"),
+    ("reference.radius", "m", "circle radius"),
+    ("reference.period", "s", "circle period"),
+    ("reference.altitude", "m", "circle altitude"),
+    ("reference.climb_time", "s", "smooth climb before the circle"),
+    ("disturbance.kind", "", "nominal, noise (sensor + force noise), wind (noise + wind, turbulence, gust) or wind-strong"),
+    ("disturbance.noise_scale", "", "multiplies every noise sigma (sensor and force/torque, not the wind)"),
+];
+
+/// Replaces a channel segment with `<ch>` and drops array indices.
+fn normalise(key: &str) -> String {
+    let key = match key.find('[') {
+        Some(i) => &key[..i],
+        None => key,
+    };
+    key.split('.')
+        .map(|seg| {
+            if Channel::from_name(seg).is_some() {
+                "<ch>"
+            } else {
+                seg
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(".")
+}
+
+/// The documentation of a dotted key, if it has one.
+pub fn describe(key: &str) -> Option<KeyDoc> {
+    let norm = normalise(key);
+    DOCS.iter()
+        .find(|(p, _, _)| *p == norm)
+        .map(|&(_, unit, text)| KeyDoc { text, unit })
+}
+
+/// TOML text with a `# doc (unit)` comment above every documented key.
+pub fn commented(toml_text: &str) -> String {
+    let mut out = String::new();
+    let mut table = String::new();
+    for line in toml_text.lines() {
+        let trimmed = line.trim();
+        if trimmed.starts_with('[') && !trimmed.contains('=') {
+            table = trimmed.trim_matches(|c| c == '[' || c == ']').to_string();
+            out.push('\n');
+        } else if let Some((k, _)) = trimmed.split_once(" = ") {
+            let key = if table.is_empty() {
+                k.trim().to_string()
+            } else {
+                format!("{table}.{}", k.trim())
+            };
+            if let Some(doc) = describe(&key) {
+                if doc.unit.is_empty() {
+                    out.push_str(&format!("# {}\n", doc.text));
+                } else {
+                    out.push_str(&format!("# {} ({})\n", doc.text, doc.unit));
+                }
+            }
+        }
+        out.push_str(line);
+        out.push('\n');
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_scalar_key_is_documented() {
+        for (k, _) in crate::Scenario::default().scalar_settings() {
+            assert!(describe(&k).is_some(), "{k} has no documentation");
+        }
+    }
+}

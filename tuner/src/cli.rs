@@ -1,0 +1,236 @@
+//! The command line, as clap sees it. Raw arguments become a validated plan in `commands`.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+/// quadform: leader–follower quadcopter formations under a Mamdani fuzzy PID controller.
+#[derive(Debug, Parser)]
+#[command(name = "quadform", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// The paper study: {nominal, noise, wind} × {pid, fuzzy}, tables, traces and plots.
+    Paper(PaperArgs),
+    /// One simulation run: CSV trace and metrics.
+    Simulate(SimulateArgs),
+    /// Show or check configurations.
+    #[command(subcommand)]
+    Config(ConfigCommand),
+    /// Export, evaluate and plot a channel's fuzzy inference system.
+    #[command(subcommand)]
+    Fis(FisCommand),
+}
+
+/// Disturbance case.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ScenarioName {
+    Nominal,
+    Noise,
+    Wind,
+    WindStrong,
+}
+
+impl ScenarioName {
+    pub fn key(self) -> &'static str {
+        match self {
+            ScenarioName::Nominal => "nominal",
+            ScenarioName::Noise => "noise",
+            ScenarioName::Wind => "wind",
+            ScenarioName::WindStrong => "wind-strong",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ControllerName {
+    Pid,
+    Fuzzy,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ReferenceName {
+    Step,
+    Waypoints,
+    Circle,
+}
+
+/// Named parameter sets (SPEC §13).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PresetName {
+    /// The values of the specification (untuned).
+    Paper,
+    /// The tuner's committed result for the fuzzy controller.
+    Tuned,
+}
+
+/// Noise levels of the paper study's noisy cases.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Levels {
+    /// SPEC §7's realistic sensor and force noise.
+    Realistic,
+    /// The `noise-paper` / `wind-paper` presets, scaled to the paper's PID z error.
+    Paper,
+}
+
+#[derive(Debug, Args)]
+pub struct PaperArgs {
+    /// Number of seeds per noisy case (seeds S..S+N−1).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=1000))]
+    pub seeds: u64,
+    /// First seed S.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Fuzzy parameter preset.
+    #[arg(long, value_enum)]
+    pub preset: Option<PresetName>,
+    /// Noise levels of the noisy cases.
+    #[arg(long, value_enum, default_value_t = Levels::Realistic)]
+    pub levels: Levels,
+    /// Output directory for report.md, report.json, traces and plots.
+    #[arg(long, default_value = "out/paper")]
+    pub out: PathBuf,
+    /// Print report.json to standard output instead of the tables.
+    #[arg(long)]
+    pub json: bool,
+    /// Simulated time per run, s.
+    #[arg(long, default_value_t = 60.0)]
+    pub duration: f64,
+}
+
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// Scenario TOML (partial tables are completed from the defaults).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Disturbance case.
+    #[arg(long, value_enum)]
+    pub scenario: Option<ScenarioName>,
+    /// Controller on every channel.
+    #[arg(long, value_enum)]
+    pub controller: Option<ControllerName>,
+    /// Leader reference.
+    #[arg(long, value_enum)]
+    pub reference: Option<ReferenceName>,
+    /// Seed of every random process.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Simulated time, s.
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Parameter preset.
+    #[arg(long, value_enum)]
+    pub preset: Option<PresetName>,
+    /// Any configuration key, e.g. `--set fuzzy.z.kp_max=2.5` (repeatable, applied last).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// CSV trace file (`-` for standard output).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Time between CSV rows, s (a multiple of sim.dt).
+    #[arg(long, default_value_t = 0.01)]
+    pub output_interval: f64,
+    /// Print the metrics as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum ConfigCommand {
+    /// Print the full default configuration as commented TOML.
+    Show {
+        /// Parameter preset.
+        #[arg(long, value_enum)]
+        preset: Option<PresetName>,
+    },
+    /// Validate a configuration file.
+    Check {
+        /// The TOML file.
+        file: PathBuf,
+    },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ChannelName {
+    X,
+    Y,
+    Z,
+    Roll,
+    Pitch,
+    Yaw,
+}
+
+impl ChannelName {
+    pub fn channel(self) -> quadform_model::Channel {
+        use quadform_model::Channel as C;
+        match self {
+            ChannelName::X => C::X,
+            ChannelName::Y => C::Y,
+            ChannelName::Z => C::Z,
+            ChannelName::Roll => C::Roll,
+            ChannelName::Pitch => C::Pitch,
+            ChannelName::Yaw => C::Yaw,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FisFormat {
+    /// MATLAB Fuzzy Logic Toolbox.
+    Fis,
+    /// FuzzyLite.
+    Fll,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum FisCommand {
+    /// Write a channel's fuzzy system as .fis or .fll.
+    Export {
+        #[arg(long, value_enum)]
+        channel: ChannelName,
+        #[arg(long, value_enum, default_value_t = FisFormat::Fis)]
+        format: FisFormat,
+        /// Scenario TOML whose fuzzy settings to export.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Output file (standard output when absent).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Evaluate a fuzzy system on a grid of normalised inputs: CSV e,de → e,de,kp,kd,alpha.
+    Eval {
+        #[arg(
+            long,
+            value_enum,
+            conflicts_with = "file",
+            required_unless_present = "file"
+        )]
+        channel: Option<ChannelName>,
+        /// A .fis or .fll file.
+        #[arg(long)]
+        file: Option<PathBuf>,
+        /// CSV with columns e,de (normalised, on [−2, 2]).
+        #[arg(long)]
+        grid: PathBuf,
+        /// Scenario TOML (with --channel).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Output CSV (standard output when absent).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Plot a channel's control surface (kp, kd, alpha over e, de) as MATLAB's gensurf does.
+    Surface {
+        #[arg(long, value_enum)]
+        channel: ChannelName,
+        #[arg(long)]
+        out: PathBuf,
+        /// Scenario TOML.
+        #[arg(long)]
+        config: Option<PathBuf>,
+    },
+}

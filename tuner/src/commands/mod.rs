@@ -1,0 +1,6 @@
+//! One module per subcommand.
+
+pub mod config;
+pub mod fis;
+pub mod paper;
+pub mod simulate;

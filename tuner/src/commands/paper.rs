@@ -1,0 +1,3 @@
+pub fn run(_f: &crate::cli::PaperArgs) -> crate::error::CliResult<()> {
+    Ok(())
+}

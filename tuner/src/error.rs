@@ -1,0 +1,32 @@
+//! Errors at the command-line edge and their exit codes (0 ok, 2 usage/config, 1 runtime).
+
+use quadform_model::ConfigError;
+
+/// A failure of a command.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// Bad usage or configuration: exit code 2.
+    #[error("{0}")]
+    Usage(String),
+    /// A configuration value out of range, unknown key or wrong type: exit code 2.
+    #[error("invalid configuration: {0}")]
+    Config(#[from] ConfigError),
+    /// Anything that went wrong while running: exit code 1.
+    #[error(transparent)]
+    Runtime(#[from] anyhow::Error),
+}
+
+impl CliError {
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            CliError::Usage(_) | CliError::Config(_) => 2,
+            CliError::Runtime(_) => 1,
+        }
+    }
+
+    pub fn usage(msg: impl Into<String>) -> Self {
+        CliError::Usage(msg.into())
+    }
+}
+
+pub type CliResult<T> = Result<T, CliError>;

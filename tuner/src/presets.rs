@@ -1,0 +1,41 @@
+//! Named parameter sets (SPEC §13): `paper` (the specification's values) and `tuned` (the
+//! tuner's committed result for the fuzzy controller, once it exists).
+
+use quadform_model::{ConfigError, Scenario};
+
+use crate::cli::PresetName;
+
+/// The committed tuned preset (TOML patch over `paper`), if the tuner has produced one.
+pub const TUNED: Option<&str> = None;
+
+/// The preset used when none is named: `tuned` once committed, else `paper`.
+pub fn default_preset() -> PresetName {
+    if TUNED.is_some() {
+        PresetName::Tuned
+    } else {
+        PresetName::Paper
+    }
+}
+
+/// The preset's name as shown in reports.
+pub fn preset_name(p: PresetName) -> &'static str {
+    match p {
+        PresetName::Paper => "paper",
+        PresetName::Tuned => "tuned",
+    }
+}
+
+/// The scenario a preset starts from.
+pub fn preset(p: PresetName) -> Result<Scenario, ConfigError> {
+    match p {
+        PresetName::Paper => Ok(Scenario::default()),
+        PresetName::Tuned => match TUNED {
+            Some(text) => Scenario::from_toml_str(text),
+            None => Err(ConfigError::new(
+                "preset",
+                "tuned",
+                "no tuned preset has been committed yet; use --preset paper",
+            )),
+        },
+    }
+}
