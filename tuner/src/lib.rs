@@ -3,7 +3,9 @@
 pub mod cli;
 pub mod commands;
 pub mod error;
+pub mod paper;
 pub mod plan;
+pub mod plot;
 pub mod presets;
 pub mod sensitivity;
 pub mod trace;

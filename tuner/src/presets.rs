@@ -39,3 +39,9 @@ pub fn preset(p: PresetName) -> Result<Scenario, ConfigError> {
         },
     }
 }
+
+/// `noise.scale` of the `noise-paper` and `wind-paper` presets (SPEC §7), found by
+/// `quadform calibrate`; see the README for how they were obtained.
+pub fn paper_noise_scales() -> (f64, f64) {
+    (NOISE_PAPER_SCALE, WIND_PAPER_SCALE)
+}

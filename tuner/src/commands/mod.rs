@@ -2,5 +2,4 @@
 
 pub mod config;
 pub mod fis;
-pub mod paper;
 pub mod simulate;

@@ -1,3 +1,0 @@
-pub fn run(_f: &crate::cli::PaperArgs) -> crate::error::CliResult<()> {
-    Ok(())
-}

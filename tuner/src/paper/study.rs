@@ -1,0 +1,156 @@
+//! Running the paper study's grid of simulations in parallel, deterministically.
+
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::Path;
+
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressStyle};
+use quadform_model::metrics::Metrics;
+use quadform_model::{Scenario, Simulation};
+use rayon::prelude::*;
+
+use crate::error::{CliError, CliResult};
+use crate::trace::{self, CsvTrace};
+
+/// The three scenarios of the paper, in its order.
+pub const SCENARIOS: [&str; 3] = ["nominal", "noise", "wind"];
+/// The two controllers compared.
+pub const CONTROLLERS: [&str; 2] = ["pid", "fuzzy"];
+
+/// One simulation of the grid.
+#[derive(Debug, Clone)]
+pub struct RunSpec {
+    pub scenario: &'static str,
+    pub controller: &'static str,
+    pub seed: u64,
+    pub config: Scenario,
+}
+
+/// Time series kept for the plots (at the output interval).
+#[derive(Debug, Clone, Default)]
+pub struct Trace {
+    pub t: Vec<f64>,
+    /// [vehicle][sample] = (x, y, z).
+    pub position: Vec<Vec<[f64; 3]>>,
+    /// Formation target r_i.
+    pub target: Vec<Vec<[f64; 3]>>,
+    /// Pair distances |p_i − p_j| in pair order (12, 13, 23, …).
+    pub pairs: Vec<Vec<f64>>,
+}
+
+/// A finished run.
+#[derive(Debug, Clone)]
+pub struct RunResult {
+    pub spec: RunSpec,
+    pub metrics: Metrics,
+    pub trace: Trace,
+}
+
+/// Builds the grid: nominal once, noisy scenarios for every seed, both controllers.
+pub fn grid(base: &Scenario, seeds: &[u64], noise_scale: Option<(f64, f64)>) -> CliResult<Vec<RunSpec>> {
+    let mut specs = Vec::new();
+    for scenario in SCENARIOS {
+        let seeds_here: &[u64] = if scenario == "nominal" { &seeds[..1] } else { seeds };
+        for &seed in seeds_here {
+            for controller in CONTROLLERS {
+                let mut s = base.clone();
+                s.set("disturbance.kind", &format!("\"{scenario}\""))?;
+                s.set("controller", &format!("\"{controller}\""))?;
+                s.set("reference.kind", "\"step\"")?;
+                s.set("seed", &seed.to_string())?;
+                if let Some((noise, wind)) = noise_scale {
+                    match scenario {
+                        "noise" => s.set("disturbance.noise_scale", &format!("{noise:?}"))?,
+                        "wind" => s.set("disturbance.noise_scale", &format!("{wind:?}"))?,
+                        _ => {}
+                    }
+                }
+                specs.push(RunSpec { scenario, controller, seed, config: s });
+            }
+        }
+    }
+    Ok(specs)
+}
+
+/// Runs every spec in parallel (results in spec order), writing one CSV per run into
+/// `traces_dir` when given.
+pub fn run_all(specs: &[RunSpec], every: u64, traces_dir: Option<&Path>, quiet: bool) -> CliResult<Vec<RunResult>> {
+    let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(specs.len() as u64) };
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} runs {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let results: Vec<CliResult<RunResult>> = specs
+        .par_iter()
+        .map(|spec| {
+            let r = run_one(spec, every, traces_dir);
+            bar.inc(1);
+            bar.set_message(format!("{}/{} seed {}", spec.scenario, spec.controller, spec.seed));
+            r
+        })
+        .collect();
+    bar.finish_and_clear();
+    results.into_iter().collect()
+}
+
+fn run_one(spec: &RunSpec, every: u64, traces_dir: Option<&Path>) -> CliResult<RunResult> {
+    let mut sim = Simulation::new(&spec.config)?;
+    let n = sim.vehicles();
+    let mut tr = Trace {
+        position: vec![Vec::new(); n],
+        target: vec![Vec::new(); n],
+        pairs: vec![Vec::new(); n * (n - 1) / 2],
+        ..Default::default()
+    };
+    let pos_ids: Vec<_> = (1..=n)
+        .map(|i| ["x", "y", "z"].map(|a| sim.signal_id(&format!("uav{i}.{a}")).expect("signal exists")))
+        .collect();
+    let ref_ids: Vec<_> = (1..=n)
+        .map(|i| ["x", "y", "z"].map(|a| sim.signal_id(&format!("uav{i}.ref.{a}")).expect("signal exists")))
+        .collect();
+    let mut collect = |s: &Simulation| {
+        tr.t.push(s.time());
+        for i in 0..n {
+            tr.position[i].push(pos_ids[i].map(|id| s.signal(id)));
+            tr.target[i].push(ref_ids[i].map(|id| s.signal(id)));
+        }
+        let mut k = 0;
+        for i in 0..n {
+            for j in i + 1..n {
+                let (a, b) = (tr.position[i].last().copied().unwrap_or_default(), tr.position[j].last().copied().unwrap_or_default());
+                tr.pairs[k].push(((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt());
+                k += 1;
+            }
+        }
+    };
+    let label = format!("{} {} seed {}", spec.scenario, spec.controller, spec.seed);
+    let metrics = match traces_dir {
+        Some(dir) => {
+            let path = dir.join(format!("{}_{}_seed{}.csv", spec.scenario, spec.controller, spec.seed));
+            let f = File::create(&path).with_context(|| format!("creating {}", path.display()))?;
+            let mut w = BufWriter::new(f);
+            let mut csv = CsvTrace::new(&mut w, &sim)?;
+            let m = trace::run_sampled(&mut sim, every, |s| {
+                collect(s);
+                csv.row(s)
+            })
+            .map_err(|e| with_label(e, &label))?;
+            csv.finish()?;
+            m
+        }
+        None => trace::run_sampled(&mut sim, every, |s| {
+            collect(s);
+            Ok(())
+        })
+        .map_err(|e| with_label(e, &label))?,
+    };
+    Ok(RunResult { spec: spec.clone(), metrics, trace: tr })
+}
+
+fn with_label(e: CliError, label: &str) -> CliError {
+    match e {
+        CliError::Runtime(e) => CliError::Runtime(e.context(format!("run {label}"))),
+        other => other,
+    }
+}
