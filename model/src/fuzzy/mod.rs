@@ -1,1 +1,21 @@
-//! (in progress)
+//! The Mamdani fuzzy system of the fuzzy PID (SPEC §3.1): two inputs (e_n, ė_n) on [−2, 2],
+//! three outputs (y_p, y_d, y_α) on [−3, 3], the paper's Table 1 rules.
+//!
+//! - [`terms`]: labels, rule tables, input membership functions (centers, width, overlap, shift).
+//! - [`engine`]: [`FuzzySystem`], the allocation-free closed-form evaluator used every control
+//!   update.
+//! - [`generic`]: [`generic::Mamdani`], any piecewise-linear Mamdani system, evaluated exactly;
+//!   the reference the fast path is tested against and the target of the file formats.
+//! - [`fis`], [`fll`]: MATLAB `.fis` and FuzzyLite `.fll` export and import.
+
+pub mod engine;
+pub mod fis;
+pub mod fll;
+pub mod generic;
+pub mod terms;
+mod text;
+
+pub use engine::{output_centroid, FuzzySystem, OUTPUT_NAMES};
+pub use generic::Mamdani;
+pub use terms::{InputMf, RuleSet, RuleTable, Term, Trapezoid, PAPER_RULES};
+pub use text::ParseError;

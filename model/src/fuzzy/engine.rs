@@ -1,0 +1,203 @@
+//! The closed-form fast path: the two-input, three-output Mamdani system of SPEC §3.1.
+//!
+//! Each output's aggregate is `μ(y) = max_k min(h_k, T_k(y))` with T_k the output triangles
+//! `[c−1, c, c+1]`, c = −2..2, and h_k the largest firing strength among the rules whose
+//! consequent is k (clipping several times by the same triangle is clipping once at the largest
+//! level). On each unit interval of [−3, 3] at most two adjacent triangles are non-zero, so by
+//! inclusion–exclusion `∫μ = Σ_k ∫min(h_k, T_k) − Σ_k ∫min(h_k, h_{k+1}, T_k, T_{k+1})`. With
+//! m = min(h_k, h_{k+1}, ½):
+//! - a clipped triangle has area h(2 − h) and centroid at its center c_k;
+//! - the overlap of neighbours k, k+1 is the symmetric trapezoid `min(m, t, 1 − t)` on
+//!   [c_k, c_k + 1], area m(1 − m), centroid c_k + ½.
+//!
+//! So the centroid is exact: `(Σ c_k h_k(2 − h_k) − Σ (c_k + ½) m_k(1 − m_k)) / (Σ h_k(2 − h_k)
+//! − Σ m_k(1 − m_k))`, 0 for an empty aggregate. No sampling, no allocation.
+
+use crate::error::ConfigError;
+
+use super::generic::{AndMethod, ImplicationMethod, Mamdani, MfShape, MfTerm, Rule, Variable};
+use super::terms::{
+    output_shape, InputMf, RuleSet, RuleTable, Term, Trapezoid, INPUT_HI, INPUT_LO, OUTPUT_HI, OUTPUT_LO,
+};
+
+/// Names of the outputs in the generic system, in [`FuzzySystem::eval`] order.
+pub const OUTPUT_NAMES: [&str; 3] = ["kp", "kd", "alpha"];
+
+/// The exact centroid of `max_k min(h[k], T_k(y))` over the output universe [−3, 3], T_k the
+/// output triangle centered at k − 2. Levels are expected in [0, 1]; all zero gives 0.
+#[inline]
+pub fn output_centroid(h: &[f64; 5]) -> f64 {
+    let mut area = 0.0;
+    let mut moment = 0.0;
+    for (k, &hk) in h.iter().enumerate() {
+        let a = hk * (2.0 - hk);
+        area += a;
+        moment += (k as f64 - 2.0) * a;
+    }
+    for k in 0..4 {
+        let m = h[k].min(h[k + 1]).min(0.5);
+        let o = m * (1.0 - m);
+        area -= o;
+        moment -= (k as f64 - 1.5) * o;
+    }
+    if area > 0.0 {
+        moment / area
+    } else {
+        0.0
+    }
+}
+
+/// A rule table with the consequents as indices 0..5.
+type IndexTable = [[u8; 5]; 5];
+
+fn index_table(t: &RuleTable) -> IndexTable {
+    let mut out = [[0u8; 5]; 5];
+    for (row, trow) in out.iter_mut().zip(t) {
+        for (cell, term) in row.iter_mut().zip(trow) {
+            *cell = term.index() as u8;
+        }
+    }
+    out
+}
+
+/// The Mamdani fuzzy system of one fuzzy PID channel, ready to evaluate (plain data, `Copy`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FuzzySystem {
+    e_mf: InputMf,
+    de_mf: InputMf,
+    rules: RuleSet,
+    e: [Trapezoid; 5],
+    de: [Trapezoid; 5],
+    tables: [IndexTable; 3],
+    shared: bool,
+}
+
+impl FuzzySystem {
+    /// Builds the system from the membership functions of e and ė and the rule tables. Errors
+    /// name the field as `e.<field>` or `de.<field>`.
+    pub fn new(e: &InputMf, de: &InputMf, rules: &RuleSet) -> Result<Self, ConfigError> {
+        e.validate().map_err(|err| err.within("e"))?;
+        de.validate().map_err(|err| err.within("de"))?;
+        Ok(FuzzySystem {
+            e_mf: *e,
+            de_mf: *de,
+            rules: *rules,
+            e: e.shapes(),
+            de: de.shapes(),
+            tables: rules.tables().map(index_table),
+            shared: rules.shared(),
+        })
+    }
+
+    /// The paper's system: default membership functions, Table 1 for all outputs.
+    pub fn paper() -> Self {
+        let mf = InputMf::default();
+        FuzzySystem {
+            e_mf: mf,
+            de_mf: mf,
+            rules: RuleSet::default(),
+            e: mf.shapes(),
+            de: mf.shapes(),
+            tables: [index_table(&super::terms::PAPER_RULES); 3],
+            shared: true,
+        }
+    }
+
+    /// Membership functions of e.
+    pub fn e_mf(&self) -> &InputMf {
+        &self.e_mf
+    }
+
+    /// Membership functions of ė.
+    pub fn de_mf(&self) -> &InputMf {
+        &self.de_mf
+    }
+
+    /// The rule tables.
+    pub fn rules(&self) -> &RuleSet {
+        &self.rules
+    }
+
+    /// Crisp outputs (y_p, y_d, y_α) on [−3, 3] for the normalised inputs e_n, ė_n, which are
+    /// clamped to [−2, 2] first. A NaN input gives NaN outputs.
+    #[inline]
+    pub fn eval(&self, e_n: f64, de_n: f64) -> [f64; 3] {
+        if e_n.is_nan() || de_n.is_nan() {
+            return [f64::NAN; 3];
+        }
+        let x = e_n.clamp(INPUT_LO, INPUT_HI);
+        let v = de_n.clamp(INPUT_LO, INPUT_HI);
+        let mu_e = self.e.map(|t| t.membership(x));
+        let mu_de = self.de.map(|t| t.membership(v));
+        if self.shared {
+            let y = output_centroid(&levels(&mu_e, &mu_de, &self.tables[0]));
+            [y; 3]
+        } else {
+            self.tables.map(|t| output_centroid(&levels(&mu_e, &mu_de, &t)))
+        }
+    }
+
+    /// The equivalent generic system: inputs `e`, `de` on [−2, 2], outputs `kp`, `kd`, `alpha`
+    /// on [−3, 3], terms NL..PL, AND = min, implication = min, and the 25 rules in row-major
+    /// order (ė label outer, e label inner), weight 1. Terms with a point top are `trimf`, the
+    /// others (shoulders included) `trapmf`.
+    pub fn to_mamdani(&self) -> Mamdani {
+        let input = |name: &str, shapes: &[Trapezoid; 5]| Variable {
+            name: name.to_string(),
+            range: [INPUT_LO, INPUT_HI],
+            terms: Term::ALL
+                .iter()
+                .zip(shapes)
+                .map(|(t, s)| MfTerm { name: t.name().to_string(), shape: MfShape::from_trapezoid(s) })
+                .collect(),
+        };
+        let output = |name: &str| Variable {
+            name: name.to_string(),
+            range: [OUTPUT_LO, OUTPUT_HI],
+            terms: Term::ALL
+                .iter()
+                .map(|&t| MfTerm {
+                    name: t.name().to_string(),
+                    shape: MfShape::from_trapezoid(&output_shape(t)),
+                })
+                .collect(),
+        };
+        let tables = self.rules.tables();
+        let mut rules = Vec::with_capacity(25);
+        for j in 0..5 {
+            for i in 0..5 {
+                rules.push(Rule {
+                    antecedents: vec![Some(i), Some(j)],
+                    consequents: tables.iter().map(|t| Some(t[j][i].index())).collect(),
+                    weight: 1.0,
+                });
+            }
+        }
+        Mamdani {
+            name: "fuzzy_pid".to_string(),
+            and: AndMethod::Min,
+            implication: ImplicationMethod::Min,
+            inputs: vec![input("e", &self.e), input("de", &self.de)],
+            outputs: OUTPUT_NAMES.iter().map(|n| output(n)).collect(),
+            rules,
+        }
+    }
+}
+
+/// Clip levels of the five output terms: h_k = max over cells with consequent k of
+/// min(μ_ė, μ_e).
+#[inline]
+fn levels(mu_e: &[f64; 5], mu_de: &[f64; 5], table: &IndexTable) -> [f64; 5] {
+    let mut h = [0.0f64; 5];
+    for (row, &md) in table.iter().zip(mu_de) {
+        if md == 0.0 {
+            continue;
+        }
+        for (&k, &me) in row.iter().zip(mu_e) {
+            let f = md.min(me);
+            let slot = &mut h[k as usize];
+            *slot = slot.max(f);
+        }
+    }
+    h
+}
