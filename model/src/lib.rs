@@ -10,6 +10,7 @@ pub mod error;
 pub mod fuzzy;
 pub mod metrics;
 pub mod params;
+pub mod rng;
 
 pub use channel::Channel;
 pub use error::ConfigError;
