@@ -17,6 +17,7 @@ pub mod plant;
 pub mod reference;
 pub mod scenario;
 pub mod signals;
+pub mod rng;
 pub mod sim;
 
 pub use channel::Channel;
