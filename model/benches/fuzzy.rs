@@ -9,7 +9,12 @@ use quadform_model::fuzzy::{FuzzySystem, InputMf, RuleSet, PAPER_RULES};
 /// 64 fixed points spread over [−2.2, 2.2]², inputs cycle through them.
 fn points() -> Vec<(f64, f64)> {
     (0..64)
-        .map(|k| (-2.2 + 4.4 * ((k * 37) % 64) as f64 / 63.0, -2.2 + 4.4 * ((k * 11) % 64) as f64 / 63.0))
+        .map(|k| {
+            (
+                -2.2 + 4.4 * ((k * 37) % 64) as f64 / 63.0,
+                -2.2 + 4.4 * ((k * 11) % 64) as f64 / 63.0,
+            )
+        })
         .collect()
 }
 
@@ -27,8 +32,17 @@ fn bench(c: &mut Criterion) {
 
     let mut kd = PAPER_RULES;
     kd.reverse();
-    let rules = RuleSet { kp: PAPER_RULES, kd, alpha: PAPER_RULES };
-    let mf = InputMf { width: 1.3, overlap: 0.6, shift: 0.2, ..InputMf::default() };
+    let rules = RuleSet {
+        kp: PAPER_RULES,
+        kd,
+        alpha: PAPER_RULES,
+    };
+    let mf = InputMf {
+        width: 1.3,
+        overlap: 0.6,
+        shift: 0.2,
+        ..InputMf::default()
+    };
     let separate = FuzzySystem::new(&mf, &mf, &rules).expect("valid");
     c.bench_function("fuzzy closed form, separate tables (3 outputs)", |b| {
         b.iter(|| {

@@ -20,8 +20,13 @@ fn parse_args() -> Result<InputMf, Box<dyn Error>> {
         let value = args.next().ok_or_else(|| format!("{flag} needs a value"))?;
         match flag.as_str() {
             "--centers" => {
-                let c: Vec<f64> = value.split(',').map(|s| s.trim().parse()).collect::<Result<_, _>>()?;
-                mf.centers = c.try_into().map_err(|_| "--centers needs five comma-separated numbers")?;
+                let c: Vec<f64> = value
+                    .split(',')
+                    .map(|s| s.trim().parse())
+                    .collect::<Result<_, _>>()?;
+                mf.centers = c
+                    .try_into()
+                    .map_err(|_| "--centers needs five comma-separated numbers")?;
             }
             "--width" => mf.width = value.parse()?,
             "--overlap" => mf.overlap = value.parse()?,
@@ -46,14 +51,21 @@ fn main() -> Result<(), Box<dyn Error>> {
         }
         let fields: Vec<&str> = line.split(',').map(str::trim).collect();
         let parsed = match fields[..] {
-            [e, de] => e.parse::<f64>().and_then(|e| de.parse::<f64>().map(|de| (e, de))).ok(),
+            [e, de] => e
+                .parse::<f64>()
+                .and_then(|e| de.parse::<f64>().map(|de| (e, de)))
+                .ok(),
             _ => None,
         };
         let Some((e, de)) = parsed else {
             if n == 0 {
                 continue; // a header
             }
-            return Err(format!("line {}: expected `e,de` (two numbers), found `{line}`", n + 1).into());
+            return Err(format!(
+                "line {}: expected `e,de` (two numbers), found `{line}`",
+                n + 1
+            )
+            .into());
         };
         let [kp, kd, alpha] = sys.eval(e, de);
         writeln!(out, "{e},{de},{kp},{kd},{alpha}")?;

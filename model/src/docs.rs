@@ -82,6 +82,23 @@ const DOCS: &[(&str, &str, &str)] = &[
     ("reference.climb_time", "s", "smooth climb before the circle"),
     ("disturbance.kind", "", "nominal, noise (sensor + force noise), wind (noise + wind, turbulence, gust) or wind-strong"),
     ("disturbance.noise_scale", "", "multiplies every noise sigma (sensor and force/torque, not the wind)"),
+    ("disturbance.sensor.position", "m", "sensor noise sigma on position, sampled at the control rate"),
+    ("disturbance.sensor.angles", "rad", "sensor noise sigma on the Euler angles"),
+    ("disturbance.sensor.velocity", "m/s", "sensor noise sigma on velocity"),
+    ("disturbance.sensor.rates", "rad/s", "sensor noise sigma on the Euler rates"),
+    ("disturbance.force.sigma_force", "N", "stationary sigma of the external force per world axis"),
+    ("disturbance.force.sigma_torque", "N.m", "stationary sigma of the external torque per body axis"),
+    ("disturbance.force.cutoff", "Hz", "cut-off of the first-order low-pass shaping the force and torque noise"),
+    ("disturbance.wind.w20", "m/s", "mean wind at 20 ft (absent: 4 for wind, 7.7 for wind-strong)"),
+    ("disturbance.wind.direction_from_deg", "deg", "azimuth the mean wind blows from, from +x toward +y"),
+    ("disturbance.wind.turbulence", "", "Dryden turbulence (MIL-F-8785C, low altitude) on or off"),
+    ("disturbance.wind.gust.enabled", "", "1-cos gust on or off"),
+    ("disturbance.wind.gust.amplitude", "m/s", "gust peak speed"),
+    ("disturbance.wind.gust.direction", "", "gust direction (normalised when used)"),
+    ("disturbance.wind.gust.start", "s", "gust start time"),
+    ("disturbance.wind.gust.rise", "s", "gust rise time"),
+    ("disturbance.wind.gust.hold", "s", "gust hold time at the peak"),
+    ("disturbance.wind.gust.fall", "s", "gust fall time"),
 ];
 
 /// Replaces a channel segment with `<ch>` and drops array indices.

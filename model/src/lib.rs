@@ -15,9 +15,9 @@ pub mod metrics;
 pub mod params;
 pub mod plant;
 pub mod reference;
+pub mod rng;
 pub mod scenario;
 pub mod signals;
-pub mod rng;
 pub mod sim;
 
 pub use channel::Channel;

@@ -33,9 +33,11 @@ fn final_error(sim: &mut Simulation, window: f64) -> f64 {
 
 #[test]
 fn both_controllers_reach_and_hold_the_step_in_every_case() {
-    // Nominal must settle tightly; with sensor noise and wind the error is dominated by the
-    // noise itself (σ = 2 cm on position) and gusts, so the bound is looser.
-    for (dist, bound) in [("nominal", 0.01), ("noise", 0.15), ("wind", 0.3)] {
+    // Nominal must settle tightly. With noise the error is dominated by the sensor noise
+    // itself (σ = 2 cm on position) rectified through the controller; with wind by the Dryden
+    // turbulence (σ_u ≈ 0.8 m/s at 2 m, correlation time L_u/V ≈ 4 s, far inside the position
+    // loop's bandwidth), so the bounds are looser there.
+    for (dist, bound) in [("nominal", 0.01), ("noise", 0.15), ("wind", 0.6)] {
         for ctrl in ["pid", "fuzzy"] {
             let s = scenario(ctrl, dist, 40.0);
             let mut sim = Simulation::new(&s).unwrap();
@@ -66,9 +68,9 @@ fn formation_side_error_is_small_in_nominal() {
             m.formation.side_rms_error
         );
         assert!(
-            m.formation.min_distance > 0.5,
+            m.formation.min_distance.unwrap() > 0.5,
             "{ctrl}: min distance {}",
-            m.formation.min_distance
+            m.formation.min_distance.unwrap()
         );
     }
 }

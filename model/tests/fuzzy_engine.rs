@@ -5,7 +5,8 @@ use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 use quadform_model::fuzzy::terms::output_shape;
 use quadform_model::fuzzy::{
-    output_centroid, FuzzySystem, InputMf, Mamdani, RuleSet, RuleTable, Term, Trapezoid, PAPER_RULES,
+    output_centroid, FuzzySystem, InputMf, Mamdani, RuleSet, RuleTable, Term, Trapezoid,
+    PAPER_RULES,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -25,7 +26,12 @@ fn max_diff_dense(sys: &FuzzySystem, seed: u64) -> f64 {
         let slow = generic(&m, e, de);
         for k in 0..3 {
             let d = (fast[k] - slow[k]).abs();
-            assert!(d <= 1e-12, "({e}, {de}) output {k}: closed form {} vs generic {}", fast[k], slow[k]);
+            assert!(
+                d <= 1e-12,
+                "({e}, {de}) output {k}: closed form {} vs generic {}",
+                fast[k],
+                slow[k]
+            );
             worst = worst.max(d);
         }
     };
@@ -42,7 +48,12 @@ fn max_diff_dense(sys: &FuzzySystem, seed: u64) -> f64 {
 }
 
 fn mf(centers: [f64; 5], width: f64, overlap: f64, shift: f64) -> InputMf {
-    InputMf { centers, width, overlap, shift }
+    InputMf {
+        centers,
+        width,
+        overlap,
+        shift,
+    }
 }
 
 /// A table unlike the paper's: rows reversed and columns rotated by `rot`.
@@ -66,10 +77,19 @@ fn closed_form_equals_generic_for_the_paper_system() {
 fn closed_form_equals_generic_for_non_default_membership_functions() {
     let uneven = [-2.0, -1.3, -0.2, 0.9, 1.8];
     let configs = [
-        (mf([-2.0, -1.0, 0.0, 1.0, 2.0], 0.5, 1.0, 0.0), mf([-2.0, -1.0, 0.0, 1.0, 2.0], 1.7, 0.4, 0.0)),
-        (mf(uneven, 1.0, 1.0, 0.7), mf([-1.5, -0.5, 0.0, 0.5, 1.5], 1.2, 0.8, -1.0)),
+        (
+            mf([-2.0, -1.0, 0.0, 1.0, 2.0], 0.5, 1.0, 0.0),
+            mf([-2.0, -1.0, 0.0, 1.0, 2.0], 1.7, 0.4, 0.0),
+        ),
+        (
+            mf(uneven, 1.0, 1.0, 0.7),
+            mf([-1.5, -0.5, 0.0, 0.5, 1.5], 1.2, 0.8, -1.0),
+        ),
         (mf(uneven, 3.0, 0.05, -0.4), mf(uneven, 0.25, 1.0, 1.0)),
-        (mf([-1.9, -1.0, 0.3, 0.4, 2.0], 0.6, 0.3, 0.25), mf([-2.0, -1.99, 0.0, 1.99, 2.0], 2.2, 0.7, 0.5)),
+        (
+            mf([-1.9, -1.0, 0.3, 0.4, 2.0], 0.6, 0.3, 0.25),
+            mf([-2.0, -1.99, 0.0, 1.99, 2.0], 2.2, 0.7, 0.5),
+        ),
     ];
     for (n, (e, de)) in configs.iter().enumerate() {
         let sys = FuzzySystem::new(e, de, &RuleSet::default()).expect("valid configuration");
@@ -79,11 +99,18 @@ fn closed_form_equals_generic_for_non_default_membership_functions() {
 
 #[test]
 fn closed_form_equals_generic_with_separate_tables() {
-    let rules =
-        RuleSet { kp: PAPER_RULES, kd: other_table(&PAPER_RULES, 0), alpha: other_table(&PAPER_RULES, 2) };
+    let rules = RuleSet {
+        kp: PAPER_RULES,
+        kd: other_table(&PAPER_RULES, 0),
+        alpha: other_table(&PAPER_RULES, 2),
+    };
     assert!(!rules.shared());
-    let sys = FuzzySystem::new(&mf([-2.0, -1.2, 0.1, 0.8, 2.0], 1.3, 0.6, 0.2), &InputMf::default(), &rules)
-        .expect("valid");
+    let sys = FuzzySystem::new(
+        &mf([-2.0, -1.2, 0.1, 0.8, 2.0], 1.3, 0.6, 0.2),
+        &InputMf::default(),
+        &rules,
+    )
+    .expect("valid");
     max_diff_dense(&sys, 20);
     // The outputs differ from each other, so the per-table path is really taken.
     let differ = (0..=40)
@@ -93,7 +120,10 @@ fn closed_form_equals_generic_with_separate_tables() {
             (y[0] - y[1]).abs() > 1e-3 && (y[1] - y[2]).abs() > 1e-3 && (y[0] - y[2]).abs() > 1e-3
         })
         .count();
-    assert!(differ > 100, "only {differ} points with three different outputs");
+    assert!(
+        differ > 100,
+        "only {differ} points with three different outputs"
+    );
 }
 
 #[test]
@@ -122,8 +152,10 @@ fn sampled_centroid(h: &[f64; 5]) -> f64 {
     let (mut area, mut moment) = (0.0, 0.0);
     for i in 0..=n {
         let y = -3.0 + 6.0 * i as f64 / n as f64;
-        let mu =
-            Term::ALL.iter().map(|&t| h[t.index()].min(output_shape(t).membership(y))).fold(0.0, f64::max);
+        let mu = Term::ALL
+            .iter()
+            .map(|&t| h[t.index()].min(output_shape(t).membership(y)))
+            .fold(0.0, f64::max);
         let w = if i == 0 || i == n { 0.5 } else { 1.0 };
         area += w * mu;
         moment += w * mu * y;
@@ -139,14 +171,21 @@ fn output_centroid_matches_a_sampled_integral() {
     for _ in 0..40 {
         let mut h = [0.0; 5];
         for v in &mut h {
-            *v = if rng.random_bool(0.3) { 0.0 } else { rng.random_range(0.05..1.0) };
+            *v = if rng.random_bool(0.3) {
+                0.0
+            } else {
+                rng.random_range(0.05..1.0)
+            };
         }
         if h.iter().all(|&v| v == 0.0) {
             h[2] = 0.5;
         }
         let exact = output_centroid(&h);
         let sampled = sampled_centroid(&h);
-        assert!((exact - sampled).abs() < 1e-8, "{h:?}: {exact} vs {sampled}");
+        assert!(
+            (exact - sampled).abs() < 1e-8,
+            "{h:?}: {exact} vs {sampled}"
+        );
     }
     assert_eq!(output_centroid(&[0.0; 5]), 0.0);
     assert_eq!(output_centroid(&[0.0, 0.0, 0.0, 0.0, 1.0]), 2.0);
@@ -168,7 +207,9 @@ fn antisymmetry_holds_exactly_where_the_table_is_antisymmetric() {
         for j in 0..=80 {
             let (e, de) = (-2.0 + 0.05 * i as f64, -2.0 + 0.05 * j as f64);
             let fired_all_anti = (0..5).all(|r| {
-                (0..5).all(|c| shapes[r].membership(de).min(shapes[c].membership(e)) == 0.0 || anti(r, c))
+                (0..5).all(|c| {
+                    shapes[r].membership(de).min(shapes[c].membership(e)) == 0.0 || anti(r, c)
+                })
             });
             let (y, ym) = (sys.eval(e, de)[0], sys.eval(-e, -de)[0]);
             if fired_all_anti {
@@ -212,57 +253,103 @@ fn width_overlap_and_shift_by_hand() {
     assert!((s[0].c - (-1.8)).abs() < 1e-15 && (s[0].d - (-1.5)).abs() < 1e-15);
     // Uneven gaps: each side uses its own gap (w = 2, o = 1): Z at 0.1 between −1 and 0.5.
     let z = mf([-2.0, -1.0, 0.1, 0.5, 2.0], 2.0, 1.0, 0.0).shapes()[2].vertices();
-    assert!((z[0] - (0.1 - 2.2)).abs() < 1e-15 && z[1] == 0.1 && z[2] == 0.1 && (z[3] - 0.9).abs() < 1e-15);
+    assert!(
+        (z[0] - (0.1 - 2.2)).abs() < 1e-15
+            && z[1] == 0.1
+            && z[2] == 0.1
+            && (z[3] - 0.9).abs() < 1e-15
+    );
     // Shift s = 1 with g_min = 1 moves the inner centers by ½.
-    assert_eq!(mf([-2.0, -1.0, 0.0, 1.0, 2.0], 1.0, 1.0, 1.0).shifted_centers(), [-2.0, -0.5, 0.5, 1.5, 2.0]);
+    assert_eq!(
+        mf([-2.0, -1.0, 0.0, 1.0, 2.0], 1.0, 1.0, 1.0).shifted_centers(),
+        [-2.0, -0.5, 0.5, 1.5, 2.0]
+    );
     // g_min = 0.4 (between 0.6 and 1.0), s = −0.5: Δ = −0.1.
     let c = mf([-2.0, -1.0, 0.6, 1.0, 2.0], 1.0, 1.0, -0.5).shifted_centers();
     for (got, want) in c.iter().zip([-2.0, -1.1, 0.5, 0.9, 2.0]) {
         assert!((got - want).abs() < 1e-15, "{c:?}");
     }
     // The repair when validation is bypassed: s = 5 saturates at g_4 − g_min/2 = ½.
-    assert_eq!(mf([-2.0, -1.0, 0.0, 1.0, 2.0], 1.0, 1.0, 5.0).shifted_centers(), [-2.0, -0.5, 0.5, 1.5, 2.0]);
+    assert_eq!(
+        mf([-2.0, -1.0, 0.0, 1.0, 2.0], 1.0, 1.0, 5.0).shifted_centers(),
+        [-2.0, -0.5, 0.5, 1.5, 2.0]
+    );
 }
 
 #[test]
 fn validation_names_field_value_and_range() {
     let bad = |m: InputMf| m.validate().expect_err("must be rejected");
     let d = InputMf::default();
-    let e = bad(InputMf { centers: [-2.0, -1.0, 0.0, 0.0, 2.0], ..d });
+    let e = bad(InputMf {
+        centers: [-2.0, -1.0, 0.0, 0.0, 2.0],
+        ..d
+    });
     assert_eq!(e.field, "centers");
     assert!(e.allowed.contains("strictly increasing"));
-    assert_eq!(bad(InputMf { centers: [-2.5, -1.0, 0.0, 1.0, 2.0], ..d }).field, "centers");
-    assert_eq!(bad(InputMf { centers: [-2.0, -1.0, f64::NAN, 1.0, 2.0], ..d }).field, "centers");
+    assert_eq!(
+        bad(InputMf {
+            centers: [-2.5, -1.0, 0.0, 1.0, 2.0],
+            ..d
+        })
+        .field,
+        "centers"
+    );
+    assert_eq!(
+        bad(InputMf {
+            centers: [-2.0, -1.0, f64::NAN, 1.0, 2.0],
+            ..d
+        })
+        .field,
+        "centers"
+    );
     let e = bad(InputMf { width: 0.2, ..d });
     assert_eq!((e.field.as_str(), e.value.as_str()), ("width", "0.2"));
     assert!(e.allowed.contains("[0.25, 3]"));
     assert_eq!(bad(InputMf { overlap: 0.0, ..d }).field, "overlap");
     assert_eq!(bad(InputMf { overlap: 1.5, ..d }).field, "overlap");
     // The flat top (1 − o)/2 = 0.3 would exceed the half-base 0.25.
-    let e = bad(InputMf { width: 0.25, overlap: 0.4, ..d });
+    let e = bad(InputMf {
+        width: 0.25,
+        overlap: 0.4,
+        ..d
+    });
     assert_eq!(e.field, "overlap");
     assert!(e.allowed.contains("narrower"));
     assert_eq!(bad(InputMf { shift: -1.01, ..d }).field, "shift");
-    let e = FuzzySystem::new(&d, &InputMf { width: 9.0, ..d }, &RuleSet::default()).expect_err("bad de");
+    let e = FuzzySystem::new(&d, &InputMf { width: 9.0, ..d }, &RuleSet::default())
+        .expect_err("bad de");
     assert_eq!(e.field, "de.width");
-    let e = FuzzySystem::new(&InputMf { shift: 2.0, ..d }, &d, &RuleSet::default()).expect_err("bad e");
+    let e =
+        FuzzySystem::new(&InputMf { shift: 2.0, ..d }, &d, &RuleSet::default()).expect_err("bad e");
     assert_eq!(e.field, "e.shift");
 }
 
 #[test]
 fn serde_forms() {
-    assert_eq!(serde_json::to_string(&Term::PL).expect("serialise"), "\"PL\"");
+    assert_eq!(
+        serde_json::to_string(&Term::PL).expect("serialise"),
+        "\"PL\""
+    );
     let rules: RuleSet = toml::from_str("").expect("defaults");
     assert_eq!(rules, RuleSet::default());
     assert!(rules.shared());
     assert_eq!(rules.kp, PAPER_RULES);
     let m: InputMf = toml::from_str("width = 0.5").expect("partial");
-    assert_eq!(m, InputMf { width: 0.5, ..InputMf::default() });
+    assert_eq!(
+        m,
+        InputMf {
+            width: 0.5,
+            ..InputMf::default()
+        }
+    );
     assert!(toml::from_str::<InputMf>("widht = 0.5").is_err());
     let kd = "kd = [['NL','NL','NL','NL','NL'],['Z','Z','Z','Z','Z'],['Z','Z','Z','Z','Z'],\
               ['Z','Z','Z','Z','Z'],['PL','PL','PL','PL','PL']]";
     let r: RuleSet = toml::from_str(kd).expect("one table");
-    assert_eq!((r.kp, r.kd[0][3], r.kd[4][0]), (PAPER_RULES, Term::NL, Term::PL));
+    assert_eq!(
+        (r.kp, r.kd[0][3], r.kd[4][0]),
+        (PAPER_RULES, Term::NL, Term::PL)
+    );
     assert!(!r.shared());
 }
 
@@ -286,7 +373,12 @@ fn arb_mf() -> impl Strategy<Value = InputMf> {
             c[4] = c[4].min(2.0);
             // Keep the flat top narrower than the base.
             let overlap = overlap.max(1.0 - 2.0 * width + 1e-6).min(1.0);
-            InputMf { centers: c, width, overlap, shift }
+            InputMf {
+                centers: c,
+                width,
+                overlap,
+                shift,
+            }
         })
 }
 

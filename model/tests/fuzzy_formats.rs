@@ -7,7 +7,9 @@ use proptest::test_runner::RngSeed;
 use quadform_model::fuzzy::generic::{
     AndMethod, ImplicationMethod, Mamdani, MfShape, MfTerm, Rule, Variable,
 };
-use quadform_model::fuzzy::{fis, fll, FuzzySystem, InputMf, ParseError, RuleSet, Term, PAPER_RULES};
+use quadform_model::fuzzy::{
+    fis, fll, FuzzySystem, InputMf, ParseError, RuleSet, Term, PAPER_RULES,
+};
 
 fn paper() -> Mamdani {
     FuzzySystem::paper().to_mamdani()
@@ -43,7 +45,10 @@ fn paper_fis_has_the_expected_lines() {
         "MF5='PL':'trimf',[1 2 3]",
         "[Rules]",
     ] {
-        assert!(text.lines().any(|l| l == line), "missing `{line}` in\n{text}");
+        assert!(
+            text.lines().any(|l| l == line),
+            "missing `{line}` in\n{text}"
+        );
     }
     // Rule lines `e de, kp kd alpha (1) : 1`, checked against Table 1 typed in again here:
     // row = ė label, column = e label.
@@ -55,7 +60,11 @@ fn paper_fis_has_the_expected_lines() {
         ["PS", "PL", "PS", "PL", "PL"],
     ];
     let names = ["NL", "NS", "Z", "PS", "PL"];
-    let rules: Vec<&str> = text.lines().skip_while(|l| *l != "[Rules]").skip(1).collect();
+    let rules: Vec<&str> = text
+        .lines()
+        .skip_while(|l| *l != "[Rules]")
+        .skip(1)
+        .collect();
     assert_eq!(rules.len(), 25);
     for (j, row) in table.iter().enumerate() {
         for (i, out) in row.iter().enumerate() {
@@ -87,7 +96,10 @@ fn paper_fll_has_the_expected_lines() {
         "  rule: if e is PS and de is NS then kp is PS and kd is PS and alpha is PS",
         "  rule: if e is Z and de is Z then kp is Z and kd is Z and alpha is Z",
     ] {
-        assert!(text.lines().any(|l| l == line), "missing `{line}` in\n{text}");
+        assert!(
+            text.lines().any(|l| l == line),
+            "missing `{line}` in\n{text}"
+        );
     }
 }
 
@@ -109,11 +121,30 @@ fn same_bits(a: &Mamdani, b: &Mamdani) -> bool {
 
 #[test]
 fn non_default_system_round_trips_and_evaluates_the_same() {
-    let e = InputMf { centers: [-2.0, -1.1, 0.1 + 0.2, 0.7, 1.9], width: 1.3, overlap: 0.55, shift: 0.3 };
-    let de = InputMf { centers: [-1.5, -0.5, 0.0, 0.5, 2.0], width: 0.7, overlap: 1.0, shift: -0.9 };
+    let e = InputMf {
+        centers: [-2.0, -1.1, 0.1 + 0.2, 0.7, 1.9],
+        width: 1.3,
+        overlap: 0.55,
+        shift: 0.3,
+    };
+    let de = InputMf {
+        centers: [-1.5, -0.5, 0.0, 0.5, 2.0],
+        width: 0.7,
+        overlap: 1.0,
+        shift: -0.9,
+    };
     let mut kd = PAPER_RULES;
     kd[0][0] = Term::PL;
-    let sys = FuzzySystem::new(&e, &de, &RuleSet { kp: PAPER_RULES, kd, alpha: PAPER_RULES }).unwrap();
+    let sys = FuzzySystem::new(
+        &e,
+        &de,
+        &RuleSet {
+            kp: PAPER_RULES,
+            kd,
+            alpha: PAPER_RULES,
+        },
+    )
+    .unwrap();
     let m = sys.to_mamdani();
     let from_fis = fis::parse(&fis::to_string(&m)).expect("own .fis");
     let from_fll = fll::parse(&fll::to_string(&m)).expect("own .fll");
@@ -122,7 +153,10 @@ fn non_default_system_round_trips_and_evaluates_the_same() {
         let x = -2.2 + 0.022 * k as f64;
         let v = 2.1 - 0.021 * k as f64;
         let want = sys.eval(x, v);
-        for got in [from_fis.eval(&[x, v]).unwrap(), from_fll.eval(&[x, v]).unwrap()] {
+        for got in [
+            from_fis.eval(&[x, v]).unwrap(),
+            from_fll.eval(&[x, v]).unwrap(),
+        ] {
             for c in 0..3 {
                 assert!((got[c] - want[c]).abs() <= 1e-12, "({x}, {v})");
             }
@@ -145,11 +179,18 @@ fn reads_a_fis_in_matlab_style() {
     assert_eq!(err.line, 37, "{err}");
     let text = text.replace("0 1, 0 (1) : 1", "0 1, 1 (1) : 1");
     let m = fis::parse(&text).expect("valid");
-    assert_eq!((m.and, m.implication), (AndMethod::Prod, ImplicationMethod::Prod));
+    assert_eq!(
+        (m.and, m.implication),
+        (AndMethod::Prod, ImplicationMethod::Prod)
+    );
     assert_eq!(m.inputs[1].range, [-0.1, 0.1]);
     assert_eq!(
         m.rules[0],
-        Rule { antecedents: vec![Some(0), None], consequents: vec![Some(1)], weight: 1.0 }
+        Rule {
+            antecedents: vec![Some(0), None],
+            consequents: vec![Some(1)],
+            weight: 1.0
+        }
     );
     assert_eq!(m.rules[1].weight, 0.5);
     assert!(same_bits(&m, &fis::parse(&fis::to_string(&m)).unwrap()));
@@ -166,8 +207,18 @@ fn reads_a_fll_in_fuzzylite_style() {
                 rule: if level is low then valve is open   # comment\n  rule: if level is high then valve is close \
                 with 0.25\n";
     let m = fll::parse(text).expect("valid");
-    assert_eq!((m.and, m.implication), (AndMethod::Prod, ImplicationMethod::Min));
-    assert_eq!(m.rules[1], Rule { antecedents: vec![Some(1)], consequents: vec![Some(0)], weight: 0.25 });
+    assert_eq!(
+        (m.and, m.implication),
+        (AndMethod::Prod, ImplicationMethod::Min)
+    );
+    assert_eq!(
+        m.rules[1],
+        Rule {
+            antecedents: vec![Some(1)],
+            consequents: vec![Some(0)],
+            weight: 0.25
+        }
+    );
     assert!(same_bits(&m, &fll::parse(&fll::to_string(&m)).unwrap()));
     assert!(same_bits(&m, &fis::parse(&fis::to_string(&m)).unwrap()));
 }
@@ -179,7 +230,10 @@ fn edit(text: &str, from: &str, to: &str) -> String {
 }
 
 fn line_of(text: &str, needle: &str) -> usize {
-    text.lines().position(|l| l.contains(needle)).expect("needle present") + 1
+    text.lines()
+        .position(|l| l.contains(needle))
+        .expect("needle present")
+        + 1
 }
 
 #[test]
@@ -189,43 +243,162 @@ fn malformed_fis_errors_name_the_line() {
     let mf2 = line_of(&good, "MF2='NS'");
     let out1 = line_of(&good, "[Output1]");
     let cases: Vec<(String, usize, &str)> = vec![
-        (edit(&good, "Type='mamdani'", "Type='sugeno'"), line_of(&good, "Type="), "'mamdani'"),
-        (edit(&good, "AggMethod='max'", "AggMethod='sum'"), line_of(&good, "AggMethod"), "'max'"),
+        (
+            edit(&good, "Type='mamdani'", "Type='sugeno'"),
+            line_of(&good, "Type="),
+            "'mamdani'",
+        ),
+        (
+            edit(&good, "AggMethod='max'", "AggMethod='sum'"),
+            line_of(&good, "AggMethod"),
+            "'max'",
+        ),
         (
             edit(&good, "DefuzzMethod='centroid'", "DefuzzMethod='bisector'"),
             line_of(&good, "Defuzz"),
             "'centroid'",
         ),
-        (edit(&good, "NumRules=25", "NumRules=24"), line_of(&good, "NumRules"), "NumRules=25"),
-        (edit(&good, "NumRules=25", "NumRules=x"), line_of(&good, "NumRules"), "whole number"),
-        (edit(&good, "Range=[-2 2]", "Range=[2 -2]"), line_of(&good, "Range="), "lo < hi"),
-        (edit(&good, "Range=[-2 2]", "Range=[-2 2 3]"), line_of(&good, "Range="), "[lo hi]"),
-        (edit(&good, "MF2='NS':'trimf',[-2 -1 0]", "MF2='NS':'trimf',[-2 0 -1]"), mf2, "non-decreasing"),
-        (edit(&good, "MF2='NS':'trimf',[-2 -1 0]", "MF2='NS':'gaussmf',[1 0]"), mf2, "'trimf' or 'trapmf'"),
-        (edit(&good, "MF2='NS':'trimf',[-2 -1 0]", "MF2='NS':'trimf',[-2 -1]"), mf2, "3 trimf"),
-        (edit(&good, "MF2='NS':'trimf',[-2 -1 0]", "MF3='NS':'trimf',[-2 -1 0]"), mf2, "MF2"),
-        (edit(&good, "MF2='NS':'trimf',[-2 -1 0]", "MF2='NS':'trimf',[-2 -1 inf]"), mf2, "finite"),
+        (
+            edit(&good, "NumRules=25", "NumRules=24"),
+            line_of(&good, "NumRules"),
+            "NumRules=25",
+        ),
+        (
+            edit(&good, "NumRules=25", "NumRules=x"),
+            line_of(&good, "NumRules"),
+            "whole number",
+        ),
+        (
+            edit(&good, "Range=[-2 2]", "Range=[2 -2]"),
+            line_of(&good, "Range="),
+            "lo < hi",
+        ),
+        (
+            edit(&good, "Range=[-2 2]", "Range=[-2 2 3]"),
+            line_of(&good, "Range="),
+            "[lo hi]",
+        ),
+        (
+            edit(
+                &good,
+                "MF2='NS':'trimf',[-2 -1 0]",
+                "MF2='NS':'trimf',[-2 0 -1]",
+            ),
+            mf2,
+            "non-decreasing",
+        ),
+        (
+            edit(
+                &good,
+                "MF2='NS':'trimf',[-2 -1 0]",
+                "MF2='NS':'gaussmf',[1 0]",
+            ),
+            mf2,
+            "'trimf' or 'trapmf'",
+        ),
+        (
+            edit(
+                &good,
+                "MF2='NS':'trimf',[-2 -1 0]",
+                "MF2='NS':'trimf',[-2 -1]",
+            ),
+            mf2,
+            "3 trimf",
+        ),
+        (
+            edit(
+                &good,
+                "MF2='NS':'trimf',[-2 -1 0]",
+                "MF3='NS':'trimf',[-2 -1 0]",
+            ),
+            mf2,
+            "MF2",
+        ),
+        (
+            edit(
+                &good,
+                "MF2='NS':'trimf',[-2 -1 0]",
+                "MF2='NS':'trimf',[-2 -1 inf]",
+            ),
+            mf2,
+            "finite",
+        ),
         (edit(&good, "MF2='NS'", "MF2='NL'"), mf2, "not used before"),
-        (edit(&good, "NumMFs=5", "NumMFs=6"), line_of(&good, "NumMFs"), "NumMFs=5"),
-        (edit(&good, "Name='e'", "Name='e x'"), line_of(&good, "Name='e'"), "letters, digits"),
-        (edit(&good, "[Input2]", "[Output1]"), line_of(&good, "[Input2]"), "[Input2]"),
+        (
+            edit(&good, "NumMFs=5", "NumMFs=6"),
+            line_of(&good, "NumMFs"),
+            "NumMFs=5",
+        ),
+        (
+            edit(&good, "Name='e'", "Name='e x'"),
+            line_of(&good, "Name='e'"),
+            "letters, digits",
+        ),
+        (
+            edit(&good, "[Input2]", "[Output1]"),
+            line_of(&good, "[Input2]"),
+            "[Input2]",
+        ),
         (edit(&good, "[System]", "[Sys]"), 1, "[System]"),
-        (edit(&good, "Name='fuzzy_pid'", "Colour='red'"), 2, "[System] key"),
-        (edit(&good, "1 1, 1 1 1 (1) : 1", "1 1, 1 1 1 (1) : 2"), line_of(&good, "1 1, 1 1 1"), "OR rules"),
-        (edit(&good, "1 1, 1 1 1 (1) : 1", "1 -1, 1 1 1 (1) : 1"), line_of(&good, "1 1, 1 1 1"), "negated"),
-        (edit(&good, "1 1, 1 1 1 (1) : 1", "1 6, 1 1 1 (1) : 1"), line_of(&good, "1 1, 1 1 1"), "term index"),
-        (edit(&good, "1 1, 1 1 1 (1) : 1", "1 1, 1 1 (1) : 1"), line_of(&good, "1 1, 1 1 1"), "3 output"),
-        (edit(&good, "1 1, 1 1 1 (1) : 1", "1 1, 1 1 1 (2) : 1"), line_of(&good, "1 1, 1 1 1"), "weight"),
-        (edit(&good, "1 1, 1 1 1 (1) : 1", "1 1 1 1 1 (1) : 1"), line_of(&good, "1 1, 1 1 1"), "a rule"),
-        (good.lines().take(out1 - 2).collect::<Vec<_>>().join("\n"), out1 - 1, "[Output1]"),
-        (good.lines().take(out1 + 3).collect::<Vec<_>>().join("\n"), out1 + 3, "NumMFs=0"),
-        (good.clone() + "[Extra]\n", n_lines + 1, "no further section"),
+        (
+            edit(&good, "Name='fuzzy_pid'", "Colour='red'"),
+            2,
+            "[System] key",
+        ),
+        (
+            edit(&good, "1 1, 1 1 1 (1) : 1", "1 1, 1 1 1 (1) : 2"),
+            line_of(&good, "1 1, 1 1 1"),
+            "OR rules",
+        ),
+        (
+            edit(&good, "1 1, 1 1 1 (1) : 1", "1 -1, 1 1 1 (1) : 1"),
+            line_of(&good, "1 1, 1 1 1"),
+            "negated",
+        ),
+        (
+            edit(&good, "1 1, 1 1 1 (1) : 1", "1 6, 1 1 1 (1) : 1"),
+            line_of(&good, "1 1, 1 1 1"),
+            "term index",
+        ),
+        (
+            edit(&good, "1 1, 1 1 1 (1) : 1", "1 1, 1 1 (1) : 1"),
+            line_of(&good, "1 1, 1 1 1"),
+            "3 output",
+        ),
+        (
+            edit(&good, "1 1, 1 1 1 (1) : 1", "1 1, 1 1 1 (2) : 1"),
+            line_of(&good, "1 1, 1 1 1"),
+            "weight",
+        ),
+        (
+            edit(&good, "1 1, 1 1 1 (1) : 1", "1 1 1 1 1 (1) : 1"),
+            line_of(&good, "1 1, 1 1 1"),
+            "a rule",
+        ),
+        (
+            good.lines().take(out1 - 2).collect::<Vec<_>>().join("\n"),
+            out1 - 1,
+            "[Output1]",
+        ),
+        (
+            good.lines().take(out1 + 3).collect::<Vec<_>>().join("\n"),
+            out1 + 3,
+            "NumMFs=0",
+        ),
+        (
+            good.clone() + "[Extra]\n",
+            n_lines + 1,
+            "no further section",
+        ),
         (String::new(), 1, "[System]"),
     ];
     for (text, line, expected) in cases {
         let err: ParseError = fis::parse(&text).expect_err(expected);
         assert_eq!(err.line, line, "{err}");
-        assert!(err.expected.contains(expected), "`{expected}` not in `{err}`");
+        assert!(
+            err.expected.contains(expected),
+            "`{expected}` not in `{err}`"
+        );
     }
 }
 
@@ -235,22 +408,74 @@ fn malformed_fll_errors_name_the_line() {
     let first_rule = "rule: if e is NL and de is NL then kp is NL and kd is NL and alpha is NL";
     let rl = line_of(&good, first_rule);
     let cases: Vec<(String, usize, &str)> = vec![
-        (edit(&good, "Engine: fuzzy_pid", "Engine fuzzy_pid"), 1, "key: value"),
-        (edit(&good, "Engine: fuzzy_pid", "InputVariable: q"), 1, "Engine"),
-        (edit(&good, "  range: -2 2", "  range: -2"), 4, "range: <lo> <hi>"),
+        (
+            edit(&good, "Engine: fuzzy_pid", "Engine fuzzy_pid"),
+            1,
+            "key: value",
+        ),
+        (
+            edit(&good, "Engine: fuzzy_pid", "InputVariable: q"),
+            1,
+            "Engine",
+        ),
+        (
+            edit(&good, "  range: -2 2", "  range: -2"),
+            4,
+            "range: <lo> <hi>",
+        ),
         (edit(&good, "  range: -2 2", "  range: 2 -2"), 4, "lo < hi"),
-        (edit(&good, "term: NS Triangle -2 -1 0", "term: NS Bell -2 -1 0"), 7, "Triangle or Trapezoid"),
-        (edit(&good, "term: NS Triangle -2 -1 0", "term: NS Triangle -2 -1"), 7, "3 Triangle"),
-        (edit(&good, "term: NS Triangle -2 -1 0", "term: NS Triangle 0 -1 -2"), 7, "non-decreasing"),
-        (edit(&good, "term: NS Triangle -2 -1 0", "term: NS Triangle -2 -1 nan"), 7, "finite"),
-        (edit(&good, "  enabled: true", "  enabled: false"), 3, "enabled: true"),
-        (edit(&good, "aggregation: Maximum", "aggregation: Sum"), line_of(&good, "aggregation"), "Maximum"),
+        (
+            edit(&good, "term: NS Triangle -2 -1 0", "term: NS Bell -2 -1 0"),
+            7,
+            "Triangle or Trapezoid",
+        ),
+        (
+            edit(
+                &good,
+                "term: NS Triangle -2 -1 0",
+                "term: NS Triangle -2 -1",
+            ),
+            7,
+            "3 Triangle",
+        ),
+        (
+            edit(
+                &good,
+                "term: NS Triangle -2 -1 0",
+                "term: NS Triangle 0 -1 -2",
+            ),
+            7,
+            "non-decreasing",
+        ),
+        (
+            edit(
+                &good,
+                "term: NS Triangle -2 -1 0",
+                "term: NS Triangle -2 -1 nan",
+            ),
+            7,
+            "finite",
+        ),
+        (
+            edit(&good, "  enabled: true", "  enabled: false"),
+            3,
+            "enabled: true",
+        ),
+        (
+            edit(&good, "aggregation: Maximum", "aggregation: Sum"),
+            line_of(&good, "aggregation"),
+            "Maximum",
+        ),
         (
             edit(&good, "defuzzifier: Centroid", "defuzzifier: Bisector"),
             line_of(&good, "defuzzifier"),
             "Centroid",
         ),
-        (edit(&good, "default: 0", "default: 1"), line_of(&good, "default:"), "midpoint"),
+        (
+            edit(&good, "default: 0", "default: 1"),
+            line_of(&good, "default:"),
+            "midpoint",
+        ),
         (
             edit(&good, "lock-previous: false", "lock-previous: true"),
             line_of(&good, "lock-previous"),
@@ -267,7 +492,11 @@ fn malformed_fll_errors_name_the_line() {
             "General",
         ),
         (
-            edit(&good, "  enabled: true\n  conjunction", "  colour: red\n  conjunction"),
+            edit(
+                &good,
+                "  enabled: true\n  conjunction",
+                "  colour: red\n  conjunction",
+            ),
             rl - 5,
             "RuleBlock property",
         ),
@@ -276,23 +505,78 @@ fn malformed_fll_errors_name_the_line() {
             line_of(&good, "InputVariable: de"),
             "not used",
         ),
-        (edit(&good, first_rule, "rule: if e is NL or de is NL then kp is NL"), rl, "OR rules"),
-        (edit(&good, first_rule, "rule: if e is very NL then kp is NL"), rl, "hedges"),
-        (edit(&good, first_rule, "rule: if x is NL then kp is NL"), rl, "input variable"),
-        (edit(&good, first_rule, "rule: if e is XL then kp is NL"), rl, "term of `e`"),
-        (edit(&good, first_rule, "rule: if e is NL and e is NS then kp is NL"), rl, "at most once"),
-        (edit(&good, first_rule, "rule: e is NL then kp is NL"), rl, "`if`"),
-        (edit(&good, first_rule, "rule: if e is NL then kp is NL with 2"), rl, "[0, 1]"),
-        (edit(&good, first_rule, "rule: if e is NL then kp is NL with 0.5 extra"), rl, "end of rule"),
-        (edit(&good, first_rule, "rule: if e is NL then kp is NL and"), rl, "output variable"),
+        (
+            edit(
+                &good,
+                first_rule,
+                "rule: if e is NL or de is NL then kp is NL",
+            ),
+            rl,
+            "OR rules",
+        ),
+        (
+            edit(&good, first_rule, "rule: if e is very NL then kp is NL"),
+            rl,
+            "hedges",
+        ),
+        (
+            edit(&good, first_rule, "rule: if x is NL then kp is NL"),
+            rl,
+            "input variable",
+        ),
+        (
+            edit(&good, first_rule, "rule: if e is XL then kp is NL"),
+            rl,
+            "term of `e`",
+        ),
+        (
+            edit(
+                &good,
+                first_rule,
+                "rule: if e is NL and e is NS then kp is NL",
+            ),
+            rl,
+            "at most once",
+        ),
+        (
+            edit(&good, first_rule, "rule: e is NL then kp is NL"),
+            rl,
+            "`if`",
+        ),
+        (
+            edit(&good, first_rule, "rule: if e is NL then kp is NL with 2"),
+            rl,
+            "[0, 1]",
+        ),
+        (
+            edit(
+                &good,
+                first_rule,
+                "rule: if e is NL then kp is NL with 0.5 extra",
+            ),
+            rl,
+            "end of rule",
+        ),
+        (
+            edit(&good, first_rule, "rule: if e is NL then kp is NL and"),
+            rl,
+            "output variable",
+        ),
         (edit(&good, first_rule, "rule: if e is NL"), rl, "`then`"),
-        (good.clone() + "RuleBlock: again\n", good.lines().count() + 1, "single RuleBlock"),
+        (
+            good.clone() + "RuleBlock: again\n",
+            good.lines().count() + 1,
+            "single RuleBlock",
+        ),
         (String::from("# nothing\n"), 2, "Engine"),
     ];
     for (text, line, expected) in cases {
         let err: ParseError = fll::parse(&text).expect_err(expected);
         assert_eq!(err.line, line, "{err}");
-        assert!(err.expected.contains(expected), "`{expected}` not in `{err}`");
+        assert!(
+            err.expected.contains(expected),
+            "`{expected}` not in `{err}`"
+        );
     }
 }
 
@@ -322,20 +606,25 @@ fn arb_variable() -> impl Strategy<Value = Variable> {
         sorted_params(3).prop_map(|p| MfShape::Triangle([p[0], p[1], p[2]])),
         sorted_params(4).prop_map(|p| MfShape::Trapezoid([p[0], p[1], p[2], p[3]])),
     ];
-    (arb_name(), sorted_params(2), prop::collection::vec(shape, 1..5)).prop_filter_map(
-        "a proper range",
-        |(name, r, shapes)| {
+    (
+        arb_name(),
+        sorted_params(2),
+        prop::collection::vec(shape, 1..5),
+    )
+        .prop_filter_map("a proper range", |(name, r, shapes)| {
             (r[0] < r[1] && (r[1] - r[0]).is_finite()).then(|| Variable {
                 name,
                 range: [r[0], r[1]],
                 terms: shapes
                     .into_iter()
                     .enumerate()
-                    .map(|(k, shape)| MfTerm { name: format!("T{k}"), shape })
+                    .map(|(k, shape)| MfTerm {
+                        name: format!("T{k}"),
+                        shape,
+                    })
                     .collect(),
             })
-        },
-    )
+        })
 }
 
 fn arb_mamdani() -> impl Strategy<Value = Mamdani> {
@@ -344,45 +633,74 @@ fn arb_mamdani() -> impl Strategy<Value = Mamdani> {
         prop::collection::vec(arb_variable(), 1..4),
         prop::collection::vec(arb_variable(), 1..3),
         prop::collection::vec(
-            (prop::collection::vec(0usize..6, 4), prop::collection::vec(0usize..6, 3), 0.0f64..=1.0),
+            (
+                prop::collection::vec(0usize..6, 4),
+                prop::collection::vec(0usize..6, 3),
+                0.0f64..=1.0,
+            ),
             0..8,
         ),
         any::<bool>(),
         any::<bool>(),
     )
-        .prop_filter_map("unique variable names", |(name, inputs, outputs, raw_rules, p_and, p_imp)| {
-            let mut names: Vec<&str> = inputs.iter().chain(&outputs).map(|v| v.name.as_str()).collect();
-            names.sort_unstable();
-            names.dedup();
-            if names.len() != inputs.len() + outputs.len() {
-                return None;
-            }
-            let pick = |k: usize, v: &Variable| if k == 0 { None } else { Some((k - 1) % v.terms.len()) };
-            let rules = raw_rules
-                .into_iter()
-                .map(|(a, c, weight)| {
-                    let mut antecedents: Vec<Option<usize>> =
-                        inputs.iter().zip(&a).map(|(v, &k)| pick(k, v)).collect();
-                    if antecedents.iter().all(Option::is_none) {
-                        antecedents[0] = Some(0);
+        .prop_filter_map(
+            "unique variable names",
+            |(name, inputs, outputs, raw_rules, p_and, p_imp)| {
+                let mut names: Vec<&str> = inputs
+                    .iter()
+                    .chain(&outputs)
+                    .map(|v| v.name.as_str())
+                    .collect();
+                names.sort_unstable();
+                names.dedup();
+                if names.len() != inputs.len() + outputs.len() {
+                    return None;
+                }
+                let pick = |k: usize, v: &Variable| {
+                    if k == 0 {
+                        None
+                    } else {
+                        Some((k - 1) % v.terms.len())
                     }
-                    let mut consequents: Vec<Option<usize>> =
-                        outputs.iter().zip(&c).map(|(v, &k)| pick(k, v)).collect();
-                    if consequents.iter().all(Option::is_none) {
-                        consequents[0] = Some(0);
-                    }
-                    Rule { antecedents, consequents, weight }
+                };
+                let rules = raw_rules
+                    .into_iter()
+                    .map(|(a, c, weight)| {
+                        let mut antecedents: Vec<Option<usize>> =
+                            inputs.iter().zip(&a).map(|(v, &k)| pick(k, v)).collect();
+                        if antecedents.iter().all(Option::is_none) {
+                            antecedents[0] = Some(0);
+                        }
+                        let mut consequents: Vec<Option<usize>> =
+                            outputs.iter().zip(&c).map(|(v, &k)| pick(k, v)).collect();
+                        if consequents.iter().all(Option::is_none) {
+                            consequents[0] = Some(0);
+                        }
+                        Rule {
+                            antecedents,
+                            consequents,
+                            weight,
+                        }
+                    })
+                    .collect();
+                Some(Mamdani {
+                    name,
+                    and: if p_and {
+                        AndMethod::Prod
+                    } else {
+                        AndMethod::Min
+                    },
+                    implication: if p_imp {
+                        ImplicationMethod::Prod
+                    } else {
+                        ImplicationMethod::Min
+                    },
+                    inputs,
+                    outputs,
+                    rules,
                 })
-                .collect();
-            Some(Mamdani {
-                name,
-                and: if p_and { AndMethod::Prod } else { AndMethod::Min },
-                implication: if p_imp { ImplicationMethod::Prod } else { ImplicationMethod::Min },
-                inputs,
-                outputs,
-                rules,
-            })
-        })
+            },
+        )
 }
 
 /// A structural edit of valid text.
@@ -401,7 +719,10 @@ fn arb_mutation() -> impl Strategy<Value = Mutation> {
         any::<usize>().prop_map(Mutation::DeleteLine),
         any::<usize>().prop_map(Mutation::DuplicateLine),
         (any::<usize>(), any::<usize>()).prop_map(|(a, b)| Mutation::SwapLines(a, b)),
-        (any::<usize>(), prop::sample::select(" =:,'[]()#0123456789.-eE\nxéé∞".chars().collect::<Vec<_>>()))
+        (
+            any::<usize>(),
+            prop::sample::select(" =:,'[]()#0123456789.-eE\nxéé∞".chars().collect::<Vec<_>>())
+        )
             .prop_map(|(p, c)| Mutation::ReplaceChar(p, c)),
         (any::<usize>(), "[ -~\n]{0,12}").prop_map(|(p, s)| Mutation::InsertText(p, s)),
         any::<usize>().prop_map(Mutation::Truncate),

@@ -8,11 +8,18 @@ use quadform_model::fuzzy::generic::{
 };
 
 fn term(name: &str, shape: MfShape) -> MfTerm {
-    MfTerm { name: name.to_string(), shape }
+    MfTerm {
+        name: name.to_string(),
+        shape,
+    }
 }
 
 fn var(name: &str, range: [f64; 2], terms: Vec<MfTerm>) -> Variable {
-    Variable { name: name.to_string(), range, terms }
+    Variable {
+        name: name.to_string(),
+        range,
+        terms,
+    }
 }
 
 /// One input `x` on [0, 1] with a single term fully on, one output with the given term.
@@ -21,9 +28,17 @@ fn single(out: MfShape, implication: ImplicationMethod, weight: f64) -> Mamdani 
         name: "single".into(),
         and: AndMethod::Min,
         implication,
-        inputs: vec![var("x", [0.0, 1.0], vec![term("on", MfShape::Trapezoid([0.0, 0.0, 1.0, 1.0]))])],
+        inputs: vec![var(
+            "x",
+            [0.0, 1.0],
+            vec![term("on", MfShape::Trapezoid([0.0, 0.0, 1.0, 1.0]))],
+        )],
         outputs: vec![var("y", [-10.0, 10.0], vec![term("t", out)])],
-        rules: vec![Rule { antecedents: vec![Some(0)], consequents: vec![Some(0)], weight }],
+        rules: vec![Rule {
+            antecedents: vec![Some(0)],
+            consequents: vec![Some(0)],
+            weight,
+        }],
     }
 }
 
@@ -31,28 +46,57 @@ fn single(out: MfShape, implication: ImplicationMethod, weight: f64) -> Mamdani 
 fn closed_form_centroids_of_single_shapes() {
     // A triangle's centroid is (a + b + c)/3, scaled or not.
     for imp in [ImplicationMethod::Min, ImplicationMethod::Prod] {
-        let y = single(MfShape::Triangle([-1.0, 0.5, 4.0]), imp, 1.0).eval(&[0.5]).expect("one input")[0];
+        let y = single(MfShape::Triangle([-1.0, 0.5, 4.0]), imp, 1.0)
+            .eval(&[0.5])
+            .expect("one input")[0];
         assert!((y - 3.5 / 3.0).abs() < 1e-14, "{y}");
     }
     // Scaling keeps the shape, so the centroid too, at any weight.
-    let y =
-        single(MfShape::Triangle([-1.0, 0.5, 4.0]), ImplicationMethod::Prod, 0.3).eval(&[0.2]).unwrap()[0];
+    let y = single(
+        MfShape::Triangle([-1.0, 0.5, 4.0]),
+        ImplicationMethod::Prod,
+        0.3,
+    )
+    .eval(&[0.2])
+    .unwrap()[0];
     assert!((y - 3.5 / 3.0).abs() < 1e-14, "{y}");
     // Clipping [0, 0, 4] (right triangle, vertical left edge) at h: the clipped trapezoid
     // [0, 0, 4(1 − h), 4] has area 4(1 − h)h + 2h² and moment 8(1−h)²h + ∫ over the slope.
     let h: f64 = 0.25;
-    let y = single(MfShape::Triangle([0.0, 0.0, 4.0]), ImplicationMethod::Min, h).eval(&[0.5]).unwrap()[0];
+    let y = single(
+        MfShape::Triangle([0.0, 0.0, 4.0]),
+        ImplicationMethod::Min,
+        h,
+    )
+    .eval(&[0.5])
+    .unwrap()[0];
     let top = 4.0 * (1.0 - h);
     let area = top * h + 0.5 * (4.0 - top) * h;
     let moment = h * top * top / 2.0 + 0.5 * (4.0 - top) * h * (top + (4.0 - top) / 3.0);
-    assert!((y - moment / area).abs() < 1e-14, "{y} vs {}", moment / area);
+    assert!(
+        (y - moment / area).abs() < 1e-14,
+        "{y} vs {}",
+        moment / area
+    );
     // Trapezoid [a, b, c, d] fully on: centroid by the standard formula.
     let (a, b, c, d) = (-2.0, 1.0, 2.0, 6.0);
-    let y = single(MfShape::Trapezoid([a, b, c, d]), ImplicationMethod::Min, 1.0).eval(&[0.5]).unwrap()[0];
+    let y = single(
+        MfShape::Trapezoid([a, b, c, d]),
+        ImplicationMethod::Min,
+        1.0,
+    )
+    .eval(&[0.5])
+    .unwrap()[0];
     let want = (c * c + c * d + d * d - a * a - a * b - b * b) / (3.0 * (c + d - a - b));
     assert!((y - want).abs() < 1e-14, "{y} vs {want}");
     // Only the part inside the output range counts: [5, 8, 11] on [−10, 10] is cut at 10.
-    let y = single(MfShape::Triangle([5.0, 8.0, 11.0]), ImplicationMethod::Min, 1.0).eval(&[0.5]).unwrap()[0];
+    let y = single(
+        MfShape::Triangle([5.0, 8.0, 11.0]),
+        ImplicationMethod::Min,
+        1.0,
+    )
+    .eval(&[0.5])
+    .unwrap()[0];
     let (a1, m1) = (1.5, 1.5 * (5.0 + 2.0 * 8.0) / 3.0); // rising part [5, 8]
     let (a2, m2) = (2.0 * (1.0 + 1.0 / 3.0) / 2.0, 0.0); // falling part [8, 10], heights 1 → 1/3
     let m2 = m2 + (2.0 / 6.0) * (1.0 * (2.0 * 8.0 + 10.0) + (1.0 / 3.0) * (8.0 + 20.0));
@@ -61,17 +105,31 @@ fn closed_form_centroids_of_single_shapes() {
 
 #[test]
 fn empty_aggregate_gives_the_midpoint_and_counts_are_checked() {
-    let mut m = single(MfShape::Triangle([0.0, 1.0, 2.0]), ImplicationMethod::Min, 1.0);
+    let mut m = single(
+        MfShape::Triangle([0.0, 1.0, 2.0]),
+        ImplicationMethod::Min,
+        1.0,
+    );
     m.outputs[0].range = [-1.0, 5.0];
     m.inputs[0].terms[0].shape = MfShape::Triangle([0.5, 0.75, 1.0]);
     assert_eq!(m.eval(&[0.1]).unwrap(), vec![2.0]);
-    assert_eq!(m.eval(&[0.1, 0.2]), Err(InputCountError { expected: 1, found: 2 }));
+    assert_eq!(
+        m.eval(&[0.1, 0.2]),
+        Err(InputCountError {
+            expected: 1,
+            found: 2
+        })
+    );
     assert!(m.eval(&[f64::NAN]).unwrap()[0].is_nan());
 }
 
 #[test]
 fn validation_reports_the_offending_path() {
-    let good = single(MfShape::Triangle([0.0, 1.0, 2.0]), ImplicationMethod::Min, 1.0);
+    let good = single(
+        MfShape::Triangle([0.0, 1.0, 2.0]),
+        ImplicationMethod::Min,
+        1.0,
+    );
     assert_eq!(good.validate(), Ok(()));
     let field = |f: &dyn Fn(&mut Mamdani)| {
         let mut m = good.clone();
@@ -79,15 +137,27 @@ fn validation_reports_the_offending_path() {
         m.validate().expect_err("invalid").field
     };
     assert_eq!(field(&|m| m.name = "9lives".into()), "name");
-    assert_eq!(field(&|m| m.outputs[0].name = "x".into()), "outputs[0].name");
-    assert_eq!(field(&|m| m.inputs[0].range = [1.0, 1.0]), "inputs[0].range");
+    assert_eq!(
+        field(&|m| m.outputs[0].name = "x".into()),
+        "outputs[0].name"
+    );
+    assert_eq!(
+        field(&|m| m.inputs[0].range = [1.0, 1.0]),
+        "inputs[0].range"
+    );
     assert_eq!(
         field(&|m| m.outputs[0].terms[0].shape = MfShape::Triangle([0.0, 2.0, 1.0])),
         "outputs[0].terms[0]"
     );
-    assert_eq!(field(&|m| m.outputs[0].terms[0].name = "then".into()), "outputs[0].terms[0]");
+    assert_eq!(
+        field(&|m| m.outputs[0].terms[0].name = "then".into()),
+        "outputs[0].terms[0]"
+    );
     assert_eq!(field(&|m| m.rules[0].weight = 1.5), "rules[0]");
-    assert_eq!(field(&|m| m.rules[0].consequents = vec![Some(1)]), "rules[0]");
+    assert_eq!(
+        field(&|m| m.rules[0].consequents = vec![Some(1)]),
+        "rules[0]"
+    );
     assert_eq!(field(&|m| m.rules[0].antecedents = vec![None]), "rules[0]");
     assert_eq!(field(&|m| m.inputs.clear()), "inputs");
 }
@@ -109,18 +179,33 @@ fn arb_system() -> impl Strategy<Value = Mamdani> {
         prop::array::uniform2(0usize..6),
         prop::sample::select(vec![1.0, 0.5, 0.8, 0.0]),
     );
-    (prop::array::uniform4(terms), prop::collection::vec(rule, 1..20), any::<bool>(), any::<bool>()).prop_map(
-        |(vars, rules, prod_and, prod_imp)| {
+    (
+        prop::array::uniform4(terms),
+        prop::collection::vec(rule, 1..20),
+        any::<bool>(),
+        any::<bool>(),
+    )
+        .prop_map(|(vars, rules, prod_and, prod_imp)| {
             let names = ["a", "b", "u", "v"];
             let vars: Vec<Variable> = vars
                 .into_iter()
                 .zip(names)
                 .map(|(ts, n)| {
-                    let terms = ts.into_iter().enumerate().map(|(k, s)| term(&format!("t{k}"), s)).collect();
+                    let terms = ts
+                        .into_iter()
+                        .enumerate()
+                        .map(|(k, s)| term(&format!("t{k}"), s))
+                        .collect();
                     var(n, [-1.0, 1.0], terms)
                 })
                 .collect();
-            let pick = |k: usize, v: &Variable| if k == 0 { None } else { Some((k - 1) % v.terms.len()) };
+            let pick = |k: usize, v: &Variable| {
+                if k == 0 {
+                    None
+                } else {
+                    Some((k - 1) % v.terms.len())
+                }
+            };
             let rules = rules
                 .into_iter()
                 .map(|(a, c, w)| {
@@ -132,7 +217,11 @@ fn arb_system() -> impl Strategy<Value = Mamdani> {
                     if consequents.iter().all(Option::is_none) {
                         consequents[1] = Some(0);
                     }
-                    Rule { antecedents, consequents, weight: w }
+                    Rule {
+                        antecedents,
+                        consequents,
+                        weight: w,
+                    }
                 })
                 .collect();
             let mut it = vars.into_iter();
@@ -140,21 +229,32 @@ fn arb_system() -> impl Strategy<Value = Mamdani> {
             let outputs = it.collect();
             Mamdani {
                 name: "random".into(),
-                and: if prod_and { AndMethod::Prod } else { AndMethod::Min },
-                implication: if prod_imp { ImplicationMethod::Prod } else { ImplicationMethod::Min },
+                and: if prod_and {
+                    AndMethod::Prod
+                } else {
+                    AndMethod::Min
+                },
+                implication: if prod_imp {
+                    ImplicationMethod::Prod
+                } else {
+                    ImplicationMethod::Min
+                },
                 inputs,
                 outputs,
                 rules,
             }
-        },
-    )
+        })
 }
 
 /// Brute force, independent of the exact path's level merging: every rule's implied set
 /// evaluated pointwise, max over rules, trapezoid rule on `n` + 1 samples. Returns the centroid
 /// and the area of each output's aggregate.
 fn brute_force(m: &Mamdani, x: &[f64], n: usize) -> Vec<(f64, f64)> {
-    let x: Vec<f64> = x.iter().zip(&m.inputs).map(|(&v, var)| v.clamp(var.range[0], var.range[1])).collect();
+    let x: Vec<f64> = x
+        .iter()
+        .zip(&m.inputs)
+        .map(|(&v, var)| v.clamp(var.range[0], var.range[1]))
+        .collect();
     let strength: Vec<f64> = m
         .rules
         .iter()
@@ -197,7 +297,11 @@ fn brute_force(m: &Mamdani, x: &[f64], n: usize) -> Vec<(f64, f64)> {
                 moment += w * mu * y;
             }
             let step = (hi - lo) / n as f64;
-            let y = if area > 0.0 { moment / area } else { 0.5 * (lo + hi) };
+            let y = if area > 0.0 {
+                moment / area
+            } else {
+                0.5 * (lo + hi)
+            };
             (y, area * step)
         })
         .collect()
@@ -233,8 +337,22 @@ fn exact_path_matches_brute_force_tightly_without_vertical_edges() {
         and: AndMethod::Prod,
         implication: ImplicationMethod::Min,
         inputs: vec![
-            var("p", [-1.0, 1.0], vec![term("lo", tri(-2.0, -1.0, 0.5)), term("hi", tri(-0.5, 1.0, 2.0))]),
-            var("q", [0.0, 3.0], vec![term("lo", tri(-1.0, 0.0, 2.0)), term("hi", tri(1.0, 3.0, 4.0))]),
+            var(
+                "p",
+                [-1.0, 1.0],
+                vec![
+                    term("lo", tri(-2.0, -1.0, 0.5)),
+                    term("hi", tri(-0.5, 1.0, 2.0)),
+                ],
+            ),
+            var(
+                "q",
+                [0.0, 3.0],
+                vec![
+                    term("lo", tri(-1.0, 0.0, 2.0)),
+                    term("hi", tri(1.0, 3.0, 4.0)),
+                ],
+            ),
         ],
         outputs: vec![var(
             "r",
@@ -246,13 +364,38 @@ fn exact_path_matches_brute_force_tightly_without_vertical_edges() {
             ],
         )],
         rules: vec![
-            Rule { antecedents: vec![Some(0), Some(0)], consequents: vec![Some(0)], weight: 1.0 },
-            Rule { antecedents: vec![Some(0), Some(1)], consequents: vec![Some(1)], weight: 0.7 },
-            Rule { antecedents: vec![Some(1), None], consequents: vec![Some(2)], weight: 1.0 },
-            Rule { antecedents: vec![None, Some(1)], consequents: vec![Some(1)], weight: 0.9 },
+            Rule {
+                antecedents: vec![Some(0), Some(0)],
+                consequents: vec![Some(0)],
+                weight: 1.0,
+            },
+            Rule {
+                antecedents: vec![Some(0), Some(1)],
+                consequents: vec![Some(1)],
+                weight: 0.7,
+            },
+            Rule {
+                antecedents: vec![Some(1), None],
+                consequents: vec![Some(2)],
+                weight: 1.0,
+            },
+            Rule {
+                antecedents: vec![None, Some(1)],
+                consequents: vec![Some(1)],
+                weight: 0.9,
+            },
         ],
     };
-    for (i, x) in [[-0.9, 0.2], [0.0, 1.5], [0.3, 2.9], [0.95, 0.1], [-0.2, 1.1]].iter().enumerate() {
+    for (i, x) in [
+        [-0.9, 0.2],
+        [0.0, 1.5],
+        [0.3, 2.9],
+        [0.95, 0.1],
+        [-0.2, 1.1],
+    ]
+    .iter()
+    .enumerate()
+    {
         let exact = m.eval(x).unwrap()[0];
         let brute = brute_force(&m, x, 400_000)[0].0;
         assert!((exact - brute).abs() < 1e-8, "case {i}: {exact} vs {brute}");

@@ -24,6 +24,18 @@ pub enum Command {
     /// Export, evaluate and plot a channel's fuzzy inference system.
     #[command(subcommand)]
     Fis(FisCommand),
+    /// Find the noise scales of the noise-paper and wind-paper presets (SPEC §7).
+    Calibrate(CalibrateArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    /// Bisection steps per case.
+    #[arg(long, default_value_t = 12)]
+    pub iterations: u32,
+    /// Largest noise scale tried.
+    #[arg(long, default_value_t = 512.0)]
+    pub max_scale: f64,
 }
 
 /// Disturbance case.

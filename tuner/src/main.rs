@@ -9,6 +9,7 @@ fn main() {
         Command::Simulate(a) => commands::simulate::run(a),
         Command::Config(c) => commands::config::run(c),
         Command::Fis(f) => commands::fis::run(f),
+        Command::Calibrate(a) => commands::calibrate::run(a),
         Command::Paper(a) => quadform_tuner::paper::run(a),
     };
     if let Err(e) = result {

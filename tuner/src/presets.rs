@@ -42,6 +42,8 @@ pub fn preset(p: PresetName) -> Result<Scenario, ConfigError> {
 
 /// `noise.scale` of the `noise-paper` and `wind-paper` presets (SPEC §7), found by
 /// `quadform calibrate`; see the README for how they were obtained.
+pub const NOISE_PAPER_SCALE: f64 = f64::NAN;
+pub const WIND_PAPER_SCALE: f64 = f64::NAN;
 pub fn paper_noise_scales() -> (f64, f64) {
     (NOISE_PAPER_SCALE, WIND_PAPER_SCALE)
 }

@@ -47,7 +47,11 @@ pub fn run_sampled(
 
 /// Runs `sim` to its duration, writing `time` and every signal each `every` physics steps
 /// (the t = 0 row included) to `out` when given. Returns the metrics.
-pub fn run_with_trace(sim: &mut Simulation, every: u64, out: Option<&mut dyn Write>) -> CliResult<Metrics> {
+pub fn run_with_trace(
+    sim: &mut Simulation,
+    every: u64,
+    out: Option<&mut dyn Write>,
+) -> CliResult<Metrics> {
     let Some(out) = out else {
         sim.run().map_err(runtime)?;
         return Ok(sim.metrics());
@@ -72,15 +76,22 @@ impl<'w> CsvTrace<'w> {
         header.extend(sim.signal_names());
         w.write_record(&header).context("writing the CSV header")?;
         let ids = sim.signals().ids().to_vec();
-        Ok(Self { w, row: Vec::with_capacity(ids.len() + 1), ids })
+        Ok(Self {
+            w,
+            row: Vec::with_capacity(ids.len() + 1),
+            ids,
+        })
     }
 
     /// Writes the current values (floats in shortest round-trip form).
     pub fn row(&mut self, sim: &Simulation) -> CliResult<()> {
         self.row.clear();
         self.row.push(sim.time().to_string());
-        self.row.extend(self.ids.iter().map(|&id| sim.signal(id).to_string()));
-        self.w.write_record(&self.row).context("writing a CSV row")?;
+        self.row
+            .extend(self.ids.iter().map(|&id| sim.signal(id).to_string()));
+        self.w
+            .write_record(&self.row)
+            .context("writing a CSV row")?;
         Ok(())
     }
 

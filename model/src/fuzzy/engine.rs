@@ -17,7 +17,8 @@ use crate::error::ConfigError;
 
 use super::generic::{AndMethod, ImplicationMethod, Mamdani, MfShape, MfTerm, Rule, Variable};
 use super::terms::{
-    output_shape, InputMf, RuleSet, RuleTable, Term, Trapezoid, INPUT_HI, INPUT_LO, OUTPUT_HI, OUTPUT_LO,
+    output_shape, InputMf, RuleSet, RuleTable, Term, Trapezoid, INPUT_HI, INPUT_LO, OUTPUT_HI,
+    OUTPUT_LO,
 };
 
 /// Names of the outputs in the generic system, in [`FuzzySystem::eval`] order.
@@ -133,7 +134,8 @@ impl FuzzySystem {
             let y = output_centroid(&levels(&mu_e, &mu_de, &self.tables[0]));
             [y; 3]
         } else {
-            self.tables.map(|t| output_centroid(&levels(&mu_e, &mu_de, &t)))
+            self.tables
+                .map(|t| output_centroid(&levels(&mu_e, &mu_de, &t)))
         }
     }
 
@@ -148,7 +150,10 @@ impl FuzzySystem {
             terms: Term::ALL
                 .iter()
                 .zip(shapes)
-                .map(|(t, s)| MfTerm { name: t.name().to_string(), shape: MfShape::from_trapezoid(s) })
+                .map(|(t, s)| MfTerm {
+                    name: t.name().to_string(),
+                    shape: MfShape::from_trapezoid(s),
+                })
                 .collect(),
         };
         let output = |name: &str| Variable {

@@ -10,8 +10,8 @@
 use std::fmt::Write as _;
 
 use super::generic::{
-    check_range_pair, check_rule, check_term, name_problem, AndMethod, ImplicationMethod, Mamdani, MfShape,
-    MfTerm, Rule, Variable,
+    check_range_pair, check_rule, check_term, name_problem, AndMethod, ImplicationMethod, Mamdani,
+    MfShape, MfTerm, Rule, Variable,
 };
 use super::text::{fmt_num, parse_num, ParseError};
 
@@ -52,7 +52,13 @@ pub fn to_string(m: &Mamdani) -> String {
                     MfShape::Trapezoid(_) => "trapmf",
                 };
                 let params: Vec<String> = t.shape.params().iter().map(|&p| fmt_num(p)).collect();
-                let _ = writeln!(s, "MF{}='{}':'{kind}',[{}]", k + 1, t.name, params.join(" "));
+                let _ = writeln!(
+                    s,
+                    "MF{}='{}':'{kind}',[{}]",
+                    k + 1,
+                    t.name,
+                    params.join(" ")
+                );
             }
         }
     }
@@ -61,7 +67,13 @@ pub fn to_string(m: &Mamdani) -> String {
         let idx = |o: &Option<usize>| o.map_or(0, |k| k + 1).to_string();
         let ante: Vec<String> = r.antecedents.iter().map(idx).collect();
         let cons: Vec<String> = r.consequents.iter().map(idx).collect();
-        let _ = writeln!(s, "{}, {} ({}) : 1", ante.join(" "), cons.join(" "), fmt_num(r.weight));
+        let _ = writeln!(
+            s,
+            "{}, {} ({}) : 1",
+            ante.join(" "),
+            cons.join(" "),
+            fmt_num(r.weight)
+        );
     }
     s
 }
@@ -118,7 +130,11 @@ pub fn parse(text: &str) -> Result<Mamdani, ParseError> {
         }
         if line.starts_with('[') {
             let Some(head) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) else {
-                return Err(ParseError::at(line_no, "a section header such as [Input1]", line));
+                return Err(ParseError::at(
+                    line_no,
+                    "a section header such as [Input1]",
+                    line,
+                ));
             };
             let head = head.trim();
             // Close the open section.
@@ -159,7 +175,10 @@ pub fn parse(text: &str) -> Result<Mamdani, ParseError> {
                 _ => Section::Rules,
             };
             if matches!(section, Section::Input | Section::Output) {
-                draft = Some(VarDraft { header_line: line_no, ..VarDraft::default() });
+                draft = Some(VarDraft {
+                    header_line: line_no,
+                    ..VarDraft::default()
+                });
             }
             continue;
         }
@@ -175,7 +194,8 @@ pub fn parse(text: &str) -> Result<Mamdani, ParseError> {
                 let n_in = sys.num_inputs.unwrap_or(0);
                 let n_out = sys.num_outputs.unwrap_or(0);
                 let rule = rule_line(line, line_no, n_in, n_out)?;
-                check_rule(&rule, &inputs, &outputs).map_err(|p| ParseError::at(line_no, p, line))?;
+                check_rule(&rule, &inputs, &outputs)
+                    .map_err(|p| ParseError::at(line_no, p, line))?;
                 rules.push(rule);
             }
         }
@@ -199,10 +219,18 @@ pub fn parse(text: &str) -> Result<Mamdani, ParseError> {
         return Err(ParseError::new(eof, "[System]", "end of file"));
     }
     if inputs.len() < n_in {
-        return Err(ParseError::new(eof, format!("[Input{}]", inputs.len() + 1), "end of file"));
+        return Err(ParseError::new(
+            eof,
+            format!("[Input{}]", inputs.len() + 1),
+            "end of file",
+        ));
     }
     if outputs.len() < n_out {
-        return Err(ParseError::new(eof, format!("[Output{}]", outputs.len() + 1), "end of file"));
+        return Err(ParseError::new(
+            eof,
+            format!("[Output{}]", outputs.len() + 1),
+            "end of file",
+        ));
     }
     if section != Section::Rules {
         return Err(ParseError::new(eof, "[Rules]", "end of file"));
@@ -224,7 +252,8 @@ pub fn parse(text: &str) -> Result<Mamdani, ParseError> {
         outputs,
         rules,
     };
-    m.validate().map_err(|e| ParseError::new(eof, "a valid system", e.to_string()))?;
+    m.validate()
+        .map_err(|e| ParseError::new(eof, "a valid system", e.to_string()))?;
     Ok(m)
 }
 
@@ -240,7 +269,11 @@ fn key_value(line: &str, line_no: usize) -> Result<(&str, &str), ParseError> {
 fn quoted(v: &str, line_no: usize, what: &str) -> Result<String, ParseError> {
     match v.strip_prefix('\'').and_then(|s| s.strip_suffix('\'')) {
         Some(inner) if !inner.contains('\'') => Ok(inner.to_string()),
-        _ => Err(ParseError::at(line_no, format!("{what} in single quotes"), v)),
+        _ => Err(ParseError::at(
+            line_no,
+            format!("{what} in single quotes"),
+            v,
+        )),
     }
 }
 
@@ -253,7 +286,8 @@ fn name_value(v: &str, line_no: usize) -> Result<String, ParseError> {
 }
 
 fn count(v: &str, line_no: usize, what: &str) -> Result<usize, ParseError> {
-    v.parse::<usize>().map_err(|_| ParseError::at(line_no, format!("{what} (a whole number)"), v))
+    v.parse::<usize>()
+        .map_err(|_| ParseError::at(line_no, format!("{what} (a whole number)"), v))
 }
 
 /// `[a b c]` (spaces or commas between the numbers).
@@ -270,7 +304,11 @@ fn vector(v: &str, line_no: usize, what: &str) -> Result<Vec<f64>, ParseError> {
 
 fn once(seen: &mut Vec<String>, key: &str, line_no: usize, line: &str) -> Result<(), ParseError> {
     if seen.iter().any(|s| s == key) {
-        return Err(ParseError::at(line_no, format!("{key} only once in the section"), line));
+        return Err(ParseError::at(
+            line_no,
+            format!("{key} only once in the section"),
+            line,
+        ));
     }
     seen.push(key.to_string());
     Ok(())
@@ -342,7 +380,11 @@ fn finish_system(sys: &System, line: usize) -> Result<(), ParseError> {
         None
     };
     if let Some(key) = missing {
-        return Err(ParseError::new(line, format!("a {key}= line in [System]"), "none"));
+        return Err(ParseError::new(
+            line,
+            format!("a {key}= line in [System]"),
+            "none",
+        ));
     }
     Ok(())
 }
@@ -364,25 +406,45 @@ fn var_line(d: &mut VarDraft, line: &str, line_no: usize) -> Result<(), ParseErr
         "NumMFs" => {
             let n = count(v, line_no, "NumMFs")?;
             if n == 0 || n < d.terms.len() {
-                return Err(ParseError::at(line_no, format!("NumMFs >= {}", d.terms.len().max(1)), v));
+                return Err(ParseError::at(
+                    line_no,
+                    format!("NumMFs >= {}", d.terms.len().max(1)),
+                    v,
+                ));
             }
             d.num_mfs = Some((n, line_no));
         }
         _ => {
             let Some(index) = key.strip_prefix("MF").and_then(|k| k.parse::<usize>().ok()) else {
-                return Err(ParseError::at(line_no, "a variable key (Name, Range, NumMFs, MF<k>)", key));
+                return Err(ParseError::at(
+                    line_no,
+                    "a variable key (Name, Range, NumMFs, MF<k>)",
+                    key,
+                ));
             };
             if index != d.terms.len() + 1 {
-                return Err(ParseError::at(line_no, format!("MF{}", d.terms.len() + 1), key));
+                return Err(ParseError::at(
+                    line_no,
+                    format!("MF{}", d.terms.len() + 1),
+                    key,
+                ));
             }
             if let Some((n, _)) = d.num_mfs {
                 if index > n {
-                    return Err(ParseError::at(line_no, format!("at most NumMFs={n} terms"), key));
+                    return Err(ParseError::at(
+                        line_no,
+                        format!("at most NumMFs={n} terms"),
+                        key,
+                    ));
                 }
             }
             let term = mf_value(v, line_no)?;
             if d.terms.iter().any(|t| t.name == term.name) {
-                return Err(ParseError::at(line_no, "a term name not used before in this variable", v));
+                return Err(ParseError::at(
+                    line_no,
+                    "a term name not used before in this variable",
+                    v,
+                ));
             }
             d.terms.push(term);
         }
@@ -406,8 +468,20 @@ fn mf_value(v: &str, line_no: usize) -> Result<MfTerm, ParseError> {
         ("trimf", &[a, b, c]) => MfShape::Triangle([a, b, c]),
         ("trapmf", &[a, b, c, d]) => MfShape::Trapezoid([a, b, c, d]),
         ("trimf", _) => return Err(ParseError::at(line_no, "3 trimf parameters", params.trim())),
-        ("trapmf", _) => return Err(ParseError::at(line_no, "4 trapmf parameters", params.trim())),
-        _ => return Err(ParseError::at(line_no, "MF type 'trimf' or 'trapmf'", &kind)),
+        ("trapmf", _) => {
+            return Err(ParseError::at(
+                line_no,
+                "4 trapmf parameters",
+                params.trim(),
+            ))
+        }
+        _ => {
+            return Err(ParseError::at(
+                line_no,
+                "MF type 'trimf' or 'trapmf'",
+                &kind,
+            ))
+        }
     };
     let term = MfTerm { name, shape };
     check_term(&term).map_err(|p| ParseError::at(line_no, p, v))?;
@@ -420,10 +494,18 @@ fn finish_var(d: VarDraft) -> Result<Variable, ParseError> {
         return Err(ParseError::new(line, "a Name= line in the section", "none"));
     };
     let Some(range) = d.range else {
-        return Err(ParseError::new(line, "a Range= line in the section", "none"));
+        return Err(ParseError::new(
+            line,
+            "a Range= line in the section",
+            "none",
+        ));
     };
     let Some((n, n_line)) = d.num_mfs else {
-        return Err(ParseError::new(line, "a NumMFs= line in the section", "none"));
+        return Err(ParseError::new(
+            line,
+            "a NumMFs= line in the section",
+            "none",
+        ));
     };
     if n != d.terms.len() {
         return Err(ParseError::new(
@@ -432,12 +514,17 @@ fn finish_var(d: VarDraft) -> Result<Variable, ParseError> {
             format!("NumMFs={n}"),
         ));
     }
-    Ok(Variable { name, range, terms: d.terms })
+    Ok(Variable {
+        name,
+        range,
+        terms: d.terms,
+    })
 }
 
 /// `a1 … an, c1 … cm (w) : 1`.
 fn rule_line(line: &str, line_no: usize, n_in: usize, n_out: usize) -> Result<Rule, ParseError> {
-    let expected = || format!("a rule `<{n_in} input indices>, <{n_out} output indices> (weight) : 1`");
+    let expected =
+        || format!("a rule `<{n_in} input indices>, <{n_out} output indices> (weight) : 1`");
     let Some((ante, rest)) = line.split_once(',') else {
         return Err(ParseError::at(line_no, expected(), line));
     };
@@ -464,7 +551,11 @@ fn rule_line(line: &str, line_no: usize, n_in: usize, n_out: usize) -> Result<Ru
     let indices = |s: &str, n: usize, what: &str| -> Result<Vec<Option<usize>>, ParseError> {
         let items: Vec<&str> = s.split_whitespace().collect();
         if items.len() != n {
-            return Err(ParseError::at(line_no, format!("{n} {what} indices"), s.trim()));
+            return Err(ParseError::at(
+                line_no,
+                format!("{n} {what} indices"),
+                s.trim(),
+            ));
         }
         items
             .iter()
@@ -482,5 +573,9 @@ fn rule_line(line: &str, line_no: usize, n_in: usize, n_out: usize) -> Result<Ru
     let antecedents = indices(ante, n_in, "input")?;
     let consequents = indices(cons, n_out, "output")?;
     let weight = parse_num(weight.trim(), line_no, "the rule weight")?;
-    Ok(Rule { antecedents, consequents, weight })
+    Ok(Rule {
+        antecedents,
+        consequents,
+        weight,
+    })
 }

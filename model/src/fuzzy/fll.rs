@@ -13,8 +13,8 @@
 use std::fmt::Write as _;
 
 use super::generic::{
-    check_range_pair, check_term, name_problem, AndMethod, ImplicationMethod, Mamdani, MfShape, MfTerm, Rule,
-    Variable,
+    check_range_pair, check_term, name_problem, AndMethod, ImplicationMethod, Mamdani, MfShape,
+    MfTerm, Rule, Variable,
 };
 use super::text::{fmt_num, parse_num, ParseError};
 
@@ -66,7 +66,8 @@ pub fn to_string(m: &Mamdani) -> String {
                 .iter()
                 .zip(items)
                 .filter_map(|(v, k)| {
-                    k.and_then(|k| v.terms.get(k)).map(|t| format!("{} is {}", v.name, t.name))
+                    k.and_then(|k| v.terms.get(k))
+                        .map(|t| format!("{} is {}", v.name, t.name))
                 })
                 .collect();
             parts.join(" and ")
@@ -130,19 +131,33 @@ pub fn parse(text: &str) -> Result<Mamdani, ParseError> {
         match key {
             "Engine" => {
                 if !matches!(section, Section::Start) {
-                    return Err(ParseError::at(line_no, "Engine: only as the first line", line));
+                    return Err(ParseError::at(
+                        line_no,
+                        "Engine: only as the first line",
+                        line,
+                    ));
                 }
                 if let Some(p) = name_problem(value) {
-                    return Err(ParseError::at(line_no, format!("an engine name: {p}"), value));
+                    return Err(ParseError::at(
+                        line_no,
+                        format!("an engine name: {p}"),
+                        value,
+                    ));
                 }
                 name = value.to_string();
                 section = Section::Engine;
             }
             "InputVariable" | "OutputVariable" => {
                 match section {
-                    Section::Start => return Err(ParseError::at(line_no, "Engine: <name> first", line)),
+                    Section::Start => {
+                        return Err(ParseError::at(line_no, "Engine: <name> first", line))
+                    }
                     Section::Rules => {
-                        return Err(ParseError::at(line_no, "variables before the RuleBlock", line))
+                        return Err(ParseError::at(
+                            line_no,
+                            "variables before the RuleBlock",
+                            line,
+                        ))
                     }
                     _ => {}
                 }
@@ -150,15 +165,27 @@ pub fn parse(text: &str) -> Result<Mamdani, ParseError> {
                     finish_var(d, &mut inputs, &mut outputs)?;
                 }
                 if let Some(p) = name_problem(value) {
-                    return Err(ParseError::at(line_no, format!("a variable name: {p}"), value));
+                    return Err(ParseError::at(
+                        line_no,
+                        format!("a variable name: {p}"),
+                        value,
+                    ));
                 }
                 if inputs.iter().chain(&outputs).any(|v| v.name == value) {
-                    return Err(ParseError::at(line_no, "a variable name not used before", value));
+                    return Err(ParseError::at(
+                        line_no,
+                        "a variable name not used before",
+                        value,
+                    ));
                 }
                 draft = Some(VarDraft {
                     line: line_no,
                     output: key == "OutputVariable",
-                    var: Variable { name: value.to_string(), range: [0.0, 0.0], terms: Vec::new() },
+                    var: Variable {
+                        name: value.to_string(),
+                        range: [0.0, 0.0],
+                        terms: Vec::new(),
+                    },
                     range_seen: false,
                     default: None,
                     seen: Vec::new(),
@@ -167,8 +194,12 @@ pub fn parse(text: &str) -> Result<Mamdani, ParseError> {
             }
             "RuleBlock" => {
                 match section {
-                    Section::Start => return Err(ParseError::at(line_no, "Engine: <name> first", line)),
-                    Section::Rules => return Err(ParseError::at(line_no, "a single RuleBlock", line)),
+                    Section::Start => {
+                        return Err(ParseError::at(line_no, "Engine: <name> first", line))
+                    }
+                    Section::Rules => {
+                        return Err(ParseError::at(line_no, "a single RuleBlock", line))
+                    }
                     _ => {}
                 }
                 if let Some(d) = draft.take() {
@@ -176,7 +207,11 @@ pub fn parse(text: &str) -> Result<Mamdani, ParseError> {
                 }
                 if !value.is_empty() {
                     if let Some(p) = name_problem(value) {
-                        return Err(ParseError::at(line_no, format!("a rule block name: {p}"), value));
+                        return Err(ParseError::at(
+                            line_no,
+                            format!("a rule block name: {p}"),
+                            value,
+                        ));
                     }
                 }
                 section = Section::Rules;
@@ -269,7 +304,8 @@ pub fn parse(text: &str) -> Result<Mamdani, ParseError> {
         outputs,
         rules,
     };
-    m.validate().map_err(|e| ParseError::new(eof, "a valid system", e.to_string()))?;
+    m.validate()
+        .map_err(|e| ParseError::new(eof, "a valid system", e.to_string()))?;
     Ok(m)
 }
 
@@ -281,10 +317,19 @@ fn expect(value: &str, want: &str, line_no: usize, what: &str) -> Result<(), Par
     }
 }
 
-fn var_property(d: &mut VarDraft, key: &str, value: &str, line_no: usize) -> Result<(), ParseError> {
+fn var_property(
+    d: &mut VarDraft,
+    key: &str,
+    value: &str,
+    line_no: usize,
+) -> Result<(), ParseError> {
     if key != "term" {
         if d.seen.iter().any(|k| k == key) {
-            return Err(ParseError::at(line_no, format!("{key} only once per variable"), key));
+            return Err(ParseError::at(
+                line_no,
+                format!("{key} only once per variable"),
+                key,
+            ));
         }
         d.seen.push(key.to_string());
     }
@@ -301,7 +346,10 @@ fn var_property(d: &mut VarDraft, key: &str, value: &str, line_no: usize) -> Res
             let [lo, hi] = parts[..] else {
                 return Err(ParseError::at(line_no, "range: <lo> <hi>", value));
             };
-            let range = [parse_num(lo, line_no, "range lo")?, parse_num(hi, line_no, "range hi")?];
+            let range = [
+                parse_num(lo, line_no, "range lo")?,
+                parse_num(hi, line_no, "range hi")?,
+            ];
             check_range_pair(range).map_err(|p| ParseError::at(line_no, p, value))?;
             d.var.range = range;
             d.range_seen = true;
@@ -319,14 +367,31 @@ fn var_property(d: &mut VarDraft, key: &str, value: &str, line_no: usize) -> Res
             let shape = match (*kind, &nums[..]) {
                 ("Triangle", &[a, b, c]) => MfShape::Triangle([a, b, c]),
                 ("Trapezoid", &[a, b, c, d]) => MfShape::Trapezoid([a, b, c, d]),
-                ("Triangle", _) => return Err(ParseError::at(line_no, "3 Triangle parameters", value)),
-                ("Trapezoid", _) => return Err(ParseError::at(line_no, "4 Trapezoid parameters", value)),
-                _ => return Err(ParseError::at(line_no, "term type Triangle or Trapezoid", kind)),
+                ("Triangle", _) => {
+                    return Err(ParseError::at(line_no, "3 Triangle parameters", value))
+                }
+                ("Trapezoid", _) => {
+                    return Err(ParseError::at(line_no, "4 Trapezoid parameters", value))
+                }
+                _ => {
+                    return Err(ParseError::at(
+                        line_no,
+                        "term type Triangle or Trapezoid",
+                        kind,
+                    ))
+                }
             };
-            let term = MfTerm { name: name.to_string(), shape };
+            let term = MfTerm {
+                name: name.to_string(),
+                shape,
+            };
             check_term(&term).map_err(|p| ParseError::at(line_no, p, value))?;
             if d.var.terms.iter().any(|t| t.name == term.name) {
-                return Err(ParseError::at(line_no, "a term name not used before in this variable", name));
+                return Err(ParseError::at(
+                    line_no,
+                    "a term name not used before in this variable",
+                    name,
+                ));
             }
             d.var.terms.push(term);
         }
@@ -339,7 +404,11 @@ fn var_property(d: &mut VarDraft, key: &str, value: &str, line_no: usize) -> Res
                 _ => false,
             };
             if !ok {
-                return Err(ParseError::at(line_no, "defuzzifier: Centroid [resolution]", value));
+                return Err(ParseError::at(
+                    line_no,
+                    "defuzzifier: Centroid [resolution]",
+                    value,
+                ));
             }
         }
         ("default", true) => {
@@ -370,17 +439,28 @@ fn finish_var(
     outputs: &mut Vec<Variable>,
 ) -> Result<(), ParseError> {
     if !d.range_seen {
-        return Err(ParseError::new(d.line, format!("a range: line for `{}`", d.var.name), "none"));
+        return Err(ParseError::new(
+            d.line,
+            format!("a range: line for `{}`", d.var.name),
+            "none",
+        ));
     }
     if d.var.terms.is_empty() {
-        return Err(ParseError::new(d.line, format!("at least one term: line for `{}`", d.var.name), "none"));
+        return Err(ParseError::new(
+            d.line,
+            format!("at least one term: line for `{}`", d.var.name),
+            "none",
+        ));
     }
     if let Some((v, line)) = d.default {
         let mid = 0.5 * (d.var.range[0] + d.var.range[1]);
         if !(v.is_nan() || v == mid) {
             return Err(ParseError::new(
                 line,
-                format!("default: nan or {} (an empty aggregate gives the range midpoint)", fmt_num(mid)),
+                format!(
+                    "default: nan or {} (an empty aggregate gives the range midpoint)",
+                    fmt_num(mid)
+                ),
                 fmt_num(v),
             ));
         }
@@ -394,19 +474,40 @@ fn finish_var(
 }
 
 /// `if a is A and b is B then x is X and y is Y [with w]`.
-fn rule(text: &str, line_no: usize, inputs: &[Variable], outputs: &[Variable]) -> Result<Rule, ParseError> {
+fn rule(
+    text: &str,
+    line_no: usize,
+    inputs: &[Variable],
+    outputs: &[Variable],
+) -> Result<Rule, ParseError> {
     let tokens: Vec<&str> = text.split_whitespace().collect();
     if tokens.first() != Some(&"if") {
         return Err(ParseError::at(line_no, "a rule starting with `if`", text));
     }
     let mut pos = 1;
     let mut antecedents = vec![None; inputs.len()];
-    let (end, after) = clause(&tokens, &mut pos, inputs, &mut antecedents, "input", line_no, text)?;
+    let (end, after) = clause(
+        &tokens,
+        &mut pos,
+        inputs,
+        &mut antecedents,
+        "input",
+        line_no,
+        text,
+    )?;
     if end != Some("then") {
         return Err(ParseError::at(line_no, "`and` or `then`", after));
     }
     let mut consequents = vec![None; outputs.len()];
-    let (end, after) = clause(&tokens, &mut pos, outputs, &mut consequents, "output", line_no, text)?;
+    let (end, after) = clause(
+        &tokens,
+        &mut pos,
+        outputs,
+        &mut consequents,
+        "output",
+        line_no,
+        text,
+    )?;
     let weight = match end {
         None => 1.0,
         Some("with") => {
@@ -416,13 +517,27 @@ fn rule(text: &str, line_no: usize, inputs: &[Variable], outputs: &[Variable]) -
                 return Err(ParseError::at(line_no, "a rule weight in [0, 1]", w));
             }
             if let Some(extra) = tokens.get(pos + 1) {
-                return Err(ParseError::at(line_no, "end of rule after the weight", extra));
+                return Err(ParseError::at(
+                    line_no,
+                    "end of rule after the weight",
+                    extra,
+                ));
             }
             weight
         }
-        Some(_) => return Err(ParseError::at(line_no, "`and`, `with` or end of rule", after)),
+        Some(_) => {
+            return Err(ParseError::at(
+                line_no,
+                "`and`, `with` or end of rule",
+                after,
+            ))
+        }
     };
-    Ok(Rule { antecedents, consequents, weight })
+    Ok(Rule {
+        antecedents,
+        consequents,
+        weight,
+    })
 }
 
 /// Reads `v is T (and v is T)*` from `tokens[*pos..]` into `slots`; returns the token that ended
@@ -452,11 +567,19 @@ fn clause<'a>(
             ));
         };
         if slots[vi].is_some() {
-            return Err(ParseError::at(line_no, format!("`{var_name}` at most once per side"), text));
+            return Err(ParseError::at(
+                line_no,
+                format!("`{var_name}` at most once per side"),
+                text,
+            ));
         }
         let is = next().unwrap_or("end of rule");
         if is != "is" {
-            return Err(ParseError::at(line_no, "`is` (hedges and `not` are not supported)", is));
+            return Err(ParseError::at(
+                line_no,
+                "`is` (hedges and `not` are not supported)",
+                is,
+            ));
         }
         let term_name = next().unwrap_or("end of rule");
         let var = &vars[vi];
@@ -464,14 +587,24 @@ fn clause<'a>(
             let names: Vec<&str> = var.terms.iter().map(|t| t.name.as_str()).collect();
             return Err(ParseError::at(
                 line_no,
-                format!("a term of `{}` ({}; hedges are not supported)", var.name, names.join(", ")),
+                format!(
+                    "a term of `{}` ({}; hedges are not supported)",
+                    var.name,
+                    names.join(", ")
+                ),
                 term_name,
             ));
         };
         slots[vi] = Some(ti);
         match next() {
             Some("and") => continue,
-            Some("or") => return Err(ParseError::at(line_no, "`and` (OR rules are not supported)", "or")),
+            Some("or") => {
+                return Err(ParseError::at(
+                    line_no,
+                    "`and` (OR rules are not supported)",
+                    "or",
+                ))
+            }
             None => return Ok((None, "end of rule")),
             Some(t) => return Ok((Some(t), t)),
         }

@@ -186,23 +186,32 @@ pub(crate) fn check_range_pair(range: [f64; 2]) -> Result<(), &'static str> {
 }
 
 /// Checks a rule against the variables; `Err` says what is required.
-pub(crate) fn check_rule(rule: &Rule, inputs: &[Variable], outputs: &[Variable]) -> Result<(), String> {
+pub(crate) fn check_rule(
+    rule: &Rule,
+    inputs: &[Variable],
+    outputs: &[Variable],
+) -> Result<(), String> {
     if rule.antecedents.len() != inputs.len() {
         return Err(format!("{} antecedents", inputs.len()));
     }
     if rule.consequents.len() != outputs.len() {
         return Err(format!("{} consequents", outputs.len()));
     }
-    for (side, items, vars) in
-        [("antecedent", &rule.antecedents, inputs), ("consequent", &rule.consequents, outputs)]
-    {
+    for (side, items, vars) in [
+        ("antecedent", &rule.antecedents, inputs),
+        ("consequent", &rule.consequents, outputs),
+    ] {
         if items.iter().all(Option::is_none) {
             return Err(format!("at least one {side}"));
         }
         for (item, var) in items.iter().zip(vars) {
             if let Some(k) = *item {
                 if k >= var.terms.len() {
-                    return Err(format!("a term index of `{}` in 1..={}", var.name, var.terms.len()));
+                    return Err(format!(
+                        "a term index of `{}` in 1..={}",
+                        var.name,
+                        var.terms.len()
+                    ));
                 }
             }
         }
@@ -221,17 +230,29 @@ impl Mamdani {
             return Err(ConfigError::new("name", &self.name, format!("must be {p}")));
         }
         if self.inputs.is_empty() {
-            return Err(ConfigError::new("inputs", 0, "must have at least one input"));
+            return Err(ConfigError::new(
+                "inputs",
+                0,
+                "must have at least one input",
+            ));
         }
         if self.outputs.is_empty() {
-            return Err(ConfigError::new("outputs", 0, "must have at least one output"));
+            return Err(ConfigError::new(
+                "outputs",
+                0,
+                "must have at least one output",
+            ));
         }
         let mut names: Vec<&str> = Vec::new();
         for (kind, vars) in [("inputs", &self.inputs), ("outputs", &self.outputs)] {
             for (i, var) in vars.iter().enumerate() {
                 let field = format!("{kind}[{i}]");
                 if let Some(p) = name_problem(&var.name) {
-                    return Err(ConfigError::new(format!("{field}.name"), &var.name, format!("must be {p}")));
+                    return Err(ConfigError::new(
+                        format!("{field}.name"),
+                        &var.name,
+                        format!("must be {p}"),
+                    ));
                 }
                 if names.contains(&var.name.as_str()) {
                     return Err(ConfigError::new(
@@ -249,7 +270,11 @@ impl Mamdani {
                     )
                 })?;
                 if var.terms.is_empty() {
-                    return Err(ConfigError::new(format!("{field}.terms"), 0, "must have at least one term"));
+                    return Err(ConfigError::new(
+                        format!("{field}.terms"),
+                        0,
+                        "must have at least one term",
+                    ));
                 }
                 for (k, term) in var.terms.iter().enumerate() {
                     check_term(term).map_err(|p| {
@@ -271,7 +296,11 @@ impl Mamdani {
         }
         for (r, rule) in self.rules.iter().enumerate() {
             check_rule(rule, &self.inputs, &self.outputs).map_err(|p| {
-                ConfigError::new(format!("rules[{r}]"), format!("{rule:?}"), format!("must have {p}"))
+                ConfigError::new(
+                    format!("rules[{r}]"),
+                    format!("{rule:?}"),
+                    format!("must have {p}"),
+                )
             })?;
         }
         Ok(())
@@ -282,14 +311,24 @@ impl Mamdani {
     /// indices are skipped, never a panic).
     pub fn eval(&self, inputs: &[f64]) -> Result<Vec<f64>, InputCountError> {
         if inputs.len() != self.inputs.len() {
-            return Err(InputCountError { expected: self.inputs.len(), found: inputs.len() });
+            return Err(InputCountError {
+                expected: self.inputs.len(),
+                found: inputs.len(),
+            });
         }
         if inputs.iter().any(|x| x.is_nan()) {
             return Ok(vec![f64::NAN; self.outputs.len()]);
         }
-        let x: Vec<f64> =
-            inputs.iter().zip(&self.inputs).map(|(&x, v)| x.max(v.range[0]).min(v.range[1])).collect();
-        let mut levels: Vec<Vec<f64>> = self.outputs.iter().map(|o| vec![0.0; o.terms.len()]).collect();
+        let x: Vec<f64> = inputs
+            .iter()
+            .zip(&self.inputs)
+            .map(|(&x, v)| x.max(v.range[0]).min(v.range[1]))
+            .collect();
+        let mut levels: Vec<Vec<f64>> = self
+            .outputs
+            .iter()
+            .map(|o| vec![0.0; o.terms.len()])
+            .collect();
         for rule in &self.rules {
             let f = self.firing(rule, &x);
             for (cons, lv) in rule.consequents.iter().zip(levels.iter_mut()) {
@@ -319,7 +358,9 @@ impl Mamdani {
     fn firing(&self, rule: &Rule, x: &[f64]) -> f64 {
         let mut acc: Option<f64> = None;
         for ((ante, var), &xi) in rule.antecedents.iter().zip(&self.inputs).zip(x) {
-            let Some(term) = ante.and_then(|k| var.terms.get(k)) else { continue };
+            let Some(term) = ante.and_then(|k| var.terms.get(k)) else {
+                continue;
+            };
             let mu = term.shape.trapezoid().membership(xi);
             acc = Some(match (acc, self.and) {
                 (None, _) => mu,
@@ -333,7 +374,11 @@ impl Mamdani {
 
 /// Exact centroid over `range` of `max_k imp(h_k, T_k(y))`; the midpoint when the aggregate is
 /// empty.
-pub fn centroid(range: [f64; 2], shaped: &[(Trapezoid, f64)], implication: ImplicationMethod) -> f64 {
+pub fn centroid(
+    range: [f64; 2],
+    shaped: &[(Trapezoid, f64)],
+    implication: ImplicationMethod,
+) -> f64 {
     let [lo, hi] = range;
     let mut points = vec![lo, hi];
     for (t, h) in shaped {
@@ -399,7 +444,10 @@ pub fn centroid(range: [f64; 2], shaped: &[(Trapezoid, f64)], implication: Impli
         cuts.sort_by(f64::total_cmp);
         let at = |s: f64| {
             let u = (s - p) / (q - p);
-            lines.iter().map(|&(vp, vq)| vp + (vq - vp) * u).fold(0.0f64, f64::max)
+            lines
+                .iter()
+                .map(|&(vp, vq)| vp + (vq - vp) * u)
+                .fold(0.0f64, f64::max)
         };
         for c in cuts.windows(2) {
             let (s0, s1) = (c[0], c[1]);

@@ -75,7 +75,13 @@ pub type RuleTable = [[Term; 5]; 5];
 /// (NS, PS)/(PS, NS) and (PS, NL)/(NS, PL).
 pub const PAPER_RULES: RuleTable = {
     use Term::*;
-    [[NL, NL, NS, Z, PS], [NL, NS, Z, PS, PL], [NS, Z, Z, Z, PS], [Z, PS, Z, PS, PL], [PS, PL, PS, PL, PL]]
+    [
+        [NL, NL, NS, Z, PS],
+        [NL, NS, Z, PS, PL],
+        [NS, Z, Z, Z, PS],
+        [Z, PS, Z, PS, PL],
+        [PS, PL, PS, PL, PL],
+    ]
 };
 
 /// The rule tables of the three outputs (y_p → Kp, y_d → Kd, y_α → α).
@@ -92,14 +98,22 @@ pub struct RuleSet {
 
 impl Default for RuleSet {
     fn default() -> Self {
-        RuleSet { kp: PAPER_RULES, kd: PAPER_RULES, alpha: PAPER_RULES }
+        RuleSet {
+            kp: PAPER_RULES,
+            kd: PAPER_RULES,
+            alpha: PAPER_RULES,
+        }
     }
 }
 
 impl RuleSet {
     /// The same table for all three outputs.
     pub fn uniform(table: RuleTable) -> Self {
-        RuleSet { kp: table, kd: table, alpha: table }
+        RuleSet {
+            kp: table,
+            kd: table,
+            alpha: table,
+        }
     }
 
     /// True when the three tables are equal, so one inference serves all three outputs.
@@ -197,7 +211,12 @@ pub struct InputMf {
 
 impl Default for InputMf {
     fn default() -> Self {
-        InputMf { centers: [-2.0, -1.0, 0.0, 1.0, 2.0], width: 1.0, overlap: 1.0, shift: 0.0 }
+        InputMf {
+            centers: [-2.0, -1.0, 0.0, 1.0, 2.0],
+            width: 1.0,
+            overlap: 1.0,
+            shift: 0.0,
+        }
     }
 }
 
@@ -212,7 +231,9 @@ impl InputMf {
     pub fn validate(&self) -> Result<(), ConfigError> {
         let c = &self.centers;
         let ordered = c.windows(2).all(|w| w[0] < w[1]);
-        let inside = c.iter().all(|v| v.is_finite() && (INPUT_LO..=INPUT_HI).contains(v));
+        let inside = c
+            .iter()
+            .all(|v| v.is_finite() && (INPUT_LO..=INPUT_HI).contains(v));
         if !ordered || !inside {
             return Err(ConfigError::new(
                 "centers",

@@ -17,14 +17,22 @@ pub struct ParseError {
 
 impl ParseError {
     pub(crate) fn new(line: usize, expected: impl Into<String>, found: impl Into<String>) -> Self {
-        ParseError { line, expected: expected.into(), found: found.into() }
+        ParseError {
+            line,
+            expected: expected.into(),
+            found: found.into(),
+        }
     }
 
     /// An error whose `found` part is the offending text, quoted.
     pub(crate) fn at(line: usize, expected: impl Into<String>, text: &str) -> Self {
         const MAX: usize = 60;
         let shown: String = text.chars().take(MAX).collect();
-        let ellipsis = if text.chars().count() > MAX { "…" } else { "" };
+        let ellipsis = if text.chars().count() > MAX {
+            "…"
+        } else {
+            ""
+        };
         ParseError::new(line, expected, format!("`{shown}{ellipsis}`"))
     }
 }

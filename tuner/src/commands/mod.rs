@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod calibrate;
 pub mod config;
 pub mod fis;
 pub mod simulate;

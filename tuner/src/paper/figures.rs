@@ -29,18 +29,28 @@ fn band(traces: &[&Trace], get: impl Fn(&Trace, usize) -> f64) -> Band {
 }
 
 fn traces<'a>(results: &'a [RunResult], scen: &str, ctrl: &str) -> Vec<&'a Trace> {
-    results.iter().filter(|r| r.spec.scenario == scen && r.spec.controller == ctrl).map(|r| &r.trace).collect()
+    results
+        .iter()
+        .filter(|r| r.spec.scenario == scen && r.spec.controller == ctrl)
+        .map(|r| &r.trace)
+        .collect()
 }
 
 /// Writes the four figures of one scenario into `dir`.
 pub fn scenario_figures(dir: &Path, results: &[RunResult], scen: &str, label: &str) -> Result<()> {
     let pid = traces(results, scen, "pid");
     let fz = traces(results, scen, "fuzzy");
-    let (Some(p0), Some(_)) = (pid.first(), fz.first()) else { return Ok(()) };
+    let (Some(p0), Some(_)) = (pid.first(), fz.first()) else {
+        return Ok(());
+    };
     let t = &p0.t;
     let n = p0.position.len();
     let multi = pid.len() > 1;
-    let note = if multi { format!(" (mean ± std over {} seeds)", pid.len()) } else { String::new() };
+    let note = if multi {
+        format!(" (mean ± std over {} seeds)", pid.len())
+    } else {
+        String::new()
+    };
 
     // Per-axis responses: rows x, y, z; columns vehicles.
     let axes = ["x", "y", "z"];
@@ -60,9 +70,30 @@ pub fn scenario_figures(dir: &Path, results: &[RunResult], scen: &str, label: &s
             x_label: "t (s)".into(),
             y_label: format!("{} (m)", axes[*a]),
             series: vec![
-                Series { label: "reference".into(), color: REFERENCE, x: t, y: &br.mean, std: None, dashed: true },
-                Series { label: "PID".into(), color: PID, x: t, y: &bp.mean, std: multi.then_some(&bp.std[..]), dashed: false },
-                Series { label: "fuzzy PID".into(), color: FUZZY, x: t, y: &bf.mean, std: multi.then_some(&bf.std[..]), dashed: false },
+                Series {
+                    label: "reference".into(),
+                    color: REFERENCE,
+                    x: t,
+                    y: &br.mean,
+                    std: None,
+                    dashed: true,
+                },
+                Series {
+                    label: "PID".into(),
+                    color: PID,
+                    x: t,
+                    y: &bp.mean,
+                    std: multi.then_some(&bp.std[..]),
+                    dashed: false,
+                },
+                Series {
+                    label: "fuzzy PID".into(),
+                    color: FUZZY,
+                    x: t,
+                    y: &bf.mean,
+                    std: multi.then_some(&bf.std[..]),
+                    dashed: false,
+                },
             ],
         })
         .collect();
@@ -77,7 +108,12 @@ pub fn scenario_figures(dir: &Path, results: &[RunResult], scen: &str, label: &s
     // Tracking errors: formation mean |r − p| per axis.
     let mut err_bands = Vec::new();
     for a in 0..3 {
-        let e = |tr: &Trace, k: usize| (0..n).map(|i| (tr.target[i][k][a] - tr.position[i][k][a]).abs()).sum::<f64>() / n as f64;
+        let e = |tr: &Trace, k: usize| {
+            (0..n)
+                .map(|i| (tr.target[i][k][a] - tr.position[i][k][a]).abs())
+                .sum::<f64>()
+                / n as f64
+        };
         err_bands.push((band(&pid, e), band(&fz, e)));
     }
     let panels: Vec<Panel> = err_bands
@@ -88,18 +124,46 @@ pub fn scenario_figures(dir: &Path, results: &[RunResult], scen: &str, label: &s
             x_label: "t (s)".into(),
             y_label: "m".into(),
             series: vec![
-                Series { label: "PID".into(), color: PID, x: t, y: &bp.mean, std: multi.then_some(&bp.std[..]), dashed: false },
-                Series { label: "fuzzy PID".into(), color: FUZZY, x: t, y: &bf.mean, std: multi.then_some(&bf.std[..]), dashed: false },
+                Series {
+                    label: "PID".into(),
+                    color: PID,
+                    x: t,
+                    y: &bp.mean,
+                    std: multi.then_some(&bp.std[..]),
+                    dashed: false,
+                },
+                Series {
+                    label: "fuzzy PID".into(),
+                    color: FUZZY,
+                    x: t,
+                    y: &bf.mean,
+                    std: multi.then_some(&bf.std[..]),
+                    dashed: false,
+                },
             ],
         })
         .collect();
-    plot::line_grid(&dir.join(format!("errors_{scen}.png")), &format!("{label}: tracking errors{note}"), &panels, 1, (1000, 900))?;
+    plot::line_grid(
+        &dir.join(format!("errors_{scen}.png")),
+        &format!("{label}: tracking errors{note}"),
+        &panels,
+        1,
+        (1000, 900),
+    )?;
 
     // Formation side lengths.
     let pairs = p0.pairs.len();
-    let names: Vec<String> = (0..n).flat_map(|i| (i + 1..n).map(move |j| format!("{}{}", i + 1, j + 1))).collect();
-    let side_bands: Vec<(Band, Band)> =
-        (0..pairs).map(|q| (band(&pid, |tr, k| tr.pairs[q][k]), band(&fz, |tr, k| tr.pairs[q][k]))).collect();
+    let names: Vec<String> = (0..n)
+        .flat_map(|i| (i + 1..n).map(move |j| format!("{}{}", i + 1, j + 1)))
+        .collect();
+    let side_bands: Vec<(Band, Band)> = (0..pairs)
+        .map(|q| {
+            (
+                band(&pid, |tr, k| tr.pairs[q][k]),
+                band(&fz, |tr, k| tr.pairs[q][k]),
+            )
+        })
+        .collect();
     let mk = |which: usize, name: &str| Panel {
         title: format!("{name}: distance of each pair"),
         x_label: "t (s)".into(),
@@ -129,29 +193,35 @@ pub fn scenario_figures(dir: &Path, results: &[RunResult], scen: &str, label: &s
     )?;
 
     // 3-D trajectories of the first seed.
-    let pts = |tr: &Trace, i: usize| -> Vec<(f64, f64, f64)> { tr.position[i].iter().map(|p| (p[0], p[1], p[2])).collect() };
+    let pts = |tr: &Trace, i: usize| -> Vec<(f64, f64, f64)> {
+        tr.position[i].iter().map(|p| (p[0], p[1], p[2])).collect()
+    };
     let pid_pts: Vec<Vec<(f64, f64, f64)>> = (0..n).map(|i| pts(pid[0], i)).collect();
     let fz_pts: Vec<Vec<(f64, f64, f64)>> = (0..n).map(|i| pts(fz[0], i)).collect();
-    let targets: Vec<(f64, f64, f64)> = (0..n)
-        .map(|i| {
-            let r = fz[0].target[i].last().copied().unwrap_or_default();
-            (r[0], r[1], r[2])
-        })
-        .collect();
-    let panel = |name: &str, paths: &[Vec<(f64, f64, f64)>]| -> (String, Vec<Path3>) {
-        let _ = &targets;
+    fn panel<'a>(name: &str, paths: &'a [Vec<(f64, f64, f64)>]) -> (String, Vec<Path3<'a>>) {
         (
             name.to_string(),
             paths
                 .iter()
                 .enumerate()
-                .map(|(i, p)| Path3 { label: format!("UAV{}", i + 1), color: PALETTE[i % PALETTE.len()], points: p, dashed: false })
+                .map(|(i, p)| Path3 {
+                    label: format!("UAV{}", i + 1),
+                    color: PALETTE[i % PALETTE.len()],
+                    points: p,
+                    dashed: false,
+                })
                 .collect(),
         )
-    };
+    }
     plot::trajectories_3d(
         &dir.join(format!("trajectories_{scen}.png")),
-        &format!("{label}: 3-D trajectories (seed {})", results.iter().find(|r| r.spec.scenario == scen).map_or(0, |r| r.spec.seed)),
+        &format!(
+            "{label}: 3-D trajectories (seed {})",
+            results
+                .iter()
+                .find(|r| r.spec.scenario == scen)
+                .map_or(0, |r| r.spec.seed)
+        ),
         &[panel("PID", &pid_pts), panel("fuzzy PID", &fz_pts)],
         (1400, 650),
     )?;

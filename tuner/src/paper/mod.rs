@@ -23,7 +23,8 @@ pub fn run(args: &PaperArgs) -> CliResult<()> {
     };
     let specs = study::grid(&base, &seeds, scale)?;
     let traces_dir = args.out.join("traces");
-    std::fs::create_dir_all(&traces_dir).with_context(|| format!("creating {}", traces_dir.display()))?;
+    std::fs::create_dir_all(&traces_dir)
+        .with_context(|| format!("creating {}", traces_dir.display()))?;
     let every = crate::trace::interval_steps(0.01, base.sim.dt)?;
     let results = study::run_all(&specs, every, Some(&traces_dir), args.json)?;
     let aggs = report::aggregate(&results)?;
@@ -32,9 +33,14 @@ pub fn run(args: &PaperArgs) -> CliResult<()> {
     let md = report::markdown(&aggs, args.seeds, args.seed, name, levels);
     let write = |file: &str, text: &str| -> CliResult<()> {
         let p = args.out.join(file);
-        std::fs::write(&p, text).with_context(|| format!("writing {}", p.display())).map_err(CliError::from)
+        std::fs::write(&p, text)
+            .with_context(|| format!("writing {}", p.display()))
+            .map_err(CliError::from)
     };
-    write("report.json", &serde_json::to_string_pretty(&json).context("encoding JSON")?)?;
+    write(
+        "report.json",
+        &serde_json::to_string_pretty(&json).context("encoding JSON")?,
+    )?;
     write("report.md", &md)?;
     for scen in study::SCENARIOS {
         let label = match scen {
@@ -45,10 +51,16 @@ pub fn run(args: &PaperArgs) -> CliResult<()> {
         figures::scenario_figures(&args.out, &results, scen, label)?;
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&json).context("encoding JSON")?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&json).context("encoding JSON")?
+        );
     } else {
         print!("{md}");
-        println!("Wrote {}/report.md, report.json, traces/ and plots.", args.out.display());
+        println!(
+            "Wrote {}/report.md, report.json, traces/ and plots.",
+            args.out.display()
+        );
     }
     Ok(())
 }

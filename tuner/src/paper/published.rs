@@ -21,7 +21,12 @@ pub struct Published {
 
 /// (fuzzy, PID) for "nominal", "noise", "wind".
 pub fn published(scenario: &str) -> Option<(Published, Published)> {
-    let z = |r, s, o, e| ZStep { rise_time: r, settling_time: s, overshoot_pct: o, steady_state_error: e };
+    let z = |r, s, o, e| ZStep {
+        rise_time: r,
+        settling_time: s,
+        overshoot_pct: o,
+        steady_state_error: e,
+    };
     match scenario {
         // Table 5, Table 6, Table 3.
         "nominal" => Some((

@@ -26,9 +26,18 @@ pub fn aggregate(results: &[RunResult]) -> CliResult<Vec<(&'static str, &'static
                 .filter(|r| r.spec.scenario == scen && r.spec.controller == ctrl)
                 .map(|r| r.metrics.clone())
                 .collect();
-            let (mean, std) = mean_std(&runs).map_err(|e| CliError::Runtime(anyhow::anyhow!("{e}")))?;
+            let (mean, std) =
+                mean_std(&runs).map_err(|e| CliError::Runtime(anyhow::anyhow!("{e}")))?;
             let n = runs.len();
-            out.push((scen, ctrl, Agg { mean, std: (n > 1).then_some(std), runs: n }));
+            out.push((
+                scen,
+                ctrl,
+                Agg {
+                    mean,
+                    std: (n > 1).then_some(std),
+                    runs: n,
+                },
+            ));
         }
     }
     Ok(out)
@@ -82,7 +91,9 @@ fn published_json(p: &Published) -> Value {
 /// 100·(PID − fuzzy)/PID, positive = fuzzy better; None where undefined.
 pub fn improvement(pid: Option<f64>, fuzzy: Option<f64>) -> Option<f64> {
     match (pid, fuzzy) {
-        (Some(p), Some(f)) if p != 0.0 && p.is_finite() && f.is_finite() => Some(100.0 * (p - f) / p),
+        (Some(p), Some(f)) if p != 0.0 && p.is_finite() && f.is_finite() => {
+            Some(100.0 * (p - f) / p)
+        }
         _ => None,
     }
 }
@@ -105,20 +116,36 @@ fn step_improvement(p: &StepInfo, f: &StepInfo) -> Value {
 }
 
 fn find<'a>(aggs: &'a [(&str, &str, Agg)], scen: &str, ctrl: &str) -> &'a Agg {
-    &aggs.iter().find(|(s, c, _)| *s == scen && *c == ctrl).expect("grid is complete").2
+    &aggs
+        .iter()
+        .find(|(s, c, _)| *s == scen && *c == ctrl)
+        .expect("grid is complete")
+        .2
 }
 
 /// report.json (shape documented in the README).
-pub fn json_report(aggs: &[(&str, &str, Agg)], seeds: u64, seed: u64, preset: &str, levels: &str) -> Value {
+pub fn json_report(
+    aggs: &[(&str, &str, Agg)],
+    seeds: u64,
+    seed: u64,
+    preset: &str,
+    levels: &str,
+) -> Value {
     let mut runs = serde_json::Map::new();
     let mut paper = serde_json::Map::new();
     let mut imp = serde_json::Map::new();
     for scen in SCENARIOS {
         let pid = find(aggs, scen, "pid");
         let fz = find(aggs, scen, "fuzzy");
-        runs.insert(scen.into(), json!({"pid": agg_json(pid), "fuzzy": agg_json(fz)}));
+        runs.insert(
+            scen.into(),
+            json!({"pid": agg_json(pid), "fuzzy": agg_json(fz)}),
+        );
         if let Some((pf, pp)) = published(scen) {
-            paper.insert(scen.into(), json!({"pid": published_json(&pp), "fuzzy": published_json(&pf)}));
+            paper.insert(
+                scen.into(),
+                json!({"pid": published_json(&pp), "fuzzy": published_json(&pf)}),
+            );
         }
         let (p, f) = (&pid.mean.aggregate, &fz.mean.aggregate);
         imp.insert(
@@ -167,7 +194,13 @@ fn tables(scen: &str) -> (&'static str, &'static str, &'static str) {
 }
 
 /// The Markdown report (also printed to the terminal).
-pub fn markdown(aggs: &[(&str, &str, Agg)], seeds: u64, seed: u64, preset: &str, levels: &str) -> String {
+pub fn markdown(
+    aggs: &[(&str, &str, Agg)],
+    seeds: u64,
+    seed: u64,
+    preset: &str,
+    levels: &str,
+) -> String {
     let mut md = String::new();
     md.push_str("# quadform paper study\n\n");
     md.push_str(&format!(
@@ -191,10 +224,34 @@ pub fn markdown(aggs: &[(&str, &str, Agg)], seeds: u64, seed: u64, preset: &str,
         let sd = |a: &Agg| a.std.as_ref().map(|s| s.aggregate.step.z);
         let (psd, fsd) = (sd(pid), sd(fz));
         let rows: [(&str, fn(&StepInfo) -> Option<f64>, f64, f64, usize); 4] = [
-            ("rise time (s)", |s| s.rise_time, pub_f.z_step.rise_time, pub_p.z_step.rise_time, 3),
-            ("settling time (s)", |s| s.settling_time, pub_f.z_step.settling_time, pub_p.z_step.settling_time, 3),
-            ("overshoot (%)", |s| s.overshoot_pct, pub_f.z_step.overshoot_pct, pub_p.z_step.overshoot_pct, 2),
-            ("steady-state error (m)", |s| s.steady_state_error, pub_f.z_step.steady_state_error, pub_p.z_step.steady_state_error, 4),
+            (
+                "rise time (s)",
+                |s| s.rise_time,
+                pub_f.z_step.rise_time,
+                pub_p.z_step.rise_time,
+                3,
+            ),
+            (
+                "settling time (s)",
+                |s| s.settling_time,
+                pub_f.z_step.settling_time,
+                pub_p.z_step.settling_time,
+                3,
+            ),
+            (
+                "overshoot (%)",
+                |s| s.overshoot_pct,
+                pub_f.z_step.overshoot_pct,
+                pub_p.z_step.overshoot_pct,
+                2,
+            ),
+            (
+                "steady-state error (m)",
+                |s| s.steady_state_error,
+                pub_f.z_step.steady_state_error,
+                pub_p.z_step.steady_state_error,
+                4,
+            ),
         ];
         for (name, get, pf, pp, d) in rows {
             md.push_str(&format!(
@@ -206,7 +263,11 @@ pub fn markdown(aggs: &[(&str, &str, Agg)], seeds: u64, seed: u64, preset: &str,
             ));
         }
         let settled = |a: &Agg| f(a.mean.aggregate.step.z.settled_fraction, 2);
-        md.push_str(&format!("| settled (fraction) | {} | {} | | | | |\n\n", settled(fz), settled(pid)));
+        md.push_str(&format!(
+            "| settled (fraction) | {} | {} | | | | |\n\n",
+            settled(fz),
+            settled(pid)
+        ));
 
         // UAV1 z step.
         md.push_str(&format!("### UAV1 z step ({t_uav1})\n\n"));
@@ -214,13 +275,38 @@ pub fn markdown(aggs: &[(&str, &str, Agg)], seeds: u64, seed: u64, preset: &str,
         let (pu, fu) = (&pid.mean.uavs[0].step.z, &fz.mean.uavs[0].step.z);
         let pubu = pub_f.uav1_z_step;
         let rows: [(&str, fn(&StepInfo) -> Option<f64>, Option<f64>, usize); 4] = [
-            ("rise time (s)", |s| s.rise_time, pubu.map(|z| z.rise_time), 3),
-            ("settling time (s)", |s| s.settling_time, pubu.map(|z| z.settling_time), 3),
-            ("overshoot (%)", |s| s.overshoot_pct, pubu.map(|z| z.overshoot_pct), 2),
-            ("steady-state error (m)", |s| s.steady_state_error, pubu.map(|z| z.steady_state_error), 4),
+            (
+                "rise time (s)",
+                |s| s.rise_time,
+                pubu.map(|z| z.rise_time),
+                3,
+            ),
+            (
+                "settling time (s)",
+                |s| s.settling_time,
+                pubu.map(|z| z.settling_time),
+                3,
+            ),
+            (
+                "overshoot (%)",
+                |s| s.overshoot_pct,
+                pubu.map(|z| z.overshoot_pct),
+                2,
+            ),
+            (
+                "steady-state error (m)",
+                |s| s.steady_state_error,
+                pubu.map(|z| z.steady_state_error),
+                4,
+            ),
         ];
         for (name, get, p, d) in rows {
-            md.push_str(&format!("| {name} | {} | {} | {} |\n", f(get(fu), d), f(get(pu), d), f(p, d)));
+            md.push_str(&format!(
+                "| {name} | {} | {} | {} |\n",
+                f(get(fu), d),
+                f(get(pu), d),
+                f(p, d)
+            ));
         }
         md.push('\n');
 
@@ -254,7 +340,11 @@ pub fn markdown(aggs: &[(&str, &str, Agg)], seeds: u64, seed: u64, preset: &str,
                 f(a.mean.formation.min_distance, 3)
             )
         };
-        md.push_str(&format!("\nFormation keeping — fuzzy: {}; PID: {}.\n\n", fm(fz), fm(pid)));
+        md.push_str(&format!(
+            "\nFormation keeping — fuzzy: {}; PID: {}.\n\n",
+            fm(fz),
+            fm(pid)
+        ));
         md.push_str(&format!(
             "Plots: `trajectories_{scen}.png`, `responses_{scen}.png`, `errors_{scen}.png`, `sides_{scen}.png`.\n\n"
         ));

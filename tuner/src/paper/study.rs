@@ -48,10 +48,18 @@ pub struct RunResult {
 }
 
 /// Builds the grid: nominal once, noisy scenarios for every seed, both controllers.
-pub fn grid(base: &Scenario, seeds: &[u64], noise_scale: Option<(f64, f64)>) -> CliResult<Vec<RunSpec>> {
+pub fn grid(
+    base: &Scenario,
+    seeds: &[u64],
+    noise_scale: Option<(f64, f64)>,
+) -> CliResult<Vec<RunSpec>> {
     let mut specs = Vec::new();
     for scenario in SCENARIOS {
-        let seeds_here: &[u64] = if scenario == "nominal" { &seeds[..1] } else { seeds };
+        let seeds_here: &[u64] = if scenario == "nominal" {
+            &seeds[..1]
+        } else {
+            seeds
+        };
         for &seed in seeds_here {
             for controller in CONTROLLERS {
                 let mut s = base.clone();
@@ -66,7 +74,12 @@ pub fn grid(base: &Scenario, seeds: &[u64], noise_scale: Option<(f64, f64)>) -> 
                         _ => {}
                     }
                 }
-                specs.push(RunSpec { scenario, controller, seed, config: s });
+                specs.push(RunSpec {
+                    scenario,
+                    controller,
+                    seed,
+                    config: s,
+                });
             }
         }
     }
@@ -75,18 +88,32 @@ pub fn grid(base: &Scenario, seeds: &[u64], noise_scale: Option<(f64, f64)>) -> 
 
 /// Runs every spec in parallel (results in spec order), writing one CSV per run into
 /// `traces_dir` when given.
-pub fn run_all(specs: &[RunSpec], every: u64, traces_dir: Option<&Path>, quiet: bool) -> CliResult<Vec<RunResult>> {
-    let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(specs.len() as u64) };
+pub fn run_all(
+    specs: &[RunSpec],
+    every: u64,
+    traces_dir: Option<&Path>,
+    quiet: bool,
+) -> CliResult<Vec<RunResult>> {
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(specs.len() as u64)
+    };
     bar.set_style(
-        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} runs {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} runs {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let results: Vec<CliResult<RunResult>> = specs
         .par_iter()
         .map(|spec| {
             let r = run_one(spec, every, traces_dir);
             bar.inc(1);
-            bar.set_message(format!("{}/{} seed {}", spec.scenario, spec.controller, spec.seed));
+            bar.set_message(format!(
+                "{}/{} seed {}",
+                spec.scenario, spec.controller, spec.seed
+            ));
             r
         })
         .collect();
@@ -104,10 +131,20 @@ fn run_one(spec: &RunSpec, every: u64, traces_dir: Option<&Path>) -> CliResult<R
         ..Default::default()
     };
     let pos_ids: Vec<_> = (1..=n)
-        .map(|i| ["x", "y", "z"].map(|a| sim.signal_id(&format!("uav{i}.{a}")).expect("signal exists")))
+        .map(|i| {
+            ["x", "y", "z"].map(|a| {
+                sim.signal_id(&format!("uav{i}.{a}"))
+                    .expect("signal exists")
+            })
+        })
         .collect();
     let ref_ids: Vec<_> = (1..=n)
-        .map(|i| ["x", "y", "z"].map(|a| sim.signal_id(&format!("uav{i}.ref.{a}")).expect("signal exists")))
+        .map(|i| {
+            ["x", "y", "z"].map(|a| {
+                sim.signal_id(&format!("uav{i}.ref.{a}"))
+                    .expect("signal exists")
+            })
+        })
         .collect();
     let mut collect = |s: &Simulation| {
         tr.t.push(s.time());
@@ -118,8 +155,13 @@ fn run_one(spec: &RunSpec, every: u64, traces_dir: Option<&Path>) -> CliResult<R
         let mut k = 0;
         for i in 0..n {
             for j in i + 1..n {
-                let (a, b) = (tr.position[i].last().copied().unwrap_or_default(), tr.position[j].last().copied().unwrap_or_default());
-                tr.pairs[k].push(((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt());
+                let (a, b) = (
+                    tr.position[i].last().copied().unwrap_or_default(),
+                    tr.position[j].last().copied().unwrap_or_default(),
+                );
+                tr.pairs[k].push(
+                    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt(),
+                );
                 k += 1;
             }
         }
@@ -127,7 +169,10 @@ fn run_one(spec: &RunSpec, every: u64, traces_dir: Option<&Path>) -> CliResult<R
     let label = format!("{} {} seed {}", spec.scenario, spec.controller, spec.seed);
     let metrics = match traces_dir {
         Some(dir) => {
-            let path = dir.join(format!("{}_{}_seed{}.csv", spec.scenario, spec.controller, spec.seed));
+            let path = dir.join(format!(
+                "{}_{}_seed{}.csv",
+                spec.scenario, spec.controller, spec.seed
+            ));
             let f = File::create(&path).with_context(|| format!("creating {}", path.display()))?;
             let mut w = BufWriter::new(f);
             let mut csv = CsvTrace::new(&mut w, &sim)?;
@@ -145,7 +190,11 @@ fn run_one(spec: &RunSpec, every: u64, traces_dir: Option<&Path>) -> CliResult<R
         })
         .map_err(|e| with_label(e, &label))?,
     };
-    Ok(RunResult { spec: spec.clone(), metrics, trace: tr })
+    Ok(RunResult {
+        spec: spec.clone(),
+        metrics,
+        trace: tr,
+    })
 }
 
 fn with_label(e: CliError, label: &str) -> CliError {

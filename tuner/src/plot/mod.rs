@@ -1,6 +1,8 @@
 //! PNG plots (plotters, bitmap backend). Text uses DejaVu Sans embedded in the binary, so
 //! plotting needs no system fonts.
 
+pub mod surface;
+
 use std::path::Path;
 use std::sync::Once;
 
@@ -13,7 +15,11 @@ static FONT: Once = Once::new();
 pub fn ensure_font() {
     FONT.call_once(|| {
         // A failure here only loses text; the plots still draw.
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
         let _ = plotters::style::register_font("sans-serif", FontStyle::Bold, dejavu::sans::bold());
     });
 }
@@ -50,7 +56,12 @@ pub const PALETTE: [RGBColor; 6] = [
 ];
 
 fn bounds(series: &[Series]) -> (f64, f64, f64, f64) {
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for s in series {
         for (i, (&x, &y)) in s.x.iter().zip(s.y).enumerate() {
             let sd = s.std.map_or(0.0, |d| d[i]);
@@ -73,17 +84,26 @@ fn bounds(series: &[Series]) -> (f64, f64, f64, f64) {
 }
 
 /// Draws a grid of line panels (`cols` wide) into a PNG.
-pub fn line_grid(path: &Path, title: &str, panels: &[Panel], cols: usize, size: (u32, u32)) -> Result<()> {
+pub fn line_grid(
+    path: &Path,
+    title: &str,
+    panels: &[Panel],
+    cols: usize,
+    size: (u32, u32),
+) -> Result<()> {
     ensure_font();
     let root = BitMapBackend::new(path, size).into_drawing_area();
     root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
-    let root = root.titled(title, ("sans-serif", 24).into_font()).map_err(|e| anyhow!("{e}"))?;
+    let root = root
+        .titled(title, ("sans-serif", 24).into_font())
+        .map_err(|e| anyhow!("{e}"))?;
     let rows = panels.len().div_ceil(cols.max(1));
     let areas = root.split_evenly((rows, cols.max(1)));
     for (panel, area) in panels.iter().zip(areas.iter()) {
         draw_panel(area, panel)?;
     }
-    root.present().map_err(|e| anyhow!("writing {}: {e}", path.display()))?;
+    root.present()
+        .map_err(|e| anyhow!("writing {}: {e}", path.display()))?;
     Ok(())
 }
 
@@ -106,26 +126,50 @@ fn draw_panel(area: &DrawingArea<BitMapBackend, plotters::coord::Shift>, p: &Pan
         .map_err(|e| anyhow!("{e}"))?;
     for s in &p.series {
         if let Some(sd) = s.std {
-            let upper: Vec<(f64, f64)> = s.x.iter().zip(s.y).zip(sd).map(|((&x, &y), &d)| (x, y + d)).collect();
-            let lower: Vec<(f64, f64)> = s.x.iter().zip(s.y).zip(sd).map(|((&x, &y), &d)| (x, y - d)).rev().collect();
+            let upper: Vec<(f64, f64)> =
+                s.x.iter()
+                    .zip(s.y)
+                    .zip(sd)
+                    .map(|((&x, &y), &d)| (x, y + d))
+                    .collect();
+            let lower: Vec<(f64, f64)> =
+                s.x.iter()
+                    .zip(s.y)
+                    .zip(sd)
+                    .map(|((&x, &y), &d)| (x, y - d))
+                    .rev()
+                    .collect();
             let band: Vec<(f64, f64)> = upper.into_iter().chain(lower).collect();
-            chart.draw_series(std::iter::once(Polygon::new(band, s.color.mix(0.18).filled()))).map_err(|e| anyhow!("{e}"))?;
+            chart
+                .draw_series(std::iter::once(Polygon::new(
+                    band,
+                    s.color.mix(0.18).filled(),
+                )))
+                .map_err(|e| anyhow!("{e}"))?;
         }
         let pts: Vec<(f64, f64)> = s.x.iter().copied().zip(s.y.iter().copied()).collect();
-        let style = ShapeStyle { color: s.color.to_rgba(), filled: false, stroke_width: 2 };
+        let style = ShapeStyle {
+            color: s.color.to_rgba(),
+            filled: false,
+            stroke_width: 2,
+        };
         let color = s.color;
         if s.dashed {
             chart
                 .draw_series(DashedLineSeries::new(pts, 6, 4, style))
                 .map_err(|e| anyhow!("{e}"))?
                 .label(s.label.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+                });
         } else {
             chart
                 .draw_series(LineSeries::new(pts, style))
                 .map_err(|e| anyhow!("{e}"))?
                 .label(s.label.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+                });
         }
     }
     chart
@@ -148,11 +192,18 @@ pub struct Path3<'a> {
 }
 
 /// 3-D trajectories, one panel per entry of `panels` (title, paths).
-pub fn trajectories_3d(path: &Path, title: &str, panels: &[(String, Vec<Path3>)], size: (u32, u32)) -> Result<()> {
+pub fn trajectories_3d(
+    path: &Path,
+    title: &str,
+    panels: &[(String, Vec<Path3>)],
+    size: (u32, u32),
+) -> Result<()> {
     ensure_font();
     let root = BitMapBackend::new(path, size).into_drawing_area();
     root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
-    let root = root.titled(title, ("sans-serif", 24).into_font()).map_err(|e| anyhow!("{e}"))?;
+    let root = root
+        .titled(title, ("sans-serif", 24).into_font())
+        .map_err(|e| anyhow!("{e}"))?;
     let areas = root.split_evenly((1, panels.len().max(1)));
     // Common bounds so panels compare.
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
@@ -200,14 +251,24 @@ pub fn trajectories_3d(path: &Path, title: &str, panels: &[(String, Vec<Path3>)]
             // plotters' 3-D axes are (x, y-up, z-depth): map world (x, y, z) to (x, z, y).
             let pts: Vec<(f64, f64, f64)> = p.points.iter().map(|&(x, y, z)| (x, z, y)).collect();
             let color = p.color;
-            let style = ShapeStyle { color: color.to_rgba(), filled: false, stroke_width: 2 };
+            let style = ShapeStyle {
+                color: color.to_rgba(),
+                filled: false,
+                stroke_width: 2,
+            };
             if p.dashed {
-                chart.draw_series(DashedLineSeries::new(pts, 5, 4, style)).map_err(|e| anyhow!("{e}"))?
+                chart
+                    .draw_series(DashedLineSeries::new(pts, 5, 4, style))
+                    .map_err(|e| anyhow!("{e}"))?
             } else {
-                chart.draw_series(LineSeries::new(pts, style)).map_err(|e| anyhow!("{e}"))?
+                chart
+                    .draw_series(LineSeries::new(pts, style))
+                    .map_err(|e| anyhow!("{e}"))?
             }
             .label(p.label.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+            });
         }
         chart
             .configure_series_labels()
@@ -217,6 +278,7 @@ pub fn trajectories_3d(path: &Path, title: &str, panels: &[(String, Vec<Path3>)]
             .draw()
             .map_err(|e| anyhow!("{e}"))?;
     }
-    root.present().map_err(|e| anyhow!("writing {}: {e}", path.display()))?;
+    root.present()
+        .map_err(|e| anyhow!("writing {}: {e}", path.display()))?;
     Ok(())
 }
