@@ -112,7 +112,7 @@ fn set_handles_indices_words_and_errors() {
     assert_eq!(s.reference.step[2], 3.0);
     s.set("controller", "pid").unwrap();
     s.set("ctrl.channel.z", "fuzzy").unwrap();
-    assert_eq!(s.to_toml().contains("[ctrl.channel]"), true);
+    assert!(s.to_toml().contains("[ctrl.channel]"));
     let e = s.set("reference.step[9]", "1").unwrap_err();
     assert_eq!(e.field, "reference.step[9]");
     let e = s.set("nothing.here", "1").unwrap_err();

@@ -73,7 +73,7 @@ impl ChannelController {
         frozen: bool,
     ) -> ChannelOutput {
         let c = &self.pid;
-        let t = state.advance(e, de, ts, c.tf, c.i_max, blocked, frozen);
+        let t = state.advance(e, de, ts, c, blocked, frozen);
         let (kp, ki, kd) = match &self.fuzzy {
             None => (c.kp, c.ki, c.kd),
             Some(f) => {

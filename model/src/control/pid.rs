@@ -84,11 +84,11 @@ impl PidState {
         e: f64,
         de: Option<f64>,
         ts: f64,
-        tf: f64,
-        i_max: f64,
+        cfg: &PidConfig,
         blocked: SaturationDir,
         frozen: bool,
     ) -> PidTerms {
+        let (tf, i_max) = (cfg.tf, cfg.i_max);
         if !self.started {
             self.started = true;
             self.prev_error = e;
@@ -108,7 +108,7 @@ impl PidState {
             } else {
                 0
             };
-            if !frozen && !(blocked != 0 && sign == blocked) {
+            if !(frozen || blocked != 0 && sign == blocked) {
                 self.integral = (self.integral + ts * e).clamp(-i_max, i_max);
             }
             self.prev_error = e;
@@ -137,10 +137,22 @@ pub fn clamp_dir(u: f64, lo: f64, hi: f64) -> (f64, SaturationDir) {
 mod tests {
     use super::*;
 
+    fn cfg(tf: f64, i_max: f64) -> PidConfig {
+        PidConfig {
+            kp: 1.0,
+            ki: 1.0,
+            kd: 1.0,
+            u_min: -1.0,
+            u_max: 1.0,
+            i_max,
+            tf,
+        }
+    }
+
     #[test]
     fn first_update_has_no_kick_and_starts_the_integral() {
         let mut s = PidState::default();
-        let t = s.advance(2.0, None, 0.01, 0.05, 10.0, 0, false);
+        let t = s.advance(2.0, None, 0.01, &cfg(0.05, 10.0), 0, false);
         assert_eq!(t.derivative, 0.0);
         assert_eq!(t.integral, 0.02);
     }
@@ -152,7 +164,7 @@ mod tests {
         let mut s = PidState::default();
         let mut d = 0.0;
         for k in 0..2000 {
-            let t = s.advance(c * ts * k as f64, None, ts, tf, 1e9, 0, false);
+            let t = s.advance(c * ts * k as f64, None, ts, &cfg(tf, 1e9), 0, false);
             if k > 0 {
                 d = (tf * d + c * ts) / (tf + ts);
             }
@@ -164,19 +176,19 @@ mod tests {
     #[test]
     fn anti_windup_drops_increments_towards_the_saturated_side_only() {
         let mut s = PidState::default();
-        s.advance(1.0, None, 0.1, 0.0, 10.0, 0, false);
+        s.advance(1.0, None, 0.1, &cfg(0.0, 10.0), 0, false);
         let before = s.integral;
-        s.advance(1.0, None, 0.1, 0.0, 10.0, 1, false);
+        s.advance(1.0, None, 0.1, &cfg(0.0, 10.0), 1, false);
         assert_eq!(s.integral, before, "blocked in the saturated direction");
-        s.advance(-1.0, None, 0.1, 0.0, 10.0, 1, false);
+        s.advance(-1.0, None, 0.1, &cfg(0.0, 10.0), 1, false);
         assert!(
             (s.integral - (before - 0.1)).abs() < 1e-15,
             "unwinding allowed"
         );
-        s.advance(5.0, None, 0.1, 0.0, 10.0, 0, true);
+        s.advance(5.0, None, 0.1, &cfg(0.0, 10.0), 0, true);
         assert!((s.integral - (before - 0.1)).abs() < 1e-15, "frozen");
         for _ in 0..1000 {
-            s.advance(5.0, None, 0.1, 0.0, 10.0, 0, false);
+            s.advance(5.0, None, 0.1, &cfg(0.0, 10.0), 0, false);
         }
         assert_eq!(s.integral, 10.0, "clamped at i_max");
     }

@@ -43,6 +43,9 @@ pub fn aggregate(results: &[RunResult]) -> CliResult<Vec<(&'static str, &'static
     Ok(out)
 }
 
+/// Reads one figure of a step record.
+type StepGetter = fn(&StepInfo) -> Option<f64>;
+
 fn step_json(s: &StepInfo) -> Value {
     json!({
         "rise_time": s.rise_time,
@@ -223,7 +226,7 @@ pub fn markdown(
         let (ps, fs) = (&pid.mean.aggregate.step.z, &fz.mean.aggregate.step.z);
         let sd = |a: &Agg| a.std.as_ref().map(|s| s.aggregate.step.z);
         let (psd, fsd) = (sd(pid), sd(fz));
-        let rows: [(&str, fn(&StepInfo) -> Option<f64>, f64, f64, usize); 4] = [
+        let rows: [(&str, StepGetter, f64, f64, usize); 4] = [
             (
                 "rise time (s)",
                 |s| s.rise_time,
@@ -274,7 +277,7 @@ pub fn markdown(
         md.push_str("| metric | fuzzy | PID | paper fuzzy |\n|---|---|---|---|\n");
         let (pu, fu) = (&pid.mean.uavs[0].step.z, &fz.mean.uavs[0].step.z);
         let pubu = pub_f.uav1_z_step;
-        let rows: [(&str, fn(&StepInfo) -> Option<f64>, Option<f64>, usize); 4] = [
+        let rows: [(&str, StepGetter, Option<f64>, usize); 4] = [
             (
                 "rise time (s)",
                 |s| s.rise_time,
