@@ -51,13 +51,7 @@ pub fn output_centroid(h: &[f64; 5]) -> f64 {
 type IndexTable = [[u8; 5]; 5];
 
 fn index_table(t: &RuleTable) -> IndexTable {
-    let mut out = [[0u8; 5]; 5];
-    for (row, trow) in out.iter_mut().zip(t) {
-        for (cell, term) in row.iter_mut().zip(trow) {
-            *cell = term.index() as u8;
-        }
-    }
-    out
+    t.map(|row| row.map(|term| term.index() as u8))
 }
 
 /// The Mamdani fuzzy system of one fuzzy PID channel, ready to evaluate (plain data, `Copy`).
@@ -68,8 +62,52 @@ pub struct FuzzySystem {
     rules: RuleSet,
     e: [Trapezoid; 5],
     de: [Trapezoid; 5],
+    e_fast: [Ramp; 5],
+    de_fast: [Ramp; 5],
     tables: [IndexTable; 3],
     shared: bool,
+}
+
+/// A trapezoid as two ramps for branch-free evaluation:
+/// `μ(x) = clamp(min((x − a)·rise, (d − x)·fall), 0, 1)`. The shoulders' vertical outer edge at the
+/// universe edge becomes an infinitely distant foot (inputs are clamped, so membership stays 1
+/// there). The reciprocal slopes make it differ from [`Trapezoid::membership`] by rounding only.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Ramp {
+    a: f64,
+    rise: f64,
+    d: f64,
+    fall: f64,
+}
+
+impl Ramp {
+    fn new(t: &Trapezoid, k: usize) -> Self {
+        let (a, rise) = if k == 0 { (f64::NEG_INFINITY, 1.0) } else { (t.a, 1.0 / (t.b - t.a)) };
+        let (d, fall) = if k == 4 { (f64::INFINITY, 1.0) } else { (t.d, 1.0 / (t.d - t.c)) };
+        Ramp { a, rise, d, fall }
+    }
+
+    #[inline(always)]
+    fn membership(&self, x: f64) -> f64 {
+        let up = (x - self.a) * self.rise;
+        let down = (self.d - x) * self.fall;
+        let m = if up < down { up } else { down };
+        if m > 1.0 {
+            1.0
+        } else if m > 0.0 {
+            m
+        } else {
+            0.0
+        }
+    }
+}
+
+fn ramps(shapes: &[Trapezoid; 5]) -> [Ramp; 5] {
+    let mut out = [Ramp { a: 0.0, rise: 0.0, d: 0.0, fall: 0.0 }; 5];
+    for (k, (r, t)) in out.iter_mut().zip(shapes).enumerate() {
+        *r = Ramp::new(t, k);
+    }
+    out
 }
 
 impl FuzzySystem {
@@ -78,28 +116,26 @@ impl FuzzySystem {
     pub fn new(e: &InputMf, de: &InputMf, rules: &RuleSet) -> Result<Self, ConfigError> {
         e.validate().map_err(|err| err.within("e"))?;
         de.validate().map_err(|err| err.within("de"))?;
-        Ok(FuzzySystem {
-            e_mf: *e,
-            de_mf: *de,
-            rules: *rules,
-            e: e.shapes(),
-            de: de.shapes(),
-            tables: rules.tables().map(index_table),
-            shared: rules.shared(),
-        })
+        Ok(Self::build(e, de, rules))
     }
 
     /// The paper's system: default membership functions, Table 1 for all outputs.
     pub fn paper() -> Self {
-        let mf = InputMf::default();
+        Self::build(&InputMf::default(), &InputMf::default(), &RuleSet::default())
+    }
+
+    fn build(e: &InputMf, de: &InputMf, rules: &RuleSet) -> Self {
+        let (e_shapes, de_shapes) = (e.shapes(), de.shapes());
         FuzzySystem {
-            e_mf: mf,
-            de_mf: mf,
-            rules: RuleSet::default(),
-            e: mf.shapes(),
-            de: mf.shapes(),
-            tables: [index_table(&super::terms::PAPER_RULES); 3],
-            shared: true,
+            e_mf: *e,
+            de_mf: *de,
+            rules: *rules,
+            e: e_shapes,
+            de: de_shapes,
+            e_fast: ramps(&e_shapes),
+            de_fast: ramps(&de_shapes),
+            tables: rules.tables().map(index_table),
+            shared: rules.shared(),
         }
     }
 
@@ -127,13 +163,14 @@ impl FuzzySystem {
         }
         let x = e_n.clamp(INPUT_LO, INPUT_HI);
         let v = de_n.clamp(INPUT_LO, INPUT_HI);
-        let mu_e = self.e.map(|t| t.membership(x));
-        let mu_de = self.de.map(|t| t.membership(v));
+        let mu_e = self.e_fast.map(|t| t.membership(x));
+        let mu_de = self.de_fast.map(|t| t.membership(v));
+        let fired = firing(&mu_e, &mu_de);
         if self.shared {
-            let y = output_centroid(&levels(&mu_e, &mu_de, &self.tables[0]));
+            let y = output_centroid(&levels(&fired, &self.tables[0]));
             [y; 3]
         } else {
-            self.tables.map(|t| output_centroid(&levels(&mu_e, &mu_de, &t)))
+            self.tables.map(|t| output_centroid(&levels(&fired, &t)))
         }
     }
 
@@ -184,19 +221,24 @@ impl FuzzySystem {
     }
 }
 
-/// Clip levels of the five output terms: h_k = max over cells with consequent k of
-/// min(μ_ė, μ_e).
+/// Firing strengths `f[j][i] = min(μ_ė[j], μ_e[i])` of the 25 cells (AND = min).
 #[inline]
-fn levels(mu_e: &[f64; 5], mu_de: &[f64; 5], table: &IndexTable) -> [f64; 5] {
+fn firing(mu_e: &[f64; 5], mu_de: &[f64; 5]) -> [[f64; 5]; 5] {
+    // Plain comparisons instead of f64::min/max here and below: no NaN can reach these.
+    mu_de.map(|md| mu_e.map(|me| if md < me { md } else { me }))
+}
+
+/// Clip levels of the five output terms: h_k = max of the firing strengths of the cells whose
+/// consequent is k.
+#[inline]
+fn levels(fired: &[[f64; 5]; 5], table: &IndexTable) -> [f64; 5] {
     let mut h = [0.0f64; 5];
-    for (row, &md) in table.iter().zip(mu_de) {
-        if md == 0.0 {
-            continue;
-        }
-        for (&k, &me) in row.iter().zip(mu_e) {
-            let f = md.min(me);
-            let slot = &mut h[k as usize];
-            *slot = slot.max(f);
+    for (row, frow) in table.iter().zip(fired) {
+        for (&k, &f) in row.iter().zip(frow) {
+            let slot = &mut h[k as usize % 5];
+            if f > *slot {
+                *slot = f;
+            }
         }
     }
     h
