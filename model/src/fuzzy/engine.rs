@@ -110,6 +110,13 @@ fn ramps(shapes: &[Trapezoid; 5]) -> [Ramp; 5] {
     out
 }
 
+impl Default for FuzzySystem {
+    /// The paper's system, [`FuzzySystem::paper`].
+    fn default() -> Self {
+        FuzzySystem::paper()
+    }
+}
+
 impl FuzzySystem {
     /// Builds the system from the membership functions of e and ė and the rule tables. Errors
     /// name the field as `e.<field>` or `de.<field>`.
