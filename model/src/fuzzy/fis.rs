@@ -79,7 +79,7 @@ struct VarDraft {
 #[derive(Default)]
 struct System {
     name: Option<String>,
-    kind: Option<()>,
+    has_type: bool,
     num_inputs: Option<usize>,
     num_outputs: Option<usize>,
     num_rules: Option<(usize, usize)>,
@@ -290,7 +290,7 @@ fn system_line(sys: &mut System, line: &str, line_no: usize) -> Result<(), Parse
         "Name" => sys.name = Some(name_value(v, line_no)?),
         "Type" => {
             method(v, &["mamdani"], "Type")?;
-            sys.kind = Some(());
+            sys.has_type = true;
         }
         "Version" => {
             parse_num(v, line_no, "Version")?;
@@ -330,7 +330,7 @@ fn system_line(sys: &mut System, line: &str, line_no: usize) -> Result<(), Parse
 fn finish_system(sys: &System, line: usize) -> Result<(), ParseError> {
     let missing = if sys.name.is_none() {
         Some("Name")
-    } else if sys.kind.is_none() {
+    } else if !sys.has_type {
         Some("Type")
     } else if sys.num_inputs.is_none() {
         Some("NumInputs")
