@@ -27,7 +27,7 @@ pub fn run(args: &PaperArgs) -> CliResult<()> {
         .with_context(|| format!("creating {}", traces_dir.display()))?;
     let every = crate::trace::interval_steps(0.01, base.sim.dt)?;
     let results = study::run_all(&specs, every, Some(&traces_dir), args.json)?;
-    let aggs = report::aggregate(&results)?;
+    let aggs = report::aggregate(&results, args.seeds > 1)?;
     let name = presets::preset_name(preset);
     let json = report::json_report(&aggs, args.seeds, args.seed, name, levels);
     let md = report::markdown(&aggs, args.seeds, args.seed, name, levels);

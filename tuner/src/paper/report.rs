@@ -17,7 +17,12 @@ pub struct Agg {
 }
 
 /// Aggregates per scenario and controller, in SCENARIOS × CONTROLLERS order.
-pub fn aggregate(results: &[RunResult]) -> CliResult<Vec<(&'static str, &'static str, Agg)>> {
+/// `with_std`: keep the standard deviations (the study ran several seeds; nominal, which runs
+/// once, then reports 0).
+pub fn aggregate(
+    results: &[RunResult],
+    with_std: bool,
+) -> CliResult<Vec<(&'static str, &'static str, Agg)>> {
     let mut out = Vec::new();
     for scen in SCENARIOS {
         for ctrl in CONTROLLERS {
@@ -34,7 +39,7 @@ pub fn aggregate(results: &[RunResult]) -> CliResult<Vec<(&'static str, &'static
                 ctrl,
                 Agg {
                     mean,
-                    std: (n > 1).then_some(std),
+                    std: with_std.then_some(std),
                     runs: n,
                 },
             ));
