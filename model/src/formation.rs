@@ -1,6 +1,6 @@
 //! Leader–follower formation geometry (SPEC §5, the paper's Eq. 10–13).
 
-use nalgebra::{Rotation3, Vector3};
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_range, ConfigError};
@@ -149,10 +149,21 @@ impl FormationConfig {
     }
 }
 
-/// Slot of a vehicle with offset `offset` around a leader at `leader` with yaw `yaw` (Eq. 10).
+/// Slot of a vehicle with offset `offset` around a leader at `leader` with yaw `yaw` (Eq. 10):
+/// `leader + Rz(yaw) · offset`.
 #[inline]
 pub fn slot(leader: &Vector3<f64>, yaw: f64, offset: &Vector3<f64>) -> Vector3<f64> {
-    leader + Rotation3::from_axis_angle(&Vector3::z_axis(), yaw) * offset
+    slot_sc(leader, yaw.sin_cos(), offset)
+}
+
+/// [`slot`] with `(sin yaw, cos yaw)` already computed (one `sin_cos` for many vehicles).
+#[inline]
+pub fn slot_sc(leader: &Vector3<f64>, (s, c): (f64, f64), offset: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(
+        leader.x + c * offset.x - s * offset.y,
+        leader.y + s * offset.x + c * offset.y,
+        leader.z + offset.z,
+    )
 }
 
 #[cfg(test)]
@@ -165,6 +176,16 @@ mod tests {
         let o = f.offsets();
         for (i, j) in [(0, 1), (0, 2), (1, 2)] {
             assert!(((o[i] - o[j]).norm() - 1.0).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn slot_equals_the_rotation_matrix() {
+        use nalgebra::Rotation3;
+        for &yaw in &[0.0, 0.3, -2.0, 3.1] {
+            let (l, o) = (Vector3::new(0.5, -1.0, 2.0), Vector3::new(0.7, -0.4, 0.2));
+            let r = l + Rotation3::from_axis_angle(&Vector3::z_axis(), yaw) * o;
+            assert!((slot(&l, yaw, &o) - r).norm() < 1e-15);
         }
     }
 

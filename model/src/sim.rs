@@ -12,7 +12,7 @@ use thiserror::Error;
 use crate::control::cascade::{Cascade, CascadeState, Measurement, Setpoint};
 use crate::disturbance::Disturbances;
 use crate::error::ConfigError;
-use crate::formation::{slot, Follow};
+use crate::formation::{slot_sc, Follow};
 use crate::metrics::{Metrics, MetricsRecorder, Sample};
 use crate::plant::{Plant, PlantInput, PlantState};
 use crate::reference::RefPoint;
@@ -282,8 +282,10 @@ impl Simulation {
         let r = self.reference(t);
         let n = self.vehicles();
         let noisy = self.scenario.disturbance.has_sensor_noise();
+        let ref_sc = r.yaw.sin_cos();
         // Measurements: the leader's is what the followers receive.
         let mut leader = Measurement::default();
+        let mut leader_sc = (0.0, 1.0);
         for i in 0..n {
             let v = &self.state.vehicles[i];
             let mut m = Measurement {
@@ -297,6 +299,7 @@ impl Simulation {
             }
             if i == 0 {
                 leader = m;
+                leader_sc = m.euler.z.sin_cos();
             }
             let sp = if i == 0 {
                 Setpoint {
@@ -306,11 +309,11 @@ impl Simulation {
             } else {
                 match self.scenario.formation.follow {
                     Follow::Measured => Setpoint {
-                        position: slot(&leader.position, leader.euler.z, &self.offsets[i]),
+                        position: slot_sc(&leader.position, leader_sc, &self.offsets[i]),
                         yaw: leader.euler.z,
                     },
                     Follow::Reference => Setpoint {
-                        position: slot(&r.position, r.yaw, &self.offsets[i]),
+                        position: slot_sc(&r.position, ref_sc, &self.offsets[i]),
                         yaw: r.yaw,
                     },
                 }
@@ -379,9 +382,10 @@ impl Simulation {
     fn record(&mut self) {
         let t = self.time();
         let r = self.reference(t);
+        let sc = r.yaw.sin_cos();
         for i in 0..self.vehicles() {
             let target = RefPoint {
-                position: slot(&r.position, r.yaw, &self.offsets[i]),
+                position: slot_sc(&r.position, sc, &self.offsets[i]),
                 yaw: r.yaw,
             };
             let v = &mut self.state.vehicles[i];
