@@ -188,14 +188,47 @@ impl FuzzySystem {
         }
         let x = e_n.clamp(INPUT_LO, INPUT_HI);
         let v = de_n.clamp(INPUT_LO, INPUT_HI);
-        let mu_e = self.e_fast.map(|t| t.membership(x));
-        let mu_de = self.de_fast.map(|t| t.membership(v));
-        let fired = firing(&mu_e, &mu_de);
+        // Only terms with non-zero membership can fire a rule: with the default partition that
+        // is at most two per input, so 4 of the 25 cells are visited instead of all.
+        let (mut mu_e, mut mu_de) = ([0.0; 5], [0.0; 5]);
+        let (mut on_e, mut on_de) = ([0usize; 5], [0usize; 5]);
+        let (mut ne, mut nde) = (0, 0);
+        for k in 0..5 {
+            mu_e[k] = self.e_fast[k].membership(x);
+            if mu_e[k] > 0.0 {
+                on_e[ne] = k;
+                ne += 1;
+            }
+            mu_de[k] = self.de_fast[k].membership(v);
+            if mu_de[k] > 0.0 {
+                on_de[nde] = k;
+                nde += 1;
+            }
+        }
+        let tables = if self.shared { 1 } else { 3 };
+        let mut h = [[0.0f64; 5]; 3];
+        for &j in &on_de[..nde] {
+            let md = mu_de[j];
+            for &i in &on_e[..ne] {
+                let me = mu_e[i];
+                // AND = min; plain comparisons: no NaN can reach here.
+                let f = if md < me { md } else { me };
+                for (levels, table) in h.iter_mut().zip(&self.tables).take(tables) {
+                    let slot = &mut levels[table[j][i] as usize % 5];
+                    if f > *slot {
+                        *slot = f;
+                    }
+                }
+            }
+        }
         if self.shared {
-            let y = output_centroid(&levels(&fired, &self.tables[0]));
-            [y; 3]
+            [output_centroid(&h[0]); 3]
         } else {
-            self.tables.map(|t| output_centroid(&levels(&fired, &t)))
+            [
+                output_centroid(&h[0]),
+                output_centroid(&h[1]),
+                output_centroid(&h[2]),
+            ]
         }
     }
 
@@ -247,27 +280,4 @@ impl FuzzySystem {
             rules,
         }
     }
-}
-
-/// Firing strengths `f[j][i] = min(μ_ė[j], μ_e[i])` of the 25 cells (AND = min).
-#[inline]
-fn firing(mu_e: &[f64; 5], mu_de: &[f64; 5]) -> [[f64; 5]; 5] {
-    // Plain comparisons instead of f64::min/max here and below: no NaN can reach these.
-    mu_de.map(|md| mu_e.map(|me| if md < me { md } else { me }))
-}
-
-/// Clip levels of the five output terms: h_k = max of the firing strengths of the cells whose
-/// consequent is k.
-#[inline]
-fn levels(fired: &[[f64; 5]; 5], table: &IndexTable) -> [f64; 5] {
-    let mut h = [0.0f64; 5];
-    for (row, frow) in table.iter().zip(fired) {
-        for (&k, &f) in row.iter().zip(frow) {
-            let slot = &mut h[k as usize % 5];
-            if f > *slot {
-                *slot = f;
-            }
-        }
-    }
-    h
 }

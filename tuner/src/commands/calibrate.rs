@@ -58,12 +58,28 @@ pub fn run(args: &CalibrateArgs) -> CliResult<()> {
             }
             eprintln!("{kind}: bracket [{lo}, {hi}]");
         }
-        let found = sse_at(&base, kind, lo, &seeds)?
-            .ok_or_else(|| CliError::Runtime(anyhow::anyhow!("{kind}: no stable scale found")))?;
-        let reached = (found - target).abs() <= 0.01 * target;
+        // The SSE of a noisy closed loop is not continuous in the scale at fine resolution
+        // (each scale is a different chaotic realisation), so report both ends of the final
+        // bracket and keep the one closer to the target that still flies.
+        let at_lo = sse_at(&base, kind, lo, &seeds)?;
+        let at_hi = sse_at(&base, kind, hi, &seeds)?;
+        let (scale, found) = match (at_lo, at_hi) {
+            (Some(a), Some(b)) if (b - target).abs() < (a - target).abs() => (hi, b),
+            (Some(a), _) => (lo, a),
+            (None, Some(b)) => (hi, b),
+            (None, None) => {
+                return Err(CliError::Runtime(anyhow::anyhow!(
+                    "{kind}: no stable scale found"
+                )))
+            }
+        };
+        let fmt =
+            |v: Option<f64>| v.map_or("lost or grounded".to_string(), |v| format!("{v:.4} m"));
         println!(
-            "{kind}-paper: noise_scale = {lo:.6} gives PID z SSE {found:.4} m (target {target} m){}",
-            if reached { "" } else { " — the largest scale that keeps every vehicle airborne and finite" }
+            "{kind}-paper: noise_scale = {scale:.6} gives PID formation z SSE {found:.4} m (target {target} m; \
+             final bracket [{lo:.6}: {}, {hi:.6}: {}])",
+            fmt(at_lo),
+            fmt(at_hi)
         );
     }
     Ok(())
