@@ -1,0 +1,89 @@
+//! Packages the FMUs: `cargo run --release -p quadform-fmu --bin build-fmu [-- --out DIR]
+//! [--vehicles N]` writes QuadFormation.fmu and QuadPlant.fmu into target/fmu/ (or DIR).
+//!
+//! The shared library is the cdylib built next to this binary (`libquadform_fmu.so`), which
+//! cargo builds together with it.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use quadform_fmu::package::{self, FmuContents};
+use quadform_fmu::plant_fmu;
+
+struct Plan {
+    out: PathBuf,
+    vehicles: usize,
+    library: PathBuf,
+}
+
+fn usage() -> &'static str {
+    "usage: build-fmu [--out DIR] [--vehicles N] [--library PATH]\n  writes QuadFormation.fmu and QuadPlant.fmu (default DIR: target/fmu)"
+}
+
+fn plan() -> Result<Plan, String> {
+    let exe = std::env::current_exe().map_err(|e| format!("cannot locate build-fmu: {e}"))?;
+    let exe_dir = exe.parent().map(PathBuf::from).unwrap_or_default();
+    let mut out = None;
+    let mut vehicles = 3usize;
+    let mut library = exe_dir.join("libquadform_fmu.so");
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--out" => out = Some(PathBuf::from(args.next().ok_or("--out needs a directory")?)),
+            "--vehicles" => {
+                let v = args.next().ok_or("--vehicles needs a number")?;
+                vehicles = v
+                    .parse()
+                    .ok()
+                    .filter(|n| (1..=quadform_fmu::MAX_VEHICLES).contains(n))
+                    .ok_or(format!(
+                        "--vehicles {v}: must be an integer in [1, {}]",
+                        quadform_fmu::MAX_VEHICLES
+                    ))?;
+            }
+            "--library" => library = PathBuf::from(args.next().ok_or("--library needs a path")?),
+            "-h" | "--help" => return Err(usage().into()),
+            other => return Err(format!("unknown argument {other}\n{}", usage())),
+        }
+    }
+    // Default: <target>/fmu, where this binary lives in <target>/<profile>/.
+    let out = out.unwrap_or_else(|| {
+        exe_dir
+            .parent()
+            .map(|t| t.join("fmu"))
+            .unwrap_or_else(|| PathBuf::from("target/fmu"))
+    });
+    if !library.exists() {
+        return Err(format!(
+            "{} not found: build it with `cargo build --release -p quadform-fmu` (cargo run --bin build-fmu does this)",
+            library.display()
+        ));
+    }
+    Ok(Plan { out, vehicles, library })
+}
+
+fn run(p: &Plan) -> Result<(), String> {
+    let table = plant_fmu::default_table();
+    let plant = FmuContents {
+        table: &table,
+        start_toml: plant_fmu::start_toml(&table),
+        library: &p.library,
+        reference_csv: package::plant_reference(&table).map_err(|e| e.to_string())?,
+        doc_notes: package::plant_notes(),
+    };
+    let path = package::write_fmu(&plant, &p.out).map_err(|e| e.to_string())?;
+    println!("wrote {}", path.display());
+    let path = quadform_fmu::formation_fmu::package(p.vehicles, &p.library, &p.out)?;
+    println!("wrote {}", path.display());
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match plan().and_then(|p| run(&p)) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("build-fmu: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,1110 @@
+//! One FMU instance: the FMI 2.0 state machine, value-reference dispatch, parameter handling
+//! and error reporting. Model code (plant, formation) knows nothing of FMI; this layer checks
+//! the state, delegates and logs a specific message on every error.
+
+use std::ffi::{CStr, CString};
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::ffi::*;
+use crate::logging::*;
+use crate::plant_fmu::{self, PlantRuntime};
+use crate::runtime::{self, Runtime, RuntimeSnapshot};
+use crate::variables::{log_category, Access, Causality, Table, Value, VarType, Variability};
+
+/// Which interface the importer instantiated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Interface {
+    ModelExchange,
+    CoSimulation,
+}
+
+/// Which model this instance runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ModelId {
+    Plant,
+    Formation,
+}
+
+/// States of the FMI 2.0 state machines (ME and CS together; CS steps are synchronous, so
+/// stepInProgress and stepCanceled never occur).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Phase {
+    Instantiated,
+    InitializationMode,
+    EventMode,
+    ContinuousTimeMode,
+    StepComplete,
+    StepFailed,
+    Terminated,
+    Error,
+}
+
+impl Phase {
+    const fn bit(self) -> u16 {
+        1 << (self as u16)
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase::Instantiated => "Instantiated",
+            Phase::InitializationMode => "InitializationMode",
+            Phase::EventMode => "EventMode",
+            Phase::ContinuousTimeMode => "ContinuousTimeMode",
+            Phase::StepComplete => "StepComplete",
+            Phase::StepFailed => "StepFailed",
+            Phase::Terminated => "Terminated",
+            Phase::Error => "Error",
+        }
+    }
+}
+
+const ALL_PHASES: [Phase; 8] = [
+    Phase::Instantiated,
+    Phase::InitializationMode,
+    Phase::EventMode,
+    Phase::ContinuousTimeMode,
+    Phase::StepComplete,
+    Phase::StepFailed,
+    Phase::Terminated,
+    Phase::Error,
+];
+
+/// Allowed-state masks, from the state-machine tables of FMI 2.0 (ME §3.2.3, CS §4.2.4).
+pub mod mask {
+    use super::Phase::*;
+    pub const ANY: u16 = Instantiated.bit()
+        | InitializationMode.bit()
+        | EventMode.bit()
+        | ContinuousTimeMode.bit()
+        | StepComplete.bit()
+        | StepFailed.bit()
+        | Terminated.bit()
+        | Error.bit();
+    pub const SETUP: u16 = Instantiated.bit();
+    pub const ENTER_INIT: u16 = Instantiated.bit();
+    pub const EXIT_INIT: u16 = InitializationMode.bit();
+    pub const TERMINATE: u16 =
+        EventMode.bit() | ContinuousTimeMode.bit() | StepComplete.bit() | StepFailed.bit();
+    pub const GET: u16 = InitializationMode.bit()
+        | EventMode.bit()
+        | ContinuousTimeMode.bit()
+        | StepComplete.bit()
+        | StepFailed.bit()
+        | Terminated.bit()
+        | Error.bit();
+    pub const SET_REAL: u16 = Instantiated.bit()
+        | InitializationMode.bit()
+        | EventMode.bit()
+        | ContinuousTimeMode.bit()
+        | StepComplete.bit();
+    pub const SET_OTHER: u16 =
+        Instantiated.bit() | InitializationMode.bit() | EventMode.bit() | StepComplete.bit();
+    pub const ENTER_EVENT: u16 = EventMode.bit() | ContinuousTimeMode.bit();
+    pub const NEW_DISCRETE: u16 = EventMode.bit();
+    pub const ENTER_CT: u16 = EventMode.bit();
+    pub const COMPLETED_STEP: u16 = ContinuousTimeMode.bit();
+    pub const SET_TIME: u16 = EventMode.bit() | ContinuousTimeMode.bit();
+    pub const SET_STATES: u16 = ContinuousTimeMode.bit();
+    pub const GET_ME: u16 = InitializationMode.bit()
+        | EventMode.bit()
+        | ContinuousTimeMode.bit()
+        | Terminated.bit()
+        | Error.bit();
+    pub const NOMINALS: u16 = Instantiated.bit() | GET_ME;
+    pub const DO_STEP: u16 = StepComplete.bit();
+    pub const STATUS: u16 = StepComplete.bit() | StepFailed.bit() | Terminated.bit();
+}
+
+fn phase_list(m: u16) -> String {
+    ALL_PHASES
+        .iter()
+        .filter(|p| m & p.bit() != 0)
+        .map(|p| p.name())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Everything an FMUstate holds: the complete mutable state of an instance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct InstanceState {
+    pub model: ModelId,
+    pub phase: Phase,
+    pub values: Vec<Value>,
+    pub set_by_importer: Vec<bool>,
+    pub start_time: f64,
+    pub stop_time: Option<f64>,
+    pub terminated: bool,
+    pub last_successful_time: f64,
+    pub dirty: bool,
+    pub runtime: Option<RuntimeSnapshot>,
+}
+
+/// Result of an internal check: `Err` carries the status to return.
+pub type Check = Result<(), Fmi2Status>;
+
+/// One FMU instance.
+pub struct Instance {
+    pub logger: Logger,
+    pub interface: Interface,
+    pub model: ModelId,
+    pub table: Table,
+    pub guid: String,
+    pub phase: Phase,
+    start_values: Vec<Value>,
+    values: Vec<Value>,
+    set_by_importer: Vec<bool>,
+    start_time: f64,
+    stop_time: Option<f64>,
+    runtime: Option<Runtime>,
+    /// Parameters changed since the runtime was built.
+    dirty: bool,
+    terminated: bool,
+    last_successful_time: f64,
+    /// Keeps the strings handed out by fmi2GetString alive until the next call.
+    strings: Vec<CString>,
+    /// Base configuration of QuadFormation (start.toml text or the defaults).
+    base_config: Option<String>,
+}
+
+/// Parses an FMI resource location (`file:///path`, `file:/path`, `file://localhost/path`).
+pub fn resource_path(uri: &str) -> Option<PathBuf> {
+    let rest = uri.strip_prefix("file:")?;
+    let path = if let Some(r) = rest.strip_prefix("//") {
+        // authority: empty or localhost
+        let slash = r.find('/')?;
+        let host = &r[..slash];
+        if !(host.is_empty() || host.eq_ignore_ascii_case("localhost")) {
+            return None;
+        }
+        &r[slash..]
+    } else {
+        rest
+    };
+    let bytes = path.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' {
+            let hex = std::str::from_utf8(bytes.get(i + 1..i + 3)?).ok()?;
+            out.push(u8::from_str_radix(hex, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(bytes[i]);
+            i += 1;
+        }
+    }
+    let s = String::from_utf8(out).ok()?;
+    Some(PathBuf::from(s))
+}
+
+/// Reads `start.toml` from a resource directory: `Ok(None)` when absent.
+pub fn read_start(dir: Option<&Path>) -> Result<Option<String>, String> {
+    let Some(dir) = dir else { return Ok(None) };
+    let path = dir.join("start.toml");
+    match std::fs::read_to_string(&path) {
+        Ok(text) => Ok(Some(text)),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(format!("cannot read {}: {e}", path.display())),
+    }
+}
+
+impl Instance {
+    /// fmi2Instantiate: checks the GUID, callbacks and interface, reads start.toml.
+    ///
+    /// # Safety
+    /// The pointers must be NULL or valid NUL-terminated strings / a valid callback struct.
+    pub unsafe fn instantiate(
+        instance_name: Fmi2String,
+        fmu_type: Fmi2TypeRaw,
+        guid: Fmi2String,
+        resource_location: Fmi2String,
+        functions: *const Fmi2CallbackFunctions,
+        logging_on: Fmi2Boolean,
+    ) -> Option<Box<Instance>> {
+        if functions.is_null() {
+            return None;
+        }
+        let f = *functions;
+        let name = if instance_name.is_null() {
+            None
+        } else {
+            CStr::from_ptr(instance_name).to_str().ok().map(str::to_owned)
+        };
+        let logger = Logger::new(
+            f.logger,
+            f.component_environment,
+            name.as_deref().unwrap_or("?"),
+            logging_on != FMI2_FALSE,
+        );
+        let fail = |msg: &str| {
+            logger.log(Fmi2Status::Error, CAT_ERROR, &format!("fmi2Instantiate: {msg}"));
+            None
+        };
+        let Some(name) = name else {
+            return fail("instanceName is NULL or not UTF-8");
+        };
+        if name.is_empty() {
+            return fail("instanceName is empty");
+        }
+        if f.logger.is_none() {
+            return None;
+        }
+        let interface = match fmu_type {
+            FMI2_MODEL_EXCHANGE => Interface::ModelExchange,
+            FMI2_CO_SIMULATION => Interface::CoSimulation,
+            other => return fail(&format!("fmuType = {other} is neither fmi2ModelExchange (0) nor fmi2CoSimulation (1)")),
+        };
+        if guid.is_null() {
+            return fail("fmuGUID is NULL");
+        }
+        let Ok(guid) = CStr::from_ptr(guid).to_str() else {
+            return fail("fmuGUID is not UTF-8");
+        };
+        let resource_dir = if resource_location.is_null() {
+            None
+        } else {
+            match CStr::from_ptr(resource_location).to_str() {
+                Ok(uri) => {
+                    let p = resource_path(uri);
+                    if p.is_none() {
+                        logger.log(
+                            Fmi2Status::Warning,
+                            CAT_WARNING,
+                            &format!("fmi2Instantiate: fmuResourceLocation '{uri}' is not a local file URI; compiled defaults apply"),
+                        );
+                    }
+                    p
+                }
+                Err(_) => return fail("fmuResourceLocation is not UTF-8"),
+            }
+        };
+        let start = match read_start(resource_dir.as_deref()) {
+            Ok(s) => s,
+            Err(e) => return fail(&e),
+        };
+        let (model, table, base_config) = if guid == plant_fmu::default_table().guid() {
+            let doc = match start.as_deref().map(toml::from_str::<toml::Table>).transpose() {
+                Ok(d) => d,
+                Err(e) => return fail(&format!("start.toml: {e}")),
+            };
+            match plant_fmu::table_with_start(doc.as_ref()) {
+                Ok(t) => (ModelId::Plant, t, None),
+                Err(e) => return fail(&e),
+            }
+        } else {
+            match runtime::formation_for_guid(guid, start.as_deref()) {
+                Ok(Some((t, base))) => (ModelId::Formation, t, Some(base)),
+                Ok(None) => {
+                    return fail(&format!(
+                        "fmuGUID {guid} matches neither QuadPlant ({}) nor QuadFormation as built by this library (version {})",
+                        plant_fmu::default_table().guid(),
+                        env!("CARGO_PKG_VERSION")
+                    ))
+                }
+                Err(e) => return fail(&e),
+            }
+        };
+        if model == ModelId::Formation && interface == Interface::ModelExchange {
+            return fail("QuadFormation is a Co-Simulation FMU: it has no Model Exchange interface");
+        }
+        let guid = table.guid();
+        let start_values = table.start_values();
+        let n = start_values.len();
+        let inst = Instance {
+            logger,
+            interface,
+            model,
+            guid,
+            phase: Phase::Instantiated,
+            values: start_values.clone(),
+            start_values,
+            set_by_importer: vec![false; n],
+            start_time: 0.0,
+            stop_time: None,
+            runtime: None,
+            dirty: true,
+            terminated: false,
+            last_successful_time: 0.0,
+            strings: Vec::new(),
+            base_config,
+            table,
+        };
+        inst.logger.log(
+            Fmi2Status::Ok,
+            CAT_EVENTS,
+            &format!(
+                "fmi2Instantiate: {} as {:?}, {} variables, start values from {}",
+                inst.table.info.name,
+                interface,
+                n,
+                if start.is_some() { "resources/start.toml" } else { "the compiled defaults" }
+            ),
+        );
+        Some(Box::new(inst))
+    }
+
+    // ---- helpers ---------------------------------------------------------------------------
+
+    /// Logs an error, moves to the Error state and returns fmi2Error.
+    pub fn fail(&mut self, func: &str, msg: &str) -> Fmi2Status {
+        self.logger
+            .log(Fmi2Status::Error, CAT_ERROR, &format!("{func}: {msg}"));
+        self.phase = Phase::Error;
+        Fmi2Status::Error
+    }
+
+    /// Logs an error without changing state (a call the instance refuses but survives).
+    pub fn refuse(&self, func: &str, msg: &str) -> Fmi2Status {
+        self.logger
+            .log(Fmi2Status::Error, CAT_ERROR, &format!("{func}: {msg}"));
+        Fmi2Status::Error
+    }
+
+    /// Checks the state machine; logs "fmi2X: Illegal call sequence" with the state.
+    pub fn allowed(&self, func: &str, m: u16) -> Check {
+        if m & self.phase.bit() != 0 {
+            Ok(())
+        } else {
+            self.logger.log(
+                Fmi2Status::Error,
+                CAT_ERROR,
+                &format!(
+                    "{func}: Illegal call sequence: the instance is in state {}; allowed in {}",
+                    self.phase.name(),
+                    phase_list(m)
+                ),
+            );
+            Err(Fmi2Status::Error)
+        }
+    }
+
+    /// ME-only functions on a CS instance.
+    fn require_me(&self, func: &str) -> Check {
+        if self.interface == Interface::ModelExchange {
+            Ok(())
+        } else {
+            Err(self.refuse(
+                func,
+                &format!(
+                    "Illegal call sequence: a Model Exchange function, but {} was instantiated for Co-Simulation",
+                    self.table.info.name
+                ),
+            ))
+        }
+    }
+
+    fn require_cs(&self, func: &str) -> Check {
+        if self.interface == Interface::CoSimulation {
+            Ok(())
+        } else {
+            Err(self.refuse(
+                func,
+                "Illegal call sequence: a Co-Simulation function, but the instance was instantiated for Model Exchange",
+            ))
+        }
+    }
+
+    /// Current model time (importer's clock), s.
+    pub fn time(&self) -> f64 {
+        match &self.runtime {
+            Some(rt) => rt.time(self.interface),
+            None => self.start_time,
+        }
+    }
+
+    /// Builds the runtime from the parameter values if needed; the error is the model's.
+    fn ensure_built(&mut self) -> Result<&mut Runtime, String> {
+        if self.runtime.is_none() || self.dirty {
+            let rt = Runtime::build(
+                self.model,
+                &self.table,
+                &self.values,
+                &self.set_by_importer,
+                self.start_time,
+                self.base_config.as_deref(),
+            )?;
+            self.runtime = Some(rt);
+            self.dirty = false;
+        }
+        Ok(self.runtime.as_mut().expect("built above"))
+    }
+
+    fn built(&mut self, func: &str) -> Result<&mut Runtime, Fmi2Status> {
+        if self.phase == Phase::InitializationMode {
+            if let Err(e) = self.ensure_built() {
+                return Err(self.fail(func, &format!("invalid parameter: {e}")));
+            }
+        }
+        if self.runtime.is_none() {
+            return Err(self.refuse(
+                func,
+                "no model values: the model was never initialised successfully",
+            ));
+        }
+        Ok(self.runtime.as_mut().expect("checked"))
+    }
+
+    fn var_index(&mut self, func: &str, vr: Fmi2ValueReference, ty: VarType) -> Result<usize, Fmi2Status> {
+        let i = vr as usize;
+        match self.table.vars.get(i) {
+            None => Err(self.fail(
+                func,
+                &format!("unknown value reference {vr} ({} has 0..{})", self.table.info.name, self.table.vars.len() - 1),
+            )),
+            Some(v) if v.ty != ty => Err(self.fail(
+                func,
+                &format!("value reference {vr} ({}) is a {}, not a {}", v.name, v.ty.xml_name(), ty.xml_name()),
+            )),
+            Some(_) => Ok(i),
+        }
+    }
+
+    // ---- common functions ------------------------------------------------------------------
+
+    /// fmi2SetDebugLogging.
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Fmi2Status {
+        const F: &str = "fmi2SetDebugLogging";
+        if let Err(s) = self.allowed(F, mask::ANY) {
+            return s;
+        }
+        if categories.is_empty() {
+            self.logger.set(None, on);
+            return Fmi2Status::Ok;
+        }
+        for c in categories {
+            match log_category(c) {
+                Some(i) => self.logger.set(Some(i), on),
+                None => {
+                    let known: Vec<&str> =
+                        crate::variables::LOG_CATEGORIES.iter().map(|c| c.0).collect();
+                    return self.fail(
+                        F,
+                        &format!("unknown log category '{c}' (declared: {})", known.join(", ")),
+                    );
+                }
+            }
+        }
+        Fmi2Status::Ok
+    }
+
+    /// fmi2SetupExperiment.
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> Fmi2Status {
+        const F: &str = "fmi2SetupExperiment";
+        if let Err(s) = self.allowed(F, mask::SETUP) {
+            return s;
+        }
+        self.logger
+            .call(|| format!("{F}(tolerance={tolerance:?}, startTime={start}, stopTime={stop:?})"));
+        if !start.is_finite() {
+            return self.fail(F, &format!("startTime = {start}: must be finite"));
+        }
+        if let Some(t) = stop {
+            if !(t.is_finite() && t >= start) {
+                return self.fail(F, &format!("stopTime = {t}: must be finite and >= startTime = {start}"));
+            }
+        }
+        if let Some(t) = tolerance {
+            if !(t.is_finite() && t > 0.0) {
+                return self.fail(F, &format!("tolerance = {t}: must be > 0"));
+            }
+        }
+        self.start_time = start;
+        self.stop_time = stop;
+        self.dirty = true;
+        Fmi2Status::Ok
+    }
+
+    /// fmi2EnterInitializationMode.
+    pub fn enter_initialization_mode(&mut self) -> Fmi2Status {
+        const F: &str = "fmi2EnterInitializationMode";
+        if let Err(s) = self.allowed(F, mask::ENTER_INIT) {
+            return s;
+        }
+        self.logger.call(|| F.to_string());
+        self.phase = Phase::InitializationMode;
+        self.dirty = true;
+        Fmi2Status::Ok
+    }
+
+    /// fmi2ExitInitializationMode: validates every parameter (the model's message on error).
+    pub fn exit_initialization_mode(&mut self) -> Fmi2Status {
+        const F: &str = "fmi2ExitInitializationMode";
+        if let Err(s) = self.allowed(F, mask::EXIT_INIT) {
+            return s;
+        }
+        self.logger.call(|| F.to_string());
+        if let Err(e) = self.ensure_built() {
+            return self.fail(F, &format!("invalid parameter: {e}"));
+        }
+        self.last_successful_time = self.time();
+        self.phase = match self.interface {
+            Interface::ModelExchange => Phase::EventMode,
+            Interface::CoSimulation => Phase::StepComplete,
+        };
+        self.logger.log(
+            Fmi2Status::Ok,
+            CAT_EVENTS,
+            &format!("{F}: initialised at t = {}", self.time()),
+        );
+        Fmi2Status::Ok
+    }
+
+    /// fmi2Terminate.
+    pub fn terminate(&mut self) -> Fmi2Status {
+        const F: &str = "fmi2Terminate";
+        if let Err(s) = self.allowed(F, mask::TERMINATE) {
+            return s;
+        }
+        self.logger.call(|| F.to_string());
+        self.phase = Phase::Terminated;
+        Fmi2Status::Ok
+    }
+
+    /// fmi2Reset: back to the state right after fmi2Instantiate.
+    pub fn reset(&mut self) -> Fmi2Status {
+        const F: &str = "fmi2Reset";
+        if let Err(s) = self.allowed(F, mask::ANY) {
+            return s;
+        }
+        self.logger.call(|| F.to_string());
+        self.values = self.start_values.clone();
+        self.set_by_importer.iter_mut().for_each(|b| *b = false);
+        self.start_time = 0.0;
+        self.stop_time = None;
+        self.runtime = None;
+        self.dirty = true;
+        self.terminated = false;
+        self.last_successful_time = 0.0;
+        self.phase = Phase::Instantiated;
+        Fmi2Status::Ok
+    }
+
+    // ---- getters ---------------------------------------------------------------------------
+
+    fn get_value(&mut self, func: &str, i: usize) -> Result<Value, Fmi2Status> {
+        let access = self.table.vars[i].access;
+        match access {
+            Access::Parameter | Access::Input(_) => Ok(self.values[i].clone()),
+            Access::Model(id) => {
+                let ty = self.table.vars[i].ty;
+                let rt = self.built(func)?;
+                Ok(rt.get(id, ty))
+            }
+        }
+    }
+
+    /// fmi2GetReal.
+    pub fn get_real(&mut self, vrs: &[Fmi2ValueReference], out: &mut [f64]) -> Fmi2Status {
+        const F: &str = "fmi2GetReal";
+        if let Err(s) = self.allowed(F, mask::GET) {
+            return s;
+        }
+        for (k, vr) in vrs.iter().enumerate() {
+            let i = match self.var_index(F, *vr, VarType::Real) {
+                Ok(i) => i,
+                Err(s) => return s,
+            };
+            // Fast path without cloning for model quantities.
+            out[k] = match self.table.vars[i].access {
+                Access::Model(id) => match self.built(F) {
+                    Ok(rt) => rt.get_real(id),
+                    Err(s) => return s,
+                },
+                _ => self.values[i].as_real().unwrap_or(f64::NAN),
+            };
+        }
+        Fmi2Status::Ok
+    }
+
+    /// fmi2GetInteger.
+    pub fn get_integer(&mut self, vrs: &[Fmi2ValueReference], out: &mut [i32]) -> Fmi2Status {
+        const F: &str = "fmi2GetInteger";
+        if let Err(s) = self.allowed(F, mask::GET) {
+            return s;
+        }
+        for (k, vr) in vrs.iter().enumerate() {
+            let i = match self.var_index(F, *vr, VarType::Integer) {
+                Ok(i) => i,
+                Err(s) => return s,
+            };
+            match self.get_value(F, i) {
+                Ok(Value::Integer(v)) => out[k] = v,
+                Ok(_) => out[k] = 0,
+                Err(s) => return s,
+            }
+        }
+        Fmi2Status::Ok
+    }
+
+    /// fmi2GetBoolean.
+    pub fn get_boolean(&mut self, vrs: &[Fmi2ValueReference], out: &mut [Fmi2Boolean]) -> Fmi2Status {
+        const F: &str = "fmi2GetBoolean";
+        if let Err(s) = self.allowed(F, mask::GET) {
+            return s;
+        }
+        for (k, vr) in vrs.iter().enumerate() {
+            let i = match self.var_index(F, *vr, VarType::Boolean) {
+                Ok(i) => i,
+                Err(s) => return s,
+            };
+            match self.get_value(F, i) {
+                Ok(Value::Boolean(v)) => out[k] = Fmi2Boolean::from(v),
+                Ok(_) => out[k] = FMI2_FALSE,
+                Err(s) => return s,
+            }
+        }
+        Fmi2Status::Ok
+    }
+
+    /// fmi2GetString: the pointers stay valid until the next fmi2GetString on this instance.
+    pub fn get_string(&mut self, vrs: &[Fmi2ValueReference], out: &mut [Fmi2String]) -> Fmi2Status {
+        const F: &str = "fmi2GetString";
+        if let Err(s) = self.allowed(F, mask::GET) {
+            return s;
+        }
+        self.strings.clear();
+        for vr in vrs {
+            let i = match self.var_index(F, *vr, VarType::String) {
+                Ok(i) => i,
+                Err(s) => return s,
+            };
+            match self.get_value(F, i) {
+                Ok(Value::String(v)) => self.strings.push(c_text(&v)),
+                Ok(_) => self.strings.push(CString::default()),
+                Err(s) => return s,
+            }
+        }
+        for (k, s) in self.strings.iter().enumerate() {
+            out[k] = s.as_ptr();
+        }
+        Fmi2Status::Ok
+    }
+
+    // ---- setters ---------------------------------------------------------------------------
+
+    /// Common part of every setter: state machine, which variables may be set now, storage,
+    /// tunable validation and forwarding inputs to the model.
+    fn set_value(&mut self, func: &str, vr: Fmi2ValueReference, value: Value) -> Check {
+        let i = self.var_index(func, vr, value.var_type())?;
+        let v = &self.table.vars[i];
+        let ok = match self.phase {
+            Phase::Instantiated | Phase::InitializationMode => v.settable_before_init(),
+            Phase::EventMode | Phase::StepComplete => {
+                v.causality == Causality::Input
+                    || (v.causality == Causality::Parameter && v.variability == Variability::Tunable)
+            }
+            Phase::ContinuousTimeMode => {
+                v.causality == Causality::Input && v.variability == Variability::Continuous
+            }
+            _ => false,
+        };
+        if !ok {
+            let what = format!("{} {}", v.variability.xml_name(), v.causality.xml_name());
+            let msg = format!(
+                "{} (vr {vr}) is a {what} and cannot be set in state {}",
+                v.name,
+                self.phase.name()
+            );
+            return Err(self.fail(func, &msg));
+        }
+        if let Value::Real(x) = value {
+            if v.causality == Causality::Input && !x.is_finite() {
+                let msg = format!("{} = {x}: an input must be finite", v.name);
+                return Err(self.fail(func, &msg));
+            }
+        }
+        let causality = v.causality;
+        let access = v.access;
+        let old = std::mem::replace(&mut self.values[i], value);
+        self.set_by_importer[i] = true;
+        let initialised = !matches!(self.phase, Phase::Instantiated | Phase::InitializationMode);
+        match access {
+            Access::Input(id) => {
+                if let Some(rt) = self.runtime.as_mut() {
+                    rt.set_input(id, &self.values[i]);
+                }
+            }
+            Access::Parameter if causality == Causality::Parameter => {
+                if initialised {
+                    // A tunable, changed while running: validate and apply now.
+                    let values = &self.values;
+                    let res = match self.runtime.as_mut() {
+                        Some(rt) => rt.apply_tunables(values),
+                        None => Ok(()),
+                    };
+                    if let Err(e) = res {
+                        self.values[i] = old;
+                        return Err(self.fail(func, &format!("invalid parameter: {e}")));
+                    }
+                } else {
+                    self.dirty = true;
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// fmi2SetReal.
+    pub fn set_real(&mut self, vrs: &[Fmi2ValueReference], vals: &[f64]) -> Fmi2Status {
+        const F: &str = "fmi2SetReal";
+        if let Err(s) = self.allowed(F, mask::SET_REAL) {
+            return s;
+        }
+        for (vr, v) in vrs.iter().zip(vals) {
+            if let Err(s) = self.set_value(F, *vr, Value::Real(*v)) {
+                return s;
+            }
+        }
+        Fmi2Status::Ok
+    }
+
+    /// fmi2SetInteger.
+    pub fn set_integer(&mut self, vrs: &[Fmi2ValueReference], vals: &[i32]) -> Fmi2Status {
+        const F: &str = "fmi2SetInteger";
+        if let Err(s) = self.allowed(F, mask::SET_OTHER) {
+            return s;
+        }
+        for (vr, v) in vrs.iter().zip(vals) {
+            if let Err(s) = self.set_value(F, *vr, Value::Integer(*v)) {
+                return s;
+            }
+        }
+        Fmi2Status::Ok
+    }
+
+    /// fmi2SetBoolean.
+    pub fn set_boolean(&mut self, vrs: &[Fmi2ValueReference], vals: &[Fmi2Boolean]) -> Fmi2Status {
+        const F: &str = "fmi2SetBoolean";
+        if let Err(s) = self.allowed(F, mask::SET_OTHER) {
+            return s;
+        }
+        for (vr, v) in vrs.iter().zip(vals) {
+            if let Err(s) = self.set_value(F, *vr, Value::Boolean(*v != FMI2_FALSE)) {
+                return s;
+            }
+        }
+        Fmi2Status::Ok
+    }
+
+    /// fmi2SetString (already converted; `None` marks a NULL or non-UTF-8 entry).
+    pub fn set_string(&mut self, vrs: &[Fmi2ValueReference], vals: &[Option<String>]) -> Fmi2Status {
+        const F: &str = "fmi2SetString";
+        if let Err(s) = self.allowed(F, mask::SET_OTHER) {
+            return s;
+        }
+        for (vr, v) in vrs.iter().zip(vals) {
+            let Some(v) = v else {
+                return self.fail(F, &format!("value for vr {vr} is NULL or not UTF-8"));
+            };
+            if let Err(s) = self.set_value(F, *vr, Value::String(v.clone())) {
+                return s;
+            }
+        }
+        Fmi2Status::Ok
+    }
+
+    // ---- FMU state ---------------------------------------------------------------------------
+
+    /// Copies the complete instance state.
+    pub fn save(&self) -> InstanceState {
+        InstanceState {
+            model: self.model,
+            phase: self.phase,
+            values: self.values.clone(),
+            set_by_importer: self.set_by_importer.clone(),
+            start_time: self.start_time,
+            stop_time: self.stop_time,
+            terminated: self.terminated,
+            last_successful_time: self.last_successful_time,
+            dirty: self.dirty,
+            runtime: self.runtime.as_ref().map(Runtime::snapshot),
+        }
+    }
+
+    /// Restores a saved state after checking it belongs to this model and table.
+    pub fn restore(&mut self, func: &str, s: &InstanceState) -> Fmi2Status {
+        if s.model != self.model
+            || s.values.len() != self.table.vars.len()
+            || s.set_by_importer.len() != self.table.vars.len()
+            || s
+                .values
+                .iter()
+                .zip(&self.table.vars)
+                .any(|(v, var)| v.var_type() != var.ty)
+        {
+            return self.fail(func, "the FMU state does not belong to this model");
+        }
+        if matches!(s.phase, Phase::EventMode | Phase::ContinuousTimeMode)
+            != (self.interface == Interface::ModelExchange)
+            && !matches!(s.phase, Phase::Instantiated | Phase::InitializationMode | Phase::Terminated | Phase::Error)
+        {
+            return self.fail(func, "the FMU state was saved by an instance of the other interface (ME vs CS)");
+        }
+        let runtime = match &s.runtime {
+            None => None,
+            Some(snap) => match Runtime::restore(
+                self.model,
+                &self.table,
+                &s.values,
+                &s.set_by_importer,
+                s.start_time,
+                self.base_config.as_deref(),
+                snap,
+            ) {
+                Ok(rt) => Some(rt),
+                Err(e) => return self.fail(func, &format!("the FMU state cannot be restored: {e}")),
+            },
+        };
+        self.phase = s.phase;
+        self.values = s.values.clone();
+        self.set_by_importer = s.set_by_importer.clone();
+        self.start_time = s.start_time;
+        self.stop_time = s.stop_time;
+        self.terminated = s.terminated;
+        self.last_successful_time = s.last_successful_time;
+        self.dirty = s.dirty;
+        self.runtime = runtime;
+        Fmi2Status::Ok
+    }
+
+    // ---- Co-Simulation -------------------------------------------------------------------------
+
+    /// fmi2DoStep.
+    pub fn do_step(&mut self, cp: f64, h: f64) -> Fmi2Status {
+        const F: &str = "fmi2DoStep";
+        if let Err(s) = self.require_cs(F).and_then(|_| self.allowed(F, mask::DO_STEP)) {
+            return s;
+        }
+        self.logger
+            .call(|| format!("{F}(currentCommunicationPoint={cp}, communicationStepSize={h})"));
+        if !(h.is_finite() && h > 0.0) {
+            return self.fail(F, &format!("communicationStepSize = {h}: must be > 0"));
+        }
+        let t = self.time();
+        let tol = 1e-9 * t.abs().max(1.0);
+        if !cp.is_finite() || (cp - t).abs() > tol {
+            return self.fail(
+                F,
+                &format!("currentCommunicationPoint = {cp} but the FMU is at t = {t} (tolerance {tol:e})"),
+            );
+        }
+        let target = cp + h;
+        if let Some(stop) = self.stop_time {
+            if target > stop + 1e-9 * stop.abs().max(1.0) {
+                return self.fail(F, &format!("the step to t = {target} passes stopTime = {stop}"));
+            }
+        }
+        let Some(rt) = self.runtime.as_mut() else {
+            return self.fail(F, "no model: not initialised");
+        };
+        match rt.step_to(target) {
+            Ok(()) => {
+                self.last_successful_time = rt.time(self.interface);
+                Fmi2Status::Ok
+            }
+            Err(d) => {
+                self.last_successful_time = d.last_good_time;
+                self.terminated = true;
+                self.phase = Phase::StepFailed;
+                self.logger.log(
+                    Fmi2Status::Discard,
+                    CAT_DISCARD,
+                    &format!(
+                        "{F}: step from t = {cp} to {target} discarded at t = {}: {}",
+                        d.last_good_time, d.message
+                    ),
+                );
+                Fmi2Status::Discard
+            }
+        }
+    }
+
+    /// Status queries: `kind` and the requested type decide; unsupported kinds give fmi2Discard
+    /// as the standard says.
+    pub fn status_query(&mut self, func: &str, kind: Fmi2StatusKindRaw) -> Result<StatusAnswer, Fmi2Status> {
+        self.require_cs(func)?;
+        self.allowed(func, mask::STATUS)?;
+        Ok(match kind {
+            FMI2_LAST_SUCCESSFUL_TIME => StatusAnswer::Real(self.last_successful_time),
+            FMI2_TERMINATED => StatusAnswer::Boolean(self.terminated),
+            FMI2_DO_STEP_STATUS | FMI2_PENDING_STATUS => StatusAnswer::None(
+                "fmi2DoStep is synchronous (canRunAsynchronuously = false): there is no pending step",
+            ),
+            _ => StatusAnswer::None("unknown fmi2StatusKind"),
+        })
+    }
+
+    // ---- Model Exchange ------------------------------------------------------------------------
+
+    fn plant_me(&mut self, func: &str, m: u16) -> Result<&mut PlantRuntime, Fmi2Status> {
+        self.require_me(func)?;
+        self.allowed(func, m)?;
+        let rt = self.built(func)?;
+        match rt {
+            Runtime::Plant(p) => Ok(p),
+            #[allow(unreachable_patterns)]
+            _ => Err(Fmi2Status::Error),
+        }
+    }
+
+    /// fmi2EnterEventMode.
+    pub fn enter_event_mode(&mut self) -> Fmi2Status {
+        const F: &str = "fmi2EnterEventMode";
+        if let Err(s) = self.require_me(F).and_then(|_| self.allowed(F, mask::ENTER_EVENT)) {
+            return s;
+        }
+        self.logger.call(|| F.to_string());
+        self.phase = Phase::EventMode;
+        Fmi2Status::Ok
+    }
+
+    /// fmi2NewDiscreteStates.
+    pub fn new_discrete_states(&mut self, info: &mut Fmi2EventInfo) -> Fmi2Status {
+        const F: &str = "fmi2NewDiscreteStates";
+        let ev = match self.plant_me(F, mask::NEW_DISCRETE) {
+            Ok(p) => p.handle_event().map(|e| (e, p.me_time)),
+            Err(s) => return s,
+        };
+        if let Some((what, t)) = ev {
+            self.logger
+                .log(Fmi2Status::Ok, CAT_EVENTS, &format!("{F}: {what} at t = {t}"));
+        }
+        *info = Fmi2EventInfo {
+            new_discrete_states_needed: FMI2_FALSE,
+            terminate_simulation: FMI2_FALSE,
+            nominals_of_continuous_states_changed: FMI2_FALSE,
+            values_of_continuous_states_changed: Fmi2Boolean::from(ev.is_some()),
+            next_event_time_defined: FMI2_FALSE,
+            next_event_time: 0.0,
+        };
+        Fmi2Status::Ok
+    }
+
+    /// fmi2EnterContinuousTimeMode.
+    pub fn enter_continuous_time_mode(&mut self) -> Fmi2Status {
+        const F: &str = "fmi2EnterContinuousTimeMode";
+        if let Err(s) = self.require_me(F).and_then(|_| self.allowed(F, mask::ENTER_CT)) {
+            return s;
+        }
+        self.logger.call(|| F.to_string());
+        self.phase = Phase::ContinuousTimeMode;
+        Fmi2Status::Ok
+    }
+
+    /// fmi2CompletedIntegratorStep: never asks for an event (z crossings are indicated).
+    pub fn completed_integrator_step(&mut self) -> Result<(bool, bool), Fmi2Status> {
+        const F: &str = "fmi2CompletedIntegratorStep";
+        self.require_me(F)?;
+        self.allowed(F, mask::COMPLETED_STEP)?;
+        Ok((false, false))
+    }
+
+    /// fmi2SetTime.
+    pub fn set_time(&mut self, t: f64) -> Fmi2Status {
+        const F: &str = "fmi2SetTime";
+        if !t.is_finite() {
+            return self.fail(F, &format!("time = {t}: must be finite"));
+        }
+        match self.plant_me(F, mask::SET_TIME) {
+            Ok(p) => {
+                p.me_time = t;
+                Fmi2Status::Ok
+            }
+            Err(s) => s,
+        }
+    }
+
+    /// fmi2SetContinuousStates.
+    pub fn set_continuous_states(&mut self, x: &[f64]) -> Fmi2Status {
+        const F: &str = "fmi2SetContinuousStates";
+        if x.len() != 12 {
+            return self.fail(F, &format!("nx = {}: QuadPlant has 12 continuous states", x.len()));
+        }
+        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+            return self.fail(F, &format!("x[{i}] = {}: states must be finite", x[i]));
+        }
+        match self.plant_me(F, mask::SET_STATES) {
+            Ok(p) => {
+                let mut a = [0.0; 12];
+                a.copy_from_slice(x);
+                p.set_continuous_states(&a);
+                Fmi2Status::Ok
+            }
+            Err(s) => s,
+        }
+    }
+
+    /// fmi2GetDerivatives / GetContinuousStates / GetNominalsOfContinuousStates /
+    /// GetEventIndicators, by `what`.
+    pub fn get_vector(&mut self, what: MeVector, out: &mut [f64]) -> Fmi2Status {
+        let (f, m, n) = match what {
+            MeVector::Derivatives => ("fmi2GetDerivatives", mask::GET_ME, 12),
+            MeVector::States => ("fmi2GetContinuousStates", mask::GET_ME, 12),
+            MeVector::Nominals => ("fmi2GetNominalsOfContinuousStates", mask::NOMINALS, 12),
+            MeVector::EventIndicators => {
+                ("fmi2GetEventIndicators", mask::GET_ME, plant_fmu::EVENT_INDICATORS)
+            }
+        };
+        if out.len() != n {
+            return self.fail(f, &format!("size {} given, QuadPlant has {n}", out.len()));
+        }
+        if what == MeVector::Nominals {
+            if let Err(s) = self.require_me(f).and_then(|_| self.allowed(f, m)) {
+                return s;
+            }
+            out.iter_mut().for_each(|v| *v = 1.0);
+            return Fmi2Status::Ok;
+        }
+        match self.plant_me(f, m) {
+            Ok(p) => {
+                match what {
+                    MeVector::Derivatives => out.copy_from_slice(&p.derivatives()),
+                    MeVector::States => out.copy_from_slice(&p.continuous_states()),
+                    _ => out[0] = p.event_indicator(),
+                }
+                Fmi2Status::Ok
+            }
+            Err(s) => s,
+        }
+    }
+}
+
+/// The vectors of Model Exchange.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MeVector {
+    Derivatives,
+    States,
+    Nominals,
+    EventIndicators,
+}
+
+/// Answer of a status query.
+pub enum StatusAnswer {
+    Real(f64),
+    Boolean(bool),
+    /// Not available, with the reason.
+    None(&'static str),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn resource_uris() {
+        assert_eq!(resource_path("file:///tmp/a%20b/resources"), Some(PathBuf::from("/tmp/a b/resources")));
+        assert_eq!(resource_path("file:/tmp/x"), Some(PathBuf::from("/tmp/x")));
+        assert_eq!(resource_path("file://localhost/tmp/x"), Some(PathBuf::from("/tmp/x")));
+        assert_eq!(resource_path("http://host/x"), None);
+        assert_eq!(resource_path("file://otherhost/x"), None);
+        assert_eq!(resource_path("file:///bad%2"), None);
+    }
+}

@@ -1,0 +1,26 @@
+//! quadform-fmu: the FMI 2.0 FMUs of quadform (SPEC §10).
+//!
+//! One shared library serves both FMUs; fmi2Instantiate picks the model by GUID:
+//! - `QuadFormation` (Co-Simulation): the closed-loop formation `Simulation`;
+//! - `QuadPlant` (Co-Simulation and Model Exchange): one vehicle's plant.
+//!
+//! Layout: [`variables`] (the one table per FMU), [`model_description`] (XML from the table),
+//! [`instance`] (the state machine), [`fmi2`] (the `extern "C"` shims, `catch_unwind` at every
+//! entry), [`state`] (FMU state serialisation), [`package`] (writing the .fmu archives).
+//! No threads, no thread-locals, no global mutable state: instances are independent and the
+//! library may be unloaded right after the last fmi2FreeInstance.
+
+pub mod ffi;
+pub mod formation_fmu;
+pub mod fmi2;
+pub mod instance;
+pub mod logging;
+pub mod model_description;
+pub mod package;
+pub mod plant_fmu;
+pub mod runtime;
+pub mod state;
+pub mod variables;
+
+/// Largest formation `build-fmu --vehicles` accepts.
+pub const MAX_VEHICLES: usize = 32;

@@ -1,0 +1,92 @@
+//! Calls the importer's logger: always with format "%s" and the text as its argument, with the
+//! instance's componentEnvironment and name, only for enabled categories (errors always).
+
+use std::ffi::{c_int, CString};
+
+use crate::ffi::{Fmi2CallbackLogger, Fmi2ComponentEnvironment, Fmi2Status};
+use crate::variables::LOG_CATEGORIES;
+
+/// Category positions in [`LOG_CATEGORIES`].
+pub const CAT_ERROR: usize = 0;
+pub const CAT_DISCARD: usize = 1;
+pub const CAT_WARNING: usize = 2;
+pub const CAT_EVENTS: usize = 3;
+pub const CAT_CALLS: usize = 4;
+
+const N: usize = LOG_CATEGORIES.len();
+
+/// One instance's logger.
+pub struct Logger {
+    callback: Fmi2CallbackLogger,
+    env: Fmi2ComponentEnvironment,
+    name: CString,
+    enabled: [bool; N],
+}
+
+/// Text with interior NULs replaced, as a C string.
+pub fn c_text(s: &str) -> CString {
+    CString::new(s.replace('\0', "\\0")).unwrap_or_default()
+}
+
+impl Logger {
+    pub fn new(
+        callback: Fmi2CallbackLogger,
+        env: Fmi2ComponentEnvironment,
+        name: &str,
+        logging_on: bool,
+    ) -> Self {
+        Self {
+            callback,
+            env,
+            name: c_text(name),
+            enabled: [logging_on; N],
+        }
+    }
+
+    /// Instance name as a C string.
+    pub fn name(&self) -> &CString {
+        &self.name
+    }
+
+    /// True when messages of `category` reach the importer.
+    pub fn enabled(&self, category: usize) -> bool {
+        category == CAT_ERROR || self.enabled.get(category).copied().unwrap_or(false)
+    }
+
+    /// Switches one category (or all when `None`).
+    pub fn set(&mut self, category: Option<usize>, on: bool) {
+        match category {
+            Some(c) if c < N => self.enabled[c] = on,
+            _ => self.enabled = [on; N],
+        }
+    }
+
+    /// Logs `message` under `category` with `status`, if enabled.
+    pub fn log(&self, status: Fmi2Status, category: usize, message: &str) {
+        if !self.enabled(category) {
+            return;
+        }
+        let Some(cb) = self.callback else { return };
+        let cat = c_text(LOG_CATEGORIES[category.min(N - 1)].0);
+        let msg = c_text(message);
+        // SAFETY: the importer supplied `cb` as an fmi2CallbackLogger; it is called with a
+        // "%s" format and one NUL-terminated string argument, as the standard requires.
+        unsafe {
+            cb(
+                self.env,
+                self.name.as_ptr(),
+                status as c_int,
+                cat.as_ptr(),
+                c"%s".as_ptr(),
+                msg.as_ptr(),
+            );
+        }
+    }
+
+    /// Logs a call trace if `logCalls` is on; `f` builds the text only then.
+    pub fn call(&self, f: impl FnOnce() -> String) {
+        if self.enabled(CAT_CALLS) {
+            self.log(Fmi2Status::Ok, CAT_CALLS, &f());
+        }
+    }
+}

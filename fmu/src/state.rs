@@ -1,0 +1,112 @@
+//! FMU states (fmi2Get/Set/FreeFMUstate) and their serialised form.
+//!
+//! Serialised layout (little-endian), all of it checked on load:
+//! ```text
+//! 0..8    magic "QFMUSTAT"
+//! 8..12   format version (u32) = 1
+//! 12..50  GUID of the FMU (38 ASCII bytes)
+//! 50..58  payload length n (u64)
+//! 58..66  first 8 bytes of SHA-256(payload)
+//! 66..    payload: the instance state, postcard-encoded (plain data)
+//! ```
+
+use sha2::{Digest, Sha256};
+
+use crate::instance::InstanceState;
+
+/// Magic value at the start of every live FMUstate allocation.
+pub const LIVE_MAGIC: u64 = 0x5146_4d55_5354_4154;
+const FILE_MAGIC: &[u8; 8] = b"QFMUSTAT";
+/// Version of the serialised layout.
+pub const FORMAT_VERSION: u32 = 1;
+const GUID_LEN: usize = 38;
+const HEADER: usize = 8 + 4 + GUID_LEN + 8 + 8;
+
+/// A heap FMUstate as handed to the importer.
+#[repr(C)]
+pub struct StateBox {
+    pub magic: u64,
+    pub state: InstanceState,
+}
+
+/// Errors decoding a serialised state.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum StateError {
+    #[error("serialized FMU state too short: {0} bytes, the header alone has {HEADER}")]
+    TooShort(usize),
+    #[error("not a quadform FMU state (bad magic)")]
+    BadMagic,
+    #[error("serialized FMU state has format version {0}, this FMU reads version {FORMAT_VERSION}")]
+    Version(u32),
+    #[error("serialized FMU state belongs to FMU {found}, this instance is {expected}")]
+    WrongFmu { found: String, expected: String },
+    #[error("serialized FMU state length mismatch: header says {header} payload bytes, {actual} given")]
+    Length { header: u64, actual: usize },
+    #[error("serialized FMU state checksum mismatch (corrupted bytes)")]
+    Checksum,
+    #[error("serialized FMU state payload does not decode: {0}")]
+    Decode(String),
+    #[error("FMU state does not encode: {0}")]
+    Encode(String),
+}
+
+fn checksum(payload: &[u8]) -> [u8; 8] {
+    let d = Sha256::digest(payload);
+    let mut out = [0u8; 8];
+    out.copy_from_slice(&d[..8]);
+    out
+}
+
+/// Serialises `state` for the FMU with `guid`.
+pub fn serialize(state: &InstanceState, guid: &str) -> Result<Vec<u8>, StateError> {
+    let payload = postcard::to_allocvec(state).map_err(|e| StateError::Encode(e.to_string()))?;
+    let mut out = Vec::with_capacity(HEADER + payload.len());
+    out.extend_from_slice(FILE_MAGIC);
+    out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    let mut g = [b' '; GUID_LEN];
+    let gb = guid.as_bytes();
+    g[..gb.len().min(GUID_LEN)].copy_from_slice(&gb[..gb.len().min(GUID_LEN)]);
+    out.extend_from_slice(&g);
+    out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    out.extend_from_slice(&checksum(&payload));
+    out.extend_from_slice(&payload);
+    Ok(out)
+}
+
+/// Decodes bytes written by [`serialize`] for the FMU with `guid`.
+pub fn deserialize(bytes: &[u8], guid: &str) -> Result<InstanceState, StateError> {
+    if bytes.len() < HEADER {
+        return Err(StateError::TooShort(bytes.len()));
+    }
+    if &bytes[0..8] != FILE_MAGIC {
+        return Err(StateError::BadMagic);
+    }
+    let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
+    if version != FORMAT_VERSION {
+        return Err(StateError::Version(version));
+    }
+    let found = String::from_utf8_lossy(&bytes[12..12 + GUID_LEN]).trim_end().to_string();
+    if found != guid {
+        return Err(StateError::WrongFmu {
+            found,
+            expected: guid.to_string(),
+        });
+    }
+    let len = u64::from_le_bytes(bytes[50..58].try_into().expect("8 bytes"));
+    let payload = &bytes[HEADER..];
+    if len != payload.len() as u64 {
+        return Err(StateError::Length {
+            header: len,
+            actual: payload.len(),
+        });
+    }
+    if bytes[58..66] != checksum(payload) {
+        return Err(StateError::Checksum);
+    }
+    let (state, rest): (InstanceState, &[u8]) =
+        postcard::take_from_bytes(payload).map_err(|e| StateError::Decode(e.to_string()))?;
+    if !rest.is_empty() {
+        return Err(StateError::Decode(format!("{} trailing bytes", rest.len())));
+    }
+    Ok(state)
+}
