@@ -233,7 +233,7 @@ pub fn table_with_start(start: Option<&toml::Table>) -> Result<Table, String> {
     Ok(t)
 }
 
-/// Every leaf key of a TOML document in dotted form (arrays as `key[i]`, 1-based).
+/// Every leaf key of a TOML document in dotted form (arrays as `key[i]`, 0-based).
 pub fn flatten_keys(doc: &toml::Table) -> Vec<String> {
     fn walk(prefix: &str, v: &toml::Value, out: &mut Vec<String>) {
         match v {
@@ -245,7 +245,7 @@ pub fn flatten_keys(doc: &toml::Table) -> Vec<String> {
             }
             toml::Value::Array(a) => {
                 for (i, v) in a.iter().enumerate() {
-                    walk(&format!("{prefix}[{}]", i + 1), v, out);
+                    walk(&format!("{prefix}[{i}]"), v, out);
                 }
             }
             _ => out.push(prefix.to_string()),
@@ -282,13 +282,23 @@ pub fn start_toml(table: &Table) -> String {
     )
 }
 
-/// The physical parameters from the value vector, validated.
+/// The plant parameters (physical ones and the equations) from the value vector, validated.
 pub fn params_from(values: &[Value]) -> Result<PlantParams, String> {
     let mut p = PlantParams::default();
     for i in 0..PHYSICAL.len() {
         *physical_field(&mut p, i) = values[pos::PHYSICAL + i].as_real().unwrap_or(f64::NAN);
     }
     p.tau_m = 0.0;
+    p.model = match values[pos::MODEL].as_str() {
+        Some("paper") => PlantModel::Paper,
+        Some("full") => PlantModel::Full,
+        other => {
+            return Err(format!(
+                "plant.model = {}: must be \"paper\" or \"full\"",
+                other.unwrap_or("?")
+            ))
+        }
+    };
     p.validate().map_err(|e| format!("plant.{e}"))?;
     Ok(p)
 }
@@ -327,16 +337,6 @@ impl PlantRuntime {
     /// Builds the plant from the value vector (validating every parameter).
     pub fn build(values: &[Value], start_time: f64) -> Result<Self, String> {
         let params = params_from(values)?;
-        let model = match values[pos::MODEL].as_str() {
-            Some("paper") => PlantModel::Paper,
-            Some("full") => PlantModel::Full,
-            other => {
-                return Err(format!(
-                    "plant.model = {}: must be \"paper\" or \"full\"",
-                    other.unwrap_or("?")
-                ))
-            }
-        };
         let ground_contact = values[pos::GROUND].as_bool().unwrap_or(false);
         let dt = values[pos::DT].as_real().unwrap_or(f64::NAN);
         if !(dt.is_finite() && dt > 0.0 && dt <= 1.0) {
@@ -361,7 +361,7 @@ impl PlantRuntime {
             *u = values[pos::INPUTS + i].as_real().unwrap_or(0.0);
         }
         let mut rt = Self {
-            plant: Plant::new(params, model),
+            plant: Plant::new(params),
             state: PlantState::default(),
             grounded: false,
             ground_contact,

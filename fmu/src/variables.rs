@@ -441,7 +441,8 @@ impl Table {
     }
 }
 
-/// Looks up a dotted key (`a.b.c`, the last segment may carry `[i]`, 1-based) in a TOML table.
+/// Looks up a dotted key (`a.b.c`, a segment may carry `[i]`, 0-based as in the scenario keys)
+/// in a TOML table.
 pub fn toml_lookup<'a>(root: &'a toml::Table, key: &str) -> Option<&'a toml::Value> {
     let mut segs = key.split('.').peekable();
     let mut table = root;
@@ -449,7 +450,7 @@ pub fn toml_lookup<'a>(root: &'a toml::Table, key: &str) -> Option<&'a toml::Val
         let (name, index) = split_index(seg)?;
         let mut v = table.get(name)?;
         if let Some(i) = index {
-            v = v.as_array()?.get(i.checked_sub(1)?)?;
+            v = v.as_array()?.get(i)?;
         }
         if segs.peek().is_none() {
             return Some(v);
@@ -505,9 +506,9 @@ mod tests {
     #[test]
     fn toml_paths_with_indices() {
         let t: toml::Table = toml::from_str("[a.b]\nc = [1.0, 2.5]\nd = true").unwrap();
-        assert_eq!(toml_lookup(&t, "a.b.c[2]"), Some(&toml::Value::Float(2.5)));
+        assert_eq!(toml_lookup(&t, "a.b.c[1]"), Some(&toml::Value::Float(2.5)));
         assert_eq!(toml_lookup(&t, "a.b.d"), Some(&toml::Value::Boolean(true)));
-        assert_eq!(toml_lookup(&t, "a.b.c[3]"), None);
+        assert_eq!(toml_lookup(&t, "a.b.c[2]"), None);
         assert_eq!(toml_lookup(&t, "a.x"), None);
     }
 

@@ -1,3 +1,4 @@
 //! quadform-tuner: the `quadform` command line, tuning, sensitivity analysis, reports.
 
+pub mod fmi;
 pub mod sensitivity;
