@@ -1,5 +1,410 @@
-//! QuadFormation (placeholder until the closed-loop Simulation is merged).
+//! QuadFormation (Co-Simulation): the whole closed loop, N vehicles fixed when the FMU is built
+//! (SPEC §10).
+//!
+//! Parameters: every scalar setting of the scenario (`Scenario::scalar_settings`, array
+//! elements as `key[i]`, 0-based as in the configuration), all `fixed`, plus the String
+//! parameter `config`: TOML merged over `resources/start.toml` for what is not scalar
+//! (waypoints, offset lists, rule tables, per-channel law overrides). Precedence at
+//! initialisation: start.toml < `config` < parameters the importer set explicitly.
+//! Inputs: the leader reference `ref.{x,y,z,yaw}` (used when `reference.kind = "external"`)
+//! and an extra wind `wind.{x,y,z}`. Outputs: every signal of SPEC §1.
+
 use std::path::{Path, PathBuf};
-pub fn package(_n: usize, _lib: &Path, _out: &Path) -> Result<PathBuf, String> {
-    Err("QuadFormation not yet available".into())
+
+use nalgebra::Vector3;
+use quadform_model::docs::describe;
+use quadform_model::formation::Shape;
+use quadform_model::signals::{SignalId, SignalTable};
+use quadform_model::sim::{Simulation, Snapshot};
+use quadform_model::Scenario;
+
+use crate::package::{self, FmuContents};
+use crate::plant_fmu::Diverged;
+use crate::variables::{
+    toml_lookup, Access, Causality, Initial, ModelInfo, Table, Value, VarType, Variability,
+    Variable,
+};
+
+/// Model identifier and model name.
+pub const NAME: &str = "QuadFormation";
+
+/// The scenario whose scalar settings define the parameter list for `n` vehicles (the
+/// structure never depends on start values): the defaults, as a line when n ≠ 3.
+pub fn canonical_scenario(n: usize) -> Scenario {
+    let mut s = Scenario::default();
+    if n != 3 {
+        s.formation.shape = Shape::Line;
+        s.formation.vehicles = n;
+    }
+    s
+}
+
+/// Inputs: (name, unit, description).
+pub const INPUTS: [(&str, &str, &str); 7] = [
+    ("ref.x", "m", "Leader reference x (used when reference.kind = external)"),
+    ("ref.y", "m", "Leader reference y (used when reference.kind = external)"),
+    ("ref.z", "m", "Leader reference z (used when reference.kind = external)"),
+    ("ref.yaw", "rad", "Leader reference yaw (used when reference.kind = external)"),
+    ("wind.x", "m/s", "Extra wind x added at every vehicle (world)"),
+    ("wind.y", "m/s", "Extra wind y added at every vehicle (world)"),
+    ("wind.z", "m/s", "Extra wind z added at every vehicle (world)"),
+];
+
+/// Unit and description of an output signal of SPEC §1.
+fn signal_doc(name: &str) -> (Option<&'static str>, String) {
+    let segs: Vec<&str> = name.split('.').collect();
+    let unit_of_state = |s: &str| match s {
+        "x" | "y" | "z" => "m",
+        "roll" | "pitch" | "yaw" => "rad",
+        "vx" | "vy" | "vz" => "m/s",
+        _ => "rad/s",
+    };
+    match segs.as_slice() {
+        ["mse", a] => (Some("m2"), format!("Running formation MSE of {a}: mean over vehicles of (1/t) integral of e^2")),
+        ["formation", p] => (Some("m"), format!("Distance error of {p}: |p_i - p_j| - |dP_i - dP_j|")),
+        [u, "motor", w] => (Some("rad/s"), format!("{u}: commanded speed of motor {w} (last control update)")),
+        [u, "ref", c] => (Some(if *c == "yaw" { "rad" } else { "m" }), format!("{u}: formation target r_i, {c}")),
+        [u, "setpoint", c] => (Some(if *c == "yaw" { "rad" } else { "m" }), format!("{u}: setpoint its controller tracked, {c}")),
+        [u, "err", c] => (Some("m"), format!("{u}: target minus true position, {c}")),
+        [u, "gain", ch, g] => (
+            Some(match *g {
+                "kp" => "1/s2",
+                "ki" => "1/s3",
+                _ => "1/s",
+            }),
+            format!("{u}: {g} of channel {ch} in effect at the last control update"),
+        ),
+        [u, s] => (Some(unit_of_state(s)), format!("{u}: true state {s}")),
+        _ => (None, String::new()),
+    }
+}
+
+fn fmi_type(v: &toml::Value) -> Option<VarType> {
+    match v {
+        toml::Value::Float(_) => Some(VarType::Real),
+        toml::Value::Integer(_) => Some(VarType::Integer),
+        toml::Value::Boolean(_) => Some(VarType::Boolean),
+        toml::Value::String(_) => Some(VarType::String),
+        _ => None,
+    }
+}
+
+/// The QuadFormation table for `n` vehicles with start values from `start`.
+pub fn table(n: usize, start: &Scenario) -> Result<Table, String> {
+    let canon = canonical_scenario(n);
+    let start_tree = start.to_table();
+    let mut vars = Vec::new();
+    vars.push(
+        Variable::parameter("config", Value::String(String::new()), Variability::Fixed).with_description(
+            "TOML merged over resources/start.toml before the scalar parameters: for settings that are not scalar (reference.waypoints, formation.offsets, rule tables, ctrl.channel overrides)",
+        ),
+    );
+    for (key, v) in canon.scalar_settings() {
+        let ty = fmi_type(&v).ok_or_else(|| format!("{key}: not a scalar"))?;
+        let doc = describe(&key);
+        let unit = doc.map(|d| d.unit).filter(|u| !u.is_empty());
+        let unit = match unit {
+            Some(u) if ty == VarType::Real => Some(
+                crate::variables::unit(u)
+                    .map(|u| u.name)
+                    .ok_or_else(|| format!("{key}: unit {u} missing from the FMU's unit table"))?,
+            ),
+            _ => None,
+        };
+        let sv = toml_lookup(&start_tree, &key).unwrap_or(&v);
+        let start_value = Value::from_toml(ty, sv)
+            .ok_or_else(|| format!("start.toml: {key} = {sv} is not a {}", ty.xml_name()))?;
+        let description = doc.map(|d| d.text).unwrap_or("").to_string();
+        if key == "formation.vehicles" {
+            let mut var = Variable::parameter(key, Value::Integer(n as i32), Variability::Constant)
+                .with_description(format!("{description} (fixed when the FMU is built: build-fmu --vehicles N)"));
+            var.causality = Causality::Local;
+            var.initial = Some(Initial::Exact);
+            vars.push(var);
+            continue;
+        }
+        vars.push(
+            Variable::parameter(key, start_value, Variability::Fixed)
+                .with_unit(unit)
+                .with_description(description),
+        );
+    }
+    let step = start.reference.step;
+    for (i, (name, unit, desc)) in INPUTS.iter().enumerate() {
+        let s = if i < 4 { step[i] } else { 0.0 };
+        vars.push(
+            Variable::input(*name, s, i as u32)
+                .with_unit(Some(unit))
+                .with_description(*desc),
+        );
+    }
+    for (k, name) in SignalTable::new(n).names().iter().enumerate() {
+        let (unit, desc) = signal_doc(name);
+        vars.push(
+            Variable::output(name.clone(), VarType::Real, Variability::Continuous, k as u32)
+                .with_unit(unit)
+                .with_description(desc),
+        );
+    }
+    let t = Table {
+        info: ModelInfo {
+            name: NAME,
+            description: format!(
+                "Leader-follower formation of {n} quadcopters under a cascade fuzzy PID controller (quadform): the whole closed loop as Co-Simulation"
+            ),
+            model_exchange: false,
+            number_of_event_indicators: 0,
+            default_start: 0.0,
+            default_stop: start.duration,
+            default_step: 0.01,
+            default_tolerance: None,
+        },
+        vars,
+    };
+    t.check()?;
+    Ok(t)
+}
+
+/// For a GUID: the QuadFormation table it names (start values from start.toml or the
+/// defaults) and the base configuration text; `None` when it is not this library's formation.
+pub fn for_guid(guid: &str, start: Option<&str>) -> Result<Option<(Table, String)>, String> {
+    let scenario = match start {
+        Some(text) => Scenario::from_toml_str(text).map_err(|e| format!("start.toml: {e}"))?,
+        None => Scenario::default(),
+    };
+    let n = scenario.formation.count();
+    let t = table(n, &scenario)?;
+    if t.guid() != guid {
+        return Ok(None);
+    }
+    let base = match start {
+        Some(text) => text.to_string(),
+        None => scenario.to_toml(),
+    };
+    Ok(Some((t, base)))
+}
+
+/// Deep merge of TOML tables: tables merge key by key, anything else replaces.
+fn merge(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
+/// Writes `value` at a dotted key with optional `[i]` (the path exists in a full tree).
+fn write_path(tree: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
+    let segs: Vec<&str> = key.split('.').collect();
+    let mut t = tree;
+    for (n, seg) in segs.iter().enumerate() {
+        let (name, idx) = crate::variables::split_index(seg).ok_or_else(|| format!("bad key {key}"))?;
+        let last = n + 1 == segs.len();
+        let slot = t.get_mut(name).ok_or_else(|| format!("{key}: not in the configuration"))?;
+        let slot = match idx {
+            Some(i) => slot
+                .as_array_mut()
+                .and_then(|a| a.get_mut(i))
+                .ok_or_else(|| format!("{key}: no such element"))?,
+            None => slot,
+        };
+        if last {
+            *slot = value;
+            return Ok(());
+        }
+        t = slot
+            .as_table_mut()
+            .ok_or_else(|| format!("{key}: not a table"))?;
+    }
+    Ok(())
+}
+
+/// The scenario an instance runs: start.toml (base) < `config` < explicitly set parameters.
+pub fn scenario_from(
+    table: &Table,
+    values: &[Value],
+    set_by_importer: &[bool],
+    base: &str,
+) -> Result<Scenario, String> {
+    let base_scenario = Scenario::from_toml_str(base).map_err(|e| format!("start.toml: {e}"))?;
+    let mut tree = base_scenario.to_table();
+    let config = values
+        .first()
+        .and_then(Value::as_str)
+        .unwrap_or_default();
+    if !config.trim().is_empty() {
+        let over: toml::Table =
+            toml::from_str(config).map_err(|e| format!("config = {}: must be valid TOML", e.message().trim()))?;
+        merge(&mut tree, over);
+    }
+    for (i, v) in table.vars.iter().enumerate() {
+        if v.access == Access::Parameter
+            && v.causality == Causality::Parameter
+            && i > 0
+            && set_by_importer[i]
+        {
+            write_path(&mut tree, &v.name, values[i].to_toml())?;
+        }
+    }
+    let s = Scenario::from_table_over(&Scenario::default(), tree).map_err(|e| e.to_string())?;
+    let n = table
+        .vars
+        .iter()
+        .find(|v| v.name == "formation.vehicles")
+        .and_then(|v| match v.start {
+            Some(Value::Integer(n)) => Some(n as usize),
+            _ => None,
+        })
+        .unwrap_or(3);
+    if s.formation.count() != n {
+        return Err(format!(
+            "formation has {} vehicles, but this FMU was built for {n} (build-fmu --vehicles N)",
+            s.formation.count()
+        ));
+    }
+    Ok(s)
+}
+
+/// The live closed loop of one instance.
+pub struct FormationRuntime {
+    pub sim: Simulation,
+    ids: Vec<SignalId>,
+    /// Importer time at which the scenario's t = 0 is, s.
+    pub start_time: f64,
+    inputs: [f64; 7],
+}
+
+impl FormationRuntime {
+    /// Builds the scenario and the Simulation (validating everything).
+    pub fn build(
+        table: &Table,
+        values: &[Value],
+        set_by_importer: &[bool],
+        start_time: f64,
+        base: &str,
+    ) -> Result<Self, String> {
+        let s = scenario_from(table, values, set_by_importer, base)?;
+        let sim = Simulation::new(&s).map_err(|e| e.to_string())?;
+        let ids = sim.signals().ids().to_vec();
+        let mut inputs = [0.0; 7];
+        for (v, var) in table.vars.iter().enumerate() {
+            if let Access::Input(id) = var.access {
+                inputs[id as usize] = values[v].as_real().unwrap_or(0.0);
+            }
+        }
+        let mut rt = Self {
+            sim,
+            ids,
+            start_time,
+            inputs,
+        };
+        rt.push_inputs();
+        Ok(rt)
+    }
+
+    fn push_inputs(&mut self) {
+        let u = &self.inputs;
+        self.sim
+            .set_external_reference(Vector3::new(u[0], u[1], u[2]), u[3]);
+        self.sim.set_extra_wind(Vector3::new(u[4], u[5], u[6]));
+    }
+
+    pub fn set_input(&mut self, id: usize, v: f64) {
+        if let Some(u) = self.inputs.get_mut(id) {
+            *u = v;
+            self.push_inputs();
+        }
+    }
+
+    /// Importer time, s.
+    pub fn time(&self) -> f64 {
+        self.start_time + self.sim.time()
+    }
+
+    #[inline]
+    pub fn get_real(&self, id: u32) -> f64 {
+        match self.ids.get(id as usize) {
+            Some(&s) => self.sim.signal(s),
+            None => f64::NAN,
+        }
+    }
+
+    pub fn step_to(&mut self, target: f64) -> Result<(), Diverged> {
+        self.sim
+            .step_to(target - self.start_time)
+            .map_err(|e| Diverged {
+                last_good_time: self.start_time + self.sim.time(),
+                message: e.to_string(),
+            })
+    }
+
+    pub fn snapshot(&self) -> Snapshot {
+        self.sim.snapshot()
+    }
+
+    /// Restores a snapshot onto this runtime (same scenario).
+    pub fn restore(&mut self, snap: &Snapshot) -> Result<(), String> {
+        self.sim.restore(snap).map_err(|e| e.to_string())?;
+        let e = &snap.external;
+        let w = &snap.extra_wind;
+        self.inputs = [e.position.x, e.position.y, e.position.z, e.yaw, w.x, w.y, w.z];
+        Ok(())
+    }
+}
+
+/// The start.toml of an N-vehicle FMU: the documented default scenario.
+pub fn start_toml(n: usize) -> String {
+    let s = canonical_scenario(n);
+    format!(
+        "# QuadFormation start values (SPEC §10): the scenario, read at fmi2Instantiate.\n# The XML start values are generated from this file; edit both with `quadform` (tuned FMUs).\n{}",
+        quadform_model::scenario::commented_toml(&s)
+    )
+}
+
+/// The default experiment through the Rust API: every signal at every 0.01 s.
+pub fn reference_csv(scenario: &Scenario, step: f64) -> Result<String, String> {
+    let mut sim = Simulation::new(scenario).map_err(|e| e.to_string())?;
+    let ids = sim.signals().ids().to_vec();
+    let mut csv = String::from("time");
+    for n in sim.signal_names() {
+        csv.push(',');
+        csv.push_str(&n);
+    }
+    csv.push('\n');
+    let n = (scenario.duration / step).round() as u64;
+    for k in 0..=n {
+        let t = k as f64 * step;
+        if k > 0 {
+            sim.step_to(t).map_err(|e| e.to_string())?;
+        }
+        csv.push_str(&package::csv_real(t));
+        for id in &ids {
+            csv.push(',');
+            csv.push_str(&package::csv_real(sim.signal(*id)));
+        }
+        csv.push('\n');
+    }
+    Ok(csv)
+}
+
+/// Writes QuadFormation.fmu for `n` vehicles.
+pub fn package(n: usize, library: &Path, out: &Path) -> Result<PathBuf, String> {
+    let start = start_toml(n);
+    let scenario = Scenario::from_toml_str(&start).map_err(|e| format!("start.toml: {e}"))?;
+    let t = table(n, &scenario)?;
+    let csv = reference_csv(&scenario, t.info.default_step)?;
+    let notes = format!(
+        "<h2>Use</h2><p>{n} vehicles (fixed when built). Every scalar scenario setting is a parameter (<code>controller</code>, <code>seed</code>, <code>disturbance.kind</code>, gains, fuzzy bounds, MF centers, <code>sim.dt</code>, <code>ctrl.period</code>, ...); <code>config</code> takes TOML for the rest. Any positive communication step works: the FMU steps its 1 ms RK4 grid and takes one shortened step to an off-grid point. A diverged run returns fmi2Discard; fmi2GetRealStatus(fmi2LastSuccessfulTime) tells how far it got.</p><p>Outputs after a step hold the state at that time and the controller outputs of the update there (SPEC 15).</p>"
+    );
+    let contents = FmuContents {
+        table: &t,
+        start_toml: start,
+        library,
+        reference_csv: csv,
+        doc_notes: notes,
+    };
+    package::write_fmu(&contents, out).map_err(|e| e.to_string())
 }

@@ -848,6 +848,25 @@ impl Instance {
         {
             return self.fail(func, "the FMU state was saved by an instance of the other interface (ME vs CS)");
         }
+        // Same parameters as the live model: restore in place (no rebuild).
+        let same = self.runtime.is_some()
+            && !self.dirty
+            && !s.dirty
+            && self.values == s.values
+            && self.set_by_importer == s.set_by_importer
+            && self.start_time == s.start_time;
+        if same {
+            if let (Some(rt), Some(snap)) = (self.runtime.as_mut(), s.runtime.as_ref()) {
+                if let Err(e) = rt.restore_in_place(snap) {
+                    return self.fail(func, &format!("the FMU state cannot be restored: {e}"));
+                }
+                self.phase = s.phase;
+                self.stop_time = s.stop_time;
+                self.terminated = s.terminated;
+                self.last_successful_time = s.last_successful_time;
+                return Fmi2Status::Ok;
+            }
+        }
         let runtime = match &s.runtime {
             None => None,
             Some(snap) => match Runtime::restore(

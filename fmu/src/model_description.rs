@@ -77,6 +77,9 @@ pub fn render(table: &Table) -> String {
                     let _ = write!(base, r#" {label}="{e}""#);
                 }
             }
+            if u.name == "deg" {
+                let _ = write!(base, r#" factor="{}""#, format_real(std::f64::consts::PI / 180.0));
+            }
             let _ = writeln!(
                 x,
                 r#"    <Unit name="{}"><BaseUnit{base}/></Unit>"#,

@@ -3,66 +3,91 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::formation_fmu::{self, FormationRuntime};
 use crate::instance::{Interface, ModelId};
 use crate::plant_fmu::{self, Diverged, PlantRuntime};
 use crate::variables::{Table, Value, VarType};
 
 /// The model of one instance.
-#[derive(Debug, Clone)]
 pub enum Runtime {
     Plant(Box<PlantRuntime>),
+    Formation(Box<FormationRuntime>),
 }
 
 /// What an FMUstate holds of the model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum RuntimeSnapshot {
     Plant(PlantRuntime),
+    Formation(Box<quadform_model::sim::Snapshot>),
 }
 
 /// For a GUID that is not QuadPlant's: the QuadFormation table it names (with start values
 /// from start.toml) and the base configuration text, or `None` if no formation matches.
 pub fn formation_for_guid(
-    _guid: &str,
-    _start: Option<&str>,
+    guid: &str,
+    start: Option<&str>,
 ) -> Result<Option<(Table, String)>, String> {
-    Ok(None)
+    formation_fmu::for_guid(guid, start)
 }
 
 impl Runtime {
     /// Builds the model from the parameter values, validating them.
     pub fn build(
         model: ModelId,
-        _table: &Table,
+        table: &Table,
         values: &[Value],
-        _set_by_importer: &[bool],
+        set_by_importer: &[bool],
         start_time: f64,
-        _base: Option<&str>,
+        base: Option<&str>,
     ) -> Result<Runtime, String> {
         match model {
-            ModelId::Plant => Ok(Runtime::Plant(Box::new(PlantRuntime::build(values, start_time)?))),
-            ModelId::Formation => Err("QuadFormation is not available in this build".into()),
+            ModelId::Plant => Ok(Runtime::Plant(Box::new(PlantRuntime::build(
+                values, start_time,
+            )?))),
+            ModelId::Formation => Ok(Runtime::Formation(Box::new(FormationRuntime::build(
+                table,
+                values,
+                set_by_importer,
+                start_time,
+                base.unwrap_or(""),
+            )?))),
         }
     }
 
-    /// Rebuilds the model from a snapshot.
+    /// Rebuilds the model from parameter values and a snapshot.
     #[allow(clippy::too_many_arguments)]
     pub fn restore(
         model: ModelId,
-        _table: &Table,
-        _values: &[Value],
-        _set_by_importer: &[bool],
-        _start_time: f64,
-        _base: Option<&str>,
+        table: &Table,
+        values: &[Value],
+        set_by_importer: &[bool],
+        start_time: f64,
+        base: Option<&str>,
         snap: &RuntimeSnapshot,
     ) -> Result<Runtime, String> {
         match (model, snap) {
             (ModelId::Plant, RuntimeSnapshot::Plant(p)) => {
-                if !(p.dt.is_finite() && p.dt > 0.0) || p.plant.params.validate().is_err() {
-                    return Err("corrupt plant state".into());
-                }
+                check_plant(p)?;
                 Ok(Runtime::Plant(Box::new(p.clone())))
             }
-            #[allow(unreachable_patterns)]
+            (ModelId::Formation, RuntimeSnapshot::Formation(_)) => {
+                let mut rt = Self::build(model, table, values, set_by_importer, start_time, base)?;
+                rt.restore_in_place(snap)?;
+                Ok(rt)
+            }
+            _ => Err("the state belongs to another model".into()),
+        }
+    }
+
+    /// Restores a snapshot onto a runtime built from the same parameters.
+    pub fn restore_in_place(&mut self, snap: &RuntimeSnapshot) -> Result<(), String> {
+        match (self, snap) {
+            (Runtime::Plant(p), RuntimeSnapshot::Plant(s)) => {
+                check_plant(s)?;
+                **p = s.clone();
+                Ok(())
+            }
+            (Runtime::Formation(f), RuntimeSnapshot::Formation(s)) => f.restore(s),
             _ => Err("the state belongs to another model".into()),
         }
     }
@@ -70,6 +95,7 @@ impl Runtime {
     pub fn snapshot(&self) -> RuntimeSnapshot {
         match self {
             Runtime::Plant(p) => RuntimeSnapshot::Plant((**p).clone()),
+            Runtime::Formation(f) => RuntimeSnapshot::Formation(Box::new(f.snapshot())),
         }
     }
 
@@ -80,6 +106,7 @@ impl Runtime {
                 Interface::CoSimulation => p.cs_time(),
                 Interface::ModelExchange => p.me_time,
             },
+            Runtime::Formation(f) => f.time(),
         }
     }
 
@@ -88,10 +115,11 @@ impl Runtime {
     pub fn get_real(&self, id: u32) -> f64 {
         match self {
             Runtime::Plant(p) => p.get_real(id),
+            Runtime::Formation(f) => f.get_real(id),
         }
     }
 
-    /// A model-computed value of type `ty`.
+    /// A model-computed value of type `ty` (both models compute reals only).
     pub fn get(&self, id: u32, ty: VarType) -> Value {
         match ty {
             VarType::Real => Value::Real(self.get_real(id)),
@@ -103,8 +131,10 @@ impl Runtime {
 
     /// Forwards an input.
     pub fn set_input(&mut self, id: u32, v: &Value) {
+        let x = v.as_real().unwrap_or(0.0);
         match self {
-            Runtime::Plant(p) => p.set_input(id as usize, v.as_real().unwrap_or(0.0)),
+            Runtime::Plant(p) => p.set_input(id as usize, x),
+            Runtime::Formation(f) => f.set_input(id as usize, x),
         }
     }
 
@@ -116,6 +146,7 @@ impl Runtime {
                 p.set_params(params);
                 Ok(())
             }
+            Runtime::Formation(_) => Err("QuadFormation has no tunable parameters".into()),
         }
     }
 
@@ -123,6 +154,14 @@ impl Runtime {
     pub fn step_to(&mut self, target: f64) -> Result<(), Diverged> {
         match self {
             Runtime::Plant(p) => p.step_to(target),
+            Runtime::Formation(f) => f.step_to(target),
         }
     }
+}
+
+fn check_plant(p: &PlantRuntime) -> Result<(), String> {
+    if !(p.dt.is_finite() && p.dt > 0.0) || p.plant.params.validate().is_err() {
+        return Err("corrupt plant state".into());
+    }
+    Ok(())
 }

@@ -200,6 +200,8 @@ pub const UNITS: &[Unit] = &[
     Unit { name: "m", exponents: [0, 1, 0, 0], type_name: "Length", quantity: "Length" },
     Unit { name: "s", exponents: [0, 0, 1, 0], type_name: "Time", quantity: "Time" },
     Unit { name: "rad", exponents: [0, 0, 0, 1], type_name: "Angle", quantity: "Angle" },
+    // Degrees: rendered with factor π/180 (see model_description).
+    Unit { name: "deg", exponents: [0, 0, 0, 1], type_name: "AngleDegrees", quantity: "Angle" },
     Unit { name: "m/s", exponents: [0, 1, -1, 0], type_name: "Velocity", quantity: "Velocity" },
     Unit { name: "m/s2", exponents: [0, 1, -2, 0], type_name: "Acceleration", quantity: "Acceleration" },
     Unit { name: "rad/s", exponents: [0, 0, -1, 1], type_name: "AngularVelocity", quantity: "AngularVelocity" },
