@@ -1,4 +1,12 @@
 //! quadform-tuner: the `quadform` command line, tuning, sensitivity analysis, reports.
 
+pub mod cli;
+pub mod commands;
+pub mod error;
 pub mod fmi;
+pub mod paper;
+pub mod plan;
+pub mod plot;
+pub mod presets;
 pub mod sensitivity;
+pub mod trace;
