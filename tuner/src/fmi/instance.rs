@@ -44,6 +44,8 @@ pub struct LogRecord {
     pub instance: String,
     pub status: Status,
     pub category: String,
+    /// The format argument as given (quadform's FMUs always pass "%s").
+    pub format: String,
     pub message: String,
 }
 
@@ -70,11 +72,12 @@ unsafe extern "C" fn logger(env: Env, name: Str, status: c_int, category: Str, f
     }
     let sink = &*(env as *const Sink);
     let fmt = text(format);
-    let message = if fmt == "%s" { text(arg) } else { fmt };
+    let message = if fmt == "%s" { text(arg) } else { fmt.clone() };
     let rec = LogRecord {
         instance: text(name),
         status: Status::from_raw(status),
         category: text(category),
+        format: fmt,
         message,
     };
     if sink.echo {

@@ -1,0 +1,73 @@
+//! Shared helpers of the FMU tests: where the built FMUs are.
+//!
+//! `QUADFORM_FMU_DIR` names a directory holding QuadFormation.fmu and QuadPlant.fmu (tests/run
+//! builds them once). Without it the FMUs are built here with
+//! `cargo run --release -p quadform-fmu --bin build-fmu` into a separate target directory
+//! (`target/fmu-tests`), so the nested cargo does not wait on the lock of the running one.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+use quadform_tuner::fmi::Fmu;
+
+pub fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("tuner/ has a parent")
+        .to_path_buf()
+}
+
+/// Directory with both FMUs (built once per test process when not given).
+pub fn fmu_dir() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        if let Some(d) = std::env::var_os("QUADFORM_FMU_DIR") {
+            return PathBuf::from(d);
+        }
+        let root = workspace_root();
+        let target = root.join("target").join("fmu-tests");
+        let out = target.join("fmu");
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let status = Command::new(cargo)
+            .current_dir(&root)
+            .args(["run", "--quiet", "--release", "-p", "quadform-fmu", "--bin", "build-fmu", "--"])
+            .arg("--out")
+            .arg(&out)
+            .env("CARGO_TARGET_DIR", &target)
+            .status()
+            .expect("cargo runs");
+        assert!(status.success(), "build-fmu failed");
+        out
+    })
+}
+
+pub fn plant_path() -> PathBuf {
+    fmu_dir().join("QuadPlant.fmu")
+}
+
+pub fn formation_path() -> PathBuf {
+    fmu_dir().join("QuadFormation.fmu")
+}
+
+pub fn plant() -> Fmu {
+    Fmu::open(&plant_path()).expect("QuadPlant.fmu opens")
+}
+
+pub fn formation() -> Fmu {
+    Fmu::open(&formation_path()).expect("QuadFormation.fmu opens")
+}
+
+/// Asserts two slices are equal to `tol` (absolute, relative to max(1, |a|)).
+pub fn assert_close(a: &[f64], b: &[f64], tol: f64, what: &str) {
+    assert_eq!(a.len(), b.len(), "{what}: lengths");
+    for (i, (x, y)) in a.iter().zip(b).enumerate() {
+        let scale = x.abs().max(1.0);
+        assert!(
+            (x - y).abs() <= tol * scale,
+            "{what}[{i}]: {x} vs {y} (diff {:e})",
+            (x - y).abs()
+        );
+    }
+}

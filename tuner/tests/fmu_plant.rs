@@ -1,0 +1,262 @@
+//! QuadPlant.fmu through the importer: CS against ME driven by RK4 on the importer side,
+//! against closed forms, ground contact, tunables, FMU states.
+
+mod fmu_common;
+
+use fmu_common::*;
+use quadform_tuner::fmi::driver::{simulate_cs, simulate_me_rk4, Experiment, StartValue};
+use quadform_tuner::fmi::{Fmu, Instance, Interface, Status};
+
+const STATES: [&str; 12] = [
+    "x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz", "roll_rate", "pitch_rate", "yaw_rate",
+];
+
+fn experiment(fmu: &Fmu, stop: f64) -> Experiment {
+    let mut e = Experiment::default_for(fmu);
+    e.stop = stop;
+    e.step = 0.01;
+    e.rk4_step = 1e-3;
+    e.outputs = STATES.iter().map(|s| s.to_string()).collect();
+    e
+}
+
+/// A manoeuvre: climb, roll, pitch and yaw commands in turn, with a gust.
+fn manoeuvre(e: &mut Experiment) {
+    let h = 620.6107621696593;
+    e.inputs = vec![
+        ("motor.w1".into(), vec![(0.0, h + 20.0), (0.5, h - 3.0), (1.0, h + 2.0), (1.5, h)]),
+        ("motor.w2".into(), vec![(0.0, h + 20.0), (0.5, h + 3.0), (1.0, h), (1.5, h + 1.0)]),
+        ("motor.w3".into(), vec![(0.0, h + 20.0), (0.5, h - 3.0), (1.0, h - 2.0), (1.5, h)]),
+        ("motor.w4".into(), vec![(0.0, h + 20.0), (0.5, h - 3.0), (1.0, h), (1.5, h + 1.0)]),
+        ("wind.y".into(), vec![(0.0, 0.0), (0.8, 3.0), (1.6, -1.0)]),
+    ];
+}
+
+#[test]
+fn cs_equals_me_driven_by_rk4_for_both_equations() {
+    let fmu = plant();
+    for model in ["paper", "full"] {
+        let mut e = experiment(&fmu, 2.0);
+        manoeuvre(&mut e);
+        e.start_values = vec![("plant.model".into(), StartValue::String(model.into()))];
+        let cs = simulate_cs(&fmu, &e).unwrap();
+        let me = simulate_me_rk4(&fmu, &e).unwrap();
+        assert_eq!(cs.time.len(), 201);
+        assert_eq!(cs.time, me.time);
+        for (k, (a, b)) in cs.rows.iter().zip(&me.rows).enumerate() {
+            // Same RK4 arithmetic on both sides: bit-identical.
+            assert_eq!(a, b, "{model}: row {k} at t = {}", cs.time[k]);
+        }
+        // The manoeuvre moved every state.
+        let last = cs.rows.last().unwrap();
+        assert!(last.iter().filter(|v| v.abs() > 1e-3).count() >= 8, "{last:?}");
+    }
+}
+
+#[test]
+fn free_fall_with_idle_motors_matches_the_closed_form() {
+    // Idle motors: thrust T = 4 k w_min^2; m v' = T - m g - A_z v.
+    let fmu = plant();
+    let mut e = experiment(&fmu, 1.0);
+    e.start_values = (1..=4)
+        .map(|i| (format!("motor.w{i}"), StartValue::Real(100.0)))
+        .chain([("initial.z".to_string(), StartValue::Real(10.0))])
+        .collect();
+    let cs = simulate_cs(&fmu, &e).unwrap();
+    let (m, g, k, az) = (0.468, 9.81, 2.980e-6, 0.25);
+    let thrust = 4.0 * k * 100.0f64.powi(2);
+    let v_inf = (thrust - m * g) / az;
+    let tau = m / az;
+    let z = cs.column("z").unwrap();
+    let vz = cs.column("vz").unwrap();
+    for (i, &t) in cs.time.iter().enumerate() {
+        let v = v_inf * (1.0 - (-t / tau).exp());
+        let zz = 10.0 + v_inf * (t - tau * (1.0 - (-t / tau).exp()));
+        assert!((vz[i] - v).abs() < 1e-9, "vz({t}) = {} vs {v}", vz[i]);
+        assert!((z[i] - zz).abs() < 1e-9, "z({t}) = {} vs {zz}", z[i]);
+    }
+}
+
+#[test]
+fn hover_start_holds_z0() {
+    let fmu = plant();
+    let e = experiment(&fmu, 5.0);
+    let cs = simulate_cs(&fmu, &e).unwrap();
+    let z = cs.column("z").unwrap();
+    assert!(z.iter().all(|v| (v - 1.0).abs() < 1e-9), "z drifts: {}", z.last().unwrap());
+}
+
+#[test]
+fn ground_contact_touch_down_and_lift_off_agree_in_cs_and_me() {
+    let fmu = plant();
+    let mut e = experiment(&fmu, 3.0);
+    e.start_values = vec![
+        ("plant.ground_contact".into(), StartValue::Boolean(true)),
+        ("initial.z".into(), StartValue::Real(0.5)),
+    ];
+    // Fall, sit, then lift off with 700 rad/s.
+    e.inputs = (1..=4)
+        .map(|i| (format!("motor.w{i}"), vec![(0.0, 300.0), (1.5, 700.0)]))
+        .collect();
+    let cs = simulate_cs(&fmu, &e).unwrap();
+    let me = simulate_me_rk4(&fmu, &e).unwrap();
+    let z = cs.column("z").unwrap();
+    let vz = cs.column("vz").unwrap();
+    // Grounded before 1.5 s: z = 0, at rest.
+    let k = cs.time.iter().position(|&t| (t - 1.4).abs() < 1e-9).unwrap();
+    assert_eq!((z[k], vz[k]), (0.0, 0.0));
+    assert!(z.iter().all(|&v| v >= 0.0));
+    assert!(*z.last().unwrap() > 0.5, "lifted off");
+    for (a, b) in cs.rows.iter().zip(&me.rows) {
+        assert_eq!(a, b);
+    }
+}
+
+fn cs_instance(fmu: &Fmu) -> Instance {
+    let mut i = fmu.instantiate("p", Interface::CoSimulation, false).unwrap();
+    assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
+    assert_eq!(i.enter_initialization_mode(), Status::Ok);
+    assert_eq!(i.exit_initialization_mode(), Status::Ok);
+    i
+}
+
+fn states(fmu: &Fmu, inst: &mut Instance) -> Vec<f64> {
+    let vrs: Vec<u32> = STATES.iter().map(|s| fmu.vr(s).unwrap()).collect();
+    let mut out = vec![0.0; 12];
+    assert_eq!(inst.get_real(&vrs, &mut out), Status::Ok);
+    out
+}
+
+fn run(inst: &mut Instance, from: f64, to: f64, h: f64) {
+    let n = ((to - from) / h).round() as usize;
+    for k in 0..n {
+        let t = from + k as f64 * h;
+        assert_eq!(inst.do_step(t, h, false), Status::Ok, "at {t}");
+    }
+}
+
+#[test]
+fn tunable_parameters_change_at_run_time_and_bad_values_are_refused() {
+    let fmu = plant();
+    let mut a = cs_instance(&fmu);
+    run(&mut a, 0.0, 0.5, 0.01);
+    // Doubling the mass at hover speed: the vehicle sinks with a ≈ -g/2 at first.
+    let m = fmu.vr("plant.m").unwrap();
+    assert_eq!(a.set_real(&[m], &[0.936]), Status::Ok);
+    run(&mut a, 0.5, 0.6, 0.01);
+    let s = states(&fmu, &mut a);
+    let expected_dz = -0.5 * 9.81 * 0.5 * 0.1f64.powi(2);
+    assert!((s[2] - 1.0 - expected_dz).abs() < 2e-4, "z = {}", s[2]);
+    // A bad tunable value: refused with the model's message, instance in error.
+    let mut b = cs_instance(&fmu);
+    assert_eq!(b.set_real(&[m], &[-1.0]), Status::Error);
+    let log = b.logs().last().unwrap().message.clone();
+    assert!(log.contains("plant.m = -1") && log.contains("[0.001, 100]"), "{log}");
+    // Fixed parameters cannot change after initialisation.
+    let mut c = cs_instance(&fmu);
+    let z0 = fmu.vr("initial.z").unwrap();
+    assert_eq!(c.set_real(&[z0], &[3.0]), Status::Error);
+    assert!(c.logs().last().unwrap().message.contains("fixed parameter"));
+}
+
+#[test]
+fn fmu_state_round_trips_continue_bit_identically() {
+    let fmu = plant();
+    let w1 = fmu.vr("motor.w1").unwrap();
+    let mut a = cs_instance(&fmu);
+    assert_eq!(a.set_real(&[w1], &[640.0]), Status::Ok);
+    run(&mut a, 0.0, 1.0, 0.01);
+    let (s, state) = a.get_state();
+    assert_eq!(s, Status::Ok);
+    let state = state.unwrap();
+    run(&mut a, 1.0, 2.0, 0.01);
+    let first = states(&fmu, &mut a);
+    // Set the state back and run again.
+    assert_eq!(a.set_state(&state), Status::Ok);
+    run(&mut a, 1.0, 2.0, 0.01);
+    assert_eq!(states(&fmu, &mut a), first);
+    // Serialised, into a fresh instance.
+    let (s, bytes) = a.serialize_state(&state);
+    assert_eq!(s, Status::Ok);
+    let mut b = cs_instance(&fmu);
+    let (s, restored) = b.deserialize_state(&bytes);
+    assert_eq!(s, Status::Ok);
+    let restored = restored.unwrap();
+    assert_eq!(b.set_state(&restored), Status::Ok);
+    run(&mut b, 1.0, 2.0, 0.01);
+    assert_eq!(states(&fmu, &mut b), first);
+    // Re-serialising the restored state gives the same bytes.
+    let (_, again) = b.serialize_state(&restored);
+    assert_eq!(again, bytes);
+    assert_eq!(b.free_state(restored), Status::Ok);
+    assert_eq!(a.free_state(state), Status::Ok);
+}
+
+#[test]
+fn corrupted_serialized_states_are_rejected() {
+    let fmu = plant();
+    let mut a = cs_instance(&fmu);
+    run(&mut a, 0.0, 0.1, 0.01);
+    let (_, st) = a.get_state();
+    let st = st.unwrap();
+    let (_, bytes) = a.serialize_state(&st);
+    let mut cases: Vec<(String, Vec<u8>)> = vec![
+        ("empty".into(), vec![]),
+        ("truncated".into(), bytes[..bytes.len() - 1].to_vec()),
+        ("extended".into(), [bytes.clone(), vec![0]].concat()),
+        ("header only".into(), bytes[..66].to_vec()),
+    ];
+    for i in (0..bytes.len()).step_by(7) {
+        let mut b = bytes.clone();
+        b[i] ^= 0x5a;
+        cases.push((format!("byte {i} flipped"), b));
+    }
+    for (what, b) in cases {
+        let mut fresh = cs_instance(&fmu);
+        let (s, out) = fresh.deserialize_state(&b);
+        assert_eq!(s, Status::Error, "{what} accepted");
+        assert!(out.is_none());
+    }
+    // A formation state is not a plant state.
+    let f = formation();
+    let mut fi = f.instantiate("f", Interface::CoSimulation, false).unwrap();
+    let (_, fs) = fi.get_state();
+    let (_, fbytes) = fi.serialize_state(fs.as_ref().unwrap());
+    let (s, _) = a.deserialize_state(&fbytes);
+    assert_eq!(s, Status::Error);
+    assert!(a.logs().last().unwrap().message.contains("belongs to FMU"));
+}
+
+#[test]
+fn model_exchange_interface_reports_states_derivatives_and_indicators() {
+    let fmu = plant();
+    let mut i = fmu.instantiate("me", Interface::ModelExchange, false).unwrap();
+    let mut nominal = vec![0.0; 12];
+    assert_eq!(i.get_nominals(&mut nominal), Status::Ok);
+    assert_eq!(nominal, vec![1.0; 12]);
+    assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
+    assert_eq!(i.enter_initialization_mode(), Status::Ok);
+    let mut x = vec![0.0; 12];
+    assert_eq!(i.get_continuous_states(&mut x), Status::Ok);
+    assert_eq!(x[2], 1.0);
+    assert_eq!(i.exit_initialization_mode(), Status::Ok);
+    assert_eq!(i.new_discrete_states().0, Status::Ok);
+    assert_eq!(i.enter_continuous_time_mode(), Status::Ok);
+    // A state with velocity: der(x) = vx, and the z acceleration at hover is 0.
+    let mut s = x.clone();
+    s[6] = 1.5;
+    assert_eq!(i.set_continuous_states(&s), Status::Ok);
+    let mut dx = vec![0.0; 12];
+    assert_eq!(i.get_derivatives(&mut dx), Status::Ok);
+    assert_eq!(dx[0], 1.5);
+    // Drag: dvx/dt = -A_x vx / m.
+    assert!((dx[6] + 0.25 * 1.5 / 0.468).abs() < 1e-12);
+    assert!(dx[8].abs() < 1e-9);
+    // Ground contact off: the indicator never crosses.
+    let mut z = vec![0.0; 1];
+    assert_eq!(i.get_event_indicators(&mut z), Status::Ok);
+    assert_eq!(z[0], 1.0);
+    // Wrong sizes are errors.
+    let mut wrong = vec![0.0; 11];
+    assert_eq!(i.get_derivatives(&mut wrong), Status::Error);
+}
