@@ -165,23 +165,38 @@ pub fn table(n: usize, start: &Scenario) -> Result<Table, String> {
     Ok(t)
 }
 
-/// For a GUID: the QuadFormation table it names (start values from start.toml or the
-/// defaults) and the base configuration text; `None` when it is not this library's formation.
+/// For a GUID: the QuadFormation table it names (start values from start.toml or, when it is
+/// absent, the compiled defaults for the vehicle count the GUID names) and the base
+/// configuration text; `None` when it is not one of this library's formations.
 pub fn for_guid(guid: &str, start: Option<&str>) -> Result<Option<(Table, String)>, String> {
-    let scenario = match start {
-        Some(text) => Scenario::from_toml_str(text).map_err(|e| format!("start.toml: {e}"))?,
-        None => Scenario::default(),
+    let scan = || -> Result<Option<usize>, String> {
+        for n in 1..=crate::MAX_VEHICLES {
+            if table(n, &canonical_scenario(n))?.guid() == guid {
+                return Ok(Some(n));
+            }
+        }
+        Ok(None)
     };
-    let n = scenario.formation.count();
-    let t = table(n, &scenario)?;
-    if t.guid() != guid {
-        return Ok(None);
+    match start {
+        Some(text) => match Scenario::from_toml_str(text) {
+            Ok(scenario) => {
+                let t = table(scenario.formation.count(), &scenario)?;
+                Ok((t.guid() == guid).then(|| (t, text.to_string())))
+            }
+            // Only an error if the GUID is a formation's: then start.toml is at fault.
+            Err(e) => match scan()? {
+                Some(_) => Err(format!("start.toml: {e}")),
+                None => Ok(None),
+            },
+        },
+        None => match scan()? {
+            Some(n) => {
+                let s = canonical_scenario(n);
+                Ok(Some((table(n, &s)?, s.to_toml())))
+            }
+            None => Ok(None),
+        },
     }
-    let base = match start {
-        Some(text) => text.to_string(),
-        None => scenario.to_toml(),
-    };
-    Ok(Some((t, base)))
 }
 
 /// Deep merge of TOML tables: tables merge key by key, anything else replaces.
@@ -407,4 +422,43 @@ pub fn package(n: usize, library: &Path, out: &Path) -> Result<PathBuf, String> 
         doc_notes: notes,
     };
     package::write_fmu(&contents, out).map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tables_build_for_every_size_and_differ_in_guid() {
+        let mut guids = std::collections::HashSet::new();
+        for n in [1, 2, 3, 5, 12] {
+            let t = table(n, &canonical_scenario(n)).unwrap();
+            assert!(guids.insert(t.guid()));
+            let outputs = t.vars.iter().filter(|v| v.causality == Causality::Output).count();
+            assert_eq!(outputs, SignalTable::new(n).len());
+        }
+    }
+
+    #[test]
+    fn guid_found_without_start_toml_for_any_size() {
+        let t = table(5, &canonical_scenario(5)).unwrap();
+        let (found, _) = for_guid(&t.guid(), None).unwrap().unwrap();
+        assert_eq!(found.guid(), t.guid());
+        assert!(for_guid("{nope}", None).unwrap().is_none());
+        // A plant start.toml with a formation GUID is reported; with another GUID ignored.
+        assert!(for_guid(&t.guid(), Some("[initial]\nz = 1.0")).is_err());
+        assert!(for_guid("{nope}", Some("[initial]\nz = 1.0")).unwrap().is_none());
+    }
+
+    #[test]
+    fn start_values_do_not_change_the_guid() {
+        let a = table(3, &Scenario::default()).unwrap();
+        let mut s = Scenario::default();
+        s.set("seed", "9").unwrap();
+        s.set("controller", "pid").unwrap();
+        let b = table(3, &s).unwrap();
+        assert_eq!(a.guid(), b.guid());
+        let seed = b.position("seed").unwrap();
+        assert_eq!(b.vars[seed].start, Some(Value::Integer(9)));
+    }
 }

@@ -217,6 +217,7 @@ pub const UNITS: &[Unit] = &[
     Unit { name: "m.s", exponents: [0, 1, 1, 0], type_name: "LengthTimeIntegral", quantity: "LengthTimeIntegral" },
     Unit { name: "rad.s", exponents: [0, 0, 1, 1], type_name: "AngleTimeIntegral", quantity: "AngleTimeIntegral" },
     Unit { name: "m2", exponents: [0, 2, 0, 0], type_name: "SquaredLength", quantity: "SquaredLength" },
+    Unit { name: "Hz", exponents: [0, 0, -1, 0], type_name: "Frequency", quantity: "Frequency" },
     Unit { name: "1/s", exponents: [0, 0, -1, 0], type_name: "PerSecond", quantity: "DerivativeGain" },
     Unit { name: "1/s2", exponents: [0, 0, -2, 0], type_name: "PerSecondSquared", quantity: "ProportionalGain" },
     Unit { name: "1/s3", exponents: [0, 0, -3, 0], type_name: "PerSecondCubed", quantity: "IntegralGain" },

@@ -171,7 +171,11 @@ fn start_values_change_the_result_and_match_the_scenario() {
     assert!((pid[pid.len() - 3] - z).abs() < 1e-12);
     // Array elements and reals: the step target.
     let moved = run_with(&fmu, vec![("reference.step[2]".into(), StartValue::Real(3.0))], 10.0);
-    assert!((moved[moved.len() - 3] - 3.0).abs() < 0.2, "{}", moved[moved.len() - 3]);
+    let mut sim = Simulation::new(&scenario(&[("reference.step[2]", "3.0")])).unwrap();
+    sim.step_to(10.0).unwrap();
+    let z = sim.signal(sim.signal_id("uav1.z").unwrap());
+    assert!((moved[moved.len() - 3] - z).abs() < 1e-12);
+    assert!(z > 2.5, "the leader climbs toward 3 m: {z}");
 }
 
 #[test]
@@ -282,6 +286,7 @@ fn fmu_state_and_serialisation_continue_bit_identically() {
 fn divergence_returns_discard_and_the_status_says_how_far() {
     let fmu = formation();
     let mut i = fmu.instantiate("div", Interface::CoSimulation, false).unwrap();
+    assert_eq!(i.set_debug_logging(true, &["logStatusDiscard"]), Status::Ok);
     assert_eq!(i.enter_initialization_mode(), Status::Ok);
     assert_eq!(i.exit_initialization_mode(), Status::Ok);
     assert_eq!(i.do_step(0.0, 0.5, false), Status::Ok);

@@ -194,7 +194,8 @@ fn instantiate_checks_guid_type_and_name() {
     let api = fmu.api(Interface::CoSimulation).unwrap();
     let uri = fmu.resource_uri();
     let bad = Instance::new(api.clone(), "g", Interface::CoSimulation, "{00000000-0000-0000-0000-000000000000}", Some(&uri), false);
-    assert!(bad.err().unwrap().to_string().contains("matches neither"));
+    let e = bad.err().unwrap().to_string();
+    assert!(e.contains("matches neither"), "{e}");
     let empty = Instance::new(api.clone(), "", Interface::CoSimulation, &fmu.description.guid, Some(&uri), false);
     assert!(empty.is_err());
     // Without resources the compiled defaults apply.

@@ -140,13 +140,16 @@ fn tunable_parameters_change_at_run_time_and_bad_values_are_refused() {
     let fmu = plant();
     let mut a = cs_instance(&fmu);
     run(&mut a, 0.0, 0.5, 0.01);
-    // Doubling the mass at hover speed: the vehicle sinks with a ≈ -g/2 at first.
+    // Doubling the mass at the old hover speed: thrust T = m g stays, so
+    // m2 v' = T - m2 g - A_z v with the closed form z(t) = 1 + v_inf (t - tau (1 - e^(-t/tau))).
     let m = fmu.vr("plant.m").unwrap();
     assert_eq!(a.set_real(&[m], &[0.936]), Status::Ok);
     run(&mut a, 0.5, 0.6, 0.01);
     let s = states(&fmu, &mut a);
-    let expected_dz = -0.5 * 9.81 * 0.5 * 0.1f64.powi(2);
-    assert!((s[2] - 1.0 - expected_dz).abs() < 2e-4, "z = {}", s[2]);
+    let (m1, m2, g, az, t) = (0.468, 0.936, 9.81, 0.25, 0.1f64);
+    let (v_inf, tau) = ((m1 * g - m2 * g) / az, m2 / az);
+    let z = 1.0 + v_inf * (t - tau * (1.0 - (-t / tau).exp()));
+    assert!((s[2] - z).abs() < 1e-9, "z = {} vs {z}", s[2]);
     // A bad tunable value: refused with the model's message, instance in error.
     let mut b = cs_instance(&fmu);
     assert_eq!(b.set_real(&[m], &[-1.0]), Status::Error);
