@@ -1,0 +1,196 @@
+"""QuadFormation.fmu and QuadPlant.fmu in fmpy: validation, simulation, start values,
+Model Exchange with CVode against Co-Simulation, FMU state save/restore, bad parameters.
+
+The FMUs come from $QUADFORM_FMU_DIR if set (tests/run builds them once), otherwise from
+`cargo run --release -p quadform-fmu --bin build-fmu -- --out <tmp>`.
+"""
+
+import csv
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+fmpy = pytest.importorskip("fmpy")
+from fmpy import read_model_description, simulate_fmu  # noqa: E402
+from fmpy.fmi2 import FMU2Slave  # noqa: E402
+from fmpy.util import read_csv  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="session")
+def fmu_dir(tmp_path_factory):
+    env = os.environ.get("QUADFORM_FMU_DIR")
+    if env:
+        return Path(env)
+    out = tmp_path_factory.mktemp("fmu")
+    subprocess.run(
+        ["cargo", "run", "--quiet", "--release", "-p", "quadform-fmu", "--bin", "build-fmu",
+         "--", "--out", str(out)],
+        cwd=ROOT, check=True)
+    return out
+
+
+@pytest.fixture(scope="session")
+def formation(fmu_dir):
+    return str(fmu_dir / "QuadFormation.fmu")
+
+
+@pytest.fixture(scope="session")
+def plant(fmu_dir):
+    return str(fmu_dir / "QuadPlant.fmu")
+
+
+def fmpy_cli(*args):
+    return subprocess.run([sys.executable, "-m", "fmpy.cli", *args], capture_output=True,
+                          text=True, check=True)
+
+
+@pytest.mark.parametrize("name", ["QuadFormation.fmu", "QuadPlant.fmu"])
+def test_fmpy_validate_finds_no_problems(fmu_dir, name):
+    out = fmpy_cli("validate", str(fmu_dir / name))
+    assert "No problems found." in out.stdout, out.stdout + out.stderr
+
+
+def reference(fmu_path, name):
+    from zipfile import ZipFile
+    with ZipFile(fmu_path) as z:
+        text = z.read(f"extra/{name}_reference.csv").decode()
+    rows = list(csv.reader(text.splitlines()))
+    header, data = rows[0], np.array(rows[1:], dtype=float)
+    return header, data
+
+
+def test_default_experiment_runs_and_matches_the_reference_result(formation):
+    result = simulate_fmu(formation)
+    md = read_model_description(formation)
+    assert md.defaultExperiment.stopTime == "60.0"
+    assert result["time"][-1] == pytest.approx(60.0)
+    # The leader reaches the step target (1, 1, 2).
+    assert result["uav1.z"][-1] == pytest.approx(2.0, abs=0.05)
+    assert result["uav1.x"][-1] == pytest.approx(1.0, abs=0.05)
+    # The reference result in extra/ was computed through the Rust API: same numbers.
+    header, data = reference(formation, "QuadFormation")
+    times = data[:, 0]
+    for name in ["uav1.z", "uav2.x", "uav3.y", "mse.z", "formation.pair12"]:
+        col = data[:, header.index(name)]
+        for t, v in zip(result["time"], result[name]):
+            k = int(np.argmin(np.abs(times - t)))
+            assert abs(times[k] - t) < 1e-9
+            assert v == pytest.approx(col[k], rel=1e-12, abs=1e-12), (name, t)
+
+
+def test_start_values_change_the_result(formation):
+    outputs = ["uav1.z", "uav2.x"]
+    fuzzy = simulate_fmu(formation, stop_time=5.0, output=outputs)
+    pid = simulate_fmu(formation, stop_time=5.0, output=outputs,
+                       start_values={"controller": "pid"})
+    assert not np.array_equal(fuzzy["uav1.z"], pid["uav1.z"])
+
+    def noisy(seed):
+        return simulate_fmu(formation, stop_time=3.0, output=outputs,
+                            start_values={"disturbance.kind": "noise", "seed": seed})
+    a, b, a2 = noisy(1), noisy(2), noisy(1)
+    assert not np.array_equal(a["uav2.x"], b["uav2.x"])
+    assert np.array_equal(a["uav2.x"], a2["uav2.x"])
+
+
+def test_plant_model_exchange_with_cvode_agrees_with_co_simulation(plant):
+    starts = {"motor.w1": 640.0, "motor.w2": 630.0, "motor.w3": 638.0, "motor.w4": 632.0,
+              "wind.x": 1.0}
+    states = ["x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz",
+              "roll_rate", "pitch_rate", "yaw_rate"]
+    cs = simulate_fmu(plant, stop_time=2.0, output_interval=0.01, start_values=starts,
+                      output=states)
+    me = simulate_fmu(plant, fmi_type="ModelExchange", solver="CVode", stop_time=2.0,
+                      output_interval=0.01, relative_tolerance=1e-10, start_values=starts,
+                      output=states)
+    assert len(cs) == len(me)
+    for s in states:
+        # RK4 at 1 ms (CS) against CVode at 1e-10: both converge to the same trajectory.
+        scale = max(1.0, float(np.max(np.abs(cs[s]))))
+        assert np.max(np.abs(cs[s] - me[s])) < 1e-6 * scale, s
+    assert cs["z"][-1] > 1.1 and abs(cs["yaw"][-1]) > 0.01  # the manoeuvre moved it
+
+
+def test_fmpy_state_save_and_restore(formation):
+    md = read_model_description(formation)
+    vrs = {v.name: v.valueReference for v in md.modelVariables}
+    out = [vrs["uav1.z"], vrs["uav2.y"], vrs["mse.x"]]
+    from fmpy import extract
+    unzipdir = extract(formation)
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="state")
+    fmu.instantiate()
+    fmu.setString([vrs["disturbance.kind"]], ["noise"])
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    t, h = 0.0, 0.01
+    for _ in range(100):
+        fmu.doStep(t, h)
+        t += h
+    state = fmu.getFMUstate()
+    serialized = fmu.serializeFMUstate(state)
+    first = []
+    for k in range(100):
+        fmu.doStep(1.0 + k * h, h)
+        first.append(fmu.getReal(out))
+    fmu.setFMUstate(state)
+    again = []
+    for k in range(100):
+        fmu.doStep(1.0 + k * h, h)
+        again.append(fmu.getReal(out))
+    assert again == first
+    restored = fmu.deSerializeFMUstate(serialized)
+    fmu.setFMUstate(restored)
+    third = []
+    for k in range(100):
+        fmu.doStep(1.0 + k * h, h)
+        third.append(fmu.getReal(out))
+    assert third == first
+    fmu.freeFMUstate(state)
+    fmu.freeFMUstate(restored)
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+@pytest.mark.parametrize("start, message", [
+    ({"plant.m": -1.0}, "plant.m = -1"),
+    ({"fuzzy.z.kp_min": -5.0}, "fuzzy.z.kp_min"),
+    ({"controller": "bangbang"}, "controller"),
+])
+def test_bad_parameter_gives_an_error_not_a_crash(formation, start, message):
+    logs = []
+
+    def logger(component_environment, instance_name, status, category, text):
+        logs.append(text.decode())
+
+    with pytest.raises(Exception) as e:
+        simulate_fmu(formation, stop_time=1.0, start_values=start, logger=logger)
+    assert "fmi2ExitInitializationMode" in str(e.value)
+    assert any(message in m for m in logs), logs
+    # The process is fine: the FMU still simulates afterwards.
+    assert simulate_fmu(formation, stop_time=0.1)["time"][-1] == pytest.approx(0.1)
+
+
+def test_plant_bad_parameter_error(plant):
+    with pytest.raises(Exception):
+        simulate_fmu(plant, stop_time=1.0, start_values={"sim.dt": -1.0})
+
+
+def test_fmpy_command_line_simulate(formation, tmp_path):
+    out = tmp_path / "out.csv"
+    fmpy_cli("simulate", formation, "--stop-time", "2", "--output-interval", "0.01",
+             "--start-values", "controller", "pid", "--output-variables", "uav1.z", "uav2.x",
+             "--output-file", str(out))
+    result = read_csv(str(out))
+    assert result["time"][-1] == pytest.approx(2.0)
+    assert len(result) == 201
+    direct = simulate_fmu(formation, stop_time=2.0, output_interval=0.01,
+                          start_values={"controller": "pid"}, output=["uav1.z"])
+    assert np.allclose(result["uav1.z"], direct["uav1.z"], rtol=1e-12, atol=1e-12)
