@@ -1,1 +1,112 @@
-fn main(){}
+//! Cost of one 10 ms communication step through the exported FMI functions (the same code the
+//! .so runs): fmi2DoStep plus fmi2GetReal of every output, as fmpy does per step.
+//! QuadFormation in the default configuration (3 vehicles, fuzzy, nominal), QuadPlant CS,
+//! and the bare `Simulation::step_to` for comparison.
+
+use std::ffi::{c_char, c_int, c_void, CString};
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use quadform_fmu::ffi::{Fmi2CallbackFunctions, Fmi2Component, Fmi2Status};
+use quadform_fmu::fmi2::*;
+use quadform_fmu::variables::{Causality, Table};
+use quadform_fmu::{formation_fmu, plant_fmu};
+use quadform_model::{Scenario, Simulation};
+
+unsafe extern "C" fn quiet_logger(
+    _env: *mut c_void,
+    _name: *const c_char,
+    _status: c_int,
+    _category: *const c_char,
+    _format: *const c_char,
+    _arg: *const c_char,
+) {
+}
+
+fn instantiate(table: &Table) -> Fmi2Component {
+    let guid = CString::new(table.guid()).unwrap();
+    let name = CString::new("bench").unwrap();
+    // SAFETY: the logger ignores its arguments, so the fixed signature is harmless.
+    let logger = unsafe {
+        std::mem::transmute::<
+            unsafe extern "C" fn(
+                *mut c_void,
+                *const c_char,
+                c_int,
+                *const c_char,
+                *const c_char,
+                *const c_char,
+            ),
+            unsafe extern "C" fn(
+                *mut c_void,
+                *const c_char,
+                c_int,
+                *const c_char,
+                *const c_char,
+                ...
+            ),
+        >(quiet_logger)
+    };
+    let cb = Fmi2CallbackFunctions {
+        logger: Some(logger),
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: None,
+        component_environment: std::ptr::null_mut(),
+    };
+    unsafe {
+        let c = fmi2Instantiate(name.as_ptr(), 1, guid.as_ptr(), std::ptr::null(), &cb, 0, 0);
+        assert!(!c.is_null());
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), Fmi2Status::Ok);
+        assert_eq!(fmi2EnterInitializationMode(c), Fmi2Status::Ok);
+        assert_eq!(fmi2ExitInitializationMode(c), Fmi2Status::Ok);
+        c
+    }
+}
+
+fn outputs(table: &Table) -> Vec<u32> {
+    (0..table.vars.len() as u32)
+        .filter(|&i| table.vars[i as usize].causality == Causality::Output)
+        .collect()
+}
+
+fn bench(c: &mut Criterion) {
+    let mut g = c.benchmark_group("fmu_10ms_step");
+    for (label, table) in [
+        (
+            "QuadFormation_default",
+            formation_fmu::table(3, &Scenario::default()).unwrap(),
+        ),
+        ("QuadPlant_cs", plant_fmu::default_table()),
+    ] {
+        let comp = instantiate(&table);
+        let vrs = outputs(&table);
+        let mut out = vec![0.0; vrs.len()];
+        let mut t = 0.0;
+        let mut n: u64 = 0;
+        g.bench_function(label, |b| {
+            b.iter(|| unsafe {
+                let s = fmi2DoStep(comp, t, 0.01, 1);
+                debug_assert_eq!(s, Fmi2Status::Ok);
+                n += 1;
+                t = n as f64 * 0.01;
+                fmi2GetReal(comp, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
+            })
+        });
+        g.bench_function(format!("{label}_GetReal_all_outputs"), |b| {
+            b.iter(|| unsafe { fmi2GetReal(comp, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) })
+        });
+        unsafe { fmi2FreeInstance(comp) };
+    }
+    let mut sim = Simulation::new(&Scenario::default()).unwrap();
+    let mut n: u64 = 0;
+    g.bench_function("Simulation_step_to_baseline", |b| {
+        b.iter(|| {
+            n += 1;
+            sim.step_to(n as f64 * 0.01).unwrap();
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

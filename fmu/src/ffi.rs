@@ -56,14 +56,7 @@ pub const FMI2_TERMINATED: Fmi2StatusKindRaw = 3;
 /// `fmi2CallbackLogger`: C-variadic. This crate always calls it with format `"%s"` and one
 /// string argument.
 pub type Fmi2CallbackLogger = Option<
-    unsafe extern "C" fn(
-        Fmi2ComponentEnvironment,
-        Fmi2String,
-        c_int,
-        Fmi2String,
-        Fmi2String,
-        ...
-    ),
+    unsafe extern "C" fn(Fmi2ComponentEnvironment, Fmi2String, c_int, Fmi2String, Fmi2String, ...),
 >;
 pub type Fmi2CallbackAllocateMemory = Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>;
 pub type Fmi2CallbackFreeMemory = Option<unsafe extern "C" fn(*mut c_void)>;

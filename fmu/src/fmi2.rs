@@ -33,7 +33,11 @@ fn panic_text(p: &(dyn Any + Send)) -> String {
 
 /// Runs `f` on the instance behind `c`; NULL or foreign handles give fmi2Error, a panic is
 /// caught, logged and leaves the instance in the Error state.
-unsafe fn with(c: Fmi2Component, func: &str, f: impl FnOnce(&mut Instance) -> Fmi2Status) -> Fmi2Status {
+unsafe fn with(
+    c: Fmi2Component,
+    func: &str,
+    f: impl FnOnce(&mut Instance) -> Fmi2Status,
+) -> Fmi2Status {
     if c.is_null() {
         return Fmi2Status::Error;
     }
@@ -178,12 +182,16 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2Status {
-    with(c, "fmi2EnterInitializationMode", |i| i.enter_initialization_mode())
+    with(c, "fmi2EnterInitializationMode", |i| {
+        i.enter_initialization_mode()
+    })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Fmi2Status {
-    with(c, "fmi2ExitInitializationMode", |i| i.exit_initialization_mode())
+    with(c, "fmi2ExitInitializationMode", |i| {
+        i.exit_initialization_mode()
+    })
 }
 
 #[no_mangle]
@@ -252,21 +260,23 @@ pub unsafe extern "C" fn fmi2SetString(
     nvr: usize,
     value: *const Fmi2String,
 ) -> Fmi2Status {
-    with(c, "fmi2SetString", |inst| match (slice(vr, nvr), slice(value, nvr)) {
-        (Some(vr), Some(v)) => {
-            let strings: Vec<Option<String>> = v
-                .iter()
-                .map(|&p| {
-                    if p.is_null() {
-                        None
-                    } else {
-                        CStr::from_ptr(p).to_str().ok().map(str::to_owned)
-                    }
-                })
-                .collect();
-            inst.set_string(vr, &strings)
+    with(c, "fmi2SetString", |inst| {
+        match (slice(vr, nvr), slice(value, nvr)) {
+            (Some(vr), Some(v)) => {
+                let strings: Vec<Option<String>> = v
+                    .iter()
+                    .map(|&p| {
+                        if p.is_null() {
+                            None
+                        } else {
+                            CStr::from_ptr(p).to_str().ok().map(str::to_owned)
+                        }
+                    })
+                    .collect();
+                inst.set_string(vr, &strings)
+            }
+            _ => null_arg(inst, "fmi2SetString"),
         }
-        _ => null_arg(inst, "fmi2SetString"),
     })
 }
 
@@ -393,7 +403,10 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
         if size < bytes.len() || out.is_null() {
             return inst.fail(
                 F,
-                &format!("buffer of {size} bytes given, {} needed (fmi2SerializedFMUstateSize)", bytes.len()),
+                &format!(
+                    "buffer of {size} bytes given, {} needed (fmi2SerializedFMUstateSize)",
+                    bytes.len()
+                ),
             );
         }
         std::ptr::copy_nonoverlapping(bytes.as_ptr(), out as *mut u8, bytes.len());
@@ -452,7 +465,10 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
 ) -> Fmi2Status {
     const F: &str = "fmi2GetDirectionalDerivative";
     with(c, F, |inst| {
-        inst.refuse(F, "not supported: this FMU declares providesDirectionalDerivative = false")
+        inst.refuse(
+            F,
+            "not supported: this FMU declares providesDirectionalDerivative = false",
+        )
     })
 }
 
@@ -464,7 +480,10 @@ pub unsafe extern "C" fn fmi2EnterEventMode(c: Fmi2Component) -> Fmi2Status {
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2NewDiscreteStates(c: Fmi2Component, info: *mut Fmi2EventInfo) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2NewDiscreteStates(
+    c: Fmi2Component,
+    info: *mut Fmi2EventInfo,
+) -> Fmi2Status {
     with(c, "fmi2NewDiscreteStates", |inst| {
         if info.is_null() {
             return inst.fail("fmi2NewDiscreteStates", "eventInfo is NULL");
@@ -475,7 +494,9 @@ pub unsafe extern "C" fn fmi2NewDiscreteStates(c: Fmi2Component, info: *mut Fmi2
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: Fmi2Component) -> Fmi2Status {
-    with(c, "fmi2EnterContinuousTimeMode", |i| i.enter_continuous_time_mode())
+    with(c, "fmi2EnterContinuousTimeMode", |i| {
+        i.enter_continuous_time_mode()
+    })
 }
 
 #[no_mangle]
@@ -507,7 +528,11 @@ pub unsafe extern "C" fn fmi2SetTime(c: Fmi2Component, t: Fmi2Real) -> Fmi2Statu
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SetContinuousStates(c: Fmi2Component, x: *const Fmi2Real, nx: usize) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2SetContinuousStates(
+    c: Fmi2Component,
+    x: *const Fmi2Real,
+    nx: usize,
+) -> Fmi2Status {
     with(c, "fmi2SetContinuousStates", |inst| match slice(x, nx) {
         Some(x) => inst.set_continuous_states(x),
         None => null_arg(inst, "fmi2SetContinuousStates"),
@@ -517,7 +542,11 @@ pub unsafe extern "C" fn fmi2SetContinuousStates(c: Fmi2Component, x: *const Fmi
 macro_rules! me_vector {
     ($name:ident, $what:expr) => {
         #[no_mangle]
-        pub unsafe extern "C" fn $name(c: Fmi2Component, out: *mut Fmi2Real, n: usize) -> Fmi2Status {
+        pub unsafe extern "C" fn $name(
+            c: Fmi2Component,
+            out: *mut Fmi2Real,
+            n: usize,
+        ) -> Fmi2Status {
             with(c, stringify!($name), |inst| match slice_mut(out, n) {
                 Some(out) => inst.get_vector($what, out),
                 None => null_arg(inst, stringify!($name)),
@@ -557,7 +586,10 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
 ) -> Fmi2Status {
     const F: &str = "fmi2GetRealOutputDerivatives";
     with(c, F, |inst| {
-        inst.refuse(F, "not supported: this FMU declares maxOutputDerivativeOrder = 0")
+        inst.refuse(
+            F,
+            "not supported: this FMU declares maxOutputDerivativeOrder = 0",
+        )
     })
 }
 
@@ -616,7 +648,11 @@ unsafe fn status<T>(
 const WRONG_TYPE: &str = "this status kind is not of this type (fmi2LastSuccessfulTime is Real, fmi2Terminated is Boolean)";
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetStatus(c: Fmi2Component, kind: Fmi2StatusKindRaw, value: *mut Fmi2Status) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2GetStatus(
+    c: Fmi2Component,
+    kind: Fmi2StatusKindRaw,
+    value: *mut Fmi2Status,
+) -> Fmi2Status {
     status(c, "fmi2GetStatus", kind, value, |a| match a {
         StatusAnswer::None(why) => Err(why),
         _ => Err(WRONG_TYPE),
@@ -624,7 +660,11 @@ pub unsafe extern "C" fn fmi2GetStatus(c: Fmi2Component, kind: Fmi2StatusKindRaw
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetRealStatus(c: Fmi2Component, kind: Fmi2StatusKindRaw, value: *mut Fmi2Real) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2GetRealStatus(
+    c: Fmi2Component,
+    kind: Fmi2StatusKindRaw,
+    value: *mut Fmi2Real,
+) -> Fmi2Status {
     status(c, "fmi2GetRealStatus", kind, value, |a| match a {
         StatusAnswer::Real(v) => Ok(v),
         StatusAnswer::None(why) => Err(why),
@@ -633,7 +673,11 @@ pub unsafe extern "C" fn fmi2GetRealStatus(c: Fmi2Component, kind: Fmi2StatusKin
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetIntegerStatus(c: Fmi2Component, kind: Fmi2StatusKindRaw, value: *mut Fmi2Integer) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2GetIntegerStatus(
+    c: Fmi2Component,
+    kind: Fmi2StatusKindRaw,
+    value: *mut Fmi2Integer,
+) -> Fmi2Status {
     status(c, "fmi2GetIntegerStatus", kind, value, |a| match a {
         StatusAnswer::None(why) => Err(why),
         _ => Err(WRONG_TYPE),
@@ -641,7 +685,11 @@ pub unsafe extern "C" fn fmi2GetIntegerStatus(c: Fmi2Component, kind: Fmi2Status
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetBooleanStatus(c: Fmi2Component, kind: Fmi2StatusKindRaw, value: *mut Fmi2Boolean) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2GetBooleanStatus(
+    c: Fmi2Component,
+    kind: Fmi2StatusKindRaw,
+    value: *mut Fmi2Boolean,
+) -> Fmi2Status {
     status(c, "fmi2GetBooleanStatus", kind, value, |a| match a {
         StatusAnswer::Boolean(v) => Ok(Fmi2Boolean::from(v)),
         StatusAnswer::None(why) => Err(why),
@@ -650,7 +698,11 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(c: Fmi2Component, kind: Fmi2Status
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetStringStatus(c: Fmi2Component, kind: Fmi2StatusKindRaw, value: *mut Fmi2String) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2GetStringStatus(
+    c: Fmi2Component,
+    kind: Fmi2StatusKindRaw,
+    value: *mut Fmi2String,
+) -> Fmi2Status {
     status(c, "fmi2GetStringStatus", kind, value, |a| match a {
         StatusAnswer::None(why) => Err(why),
         _ => Err(WRONG_TYPE),

@@ -41,13 +41,41 @@ pub fn canonical_scenario(n: usize) -> Scenario {
 
 /// Inputs: (name, unit, description).
 pub const INPUTS: [(&str, &str, &str); 7] = [
-    ("ref.x", "m", "Leader reference x (used when reference.kind = external)"),
-    ("ref.y", "m", "Leader reference y (used when reference.kind = external)"),
-    ("ref.z", "m", "Leader reference z (used when reference.kind = external)"),
-    ("ref.yaw", "rad", "Leader reference yaw (used when reference.kind = external)"),
-    ("wind.x", "m/s", "Extra wind x added at every vehicle (world)"),
-    ("wind.y", "m/s", "Extra wind y added at every vehicle (world)"),
-    ("wind.z", "m/s", "Extra wind z added at every vehicle (world)"),
+    (
+        "ref.x",
+        "m",
+        "Leader reference x (used when reference.kind = external)",
+    ),
+    (
+        "ref.y",
+        "m",
+        "Leader reference y (used when reference.kind = external)",
+    ),
+    (
+        "ref.z",
+        "m",
+        "Leader reference z (used when reference.kind = external)",
+    ),
+    (
+        "ref.yaw",
+        "rad",
+        "Leader reference yaw (used when reference.kind = external)",
+    ),
+    (
+        "wind.x",
+        "m/s",
+        "Extra wind x added at every vehicle (world)",
+    ),
+    (
+        "wind.y",
+        "m/s",
+        "Extra wind y added at every vehicle (world)",
+    ),
+    (
+        "wind.z",
+        "m/s",
+        "Extra wind z added at every vehicle (world)",
+    ),
 ];
 
 /// Unit and description of an output signal of SPEC §1.
@@ -60,11 +88,26 @@ fn signal_doc(name: &str) -> (Option<&'static str>, String) {
         _ => "rad/s",
     };
     match segs.as_slice() {
-        ["mse", a] => (Some("m2"), format!("Running formation MSE of {a}: mean over vehicles of (1/t) integral of e^2")),
-        ["formation", p] => (Some("m"), format!("Distance error of {p}: |p_i - p_j| - |dP_i - dP_j|")),
-        [u, "motor", w] => (Some("rad/s"), format!("{u}: commanded speed of motor {w} (last control update)")),
-        [u, "ref", c] => (Some(if *c == "yaw" { "rad" } else { "m" }), format!("{u}: formation target r_i, {c}")),
-        [u, "setpoint", c] => (Some(if *c == "yaw" { "rad" } else { "m" }), format!("{u}: setpoint its controller tracked, {c}")),
+        ["mse", a] => (
+            Some("m2"),
+            format!("Running formation MSE of {a}: mean over vehicles of (1/t) integral of e^2"),
+        ),
+        ["formation", p] => (
+            Some("m"),
+            format!("Distance error of {p}: |p_i - p_j| - |dP_i - dP_j|"),
+        ),
+        [u, "motor", w] => (
+            Some("rad/s"),
+            format!("{u}: commanded speed of motor {w} (last control update)"),
+        ),
+        [u, "ref", c] => (
+            Some(if *c == "yaw" { "rad" } else { "m" }),
+            format!("{u}: formation target r_i, {c}"),
+        ),
+        [u, "setpoint", c] => (
+            Some(if *c == "yaw" { "rad" } else { "m" }),
+            format!("{u}: setpoint its controller tracked, {c}"),
+        ),
         [u, "err", c] => (Some("m"), format!("{u}: target minus true position, {c}")),
         [u, "gain", ch, g] => (
             Some(match *g {
@@ -117,7 +160,9 @@ pub fn table(n: usize, start: &Scenario) -> Result<Table, String> {
         let description = doc.map(|d| d.text).unwrap_or("").to_string();
         if key == "formation.vehicles" {
             let mut var = Variable::parameter(key, Value::Integer(n as i32), Variability::Constant)
-                .with_description(format!("{description} (fixed when the FMU is built: build-fmu --vehicles N)"));
+                .with_description(format!(
+                    "{description} (fixed when the FMU is built: build-fmu --vehicles N)"
+                ));
             var.causality = Causality::Local;
             var.initial = Some(Initial::Exact);
             vars.push(var);
@@ -141,9 +186,14 @@ pub fn table(n: usize, start: &Scenario) -> Result<Table, String> {
     for (k, name) in SignalTable::new(n).names().iter().enumerate() {
         let (unit, desc) = signal_doc(name);
         vars.push(
-            Variable::output(name.clone(), VarType::Real, Variability::Continuous, k as u32)
-                .with_unit(unit)
-                .with_description(desc),
+            Variable::output(
+                name.clone(),
+                VarType::Real,
+                Variability::Continuous,
+                k as u32,
+            )
+            .with_unit(unit)
+            .with_description(desc),
         );
     }
     let t = Table {
@@ -216,9 +266,12 @@ fn write_path(tree: &mut toml::Table, key: &str, value: toml::Value) -> Result<(
     let segs: Vec<&str> = key.split('.').collect();
     let mut t = tree;
     for (n, seg) in segs.iter().enumerate() {
-        let (name, idx) = crate::variables::split_index(seg).ok_or_else(|| format!("bad key {key}"))?;
+        let (name, idx) =
+            crate::variables::split_index(seg).ok_or_else(|| format!("bad key {key}"))?;
         let last = n + 1 == segs.len();
-        let slot = t.get_mut(name).ok_or_else(|| format!("{key}: not in the configuration"))?;
+        let slot = t
+            .get_mut(name)
+            .ok_or_else(|| format!("{key}: not in the configuration"))?;
         let slot = match idx {
             Some(i) => slot
                 .as_array_mut()
@@ -246,13 +299,10 @@ pub fn scenario_from(
 ) -> Result<Scenario, String> {
     let base_scenario = Scenario::from_toml_str(base).map_err(|e| format!("start.toml: {e}"))?;
     let mut tree = base_scenario.to_table();
-    let config = values
-        .first()
-        .and_then(Value::as_str)
-        .unwrap_or_default();
+    let config = values.first().and_then(Value::as_str).unwrap_or_default();
     if !config.trim().is_empty() {
-        let over: toml::Table =
-            toml::from_str(config).map_err(|e| format!("config = {}: must be valid TOML", e.message().trim()))?;
+        let over: toml::Table = toml::from_str(config)
+            .map_err(|e| format!("config = {}: must be valid TOML", e.message().trim()))?;
         merge(&mut tree, over);
     }
     for (i, v) in table.vars.iter().enumerate() {
@@ -365,7 +415,15 @@ impl FormationRuntime {
         self.sim.restore(snap).map_err(|e| e.to_string())?;
         let e = &snap.external;
         let w = &snap.extra_wind;
-        self.inputs = [e.position.x, e.position.y, e.position.z, e.yaw, w.x, w.y, w.z];
+        self.inputs = [
+            e.position.x,
+            e.position.y,
+            e.position.z,
+            e.yaw,
+            w.x,
+            w.y,
+            w.z,
+        ];
         Ok(())
     }
 }
@@ -434,7 +492,11 @@ mod tests {
         for n in [1, 2, 3, 5, 12] {
             let t = table(n, &canonical_scenario(n)).unwrap();
             assert!(guids.insert(t.guid()));
-            let outputs = t.vars.iter().filter(|v| v.causality == Causality::Output).count();
+            let outputs = t
+                .vars
+                .iter()
+                .filter(|v| v.causality == Causality::Output)
+                .count();
             assert_eq!(outputs, SignalTable::new(n).len());
         }
     }
@@ -447,7 +509,9 @@ mod tests {
         assert!(for_guid("{nope}", None).unwrap().is_none());
         // A plant start.toml with a formation GUID is reported; with another GUID ignored.
         assert!(for_guid(&t.guid(), Some("[initial]\nz = 1.0")).is_err());
-        assert!(for_guid("{nope}", Some("[initial]\nz = 1.0")).unwrap().is_none());
+        assert!(for_guid("{nope}", Some("[initial]\nz = 1.0"))
+            .unwrap()
+            .is_none());
     }
 
     #[test]

@@ -230,7 +230,10 @@ impl Instance {
         let name = if instance_name.is_null() {
             None
         } else {
-            CStr::from_ptr(instance_name).to_str().ok().map(str::to_owned)
+            CStr::from_ptr(instance_name)
+                .to_str()
+                .ok()
+                .map(str::to_owned)
         };
         let logger = Logger::new(
             f.logger,
@@ -239,7 +242,11 @@ impl Instance {
             logging_on != FMI2_FALSE,
         );
         let fail = |msg: &str| {
-            logger.log(Fmi2Status::Error, CAT_ERROR, &format!("fmi2Instantiate: {msg}"));
+            logger.log(
+                Fmi2Status::Error,
+                CAT_ERROR,
+                &format!("fmi2Instantiate: {msg}"),
+            );
             None
         };
         let Some(name) = name else {
@@ -248,14 +255,16 @@ impl Instance {
         if name.is_empty() {
             return fail("instanceName is empty");
         }
-        if f.logger.is_none() {
-            return None;
-        }
-        let interface = match fmu_type {
-            FMI2_MODEL_EXCHANGE => Interface::ModelExchange,
-            FMI2_CO_SIMULATION => Interface::CoSimulation,
-            other => return fail(&format!("fmuType = {other} is neither fmi2ModelExchange (0) nor fmi2CoSimulation (1)")),
-        };
+        // No logger: nothing could be reported, so refuse quietly.
+        f.logger?;
+        let interface =
+            match fmu_type {
+                FMI2_MODEL_EXCHANGE => Interface::ModelExchange,
+                FMI2_CO_SIMULATION => Interface::CoSimulation,
+                other => return fail(&format!(
+                    "fmuType = {other} is neither fmi2ModelExchange (0) nor fmi2CoSimulation (1)"
+                )),
+            };
         if guid.is_null() {
             return fail("fmuGUID is NULL");
         }
@@ -285,7 +294,11 @@ impl Instance {
             Err(e) => return fail(&e),
         };
         let (model, table, base_config) = if guid == plant_fmu::default_table().guid() {
-            let doc = match start.as_deref().map(toml::from_str::<toml::Table>).transpose() {
+            let doc = match start
+                .as_deref()
+                .map(toml::from_str::<toml::Table>)
+                .transpose()
+            {
                 Ok(d) => d,
                 Err(e) => return fail(&format!("start.toml: {e}")),
             };
@@ -307,7 +320,9 @@ impl Instance {
             }
         };
         if model == ModelId::Formation && interface == Interface::ModelExchange {
-            return fail("QuadFormation is a Co-Simulation FMU: it has no Model Exchange interface");
+            return fail(
+                "QuadFormation is a Co-Simulation FMU: it has no Model Exchange interface",
+            );
         }
         let guid = table.guid();
         let start_values = table.start_values();
@@ -339,7 +354,11 @@ impl Instance {
                 inst.table.info.name,
                 interface,
                 n,
-                if start.is_some() { "resources/start.toml" } else { "the compiled defaults" }
+                if start.is_some() {
+                    "resources/start.toml"
+                } else {
+                    "the compiled defaults"
+                }
             ),
         );
         Some(Box::new(inst))
@@ -446,16 +465,30 @@ impl Instance {
         Ok(self.runtime.as_mut().expect("checked"))
     }
 
-    fn var_index(&mut self, func: &str, vr: Fmi2ValueReference, ty: VarType) -> Result<usize, Fmi2Status> {
+    fn var_index(
+        &mut self,
+        func: &str,
+        vr: Fmi2ValueReference,
+        ty: VarType,
+    ) -> Result<usize, Fmi2Status> {
         let i = vr as usize;
         match self.table.vars.get(i) {
             None => Err(self.fail(
                 func,
-                &format!("unknown value reference {vr} ({} has 0..{})", self.table.info.name, self.table.vars.len() - 1),
+                &format!(
+                    "unknown value reference {vr} ({} has 0..{})",
+                    self.table.info.name,
+                    self.table.vars.len() - 1
+                ),
             )),
             Some(v) if v.ty != ty => Err(self.fail(
                 func,
-                &format!("value reference {vr} ({}) is a {}, not a {}", v.name, v.ty.xml_name(), ty.xml_name()),
+                &format!(
+                    "value reference {vr} ({}) is a {}, not a {}",
+                    v.name,
+                    v.ty.xml_name(),
+                    ty.xml_name()
+                ),
             )),
             Some(_) => Ok(i),
         }
@@ -477,11 +510,16 @@ impl Instance {
             match log_category(c) {
                 Some(i) => self.logger.set(Some(i), on),
                 None => {
-                    let known: Vec<&str> =
-                        crate::variables::LOG_CATEGORIES.iter().map(|c| c.0).collect();
+                    let known: Vec<&str> = crate::variables::LOG_CATEGORIES
+                        .iter()
+                        .map(|c| c.0)
+                        .collect();
                     return self.fail(
                         F,
-                        &format!("unknown log category '{c}' (declared: {})", known.join(", ")),
+                        &format!(
+                            "unknown log category '{c}' (declared: {})",
+                            known.join(", ")
+                        ),
                     );
                 }
             }
@@ -507,7 +545,10 @@ impl Instance {
         }
         if let Some(t) = stop {
             if !(t.is_finite() && t >= start) {
-                return self.fail(F, &format!("stopTime = {t}: must be finite and >= startTime = {start}"));
+                return self.fail(
+                    F,
+                    &format!("stopTime = {t}: must be finite and >= startTime = {start}"),
+                );
             }
         }
         if let Some(t) = tolerance {
@@ -644,7 +685,11 @@ impl Instance {
     }
 
     /// fmi2GetBoolean.
-    pub fn get_boolean(&mut self, vrs: &[Fmi2ValueReference], out: &mut [Fmi2Boolean]) -> Fmi2Status {
+    pub fn get_boolean(
+        &mut self,
+        vrs: &[Fmi2ValueReference],
+        out: &mut [Fmi2Boolean],
+    ) -> Fmi2Status {
         const F: &str = "fmi2GetBoolean";
         if let Err(s) = self.allowed(F, mask::GET) {
             return s;
@@ -698,7 +743,8 @@ impl Instance {
             Phase::Instantiated | Phase::InitializationMode => v.settable_before_init(),
             Phase::EventMode | Phase::StepComplete => {
                 v.causality == Causality::Input
-                    || (v.causality == Causality::Parameter && v.variability == Variability::Tunable)
+                    || (v.causality == Causality::Parameter
+                        && v.variability == Variability::Tunable)
             }
             Phase::ContinuousTimeMode => {
                 v.causality == Causality::Input && v.variability == Variability::Continuous
@@ -795,7 +841,11 @@ impl Instance {
     }
 
     /// fmi2SetString (already converted; `None` marks a NULL or non-UTF-8 entry).
-    pub fn set_string(&mut self, vrs: &[Fmi2ValueReference], vals: &[Option<String>]) -> Fmi2Status {
+    pub fn set_string(
+        &mut self,
+        vrs: &[Fmi2ValueReference],
+        vals: &[Option<String>],
+    ) -> Fmi2Status {
         const F: &str = "fmi2SetString";
         if let Err(s) = self.allowed(F, mask::SET_OTHER) {
             return s;
@@ -834,8 +884,7 @@ impl Instance {
         if s.model != self.model
             || s.values.len() != self.table.vars.len()
             || s.set_by_importer.len() != self.table.vars.len()
-            || s
-                .values
+            || s.values
                 .iter()
                 .zip(&self.table.vars)
                 .any(|(v, var)| v.var_type() != var.ty)
@@ -844,9 +893,15 @@ impl Instance {
         }
         if matches!(s.phase, Phase::EventMode | Phase::ContinuousTimeMode)
             != (self.interface == Interface::ModelExchange)
-            && !matches!(s.phase, Phase::Instantiated | Phase::InitializationMode | Phase::Terminated | Phase::Error)
+            && !matches!(
+                s.phase,
+                Phase::Instantiated | Phase::InitializationMode | Phase::Terminated | Phase::Error
+            )
         {
-            return self.fail(func, "the FMU state was saved by an instance of the other interface (ME vs CS)");
+            return self.fail(
+                func,
+                "the FMU state was saved by an instance of the other interface (ME vs CS)",
+            );
         }
         // Same parameters as the live model: restore in place (no rebuild).
         let same = self.runtime.is_some()
@@ -879,7 +934,9 @@ impl Instance {
                 snap,
             ) {
                 Ok(rt) => Some(rt),
-                Err(e) => return self.fail(func, &format!("the FMU state cannot be restored: {e}")),
+                Err(e) => {
+                    return self.fail(func, &format!("the FMU state cannot be restored: {e}"))
+                }
             },
         };
         self.phase = s.phase;
@@ -899,7 +956,10 @@ impl Instance {
     /// fmi2DoStep.
     pub fn do_step(&mut self, cp: f64, h: f64) -> Fmi2Status {
         const F: &str = "fmi2DoStep";
-        if let Err(s) = self.require_cs(F).and_then(|_| self.allowed(F, mask::DO_STEP)) {
+        if let Err(s) = self
+            .require_cs(F)
+            .and_then(|_| self.allowed(F, mask::DO_STEP))
+        {
             return s;
         }
         self.logger
@@ -918,7 +978,10 @@ impl Instance {
         let target = cp + h;
         if let Some(stop) = self.stop_time {
             if target > stop + 1e-9 * stop.abs().max(1.0) {
-                return self.fail(F, &format!("the step to t = {target} passes stopTime = {stop}"));
+                return self.fail(
+                    F,
+                    &format!("the step to t = {target} passes stopTime = {stop}"),
+                );
             }
         }
         let Some(rt) = self.runtime.as_mut() else {
@@ -948,7 +1011,11 @@ impl Instance {
 
     /// Status queries: `kind` and the requested type decide; unsupported kinds give fmi2Discard
     /// as the standard says.
-    pub fn status_query(&mut self, func: &str, kind: Fmi2StatusKindRaw) -> Result<StatusAnswer, Fmi2Status> {
+    pub fn status_query(
+        &mut self,
+        func: &str,
+        kind: Fmi2StatusKindRaw,
+    ) -> Result<StatusAnswer, Fmi2Status> {
         self.require_cs(func)?;
         self.allowed(func, mask::STATUS)?;
         Ok(match kind {
@@ -977,7 +1044,10 @@ impl Instance {
     /// fmi2EnterEventMode.
     pub fn enter_event_mode(&mut self) -> Fmi2Status {
         const F: &str = "fmi2EnterEventMode";
-        if let Err(s) = self.require_me(F).and_then(|_| self.allowed(F, mask::ENTER_EVENT)) {
+        if let Err(s) = self
+            .require_me(F)
+            .and_then(|_| self.allowed(F, mask::ENTER_EVENT))
+        {
             return s;
         }
         self.logger.call(|| F.to_string());
@@ -993,8 +1063,11 @@ impl Instance {
             Err(s) => return s,
         };
         if let Some((what, t)) = ev {
-            self.logger
-                .log(Fmi2Status::Ok, CAT_EVENTS, &format!("{F}: {what} at t = {t}"));
+            self.logger.log(
+                Fmi2Status::Ok,
+                CAT_EVENTS,
+                &format!("{F}: {what} at t = {t}"),
+            );
         }
         *info = Fmi2EventInfo {
             new_discrete_states_needed: FMI2_FALSE,
@@ -1010,7 +1083,10 @@ impl Instance {
     /// fmi2EnterContinuousTimeMode.
     pub fn enter_continuous_time_mode(&mut self) -> Fmi2Status {
         const F: &str = "fmi2EnterContinuousTimeMode";
-        if let Err(s) = self.require_me(F).and_then(|_| self.allowed(F, mask::ENTER_CT)) {
+        if let Err(s) = self
+            .require_me(F)
+            .and_then(|_| self.allowed(F, mask::ENTER_CT))
+        {
             return s;
         }
         self.logger.call(|| F.to_string());
@@ -1045,7 +1121,10 @@ impl Instance {
     pub fn set_continuous_states(&mut self, x: &[f64]) -> Fmi2Status {
         const F: &str = "fmi2SetContinuousStates";
         if x.len() != 12 {
-            return self.fail(F, &format!("nx = {}: QuadPlant has 12 continuous states", x.len()));
+            return self.fail(
+                F,
+                &format!("nx = {}: QuadPlant has 12 continuous states", x.len()),
+            );
         }
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {
             return self.fail(F, &format!("x[{i}] = {}: states must be finite", x[i]));
@@ -1068,9 +1147,11 @@ impl Instance {
             MeVector::Derivatives => ("fmi2GetDerivatives", mask::GET_ME, 12),
             MeVector::States => ("fmi2GetContinuousStates", mask::GET_ME, 12),
             MeVector::Nominals => ("fmi2GetNominalsOfContinuousStates", mask::NOMINALS, 12),
-            MeVector::EventIndicators => {
-                ("fmi2GetEventIndicators", mask::GET_ME, plant_fmu::EVENT_INDICATORS)
-            }
+            MeVector::EventIndicators => (
+                "fmi2GetEventIndicators",
+                mask::GET_ME,
+                plant_fmu::EVENT_INDICATORS,
+            ),
         };
         if out.len() != n {
             return self.fail(f, &format!("size {} given, QuadPlant has {n}", out.len()));
@@ -1119,9 +1200,15 @@ mod tests {
 
     #[test]
     fn resource_uris() {
-        assert_eq!(resource_path("file:///tmp/a%20b/resources"), Some(PathBuf::from("/tmp/a b/resources")));
+        assert_eq!(
+            resource_path("file:///tmp/a%20b/resources"),
+            Some(PathBuf::from("/tmp/a b/resources"))
+        );
         assert_eq!(resource_path("file:/tmp/x"), Some(PathBuf::from("/tmp/x")));
-        assert_eq!(resource_path("file://localhost/tmp/x"), Some(PathBuf::from("/tmp/x")));
+        assert_eq!(
+            resource_path("file://localhost/tmp/x"),
+            Some(PathBuf::from("/tmp/x"))
+        );
         assert_eq!(resource_path("http://host/x"), None);
         assert_eq!(resource_path("file://otherhost/x"), None);
         assert_eq!(resource_path("file:///bad%2"), None);

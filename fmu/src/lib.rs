@@ -11,8 +11,8 @@
 //! library may be unloaded right after the last fmi2FreeInstance.
 
 pub mod ffi;
-pub mod formation_fmu;
 pub mod fmi2;
+pub mod formation_fmu;
 pub mod instance;
 pub mod logging;
 pub mod model_description;

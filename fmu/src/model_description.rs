@@ -78,7 +78,11 @@ pub fn render(table: &Table) -> String {
                 }
             }
             if u.name == "deg" {
-                let _ = write!(base, r#" factor="{}""#, format_real(std::f64::consts::PI / 180.0));
+                let _ = write!(
+                    base,
+                    r#" factor="{}""#,
+                    format_real(std::f64::consts::PI / 180.0)
+                );
             }
             let _ = writeln!(
                 x,
@@ -187,11 +191,13 @@ pub fn render(table: &Table) -> String {
     // derivatives with initial approx/calculated, calculated parameters; ascending index.
     let mut unknowns: Vec<usize> = Vec::new();
     for (i, v) in table.vars.iter().enumerate() {
-        let calc = matches!(v.initial, Some(Initial::Approx | Initial::Calculated) | None);
+        let calc = matches!(
+            v.initial,
+            Some(Initial::Approx | Initial::Calculated) | None
+        );
         let is_state = states.iter().any(|(s, _)| *s == i);
         let is_der = v.derivative_of.is_some();
-        if (v.causality == Causality::Output && calc)
-            || ((is_state || is_der) && calc)
+        if (calc && (v.causality == Causality::Output || is_state || is_der))
             || v.causality == Causality::CalculatedParameter
         {
             unknowns.push(i);

@@ -57,9 +57,18 @@ pub fn write_fmu(c: &FmuContents, out_dir: &Path) -> Result<std::path::PathBuf, 
     let entries: Vec<(String, Vec<u8>)> = vec![
         ("modelDescription.xml".into(), xml.into_bytes()),
         (format!("binaries/linux64/{name}.so"), lib),
-        ("resources/start.toml".into(), c.start_toml.clone().into_bytes()),
-        ("documentation/index.html".into(), documentation(c).into_bytes()),
-        (format!("extra/{name}_reference.csv"), c.reference_csv.clone().into_bytes()),
+        (
+            "resources/start.toml".into(),
+            c.start_toml.clone().into_bytes(),
+        ),
+        (
+            "documentation/index.html".into(),
+            documentation(c).into_bytes(),
+        ),
+        (
+            format!("extra/{name}_reference.csv"),
+            c.reference_csv.clone().into_bytes(),
+        ),
     ];
     for (entry, data) in entries {
         z.start_file(entry, opts)?;

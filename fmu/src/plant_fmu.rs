@@ -15,9 +15,7 @@ use quadform_model::plant::{Plant, PlantInput, PlantModel, PlantState};
 use quadform_model::PlantParams;
 use serde::{Deserialize, Serialize};
 
-use crate::variables::{
-    toml_lookup, ModelInfo, Table, Value, VarType, Variability, Variable,
-};
+use crate::variables::{toml_lookup, ModelInfo, Table, Value, VarType, Variability, Variable};
 
 /// Model identifier and model name.
 pub const NAME: &str = "QuadPlant";
@@ -39,8 +37,16 @@ const PHYSICAL: [(&str, &str, &str); 17] = [
     ("a_roll", "N.m.s/rad", "Rotational drag on roll"),
     ("a_pitch", "N.m.s/rad", "Rotational drag on pitch"),
     ("a_yaw", "N.m.s/rad", "Rotational drag on yaw"),
-    ("w_min", "rad/s", "Lowest motor speed (inputs are clamped to it)"),
-    ("w_max", "rad/s", "Highest motor speed (inputs are clamped to it)"),
+    (
+        "w_min",
+        "rad/s",
+        "Lowest motor speed (inputs are clamped to it)",
+    ),
+    (
+        "w_max",
+        "rad/s",
+        "Highest motor speed (inputs are clamped to it)",
+    ),
 ];
 
 fn physical_field(p: &mut PlantParams, i: usize) -> &mut f64 {
@@ -122,18 +128,30 @@ pub fn default_table() -> Table {
     for (i, (name, unit, desc)) in PHYSICAL.iter().enumerate() {
         let v = *physical_field(&mut pp, i);
         vars.push(
-            Variable::parameter(format!("plant.{name}"), Value::Real(v), Variability::Tunable)
-                .with_unit(Some(unit))
-                .with_description(*desc),
+            Variable::parameter(
+                format!("plant.{name}"),
+                Value::Real(v),
+                Variability::Tunable,
+            )
+            .with_unit(Some(unit))
+            .with_description(*desc),
         );
     }
     vars.push(
-        Variable::parameter("plant.model", Value::String("paper".into()), Variability::Fixed)
-            .with_description("Equations of motion: paper (Eq. 2 as printed) or full (Newton-Euler)"),
+        Variable::parameter(
+            "plant.model",
+            Value::String("paper".into()),
+            Variability::Fixed,
+        )
+        .with_description("Equations of motion: paper (Eq. 2 as printed) or full (Newton-Euler)"),
     );
     vars.push(
-        Variable::parameter("plant.ground_contact", Value::Boolean(false), Variability::Fixed)
-            .with_description("Ground contact at z = 0 (touch-down and lift-off, SPEC 15)"),
+        Variable::parameter(
+            "plant.ground_contact",
+            Value::Boolean(false),
+            Variability::Fixed,
+        )
+        .with_description("Ground contact at z = 0 (touch-down and lift-off, SPEC 15)"),
     );
     vars.push(
         Variable::parameter("sim.dt", Value::Real(1e-3), Variability::Fixed)
@@ -143,9 +161,13 @@ pub fn default_table() -> Table {
     for (name, unit, desc) in STATES.iter() {
         let start = if *name == "z" { 1.0 } else { 0.0 };
         vars.push(
-            Variable::parameter(format!("initial.{name}"), Value::Real(start), Variability::Fixed)
-                .with_unit(Some(unit))
-                .with_description(format!("Initial value: {desc}")),
+            Variable::parameter(
+                format!("initial.{name}"),
+                Value::Real(start),
+                Variability::Fixed,
+            )
+            .with_unit(Some(unit))
+            .with_description(format!("Initial value: {desc}")),
         );
     }
     let hover = p.hover_speed();
@@ -239,7 +261,11 @@ pub fn flatten_keys(doc: &toml::Table) -> Vec<String> {
         match v {
             toml::Value::Table(t) => {
                 for (k, v) in t {
-                    let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                    let key = if prefix.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
                     walk(&key, v, out);
                 }
             }
@@ -614,7 +640,12 @@ mod tests {
         }
         let doc: toml::Table = toml::from_str("[plant]\nm = 0.936").unwrap();
         let t3 = table_with_start(Some(&doc)).unwrap();
-        let hover = t3.vars[pos::INPUTS].start.as_ref().unwrap().as_real().unwrap();
+        let hover = t3.vars[pos::INPUTS]
+            .start
+            .as_ref()
+            .unwrap()
+            .as_real()
+            .unwrap();
         // Hover √(m g / 4k) scales with √m.
         let h0 = PlantParams::default().hover_speed();
         assert!((hover / h0 - 2f64.sqrt()).abs() < 1e-12);

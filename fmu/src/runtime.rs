@@ -17,7 +17,7 @@ pub enum Runtime {
 /// What an FMUstate holds of the model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum RuntimeSnapshot {
-    Plant(PlantRuntime),
+    Plant(Box<PlantRuntime>),
     Formation(Box<quadform_model::sim::Snapshot>),
 }
 
@@ -68,7 +68,7 @@ impl Runtime {
         match (model, snap) {
             (ModelId::Plant, RuntimeSnapshot::Plant(p)) => {
                 check_plant(p)?;
-                Ok(Runtime::Plant(Box::new(p.clone())))
+                Ok(Runtime::Plant(p.clone()))
             }
             (ModelId::Formation, RuntimeSnapshot::Formation(_)) => {
                 let mut rt = Self::build(model, table, values, set_by_importer, start_time, base)?;
@@ -84,7 +84,7 @@ impl Runtime {
         match (self, snap) {
             (Runtime::Plant(p), RuntimeSnapshot::Plant(s)) => {
                 check_plant(s)?;
-                **p = s.clone();
+                **p = (**s).clone();
                 Ok(())
             }
             (Runtime::Formation(f), RuntimeSnapshot::Formation(s)) => f.restore(s),
@@ -94,7 +94,7 @@ impl Runtime {
 
     pub fn snapshot(&self) -> RuntimeSnapshot {
         match self {
-            Runtime::Plant(p) => RuntimeSnapshot::Plant((**p).clone()),
+            Runtime::Plant(p) => RuntimeSnapshot::Plant(p.clone()),
             Runtime::Formation(f) => RuntimeSnapshot::Formation(Box::new(f.snapshot())),
         }
     }

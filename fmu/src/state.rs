@@ -36,11 +36,15 @@ pub enum StateError {
     TooShort(usize),
     #[error("not a quadform FMU state (bad magic)")]
     BadMagic,
-    #[error("serialized FMU state has format version {0}, this FMU reads version {FORMAT_VERSION}")]
+    #[error(
+        "serialized FMU state has format version {0}, this FMU reads version {FORMAT_VERSION}"
+    )]
     Version(u32),
     #[error("serialized FMU state belongs to FMU {found}, this instance is {expected}")]
     WrongFmu { found: String, expected: String },
-    #[error("serialized FMU state length mismatch: header says {header} payload bytes, {actual} given")]
+    #[error(
+        "serialized FMU state length mismatch: header says {header} payload bytes, {actual} given"
+    )]
     Length { header: u64, actual: usize },
     #[error("serialized FMU state checksum mismatch (corrupted bytes)")]
     Checksum,
@@ -85,7 +89,9 @@ pub fn deserialize(bytes: &[u8], guid: &str) -> Result<InstanceState, StateError
     if version != FORMAT_VERSION {
         return Err(StateError::Version(version));
     }
-    let found = String::from_utf8_lossy(&bytes[12..12 + GUID_LEN]).trim_end().to_string();
+    let found = String::from_utf8_lossy(&bytes[12..12 + GUID_LEN])
+        .trim_end()
+        .to_string();
     if found != guid {
         return Err(StateError::WrongFmu {
             found,

@@ -147,7 +147,9 @@ impl Value {
         match (ty, v) {
             (VarType::Real, toml::Value::Float(f)) => Some(Value::Real(*f)),
             (VarType::Real, toml::Value::Integer(i)) => Some(Value::Real(*i as f64)),
-            (VarType::Integer, toml::Value::Integer(i)) => i32::try_from(*i).ok().map(Value::Integer),
+            (VarType::Integer, toml::Value::Integer(i)) => {
+                i32::try_from(*i).ok().map(Value::Integer)
+            }
             (VarType::Boolean, toml::Value::Boolean(b)) => Some(Value::Boolean(*b)),
             (VarType::String, toml::Value::String(s)) => Some(Value::String(s.clone())),
             _ => None,
@@ -197,30 +199,145 @@ pub struct Unit {
 
 /// Every unit the FMUs use.
 pub const UNITS: &[Unit] = &[
-    Unit { name: "m", exponents: [0, 1, 0, 0], type_name: "Length", quantity: "Length" },
-    Unit { name: "s", exponents: [0, 0, 1, 0], type_name: "Time", quantity: "Time" },
-    Unit { name: "rad", exponents: [0, 0, 0, 1], type_name: "Angle", quantity: "Angle" },
+    Unit {
+        name: "m",
+        exponents: [0, 1, 0, 0],
+        type_name: "Length",
+        quantity: "Length",
+    },
+    Unit {
+        name: "s",
+        exponents: [0, 0, 1, 0],
+        type_name: "Time",
+        quantity: "Time",
+    },
+    Unit {
+        name: "rad",
+        exponents: [0, 0, 0, 1],
+        type_name: "Angle",
+        quantity: "Angle",
+    },
     // Degrees: rendered with factor π/180 (see model_description).
-    Unit { name: "deg", exponents: [0, 0, 0, 1], type_name: "AngleDegrees", quantity: "Angle" },
-    Unit { name: "m/s", exponents: [0, 1, -1, 0], type_name: "Velocity", quantity: "Velocity" },
-    Unit { name: "m/s2", exponents: [0, 1, -2, 0], type_name: "Acceleration", quantity: "Acceleration" },
-    Unit { name: "rad/s", exponents: [0, 0, -1, 1], type_name: "AngularVelocity", quantity: "AngularVelocity" },
-    Unit { name: "rad/s2", exponents: [0, 0, -2, 1], type_name: "AngularAcceleration", quantity: "AngularAcceleration" },
-    Unit { name: "kg", exponents: [1, 0, 0, 0], type_name: "Mass", quantity: "Mass" },
-    Unit { name: "N", exponents: [1, 1, -2, 0], type_name: "Force", quantity: "Force" },
-    Unit { name: "N.m", exponents: [1, 2, -2, 0], type_name: "Torque", quantity: "Torque" },
-    Unit { name: "kg.m2", exponents: [1, 2, 0, 0], type_name: "Inertia", quantity: "MomentOfInertia" },
-    Unit { name: "N.s2", exponents: [1, 1, 0, 0], type_name: "ThrustCoefficient", quantity: "ThrustCoefficient" },
-    Unit { name: "N.m.s2", exponents: [1, 2, 0, 0], type_name: "DragTorqueCoefficient", quantity: "DragTorqueCoefficient" },
-    Unit { name: "kg/s", exponents: [1, 0, -1, 0], type_name: "LinearDamping", quantity: "LinearDamping" },
-    Unit { name: "N.m.s/rad", exponents: [1, 2, -1, -1], type_name: "RotationalDamping", quantity: "RotationalDamping" },
-    Unit { name: "m.s", exponents: [0, 1, 1, 0], type_name: "LengthTimeIntegral", quantity: "LengthTimeIntegral" },
-    Unit { name: "rad.s", exponents: [0, 0, 1, 1], type_name: "AngleTimeIntegral", quantity: "AngleTimeIntegral" },
-    Unit { name: "m2", exponents: [0, 2, 0, 0], type_name: "SquaredLength", quantity: "SquaredLength" },
-    Unit { name: "Hz", exponents: [0, 0, -1, 0], type_name: "Frequency", quantity: "Frequency" },
-    Unit { name: "1/s", exponents: [0, 0, -1, 0], type_name: "PerSecond", quantity: "DerivativeGain" },
-    Unit { name: "1/s2", exponents: [0, 0, -2, 0], type_name: "PerSecondSquared", quantity: "ProportionalGain" },
-    Unit { name: "1/s3", exponents: [0, 0, -3, 0], type_name: "PerSecondCubed", quantity: "IntegralGain" },
+    Unit {
+        name: "deg",
+        exponents: [0, 0, 0, 1],
+        type_name: "AngleDegrees",
+        quantity: "Angle",
+    },
+    Unit {
+        name: "m/s",
+        exponents: [0, 1, -1, 0],
+        type_name: "Velocity",
+        quantity: "Velocity",
+    },
+    Unit {
+        name: "m/s2",
+        exponents: [0, 1, -2, 0],
+        type_name: "Acceleration",
+        quantity: "Acceleration",
+    },
+    Unit {
+        name: "rad/s",
+        exponents: [0, 0, -1, 1],
+        type_name: "AngularVelocity",
+        quantity: "AngularVelocity",
+    },
+    Unit {
+        name: "rad/s2",
+        exponents: [0, 0, -2, 1],
+        type_name: "AngularAcceleration",
+        quantity: "AngularAcceleration",
+    },
+    Unit {
+        name: "kg",
+        exponents: [1, 0, 0, 0],
+        type_name: "Mass",
+        quantity: "Mass",
+    },
+    Unit {
+        name: "N",
+        exponents: [1, 1, -2, 0],
+        type_name: "Force",
+        quantity: "Force",
+    },
+    Unit {
+        name: "N.m",
+        exponents: [1, 2, -2, 0],
+        type_name: "Torque",
+        quantity: "Torque",
+    },
+    Unit {
+        name: "kg.m2",
+        exponents: [1, 2, 0, 0],
+        type_name: "Inertia",
+        quantity: "MomentOfInertia",
+    },
+    Unit {
+        name: "N.s2",
+        exponents: [1, 1, 0, 0],
+        type_name: "ThrustCoefficient",
+        quantity: "ThrustCoefficient",
+    },
+    Unit {
+        name: "N.m.s2",
+        exponents: [1, 2, 0, 0],
+        type_name: "DragTorqueCoefficient",
+        quantity: "DragTorqueCoefficient",
+    },
+    Unit {
+        name: "kg/s",
+        exponents: [1, 0, -1, 0],
+        type_name: "LinearDamping",
+        quantity: "LinearDamping",
+    },
+    Unit {
+        name: "N.m.s/rad",
+        exponents: [1, 2, -1, -1],
+        type_name: "RotationalDamping",
+        quantity: "RotationalDamping",
+    },
+    Unit {
+        name: "m.s",
+        exponents: [0, 1, 1, 0],
+        type_name: "LengthTimeIntegral",
+        quantity: "LengthTimeIntegral",
+    },
+    Unit {
+        name: "rad.s",
+        exponents: [0, 0, 1, 1],
+        type_name: "AngleTimeIntegral",
+        quantity: "AngleTimeIntegral",
+    },
+    Unit {
+        name: "m2",
+        exponents: [0, 2, 0, 0],
+        type_name: "SquaredLength",
+        quantity: "SquaredLength",
+    },
+    Unit {
+        name: "Hz",
+        exponents: [0, 0, -1, 0],
+        type_name: "Frequency",
+        quantity: "Frequency",
+    },
+    Unit {
+        name: "1/s",
+        exponents: [0, 0, -1, 0],
+        type_name: "PerSecond",
+        quantity: "DerivativeGain",
+    },
+    Unit {
+        name: "1/s2",
+        exponents: [0, 0, -2, 0],
+        type_name: "PerSecondSquared",
+        quantity: "ProportionalGain",
+    },
+    Unit {
+        name: "1/s3",
+        exponents: [0, 0, -3, 0],
+        type_name: "PerSecondCubed",
+        quantity: "IntegralGain",
+    },
 ];
 
 /// Looks a unit up by name.
@@ -339,10 +456,19 @@ pub struct Table {
 
 /// Log categories declared in the XML; `fmi2SetDebugLogging` accepts exactly these.
 pub const LOG_CATEGORIES: &[(&str, &str)] = &[
-    ("logStatusError", "Errors: always reported, whatever the logging settings"),
-    ("logStatusDiscard", "A step was discarded (the simulation diverged)"),
+    (
+        "logStatusError",
+        "Errors: always reported, whatever the logging settings",
+    ),
+    (
+        "logStatusDiscard",
+        "A step was discarded (the simulation diverged)",
+    ),
     ("logStatusWarning", "Warnings"),
-    ("logEvents", "Mode changes and events: initialisation, touch-down, lift-off, termination"),
+    (
+        "logEvents",
+        "Mode changes and events: initialisation, touch-down, lift-off, termination",
+    ),
     ("logCalls", "Every FMI function call with its arguments"),
 ];
 
@@ -381,7 +507,10 @@ impl Table {
                 (None, true) => return Err(format!("{} needs a start value", v.name)),
                 (Some(_), false) => return Err(format!("{} must not have a start value", v.name)),
                 (Some(s), true) if s.var_type() != v.ty => {
-                    return Err(format!("{}: start value type differs from variable type", v.name))
+                    return Err(format!(
+                        "{}: start value type differs from variable type",
+                        v.name
+                    ))
                 }
                 _ => {}
             }
@@ -404,7 +533,11 @@ impl Table {
         h.update(b"\0");
         h.update(self.info.name.as_bytes());
         h.update(b"\0");
-        h.update(if self.info.model_exchange { b"ME+CS\0" } else { b"CS\0\0\0\0" });
+        h.update(if self.info.model_exchange {
+            b"ME+CS\0"
+        } else {
+            b"CS\0\0\0\0"
+        });
         for (vr, v) in self.vars.iter().enumerate() {
             h.update(v.name.as_bytes());
             h.update(b"\0");

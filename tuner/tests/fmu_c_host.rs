@@ -23,11 +23,21 @@ fn c_host_runs_quadformation_for_one_second() {
         .arg(&exe)
         .arg("-ldl")
         .output()
-        .unwrap_or_else(|e| panic!("{cc} not found ({e}): install a C compiler (apt-get install gcc)"));
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        .unwrap_or_else(|e| {
+            panic!("{cc} not found ({e}): install a C compiler (apt-get install gcc)")
+        });
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let run = Command::new(&exe).arg(fmu.dir()).output().unwrap();
     let stdout = String::from_utf8_lossy(&run.stdout);
-    assert!(run.status.success(), "host failed: {stdout}{}", String::from_utf8_lossy(&run.stderr));
+    assert!(
+        run.status.success(),
+        "host failed: {stdout}{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     let value = |name: &str| -> f64 {
         stdout
             .lines()
@@ -41,6 +51,10 @@ fn c_host_runs_quadformation_for_one_second() {
     }
     for name in ["uav1.z", "mse.z"] {
         let expect = sim.signal(sim.signal_id(name).unwrap());
-        assert!((value(name) - expect).abs() <= 1e-12 * expect.abs().max(1.0), "{name}: {} vs {expect}", value(name));
+        assert!(
+            (value(name) - expect).abs() <= 1e-12 * expect.abs().max(1.0),
+            "{name}: {} vs {expect}",
+            value(name)
+        );
     }
 }

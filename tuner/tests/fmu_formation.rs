@@ -74,7 +74,12 @@ fn fmpy_sequence_equals_simulation_over_the_default_experiment() {
         if k > 0 {
             sim.step_to(*t).unwrap();
         }
-        assert_close(&trace.rows[k], &sim_row(&sim, &names), 1e-12, &format!("t = {t}"));
+        assert_close(
+            &trace.rows[k],
+            &sim_row(&sim, &names),
+            1e-12,
+            &format!("t = {t}"),
+        );
     }
     // The step reference is reached: leader at (1, 1, 2).
     let z = trace.column("uav1.z").unwrap();
@@ -87,7 +92,9 @@ fn compliance_checker_sequence_with_inputs_before_setup() {
     // without a stop time, initialise, step.
     let fmu = formation();
     let (names, vrs) = outputs(&fmu);
-    let mut i = fmu.instantiate("fmucheck", Interface::CoSimulation, false).unwrap();
+    let mut i = fmu
+        .instantiate("fmucheck", Interface::CoSimulation, false)
+        .unwrap();
     let seed = fmu.vr("seed").unwrap();
     let kind = fmu.vr("disturbance.kind").unwrap();
     let ctrl = fmu.vr("controller").unwrap();
@@ -98,7 +105,11 @@ fn compliance_checker_sequence_with_inputs_before_setup() {
     assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
     assert_eq!(i.enter_initialization_mode(), Status::Ok);
     assert_eq!(i.exit_initialization_mode(), Status::Ok);
-    let s = scenario(&[("seed", "3"), ("disturbance.kind", "noise"), ("controller", "pid")]);
+    let s = scenario(&[
+        ("seed", "3"),
+        ("disturbance.kind", "noise"),
+        ("controller", "pid"),
+    ]);
     let mut sim = Simulation::new(&s).unwrap();
     sim.set_extra_wind(Vector3::new(0.5, -0.25, 0.0));
     let mut out = vec![0.0; vrs.len()];
@@ -107,7 +118,12 @@ fn compliance_checker_sequence_with_inputs_before_setup() {
         assert_eq!(i.do_step(t, 0.01, true), Status::Ok);
         sim.step_to(t + 0.01).unwrap();
         assert_eq!(i.get_real(&vrs, &mut out), Status::Ok);
-        assert_close(&out, &sim_row(&sim, &names), 1e-12, &format!("t = {}", t + 0.01));
+        assert_close(
+            &out,
+            &sim_row(&sim, &names),
+            1e-12,
+            &format!("t = {}", t + 0.01),
+        );
     }
     assert_eq!(i.terminate(), Status::Ok);
 }
@@ -116,7 +132,9 @@ fn compliance_checker_sequence_with_inputs_before_setup() {
 fn variable_and_off_grid_steps_follow_simulation_step_to() {
     let fmu = formation();
     let (names, vrs) = outputs(&fmu);
-    let mut i = fmu.instantiate("vs", Interface::CoSimulation, false).unwrap();
+    let mut i = fmu
+        .instantiate("vs", Interface::CoSimulation, false)
+        .unwrap();
     assert_eq!(i.setup_experiment(None, 0.0, Some(3.0)), Status::Ok);
     assert_eq!(i.enter_initialization_mode(), Status::Ok);
     assert_eq!(i.exit_initialization_mode(), Status::Ok);
@@ -150,13 +168,20 @@ fn run_with(fmu: &Fmu, starts: Vec<(String, StartValue)>, stop: f64) -> Vec<f64>
 fn start_values_change_the_result_and_match_the_scenario() {
     let fmu = formation();
     let fuzzy = run_with(&fmu, vec![], 5.0);
-    let pid = run_with(&fmu, vec![("controller".into(), StartValue::String("pid".into()))], 5.0);
+    let pid = run_with(
+        &fmu,
+        vec![("controller".into(), StartValue::String("pid".into()))],
+        5.0,
+    );
     assert_ne!(fuzzy, pid);
     let noise = |seed| {
         run_with(
             &fmu,
             vec![
-                ("disturbance.kind".into(), StartValue::String("noise".into())),
+                (
+                    "disturbance.kind".into(),
+                    StartValue::String("noise".into()),
+                ),
                 ("seed".into(), StartValue::Integer(seed)),
             ],
             5.0,
@@ -170,7 +195,11 @@ fn start_values_change_the_result_and_match_the_scenario() {
     let z = sim.signal(sim.signal_id("uav1.z").unwrap());
     assert!((pid[pid.len() - 3] - z).abs() < 1e-12);
     // Array elements and reals: the step target.
-    let moved = run_with(&fmu, vec![("reference.step[2]".into(), StartValue::Real(3.0))], 10.0);
+    let moved = run_with(
+        &fmu,
+        vec![("reference.step[2]".into(), StartValue::Real(3.0))],
+        10.0,
+    );
     let mut sim = Simulation::new(&scenario(&[("reference.step[2]", "3.0")])).unwrap();
     sim.step_to(10.0).unwrap();
     let z = sim.signal(sim.signal_id("uav1.z").unwrap());
@@ -182,7 +211,11 @@ fn start_values_change_the_result_and_match_the_scenario() {
 fn config_string_sets_what_is_not_scalar() {
     let fmu = formation();
     let toml_text = "[reference]\nkind = \"waypoints\"\nwaypoints = [[0.0, 0.0, 0.0, 1.0, 0.0], [2.0, 0.5, 0.0, 1.5, 0.3]]\n";
-    let got = run_with(&fmu, vec![("config".into(), StartValue::String(toml_text.into()))], 4.0);
+    let got = run_with(
+        &fmu,
+        vec![("config".into(), StartValue::String(toml_text.into()))],
+        4.0,
+    );
     let s = Scenario::from_toml_str(toml_text).unwrap();
     let mut sim = Simulation::new(&s).unwrap();
     sim.step_to(4.0).unwrap();
@@ -192,14 +225,19 @@ fn config_string_sets_what_is_not_scalar() {
     let both = run_with(
         &fmu,
         vec![
-            ("config".into(), StartValue::String("controller = \"pid\"".into())),
+            (
+                "config".into(),
+                StartValue::String("controller = \"pid\"".into()),
+            ),
             ("controller".into(), StartValue::String("fuzzy".into())),
         ],
         2.0,
     );
     assert_eq!(both, run_with(&fmu, vec![], 2.0));
     // Bad TOML and bad values are errors at initialisation, not crashes.
-    let mut i = fmu.instantiate("bad", Interface::CoSimulation, false).unwrap();
+    let mut i = fmu
+        .instantiate("bad", Interface::CoSimulation, false)
+        .unwrap();
     let c = fmu.vr("config").unwrap();
     assert_eq!(i.set_string(&[c], &["[reference\nkind ="]), Status::Ok);
     assert_eq!(i.enter_initialization_mode(), Status::Ok);
@@ -213,11 +251,17 @@ fn bad_parameters_give_the_model_message() {
     let cases: [(&str, StartValue, &str); 4] = [
         ("plant.m", StartValue::Real(-1.0), "plant.m = -1"),
         ("sim.dt", StartValue::Real(0.0015), "ctrl.period"),
-        ("controller", StartValue::String("bangbang".into()), "controller"),
+        (
+            "controller",
+            StartValue::String("bangbang".into()),
+            "controller",
+        ),
         ("formation.shape", StartValue::String("line".into()), ""),
     ];
     for (name, v, msg) in cases {
-        let mut i = fmu.instantiate("bad", Interface::CoSimulation, false).unwrap();
+        let mut i = fmu
+            .instantiate("bad", Interface::CoSimulation, false)
+            .unwrap();
         quadform_tuner::fmi::driver::set_named(&fmu, &mut i, name, &v).unwrap();
         assert_eq!(i.enter_initialization_mode(), Status::Ok);
         let s = i.exit_initialization_mode();
@@ -228,7 +272,10 @@ fn bad_parameters_give_the_model_message() {
         }
         assert_eq!(s, Status::Error, "{name}");
         let m = i.logs().last().unwrap().message.clone();
-        assert!(m.starts_with("fmi2ExitInitializationMode: invalid parameter") && m.contains(msg), "{name}: {m}");
+        assert!(
+            m.starts_with("fmi2ExitInitializationMode: invalid parameter") && m.contains(msg),
+            "{name}: {m}"
+        );
     }
 }
 
@@ -237,7 +284,9 @@ fn fmu_state_and_serialisation_continue_bit_identically() {
     let fmu = formation();
     let (_, vrs) = outputs(&fmu);
     let setup = |name: &str| -> Instance {
-        let mut i = fmu.instantiate(name, Interface::CoSimulation, false).unwrap();
+        let mut i = fmu
+            .instantiate(name, Interface::CoSimulation, false)
+            .unwrap();
         let kind = fmu.vr("disturbance.kind").unwrap();
         assert_eq!(i.set_string(&[kind], &["wind"]), Status::Ok);
         assert_eq!(i.enter_initialization_mode(), Status::Ok);
@@ -267,25 +316,40 @@ fn fmu_state_and_serialisation_continue_bit_identically() {
     let (s, st2) = b.deserialize_state(&bytes);
     assert_eq!(s, Status::Ok);
     assert_eq!(b.set_state(&st2.unwrap()), Status::Ok);
-    assert_eq!(run(&mut b, 100, 200), first, "deserialised into another instance");
+    assert_eq!(
+        run(&mut b, 100, 200),
+        first,
+        "deserialised into another instance"
+    );
     // Into an instance with other parameters: the state's parameters come with it.
-    let mut c = fmu.instantiate("c", Interface::CoSimulation, false).unwrap();
+    let mut c = fmu
+        .instantiate("c", Interface::CoSimulation, false)
+        .unwrap();
     let (_, st3) = c.deserialize_state(&bytes);
     assert_eq!(c.set_state(&st3.unwrap()), Status::Ok);
-    assert_eq!(run(&mut c, 100, 200), first, "restored into a fresh instance");
+    assert_eq!(
+        run(&mut c, 100, 200),
+        first,
+        "restored into a fresh instance"
+    );
     // Corruption anywhere is rejected.
     for i in (0..bytes.len()).step_by(bytes.len() / 50 + 1) {
         let mut bad = bytes.clone();
         bad[i] = bad[i].wrapping_add(1);
         assert_eq!(b.deserialize_state(&bad).0, Status::Error, "byte {i}");
     }
-    assert_eq!(b.deserialize_state(&bytes[..bytes.len() / 2]).0, Status::Error);
+    assert_eq!(
+        b.deserialize_state(&bytes[..bytes.len() / 2]).0,
+        Status::Error
+    );
 }
 
 #[test]
 fn divergence_returns_discard_and_the_status_says_how_far() {
     let fmu = formation();
-    let mut i = fmu.instantiate("div", Interface::CoSimulation, false).unwrap();
+    let mut i = fmu
+        .instantiate("div", Interface::CoSimulation, false)
+        .unwrap();
     assert_eq!(i.set_debug_logging(true, &["logStatusDiscard"]), Status::Ok);
     assert_eq!(i.enter_initialization_mode(), Status::Ok);
     assert_eq!(i.exit_initialization_mode(), Status::Ok);
@@ -309,7 +373,16 @@ fn outputs_equal_the_quadform_simulate_csv() {
     std::fs::create_dir_all(&dir).unwrap();
     let csv = dir.join("sim.csv");
     let status = std::process::Command::new(env!("CARGO_BIN_EXE_quadform"))
-        .args(["simulate", "--duration", "5", "--seed", "4", "--scenario", "noise", "--out"])
+        .args([
+            "simulate",
+            "--duration",
+            "5",
+            "--seed",
+            "4",
+            "--scenario",
+            "noise",
+            "--out",
+        ])
         .arg(&csv)
         .status()
         .unwrap();
@@ -326,7 +399,10 @@ fn outputs_equal_the_quadform_simulate_csv() {
     e.stop = 5.0;
     e.start_values = vec![
         ("seed".into(), StartValue::Integer(4)),
-        ("disturbance.kind".into(), StartValue::String("noise".into())),
+        (
+            "disturbance.kind".into(),
+            StartValue::String("noise".into()),
+        ),
         ("duration".into(), StartValue::Real(5.0)),
     ];
     e.outputs = header[1..].iter().map(|s| s.to_string()).collect();

@@ -9,7 +9,10 @@ use fmu_common::*;
 use quadform_tuner::fmi::{Fmu, Instance, Interface, Status};
 
 fn last_message(i: &Instance) -> String {
-    i.logs().last().map(|l| l.message.clone()).unwrap_or_default()
+    i.logs()
+        .last()
+        .map(|l| l.message.clone())
+        .unwrap_or_default()
 }
 
 fn assert_illegal(i: &Instance, status: Status, func: &str) {
@@ -26,7 +29,9 @@ fn illegal_call_sequences_return_error_and_say_so() {
     let fmu = plant();
     let z = fmu.vr("z").unwrap();
     let m = fmu.vr("plant.m").unwrap();
-    let mut i = fmu.instantiate("seq", Interface::CoSimulation, false).unwrap();
+    let mut i = fmu
+        .instantiate("seq", Interface::CoSimulation, false)
+        .unwrap();
     let mut out = [0.0];
     // Instantiated: no outputs, no steps, no exit.
     let s = i.get_real(&[z], &mut out);
@@ -57,7 +62,9 @@ fn illegal_call_sequences_return_error_and_say_so() {
     assert_eq!(s, Status::Error);
     // Step checks: communication point and step size, stop time.
     assert_eq!(i.do_step(0.0, 0.5, false), Status::Ok);
-    let mut j = fmu.instantiate("seq2", Interface::CoSimulation, false).unwrap();
+    let mut j = fmu
+        .instantiate("seq2", Interface::CoSimulation, false)
+        .unwrap();
     assert_eq!(j.setup_experiment(None, 0.0, Some(1.0)), Status::Ok);
     assert_eq!(j.enter_initialization_mode(), Status::Ok);
     assert_eq!(j.exit_initialization_mode(), Status::Ok);
@@ -70,10 +77,16 @@ fn illegal_call_sequences_return_error_and_say_so() {
     assert_eq!(j.enter_initialization_mode(), Status::Ok);
     assert_eq!(j.exit_initialization_mode(), Status::Ok);
     assert_eq!(j.do_step(0.0, -0.01, false), Status::Error);
-    assert_eq!(i.do_step(0.5, 0.6, false), Status::Error, "passes stopTime = 1");
+    assert_eq!(
+        i.do_step(0.5, 0.6, false),
+        Status::Error,
+        "passes stopTime = 1"
+    );
     assert!(last_message(&i).contains("stopTime"));
     // Terminated: no more steps, but values can be read.
-    let mut k = fmu.instantiate("seq3", Interface::CoSimulation, false).unwrap();
+    let mut k = fmu
+        .instantiate("seq3", Interface::CoSimulation, false)
+        .unwrap();
     assert_eq!(k.setup_experiment(None, 0.0, None), Status::Ok);
     assert_eq!(k.enter_initialization_mode(), Status::Ok);
     assert_eq!(k.exit_initialization_mode(), Status::Ok);
@@ -88,7 +101,9 @@ fn illegal_call_sequences_return_error_and_say_so() {
 #[test]
 fn model_exchange_state_machine() {
     let fmu = plant();
-    let mut i = fmu.instantiate("me", Interface::ModelExchange, false).unwrap();
+    let mut i = fmu
+        .instantiate("me", Interface::ModelExchange, false)
+        .unwrap();
     let s = i.set_time(0.0);
     assert_illegal(&i, s, "fmi2SetTime");
     let s = i.do_step(0.0, 0.1, false);
@@ -113,7 +128,14 @@ fn model_exchange_state_machine() {
     // QuadFormation has no Model Exchange interface.
     let f = formation();
     let api = f.api(Interface::CoSimulation).unwrap();
-    let r = Instance::new(api, "f", Interface::ModelExchange, &f.description.guid, Some(&f.resource_uri()), false);
+    let r = Instance::new(
+        api,
+        "f",
+        Interface::ModelExchange,
+        &f.description.guid,
+        Some(&f.resource_uri()),
+        false,
+    );
     match r {
         Err(e) => assert!(e.to_string().contains("Co-Simulation FMU"), "{e}"),
         Ok(_) => panic!("QuadFormation instantiated as ME"),
@@ -123,7 +145,9 @@ fn model_exchange_state_machine() {
 #[test]
 fn unsupported_functions_return_error_with_a_reason() {
     let fmu = plant();
-    let mut i = fmu.instantiate("u", Interface::CoSimulation, false).unwrap();
+    let mut i = fmu
+        .instantiate("u", Interface::CoSimulation, false)
+        .unwrap();
     assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
     assert_eq!(i.enter_initialization_mode(), Status::Ok);
     assert_eq!(i.exit_initialization_mode(), Status::Ok);
@@ -132,13 +156,26 @@ fn unsupported_functions_return_error_with_a_reason() {
     let order = [1i32];
     let v = [0.0f64];
     let mut out = [0.0f64];
-    let st = unsafe { (api.fmi2SetRealInputDerivatives)(c, vr.as_ptr(), 1, order.as_ptr(), v.as_ptr()) };
+    let st =
+        unsafe { (api.fmi2SetRealInputDerivatives)(c, vr.as_ptr(), 1, order.as_ptr(), v.as_ptr()) };
     assert_eq!(Status::from_raw(st), Status::Error);
     assert!(last_message(&i).contains("canInterpolateInputs = false"));
-    let st = unsafe { (api.fmi2GetRealOutputDerivatives)(c, vr.as_ptr(), 1, order.as_ptr(), out.as_mut_ptr()) };
+    let st = unsafe {
+        (api.fmi2GetRealOutputDerivatives)(c, vr.as_ptr(), 1, order.as_ptr(), out.as_mut_ptr())
+    };
     assert_eq!(Status::from_raw(st), Status::Error);
     assert!(last_message(&i).contains("maxOutputDerivativeOrder = 0"));
-    let st = unsafe { (api.fmi2GetDirectionalDerivative)(c, vr.as_ptr(), 1, vr.as_ptr(), 1, v.as_ptr(), out.as_mut_ptr()) };
+    let st = unsafe {
+        (api.fmi2GetDirectionalDerivative)(
+            c,
+            vr.as_ptr(),
+            1,
+            vr.as_ptr(),
+            1,
+            v.as_ptr(),
+            out.as_mut_ptr(),
+        )
+    };
     assert_eq!(Status::from_raw(st), Status::Error);
     assert!(last_message(&i).contains("providesDirectionalDerivative = false"));
     let st = unsafe { (api.fmi2CancelStep)(c) };
@@ -162,24 +199,47 @@ fn null_arguments_and_free_in_any_state() {
     let api = fmu.api(Interface::CoSimulation).unwrap();
     unsafe {
         (api.fmi2FreeInstance)(std::ptr::null_mut());
-        assert_eq!(Status::from_raw((api.fmi2DoStep)(std::ptr::null_mut(), 0.0, 0.1, 0)), Status::Error);
-        assert_eq!(Status::from_raw((api.fmi2Reset)(std::ptr::null_mut())), Status::Error);
+        assert_eq!(
+            Status::from_raw((api.fmi2DoStep)(std::ptr::null_mut(), 0.0, 0.1, 0)),
+            Status::Error
+        );
+        assert_eq!(
+            Status::from_raw((api.fmi2Reset)(std::ptr::null_mut())),
+            Status::Error
+        );
         let g = CString::new(fmu.description.guid.clone()).unwrap();
         let n = CString::new("x").unwrap();
-        let c = (api.fmi2Instantiate)(n.as_ptr(), 1, g.as_ptr(), std::ptr::null(), std::ptr::null(), 0, 0);
+        let c = (api.fmi2Instantiate)(
+            n.as_ptr(),
+            1,
+            g.as_ptr(),
+            std::ptr::null(),
+            std::ptr::null(),
+            0,
+            0,
+        );
         assert!(c.is_null(), "NULL callbacks accepted");
     }
-    let mut i = fmu.instantiate("n", Interface::CoSimulation, false).unwrap();
+    let mut i = fmu
+        .instantiate("n", Interface::CoSimulation, false)
+        .unwrap();
     let (a, c) = i.raw();
     let st = unsafe { (a.fmi2GetReal)(c, std::ptr::null(), 3, std::ptr::null_mut()) };
     assert_eq!(Status::from_raw(st), Status::Error);
     assert!(last_message(&i).contains("NULL"));
     // Free in every state: Instantiated, InitializationMode, StepComplete, Error, Terminated.
-    drop(fmu.instantiate("a", Interface::CoSimulation, false).unwrap());
-    let mut b = fmu.instantiate("b", Interface::CoSimulation, false).unwrap();
+    drop(
+        fmu.instantiate("a", Interface::CoSimulation, false)
+            .unwrap(),
+    );
+    let mut b = fmu
+        .instantiate("b", Interface::CoSimulation, false)
+        .unwrap();
     assert_eq!(b.enter_initialization_mode(), Status::Ok);
     drop(b);
-    let mut s = fmu.instantiate("s", Interface::CoSimulation, false).unwrap();
+    let mut s = fmu
+        .instantiate("s", Interface::CoSimulation, false)
+        .unwrap();
     assert_eq!(s.enter_initialization_mode(), Status::Ok);
     assert_eq!(s.exit_initialization_mode(), Status::Ok);
     assert_eq!(s.do_step(0.0, 0.01, false), Status::Ok);
@@ -193,13 +253,35 @@ fn instantiate_checks_guid_type_and_name() {
     let fmu = plant();
     let api = fmu.api(Interface::CoSimulation).unwrap();
     let uri = fmu.resource_uri();
-    let bad = Instance::new(api.clone(), "g", Interface::CoSimulation, "{00000000-0000-0000-0000-000000000000}", Some(&uri), false);
+    let bad = Instance::new(
+        api.clone(),
+        "g",
+        Interface::CoSimulation,
+        "{00000000-0000-0000-0000-000000000000}",
+        Some(&uri),
+        false,
+    );
     let e = bad.err().unwrap().to_string();
     assert!(e.contains("matches neither"), "{e}");
-    let empty = Instance::new(api.clone(), "", Interface::CoSimulation, &fmu.description.guid, Some(&uri), false);
+    let empty = Instance::new(
+        api.clone(),
+        "",
+        Interface::CoSimulation,
+        &fmu.description.guid,
+        Some(&uri),
+        false,
+    );
     assert!(empty.is_err());
     // Without resources the compiled defaults apply.
-    let mut i = Instance::new(api, "nores", Interface::CoSimulation, &fmu.description.guid, None, false).unwrap();
+    let mut i = Instance::new(
+        api,
+        "nores",
+        Interface::CoSimulation,
+        &fmu.description.guid,
+        None,
+        false,
+    )
+    .unwrap();
     let z0 = fmu.vr("initial.z").unwrap();
     assert_eq!(i.enter_initialization_mode(), Status::Ok);
     let mut out = [0.0];
@@ -210,14 +292,21 @@ fn instantiate_checks_guid_type_and_name() {
 #[test]
 fn logger_uses_percent_s_and_respects_categories() {
     let fmu = plant();
-    let mut i = fmu.instantiate("log", Interface::CoSimulation, false).unwrap();
+    let mut i = fmu
+        .instantiate("log", Interface::CoSimulation, false)
+        .unwrap();
     assert!(i.logs().is_empty(), "logging off: nothing but errors");
     assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
     assert!(i.logs().is_empty());
     // Unknown categories are refused, declared ones accepted.
-    assert_eq!(i.set_debug_logging(true, &["logNoSuchThing"]), Status::Error);
+    assert_eq!(
+        i.set_debug_logging(true, &["logNoSuchThing"]),
+        Status::Error
+    );
     assert!(last_message(&i).contains("unknown log category"));
-    let mut i = fmu.instantiate("log2", Interface::CoSimulation, false).unwrap();
+    let mut i = fmu
+        .instantiate("log2", Interface::CoSimulation, false)
+        .unwrap();
     for c in &fmu.description.log_categories {
         assert_eq!(i.set_debug_logging(false, &[c.as_str()]), Status::Ok, "{c}");
     }
@@ -238,7 +327,14 @@ fn logger_uses_percent_s_and_respects_categories() {
     assert_eq!(i.do_step(5.0, 0.01, false), Status::Error);
     let logs = i.logs();
     assert_eq!(logs.len(), 1);
-    assert_eq!((logs[0].status, logs[0].category.as_str(), logs[0].format.as_str()), (Status::Error, "logStatusError", "%s"));
+    assert_eq!(
+        (
+            logs[0].status,
+            logs[0].category.as_str(),
+            logs[0].format.as_str()
+        ),
+        (Status::Error, "logStatusError", "%s")
+    );
 }
 
 #[test]
@@ -248,7 +344,9 @@ fn a_thousand_instantiate_free_cycles() {
     let z = plant.vr("z").unwrap();
     for k in 0..1000 {
         let fmu = if k % 2 == 0 { &plant } else { &formation };
-        let mut i = fmu.instantiate(&format!("cycle{k}"), Interface::CoSimulation, false).unwrap();
+        let mut i = fmu
+            .instantiate(&format!("cycle{k}"), Interface::CoSimulation, false)
+            .unwrap();
         if k % 100 == 0 {
             assert_eq!(i.enter_initialization_mode(), Status::Ok);
             assert_eq!(i.exit_initialization_mode(), Status::Ok);
@@ -277,7 +375,9 @@ fn library_unloads_right_after_free_and_loads_again() {
     let so = so.to_string_lossy().to_string();
     for round in 0..3 {
         {
-            let mut i = fmu.instantiate("dl", Interface::CoSimulation, true).unwrap();
+            let mut i = fmu
+                .instantiate("dl", Interface::CoSimulation, true)
+                .unwrap();
             assert_eq!(i.enter_initialization_mode(), Status::Ok);
             assert_eq!(i.exit_initialization_mode(), Status::Ok);
             assert_eq!(i.do_step(0.0, 0.1, false), Status::Ok);
@@ -304,7 +404,9 @@ fn four_instances_in_four_threads_give_identical_outputs() {
                 let fmu = &fmu;
                 let vrs = &vrs;
                 s.spawn(move || {
-                    let mut i = fmu.instantiate(&format!("thread{k}"), Interface::CoSimulation, false).unwrap();
+                    let mut i = fmu
+                        .instantiate(&format!("thread{k}"), Interface::CoSimulation, false)
+                        .unwrap();
                     assert_eq!(i.set_integer(&[seed], &[7]), Status::Ok);
                     assert_eq!(i.set_string(&[kind], &["wind"]), Status::Ok);
                     assert_eq!(i.setup_experiment(None, 0.0, Some(5.0)), Status::Ok);

@@ -17,7 +17,10 @@ fn entries(path: &std::path::Path) -> Vec<String> {
 
 #[test]
 fn archives_hold_what_spec_10_lists() {
-    for (path, id) in [(plant_path(), "QuadPlant"), (formation_path(), "QuadFormation")] {
+    for (path, id) in [
+        (plant_path(), "QuadPlant"),
+        (formation_path(), "QuadFormation"),
+    ] {
         let e = entries(&path);
         for want in [
             "modelDescription.xml".to_string(),
@@ -78,28 +81,43 @@ fn xml_guid_is_the_one_the_binary_accepts_and_start_values_move_with_start_toml(
     let text = std::fs::read_to_string(&start).unwrap();
     assert!(text.contains("seed = 1"));
     std::fs::write(&start, text.replace("seed = 1", "seed = 42")).unwrap();
-    let mut i = fmu.instantiate("edited", Interface::CoSimulation, false).unwrap();
+    let mut i = fmu
+        .instantiate("edited", Interface::CoSimulation, false)
+        .unwrap();
     assert_eq!(i.enter_initialization_mode(), Status::Ok);
     let mut out = [0];
     assert_eq!(i.get_integer(&[seed], &mut out), Status::Ok);
     assert_eq!(out[0], 42);
     // No start.toml: the compiled defaults.
     std::fs::remove_file(&start).unwrap();
-    let mut j = fmu.instantiate("defaults", Interface::CoSimulation, false).unwrap();
+    let mut j = fmu
+        .instantiate("defaults", Interface::CoSimulation, false)
+        .unwrap();
     assert_eq!(j.enter_initialization_mode(), Status::Ok);
     assert_eq!(j.get_integer(&[seed], &mut out), Status::Ok);
     assert_eq!(out[0], 1);
     // A broken start.toml is reported at instantiation.
     std::fs::write(&start, "seed = \"many\"").unwrap();
-    let e = fmu.instantiate("broken", Interface::CoSimulation, false).err().unwrap();
+    let e = fmu
+        .instantiate("broken", Interface::CoSimulation, false)
+        .err()
+        .unwrap();
     assert!(e.to_string().contains("start.toml"), "{e}");
 }
 
 fn reference(fmu: &Fmu, id: &str) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = std::fs::read_to_string(fmu.dir().join(format!("extra/{id}_reference.csv"))).unwrap();
+    let text =
+        std::fs::read_to_string(fmu.dir().join(format!("extra/{id}_reference.csv"))).unwrap();
     let mut lines = text.lines();
-    let header = lines.next().unwrap().split(',').map(str::to_string).collect();
-    let rows = lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    let header = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
     (header, rows)
 }
 

@@ -8,7 +8,18 @@ use quadform_tuner::fmi::driver::{simulate_cs, simulate_me_rk4, Experiment, Star
 use quadform_tuner::fmi::{Fmu, Instance, Interface, Status};
 
 const STATES: [&str; 12] = [
-    "x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz", "roll_rate", "pitch_rate", "yaw_rate",
+    "x",
+    "y",
+    "z",
+    "roll",
+    "pitch",
+    "yaw",
+    "vx",
+    "vy",
+    "vz",
+    "roll_rate",
+    "pitch_rate",
+    "yaw_rate",
 ];
 
 fn experiment(fmu: &Fmu, stop: f64) -> Experiment {
@@ -24,10 +35,22 @@ fn experiment(fmu: &Fmu, stop: f64) -> Experiment {
 fn manoeuvre(e: &mut Experiment) {
     let h = 620.6107621696593;
     e.inputs = vec![
-        ("motor.w1".into(), vec![(0.0, h + 20.0), (0.5, h - 3.0), (1.0, h + 2.0), (1.5, h)]),
-        ("motor.w2".into(), vec![(0.0, h + 20.0), (0.5, h + 3.0), (1.0, h), (1.5, h + 1.0)]),
-        ("motor.w3".into(), vec![(0.0, h + 20.0), (0.5, h - 3.0), (1.0, h - 2.0), (1.5, h)]),
-        ("motor.w4".into(), vec![(0.0, h + 20.0), (0.5, h - 3.0), (1.0, h), (1.5, h + 1.0)]),
+        (
+            "motor.w1".into(),
+            vec![(0.0, h + 20.0), (0.5, h - 3.0), (1.0, h + 2.0), (1.5, h)],
+        ),
+        (
+            "motor.w2".into(),
+            vec![(0.0, h + 20.0), (0.5, h + 3.0), (1.0, h), (1.5, h + 1.0)],
+        ),
+        (
+            "motor.w3".into(),
+            vec![(0.0, h + 20.0), (0.5, h - 3.0), (1.0, h - 2.0), (1.5, h)],
+        ),
+        (
+            "motor.w4".into(),
+            vec![(0.0, h + 20.0), (0.5, h - 3.0), (1.0, h), (1.5, h + 1.0)],
+        ),
         ("wind.y".into(), vec![(0.0, 0.0), (0.8, 3.0), (1.6, -1.0)]),
     ];
 }
@@ -49,7 +72,10 @@ fn cs_equals_me_driven_by_rk4_for_both_equations() {
         }
         // The manoeuvre moved every state.
         let last = cs.rows.last().unwrap();
-        assert!(last.iter().filter(|v| v.abs() > 1e-3).count() >= 8, "{last:?}");
+        assert!(
+            last.iter().filter(|v| v.abs() > 1e-3).count() >= 8,
+            "{last:?}"
+        );
     }
 }
 
@@ -83,7 +109,11 @@ fn hover_start_holds_z0() {
     let e = experiment(&fmu, 5.0);
     let cs = simulate_cs(&fmu, &e).unwrap();
     let z = cs.column("z").unwrap();
-    assert!(z.iter().all(|v| (v - 1.0).abs() < 1e-9), "z drifts: {}", z.last().unwrap());
+    assert!(
+        z.iter().all(|v| (v - 1.0).abs() < 1e-9),
+        "z drifts: {}",
+        z.last().unwrap()
+    );
 }
 
 #[test]
@@ -103,7 +133,11 @@ fn ground_contact_touch_down_and_lift_off_agree_in_cs_and_me() {
     let z = cs.column("z").unwrap();
     let vz = cs.column("vz").unwrap();
     // Grounded before 1.5 s: z = 0, at rest.
-    let k = cs.time.iter().position(|&t| (t - 1.4).abs() < 1e-9).unwrap();
+    let k = cs
+        .time
+        .iter()
+        .position(|&t| (t - 1.4).abs() < 1e-9)
+        .unwrap();
     assert_eq!((z[k], vz[k]), (0.0, 0.0));
     assert!(z.iter().all(|&v| v >= 0.0));
     assert!(*z.last().unwrap() > 0.5, "lifted off");
@@ -113,7 +147,9 @@ fn ground_contact_touch_down_and_lift_off_agree_in_cs_and_me() {
 }
 
 fn cs_instance(fmu: &Fmu) -> Instance {
-    let mut i = fmu.instantiate("p", Interface::CoSimulation, false).unwrap();
+    let mut i = fmu
+        .instantiate("p", Interface::CoSimulation, false)
+        .unwrap();
     assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
     assert_eq!(i.enter_initialization_mode(), Status::Ok);
     assert_eq!(i.exit_initialization_mode(), Status::Ok);
@@ -154,7 +190,10 @@ fn tunable_parameters_change_at_run_time_and_bad_values_are_refused() {
     let mut b = cs_instance(&fmu);
     assert_eq!(b.set_real(&[m], &[-1.0]), Status::Error);
     let log = b.logs().last().unwrap().message.clone();
-    assert!(log.contains("plant.m = -1") && log.contains("[0.001, 100]"), "{log}");
+    assert!(
+        log.contains("plant.m = -1") && log.contains("[0.001, 100]"),
+        "{log}"
+    );
     // Fixed parameters cannot change after initialisation.
     let mut c = cs_instance(&fmu);
     let z0 = fmu.vr("initial.z").unwrap();
@@ -233,7 +272,9 @@ fn corrupted_serialized_states_are_rejected() {
 #[test]
 fn model_exchange_interface_reports_states_derivatives_and_indicators() {
     let fmu = plant();
-    let mut i = fmu.instantiate("me", Interface::ModelExchange, false).unwrap();
+    let mut i = fmu
+        .instantiate("me", Interface::ModelExchange, false)
+        .unwrap();
     let mut nominal = vec![0.0; 12];
     assert_eq!(i.get_nominals(&mut nominal), Status::Ok);
     assert_eq!(nominal, vec![1.0; 12]);

@@ -59,7 +59,11 @@ fn plan() -> Result<Plan, String> {
             library.display()
         ));
     }
-    Ok(Plan { out, vehicles, library })
+    Ok(Plan {
+        out,
+        vehicles,
+        library,
+    })
 }
 
 fn run(p: &Plan) -> Result<(), String> {

@@ -91,7 +91,9 @@ fn flag(node: Option<roxmltree::Node>, attr: &str) -> bool {
 }
 
 fn unknowns(structure: Option<roxmltree::Node>, tag: &str) -> Result<Vec<usize>, FmiError> {
-    let Some(s) = structure else { return Ok(Vec::new()) };
+    let Some(s) = structure else {
+        return Ok(Vec::new());
+    };
     let Some(list) = s.children().find(|n| n.has_tag_name(tag)) else {
         return Ok(Vec::new());
     };
@@ -107,10 +109,13 @@ fn unknowns(structure: Option<roxmltree::Node>, tag: &str) -> Result<Vec<usize>,
 impl ModelDescription {
     /// Parses the XML text.
     pub fn parse(xml: &str) -> Result<Self, FmiError> {
-        let doc = roxmltree::Document::parse(xml).map_err(|e| FmiError::Description(e.to_string()))?;
+        let doc =
+            roxmltree::Document::parse(xml).map_err(|e| FmiError::Description(e.to_string()))?;
         let root = doc.root_element();
         if !root.has_tag_name("fmiModelDescription") {
-            return Err(FmiError::Description("root element is not fmiModelDescription".into()));
+            return Err(FmiError::Description(
+                "root element is not fmiModelDescription".into(),
+            ));
         }
         let attr = |n: &str| root.attribute(n).unwrap_or("").to_string();
         let child = |tag: &str| root.children().find(|n| n.has_tag_name(tag));
@@ -136,7 +141,9 @@ impl ModelDescription {
                     "String" => VarType::String,
                     "Enumeration" => VarType::Enumeration,
                     other => {
-                        return Err(FmiError::Description(format!("{name}: unknown type {other}")))
+                        return Err(FmiError::Description(format!(
+                            "{name}: unknown type {other}"
+                        )))
                     }
                 };
                 let causality = match sv.attribute("causality").unwrap_or("local") {
@@ -154,7 +161,10 @@ impl ModelDescription {
                     value_reference,
                     ty,
                     causality,
-                    variability: sv.attribute("variability").unwrap_or("continuous").to_string(),
+                    variability: sv
+                        .attribute("variability")
+                        .unwrap_or("continuous")
+                        .to_string(),
                     initial: sv.attribute("initial").unwrap_or("").to_string(),
                     start: tnode.attribute("start").map(str::to_string),
                     unit: tnode.attribute("unit").map(str::to_string),
@@ -189,8 +199,12 @@ impl ModelDescription {
             model_name: attr("modelName"),
             guid: attr("guid"),
             number_of_event_indicators: num(root, "numberOfEventIndicators")?.unwrap_or(0),
-            me_identifier: me.and_then(|n| n.attribute("modelIdentifier")).map(str::to_string),
-            cs_identifier: cs.and_then(|n| n.attribute("modelIdentifier")).map(str::to_string),
+            me_identifier: me
+                .and_then(|n| n.attribute("modelIdentifier"))
+                .map(str::to_string),
+            cs_identifier: cs
+                .and_then(|n| n.attribute("modelIdentifier"))
+                .map(str::to_string),
             can_get_and_set_state: flag(iface, "canGetAndSetFMUstate"),
             can_serialize_state: flag(iface, "canSerializeFMUstate"),
             log_categories,
@@ -228,7 +242,10 @@ impl ModelDescription {
         self.derivatives
             .iter()
             .filter_map(|&i| self.variables.get(i.wrapping_sub(1)))
-            .filter_map(|d| d.derivative.and_then(|s| self.variables.get(s.wrapping_sub(1))))
+            .filter_map(|d| {
+                d.derivative
+                    .and_then(|s| self.variables.get(s.wrapping_sub(1)))
+            })
             .collect()
     }
 }

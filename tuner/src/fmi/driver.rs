@@ -68,17 +68,26 @@ impl Trace {
 }
 
 /// Sets one named start value with the setter of its type.
-pub fn set_named(fmu: &Fmu, inst: &mut Instance, name: &str, v: &StartValue) -> Result<(), FmiError> {
+pub fn set_named(
+    fmu: &Fmu,
+    inst: &mut Instance,
+    name: &str,
+    v: &StartValue,
+) -> Result<(), FmiError> {
     let var = fmu.variable(name)?;
     let vr = [var.value_reference];
     let s = match (var.ty, v) {
         (VarType::Real, StartValue::Real(x)) => inst.set_real(&vr, &[*x]),
         (VarType::Real, StartValue::Integer(x)) => inst.set_real(&vr, &[f64::from(*x)]),
-        (VarType::Integer | VarType::Enumeration, StartValue::Integer(x)) => inst.set_integer(&vr, &[*x]),
+        (VarType::Integer | VarType::Enumeration, StartValue::Integer(x)) => {
+            inst.set_integer(&vr, &[*x])
+        }
         (VarType::Boolean, StartValue::Boolean(x)) => inst.set_boolean(&vr, &[*x]),
         (VarType::String, StartValue::String(x)) => inst.set_string(&vr, &[x.as_str()]),
         (ty, v) => {
-            return Err(FmiError::Other(format!("{name} is {ty:?}, cannot take {v:?}")));
+            return Err(FmiError::Other(format!(
+                "{name} is {ty:?}, cannot take {v:?}"
+            )));
         }
     };
     inst.check("fmi2Set*", s).map(|_| ())
@@ -102,7 +111,10 @@ impl Recorder {
         } else {
             names.to_vec()
         };
-        let vrs = names.iter().map(|n| fmu.vr(n)).collect::<Result<Vec<_>, _>>()?;
+        let vrs = names
+            .iter()
+            .map(|n| fmu.vr(n))
+            .collect::<Result<Vec<_>, _>>()?;
         Ok(Recorder {
             buf: vec![0.0; vrs.len()],
             vrs,
@@ -235,7 +247,8 @@ pub fn simulate_me_rk4(fmu: &Fmu, exp: &Experiment) -> Result<Trace, FmiError> {
     let total = ((exp.stop - exp.start) / h).round() as u64;
     let mut rec = Recorder::new(fmu, &exp.outputs)?;
     rec.sample(&mut inst, exp.start)?;
-    let (mut k1, mut k2, mut k3, mut k4) = (vec![0.0; nx], vec![0.0; nx], vec![0.0; nx], vec![0.0; nx]);
+    let (mut k1, mut k2, mut k3, mut k4) =
+        (vec![0.0; nx], vec![0.0; nx], vec![0.0; nx], vec![0.0; nx]);
     let mut xs = vec![0.0; nx];
     let der = |inst: &mut Instance, t: f64, xs: &[f64], out: &mut [f64]| -> Result<(), FmiError> {
         let s = inst.set_time(t);
@@ -277,10 +290,7 @@ pub fn simulate_me_rk4(fmu: &Fmu, exp: &Experiment) -> Result<Trace, FmiError> {
         let output_point = (step + 1) % per_output == 0;
         let s = inst.get_event_indicators(&mut z_new);
         inst.check("fmi2GetEventIndicators", s)?;
-        let crossed = z
-            .iter()
-            .zip(&z_new)
-            .any(|(a, b)| (*a > 0.0) != (*b > 0.0));
+        let crossed = z.iter().zip(&z_new).any(|(a, b)| (*a > 0.0) != (*b > 0.0));
         // Input changes take effect at output points, through event mode.
         let input_change = output_point && !inputs.schedules.is_empty();
         if enter_event || crossed || input_change {
@@ -318,5 +328,7 @@ fn event_iteration(inst: &mut Instance) -> Result<(), FmiError> {
             return Ok(());
         }
     }
-    Err(FmiError::Other("event iteration did not converge in 100 rounds".into()))
+    Err(FmiError::Other(
+        "event iteration did not converge in 100 rounds".into(),
+    ))
 }

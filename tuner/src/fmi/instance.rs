@@ -66,7 +66,14 @@ unsafe fn text(p: Str) -> String {
 /// The logger given to FMUs. Declared with a fixed sixth argument: on the x86-64 and AArch64
 /// System V ABIs (Linux) a variadic call passes its first variadic pointer where this function
 /// reads it. It is only dereferenced when the format is exactly "%s".
-unsafe extern "C" fn logger(env: Env, name: Str, status: c_int, category: Str, format: Str, arg: Str) {
+unsafe extern "C" fn logger(
+    env: Env,
+    name: Str,
+    status: c_int,
+    category: Str,
+    format: Str,
+    arg: Str,
+) {
     if env.is_null() {
         return;
     }
@@ -81,7 +88,10 @@ unsafe extern "C" fn logger(env: Env, name: Str, status: c_int, category: Str, f
         message,
     };
     if sink.echo {
-        eprintln!("[{}] {:?} {}: {}", rec.instance, rec.status, rec.category, rec.message);
+        eprintln!(
+            "[{}] {:?} {}: {}",
+            rec.instance, rec.status, rec.category, rec.message
+        );
     }
     if let Ok(mut r) = sink.records.lock() {
         r.push(rec);
@@ -162,8 +172,9 @@ impl Instance {
         });
         // SAFETY: see `logger`: the function reads one pointer-sized argument after the
         // format, which a "%s" call passes in the same register.
-        let logger_ptr: unsafe extern "C" fn(Env, Str, c_int, Str, Str, ...) =
-            unsafe { std::mem::transmute(logger as unsafe extern "C" fn(Env, Str, c_int, Str, Str, Str)) };
+        let logger_ptr: unsafe extern "C" fn(Env, Str, c_int, Str, Str, ...) = unsafe {
+            std::mem::transmute(logger as unsafe extern "C" fn(Env, Str, c_int, Str, Str, Str))
+        };
         let callbacks = Box::new(CallbackFunctions {
             logger: Some(logger_ptr),
             allocate_memory: Some(allocate),
@@ -193,7 +204,11 @@ impl Instance {
             let log = sink
                 .records
                 .lock()
-                .map(|r| r.iter().map(|l| format!(": {}", l.message)).collect::<String>())
+                .map(|r| {
+                    r.iter()
+                        .map(|l| format!(": {}", l.message))
+                        .collect::<String>()
+                })
                 .unwrap_or_default();
             return Err(FmiError::Instantiate {
                 name: name.to_string(),
@@ -217,7 +232,11 @@ impl Instance {
 
     /// Messages logged so far.
     pub fn logs(&self) -> Vec<LogRecord> {
-        self.sink.records.lock().map(|r| r.clone()).unwrap_or_default()
+        self.sink
+            .records
+            .lock()
+            .map(|r| r.clone())
+            .unwrap_or_default()
     }
 
     /// Forgets the messages logged so far.
@@ -253,10 +272,21 @@ impl Instance {
             .map(|c| CString::new(*c).unwrap_or_default())
             .collect();
         let ptrs: Vec<Str> = cs.iter().map(|c| c.as_ptr()).collect();
-        call!(self, fmi2SetDebugLogging, c_int::from(on), ptrs.len(), ptrs.as_ptr())
+        call!(
+            self,
+            fmi2SetDebugLogging,
+            c_int::from(on),
+            ptrs.len(),
+            ptrs.as_ptr()
+        )
     }
 
-    pub fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Status {
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> Status {
         call!(
             self,
             fmi2SetupExperiment,
@@ -291,13 +321,25 @@ impl Instance {
 
     pub fn get_integer(&mut self, vr: &[u32], out: &mut [i32]) -> Status {
         assert_eq!(vr.len(), out.len());
-        call!(self, fmi2GetInteger, vr.as_ptr(), vr.len(), out.as_mut_ptr())
+        call!(
+            self,
+            fmi2GetInteger,
+            vr.as_ptr(),
+            vr.len(),
+            out.as_mut_ptr()
+        )
     }
 
     pub fn get_boolean(&mut self, vr: &[u32], out: &mut [bool]) -> Status {
         assert_eq!(vr.len(), out.len());
         let mut raw = vec![0 as c_int; vr.len()];
-        let s = call!(self, fmi2GetBoolean, vr.as_ptr(), vr.len(), raw.as_mut_ptr());
+        let s = call!(
+            self,
+            fmi2GetBoolean,
+            vr.as_ptr(),
+            vr.len(),
+            raw.as_mut_ptr()
+        );
         for (o, r) in out.iter_mut().zip(raw) {
             *o = r != 0;
         }
@@ -330,7 +372,10 @@ impl Instance {
 
     pub fn set_string(&mut self, vr: &[u32], v: &[&str]) -> Status {
         assert_eq!(vr.len(), v.len());
-        self.strings = v.iter().map(|s| CString::new(*s).unwrap_or_default()).collect();
+        self.strings = v
+            .iter()
+            .map(|s| CString::new(*s).unwrap_or_default())
+            .collect();
         let ptrs: Vec<*const c_char> = self.strings.iter().map(|c| c.as_ptr()).collect();
         call!(self, fmi2SetString, vr.as_ptr(), vr.len(), ptrs.as_ptr())
     }
@@ -365,13 +410,25 @@ impl Instance {
             return (s, Vec::new());
         }
         let mut buf = vec![0u8; size];
-        let s = call!(self, fmi2SerializeFMUstate, state.0, buf.as_mut_ptr() as *mut c_char, size);
+        let s = call!(
+            self,
+            fmi2SerializeFMUstate,
+            state.0,
+            buf.as_mut_ptr() as *mut c_char,
+            size
+        );
         (s, buf)
     }
 
     pub fn deserialize_state(&mut self, bytes: &[u8]) -> (Status, Option<FmuState>) {
         let mut p: State = std::ptr::null_mut();
-        let s = call!(self, fmi2DeSerializeFMUstate, bytes.as_ptr() as *const c_char, bytes.len(), &mut p);
+        let s = call!(
+            self,
+            fmi2DeSerializeFMUstate,
+            bytes.as_ptr() as *const c_char,
+            bytes.len(),
+            &mut p
+        );
         (s, (!p.is_null()).then_some(FmuState(p)))
     }
 
@@ -448,7 +505,12 @@ impl Instance {
     }
 
     pub fn get_nominals(&mut self, x: &mut [f64]) -> Status {
-        call!(self, fmi2GetNominalsOfContinuousStates, x.as_mut_ptr(), x.len())
+        call!(
+            self,
+            fmi2GetNominalsOfContinuousStates,
+            x.as_mut_ptr(),
+            x.len()
+        )
     }
 }
 

@@ -32,7 +32,16 @@ pub fn fmu_dir() -> &'static Path {
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let status = Command::new(cargo)
             .current_dir(&root)
-            .args(["run", "--quiet", "--release", "-p", "quadform-fmu", "--bin", "build-fmu", "--"])
+            .args([
+                "run",
+                "--quiet",
+                "--release",
+                "-p",
+                "quadform-fmu",
+                "--bin",
+                "build-fmu",
+                "--",
+            ])
             .arg("--out")
             .arg(&out)
             .env("CARGO_TARGET_DIR", &target)
