@@ -164,16 +164,15 @@ def test_fmpy_state_save_and_restore(formation):
     ({"fuzzy.z.kp_min": -5.0}, "fuzzy.z.kp_min"),
     ({"controller": "bangbang"}, "controller"),
 ])
-def test_bad_parameter_gives_an_error_not_a_crash(formation, start, message):
-    logs = []
-
-    def logger(component_environment, instance_name, status, category, text):
-        logs.append(text.decode())
-
+def test_bad_parameter_gives_an_error_not_a_crash(formation, start, message, capfd):
+    # fmpy's default logger prints the FMU's messages. (A custom Python logger is avoided on
+    # purpose: fmpy keeps the last one in a process-global proxy, which dangles once the
+    # failed simulation's objects are collected.)
     with pytest.raises(Exception) as e:
-        simulate_fmu(formation, stop_time=1.0, start_values=start, logger=logger)
+        simulate_fmu(formation, stop_time=1.0, start_values=start)
     assert "fmi2ExitInitializationMode" in str(e.value)
-    assert any(message in m for m in logs), logs
+    out = capfd.readouterr().out
+    assert message in out, out
     # The process is fine: the FMU still simulates afterwards.
     assert simulate_fmu(formation, stop_time=0.1)["time"][-1] == pytest.approx(0.1)
 
