@@ -257,14 +257,15 @@ impl Instance {
         }
         // No logger: nothing could be reported, so refuse quietly.
         f.logger?;
-        let interface =
-            match fmu_type {
-                FMI2_MODEL_EXCHANGE => Interface::ModelExchange,
-                FMI2_CO_SIMULATION => Interface::CoSimulation,
-                other => return fail(&format!(
+        let interface = match fmu_type {
+            FMI2_MODEL_EXCHANGE => Interface::ModelExchange,
+            FMI2_CO_SIMULATION => Interface::CoSimulation,
+            other => {
+                return fail(&format!(
                     "fmuType = {other} is neither fmi2ModelExchange (0) nor fmi2CoSimulation (1)"
-                )),
-            };
+                ))
+            }
+        };
         if guid.is_null() {
             return fail("fmuGUID is NULL");
         }

@@ -1,8 +1,10 @@
 //! Packages the FMUs: `cargo run --release -p quadform-fmu --bin build-fmu [-- --out DIR]
 //! [--vehicles N]` writes QuadFormation.fmu and QuadPlant.fmu into target/fmu/ (or DIR).
 //!
-//! The shared library is the cdylib built next to this binary (`libquadform_fmu.so`), which
-//! cargo builds together with it.
+//! The shared library is the cdylib next to this binary (`libquadform_fmu.so`). `cargo run`
+//! builds only the rlib for a binary, so when started by cargo (the `CARGO` variable is set)
+//! this first runs `cargo build -p quadform-fmu --lib` in the same profile and target
+//! directory, which is a no-op when the library is up to date and never packages a stale one.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -53,6 +55,9 @@ fn plan() -> Result<Plan, String> {
             .map(|t| t.join("fmu"))
             .unwrap_or_else(|| PathBuf::from("target/fmu"))
     });
+    if let Some(cargo) = std::env::var_os("CARGO") {
+        build_library(&cargo, &exe_dir)?;
+    }
     if !library.exists() {
         return Err(format!(
             "{} not found: build it with `cargo build --release -p quadform-fmu` (cargo run --bin build-fmu does this)",
@@ -64,6 +69,37 @@ fn plan() -> Result<Plan, String> {
         vehicles,
         library,
     })
+}
+
+/// `cargo build -p quadform-fmu --lib` for the profile and target directory of this binary.
+fn build_library(cargo: &std::ffi::OsStr, exe_dir: &std::path::Path) -> Result<(), String> {
+    let profile = exe_dir
+        .file_name()
+        .and_then(|s| s.to_str())
+        .unwrap_or("release")
+        .to_string();
+    let target_dir = exe_dir.parent().ok_or("binary has no target directory")?;
+    let mut cmd = std::process::Command::new(cargo);
+    cmd.args(["build", "--quiet", "-p", "quadform-fmu", "--lib"])
+        .arg("--target-dir")
+        .arg(target_dir)
+        .env_remove("CARGO_TARGET_DIR");
+    match profile.as_str() {
+        "debug" => {}
+        "release" => {
+            cmd.arg("--release");
+        }
+        other => {
+            cmd.args(["--profile", other]);
+        }
+    }
+    let status = cmd
+        .status()
+        .map_err(|e| format!("cannot run cargo to build the library: {e}"))?;
+    if !status.success() {
+        return Err("cargo build -p quadform-fmu --lib failed".into());
+    }
+    Ok(())
 }
 
 fn run(p: &Plan) -> Result<(), String> {
