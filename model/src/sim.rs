@@ -76,6 +76,9 @@ pub struct Simulation {
     dt: f64,
     ratio: u64,
     state: Snapshot,
+    /// The state at t = 0 before the first control update, kept so that inputs set at
+    /// t = 0 (an FMU's external reference) can still take part in that update.
+    initial: Snapshot,
     signals: SignalTable,
     // Scratch for the recorder (no allocation per step).
     positions: Vec<Vector3<f64>>,
@@ -127,6 +130,7 @@ impl Simulation {
             qp_fallbacks: 0,
         };
         let mut sim = Simulation {
+            initial: state.clone(),
             signals: SignalTable::new(n),
             ratio: s.control_ratio(),
             plant,
@@ -170,14 +174,34 @@ impl Simulation {
         &self.state.vehicles[i]
     }
 
-    /// Sets the leader reference used when `reference.kind = "external"` (m, rad).
+    /// Sets the leader reference used when `reference.kind = "external"` (m, rad). At t = 0,
+    /// before any step, the t = 0 control update is redone with it (SPEC §15: the update at
+    /// t happens once the inputs at t are known).
     pub fn set_external_reference(&mut self, position: Vector3<f64>, yaw: f64) {
-        self.state.external = RefPoint { position, yaw };
+        let point = RefPoint { position, yaw };
+        if self.state.external == point {
+            return;
+        }
+        self.state.external = point;
+        self.redo_initial_update();
     }
 
     /// Sets an extra wind velocity added at every vehicle, m/s (world frame).
     pub fn set_extra_wind(&mut self, wind: Vector3<f64>) {
         self.state.extra_wind = wind;
+    }
+
+    /// At t = 0 before any step, recomputes the first control update from the initial state
+    /// with the inputs now set.
+    fn redo_initial_update(&mut self) {
+        if self.state.k == 0 && self.state.t_off == 0.0 {
+            let (external, wind) = (self.state.external, self.state.extra_wind);
+            self.state = self.initial.clone();
+            self.state.external = external;
+            self.state.extra_wind = wind;
+            self.control_update();
+            self.record();
+        }
     }
 
     /// Advances to time `t` (SPEC §2): whole steps on the grid, then one shortened step when

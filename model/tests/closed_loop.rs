@@ -182,3 +182,20 @@ fn followers_keep_their_slots_around_the_leader() {
     assert!(((p3 - p1) - nalgebra::Vector3::new(0.5, -(3f64.sqrt()) / 2.0, 0.0)).norm() < 0.01);
     assert!((p1 - nalgebra::Vector3::new(1.0, 1.0, 2.0)).norm() < 0.01);
 }
+
+#[test]
+fn an_external_reference_set_at_t0_drives_the_first_update() {
+    // Setting the external reference before the first step equals having it from the start.
+    let mut s = scenario("fuzzy", "noise", 2.0);
+    s.set("reference.kind", "external").unwrap();
+    let mut a = Simulation::new(&s).unwrap();
+    a.set_external_reference(nalgebra::Vector3::new(1.0, 1.0, 2.0), 0.0);
+    a.step_to(2.0).unwrap();
+    // The step reference with the same target is the same closed loop.
+    s.set("reference.kind", "step").unwrap();
+    let mut b = Simulation::new(&s).unwrap();
+    b.step_to(2.0).unwrap();
+    let (va, vb) = (a.vehicle(0), b.vehicle(0));
+    assert_eq!(va.plant, vb.plant);
+    assert_eq!(va.control, vb.control);
+}
