@@ -42,8 +42,13 @@ pub fn preset(p: PresetName) -> Result<Scenario, ConfigError> {
 
 /// `noise.scale` of the `noise-paper` and `wind-paper` presets (SPEC §7), found by
 /// `quadform calibrate`; see the README for how they were obtained.
-pub const NOISE_PAPER_SCALE: f64 = f64::NAN;
-pub const WIND_PAPER_SCALE: f64 = f64::NAN;
+/// `noise-paper`: PID formation z SSE 1.0225 m over seeds 1..5 (paper, Table 7: 1.0272 m).
+/// Found by `quadform calibrate --iterations 10` (final bracket [10.0, 10.0078]: 1.0225 m,
+/// 1.1871 m; the SSE of the noisy loop jumps between neighbouring scales).
+pub const NOISE_PAPER_SCALE: f64 = 10.0;
+/// `wind-paper`: PID formation z SSE 0.6993 m over seeds 1..5 (paper, Table 9: 0.7136 m).
+/// Found by the same command (final bracket [5.980469, 5.984375]: 0.6993 m, 0.7506 m).
+pub const WIND_PAPER_SCALE: f64 = 5.980469;
 pub fn paper_noise_scales() -> (f64, f64) {
     (NOISE_PAPER_SCALE, WIND_PAPER_SCALE)
 }
