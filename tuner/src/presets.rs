@@ -47,8 +47,8 @@ pub fn preset(p: PresetName) -> Result<Scenario, ConfigError> {
 /// 1.1871 m; the SSE of the noisy loop jumps between neighbouring scales).
 pub const NOISE_PAPER_SCALE: f64 = 10.0;
 /// `wind-paper`: PID formation z SSE 0.6993 m over seeds 1..5 (paper, Table 9: 0.7136 m).
-/// Found by the same command (final bracket [5.980469, 5.984375]: 0.6993 m, 0.7506 m).
-pub const WIND_PAPER_SCALE: f64 = 5.980469;
+/// Found by the same command (final bracket [5.98046875, 5.984375]: 0.6993 m, 0.7506 m).
+pub const WIND_PAPER_SCALE: f64 = 5.98046875;
 pub fn paper_noise_scales() -> (f64, f64) {
     (NOISE_PAPER_SCALE, WIND_PAPER_SCALE)
 }

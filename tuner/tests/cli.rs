@@ -395,3 +395,30 @@ fn paper_study_json_report_and_files() {
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(md.contains("Table 5") && md.contains("Table 10") && md.contains("paper PID"));
 }
+
+#[test]
+fn paper_levels_reproduce_the_published_pid_steady_state_errors() {
+    // The noise-paper and wind-paper scales were calibrated so that the PID's formation z
+    // steady-state error over seeds 1..5 matches Table 7 (1.0272 m) and Table 9 (0.7136 m).
+    // The noisy loop's SSE jumps between neighbouring scales, so the match is within 3 %.
+    let dir = tmp("paper-levels");
+    let out = ok(&[
+        "paper",
+        "--seeds",
+        "5",
+        "--levels",
+        "paper",
+        "--json",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let j: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(j["levels"], "paper");
+    for (scen, published) in [("noise", 1.0272), ("wind", 0.7136)] {
+        let sse = num(&j["runs"][scen]["pid"]["z_step"]["steady_state_error"]);
+        assert!(
+            (sse - published).abs() < 0.03 * published,
+            "{scen}: PID z SSE {sse} vs paper {published}"
+        );
+    }
+}

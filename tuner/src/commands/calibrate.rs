@@ -76,8 +76,8 @@ pub fn run(args: &CalibrateArgs) -> CliResult<()> {
         let fmt =
             |v: Option<f64>| v.map_or("lost or grounded".to_string(), |v| format!("{v:.4} m"));
         println!(
-            "{kind}-paper: noise_scale = {scale:.6} gives PID formation z SSE {found:.4} m (target {target} m; \
-             final bracket [{lo:.6}: {}, {hi:.6}: {}])",
+            "{kind}-paper: noise_scale = {scale} gives PID formation z SSE {found:.4} m (target {target} m; \
+             final bracket [{lo}: {}, {hi}: {}])",
             fmt(at_lo),
             fmt(at_hi)
         );

@@ -171,16 +171,27 @@ pub fn json_report(
     })
 }
 
+/// A figure with `digits` decimals, or in scientific notation when it would print as zero.
+fn num(v: f64, digits: usize) -> String {
+    if v != 0.0 && v.abs() < 0.5 * 10f64.powi(-(digits as i32)) {
+        format!("{v:.2e}")
+    } else {
+        format!("{v:.digits$}")
+    }
+}
+
 fn f(v: Option<f64>, digits: usize) -> String {
     match v {
-        Some(v) if v.is_finite() => format!("{v:.digits$}"),
+        Some(v) if v.is_finite() => num(v, digits),
         _ => "—".into(),
     }
 }
 
 fn pm(mean: Option<f64>, std: Option<f64>, digits: usize) -> String {
     match (mean, std) {
-        (Some(m), Some(s)) => format!("{m:.digits$} ± {s:.digits$}"),
+        (Some(m), Some(s)) if m.is_finite() && s.is_finite() => {
+            format!("{} ± {}", num(m, digits), num(s, digits))
+        }
         (m, _) => f(m, digits),
     }
 }
