@@ -19,6 +19,7 @@ pub mod rng;
 pub mod scenario;
 pub mod signals;
 pub mod sim;
+pub mod trace;
 
 pub use channel::Channel;
 pub use error::ConfigError;
