@@ -26,6 +26,9 @@ pub enum Command {
     Fis(FisCommand),
     /// Find the noise scales of the noise-paper and wind-paper presets (SPEC §7).
     Calibrate(CalibrateArgs),
+    /// Sensitivity analysis of the membership functions (SPEC §12): run a job, or plan /
+    /// eval / analyze it in shards.
+    Sensitivity(SensitivityArgs),
 }
 
 #[derive(Debug, Args)]
@@ -244,5 +247,103 @@ pub enum FisCommand {
         /// Scenario TOML.
         #[arg(long)]
         config: Option<PathBuf>,
+    },
+}
+
+/// `quadform sensitivity`: without a subcommand, plans, evaluates and analyses a job in one
+/// process (the built-in job when no JOB.toml is given).
+#[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct SensitivityArgs {
+    #[command(subcommand)]
+    pub command: Option<SensitivityCommand>,
+    #[command(flatten)]
+    pub job: SensitivityJobArgs,
+    /// Output directory for job.toml, plan.json, report.json, report.md and the plot.
+    #[arg(long, default_value = "out/sensitivity")]
+    pub out: PathBuf,
+    /// Print report.json to standard output instead of the tables.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Which job, and settings that override it.
+#[derive(Debug, Args)]
+pub struct SensitivityJobArgs {
+    /// Job TOML (see the README); default: the built-in job (the input MFs of the paper
+    /// preset per channel group, 9 factors).
+    #[arg(value_name = "JOB.toml")]
+    pub job_file: Option<PathBuf>,
+    /// Method (overrides the job's; the built-in job has settings for each).
+    #[arg(long, value_enum)]
+    pub method: Option<SensitivityMethod>,
+    /// Analyse a built-in test function instead of the model.
+    #[arg(long, value_enum, conflicts_with = "job_file")]
+    pub function: Option<FunctionName>,
+    /// Design size: sobol the Saltelli base size N (evaluations N (D + 2)), morris the number
+    /// of trajectories r, oat the levels per factor.
+    #[arg(long)]
+    pub samples: Option<usize>,
+    /// Seed of the design and the bootstrap (the model's noise seeds are the job's
+    /// target.model.seeds).
+    #[arg(long)]
+    pub seed: Option<u64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SensitivityMethod {
+    /// One-at-a-time sweeps around a point.
+    Oat,
+    /// Morris elementary effects (screening).
+    Morris,
+    /// Sobol first-order and total indices (Saltelli design).
+    Sobol,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FunctionName {
+    /// Ishigami-Homma (a = 7, b = 0.1), 3 factors.
+    Ishigami,
+    /// Sobol' G-function, 8 factors.
+    SobolG,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum SensitivityCommand {
+    /// Write the design of a job (rows, seeds, job hash) as JSON.
+    Plan {
+        #[command(flatten)]
+        job: SensitivityJobArgs,
+        /// The plan file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Evaluate shard k of N of a plan into a JSONL file (resumes: rows already in the file
+    /// are skipped).
+    Eval {
+        /// The plan file.
+        #[arg(long)]
+        plan: PathBuf,
+        /// k/N: the rows i with i mod N = k - 1 (1-based k).
+        #[arg(long, default_value = "1/1")]
+        shard: String,
+        /// The shard file (JSON Lines) to write or resume.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Merge shard files and compute the indices.
+    Analyze {
+        /// The plan file.
+        #[arg(long)]
+        plan: PathBuf,
+        /// Write report.json, report.md and the plot into this directory.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print report.json to standard output instead of the tables.
+        #[arg(long)]
+        json: bool,
+        /// The shard files.
+        #[arg(required = true, value_name = "SHARD.jsonl")]
+        shards: Vec<PathBuf>,
     },
 }

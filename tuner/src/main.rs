@@ -11,6 +11,7 @@ fn main() {
         Command::Fis(f) => commands::fis::run(f),
         Command::Calibrate(a) => commands::calibrate::run(a),
         Command::Paper(a) => quadform_tuner::paper::run(a),
+        Command::Sensitivity(a) => commands::sensitivity::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -615,7 +615,7 @@ fn bad_job_toml_gives_an_error_naming_the_field() {
 const MODEL_JOB: &str = r#"
 method = "morris"
 trajectories = 4
-outputs = ["rmse", "energy"]
+outputs = ["rmse.mean", "rmse.wind"]
 [[factors]]
 name = "shift_xy"
 lo = -0.5
@@ -651,13 +651,13 @@ fn model_target_parses_into_factor_specs() {
         builtin_evaluator(&plan).is_none(),
         "the model is the caller's closure"
     );
-    assert_eq!(plan.outputs, ["rmse", "energy"]);
+    assert_eq!(plan.outputs, ["rmse.mean", "rmse.wind"]);
     // Two outputs from a stand-in closure: two reports, in output order.
     let y = evaluate(&plan, |x: &[f64]| vec![x[0] * x[0], 3.0 * x[1]]).expect("evaluate");
     let a = analyze(&plan, &y).expect("analyze");
     let json = a.to_json();
     assert_eq!(json.as_array().map(|v| v.len()), Some(2));
-    assert_eq!(json[1]["output"], "energy");
+    assert_eq!(json[1]["output"], "rmse.wind");
     assert!((json[1]["mu"][1].as_f64().expect("mu") - 3.0 * 0.8).abs() < 1e-12);
 
     // Specs must refer to job factors, and every factor must be driven.

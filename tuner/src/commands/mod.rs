@@ -3,4 +3,5 @@
 pub mod calibrate;
 pub mod config;
 pub mod fis;
+pub mod sensitivity;
 pub mod simulate;

@@ -1,6 +1,7 @@
 //! PNG plots (plotters, bitmap backend). Text uses DejaVu Sans embedded in the binary, so
 //! plotting needs no system fonts.
 
+pub mod bars;
 pub mod surface;
 
 use std::path::Path;

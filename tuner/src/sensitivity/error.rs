@@ -45,6 +45,15 @@ pub enum SensitivityError {
         output: String,
         value: f64,
     },
+    /// A design row gives an invalid model configuration (names the row, its factor values and
+    /// the scenario key at fault). Found when the plan is made, before anything runs.
+    #[error("row {row} ({values}): {source}")]
+    Row {
+        row: usize,
+        values: String,
+        #[source]
+        source: ConfigError,
+    },
     /// Merging shard files: these design rows were in none of them.
     #[error("{} design rows missing from the shard files: {}", rows.len(), row_list(rows))]
     MissingRows { rows: Vec<usize> },

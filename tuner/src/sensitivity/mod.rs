@@ -5,10 +5,11 @@
 //! 1. a TOML [`Job`] is parsed and checked ([`Job::from_toml`]);
 //! 2. [`plan`] turns it into a [`Plan`]: the design rows (factor values), seed and job hash,
 //!    stored as JSON ([`Plan::save`]);
-//! 3. the rows are evaluated by a closure `Fn(&[f64]) -> Vec<f64>` (factor values → one value per
-//!    named output), in memory ([`evaluate`]) or as shards ([`eval_shard`]: shard k of N takes the
-//!    rows i with i mod N = k − 1, writes JSONL, resumes, and any job array or Dask cluster can
-//!    run the shards);
+//! 3. the rows are evaluated by a closure `Fn(&[f64]) -> Vec<f64>` (factor values → one value
+//!    per named output: [`builtin_evaluator`] for a test function, [`ModelEvaluator::eval`] for
+//!    the quadcopter formation, see [`model`]), in memory ([`evaluate`]) or as shards
+//!    ([`eval_shard`]: shard k of N takes the rows i with i mod N = k − 1, writes JSONL,
+//!    resumes, and any job array or Dask cluster can run the shards);
 //! 4. [`analyze`] (or [`analyze_files`], which merges shard files exactly) gives an [`Analysis`],
 //!    written as JSON ([`Analysis::to_json`]) or a Markdown table ([`Analysis::to_markdown`]).
 //!
@@ -20,6 +21,7 @@
 mod error;
 pub mod functions;
 pub mod job;
+pub mod model;
 pub mod morris;
 pub mod oat;
 mod report;
@@ -36,7 +38,10 @@ use sha2::{Digest, Sha256};
 
 pub use error::{Result, SensitivityError};
 pub use functions::TestFunction;
-pub use job::{Bootstrap, Design, Job, ModelFactor, ModelParameter, ModelTarget, Target};
+pub use job::{
+    Bootstrap, Design, Job, MfInput, ModelFactor, ModelParameter, ModelTarget, Target, MEAN_OUTPUT,
+};
+pub use model::{ModelEvaluator, DIVERGED_RMSE};
 pub use morris::MorrisIndices;
 pub use oat::OatSweep;
 pub use shard::{analyze_files, eval_shard, merge_shards, read_shard, Shard, ShardFile, ShardRun};
@@ -284,7 +289,9 @@ fn job_hash(
         .collect()
 }
 
-/// Makes the design of a job: the rows to evaluate, with seed and job hash.
+/// Makes the design of a job: the rows to evaluate, with seed and job hash. For the model
+/// target every row is checked to give a valid scenario first ([`model`]; the error names the
+/// row and key).
 pub fn plan(job: &Job) -> Result<Plan> {
     let r = job.resolve()?;
     let rows = match &r.design {
@@ -295,6 +302,9 @@ pub fn plan(job: &Job) -> Result<Plan> {
         } => morris::design(&r.factors, *trajectories, *levels, r.seed),
         Design::Sobol { samples } => sobol::design(&r.factors, *samples, r.seed),
     };
+    if let Target::Model(m) = &r.target {
+        model::check_plan_rows(m, &r.factors, &r.outputs, &rows)?;
+    }
     let job_hash = job_hash(&r.design, r.seed, &r.factors, &r.outputs, &r.target);
     Ok(Plan {
         format: PLAN_FORMAT,
@@ -309,8 +319,8 @@ pub fn plan(job: &Job) -> Result<Plan> {
     })
 }
 
-/// The evaluator of a built-in function target (`None` for the model target, which the caller
-/// supplies).
+/// The evaluator of a built-in function target (`None` for the model target: use
+/// [`ModelEvaluator`]).
 pub fn builtin_evaluator(plan: &Plan) -> Option<impl Fn(&[f64]) -> Vec<f64> + Sync + Send> {
     match plan.target {
         Target::Function(tf) => Some(move |x: &[f64]| vec![tf.eval(x)]),

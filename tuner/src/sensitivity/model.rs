@@ -1,0 +1,409 @@
+//! The quadcopter formation as a sensitivity target (SPEC §12): a design row becomes a scenario
+//! patch, every run of the row is simulated, and the formation RMSEs become the job's outputs.
+//!
+//! For a design row x (one value per job factor):
+//! 1. Every run starts from the preset (SPEC §13), then `target.model.set`, then the run's
+//!    `duration`, `disturbance.kind` and `seed`. The runs of a row: each case of
+//!    `target.model.scenarios`, the nominal case once (with the first seed; it has no
+//!    randomness), every noisy case once per seed. All rows run the same seeds (common random
+//!    numbers), so output differences come from the factors.
+//! 2. Each `[[target.model.factors]]` spec writes its factor's value x_f to its keys
+//!    ([`ModelFactor::keys`]): `fuzzy.<ch>.{e_mf,de_mf}.{shift,width,overlap}` for the MF
+//!    parameters (both inputs unless the spec's `inputs` says otherwise: the paper uses one set
+//!    of input terms, so a shape factor moves the e and ė terms together), `fuzzy.<ch>.<bound>`
+//!    for gain bounds and normalisation ranges. The keys of a row are applied as one patch and
+//!    validated once, so the result does not depend on their order (kp_min may move above the
+//!    preset's kp_max when kp_max moves too).
+//! 3. A run's formation RMSE is the mean over x, y, z of `metrics.aggregate.rmse` (m); a case's
+//!    value is the mean over its runs; `rmse.mean` is the mean over the cases.
+//!
+//! Invalid combinations: a row whose patch fails validation (an overlap with (1 − o)/2 ≥ w,
+//! kp_min > kp_max, α_max beyond the stability bound, …) is an error naming the row, its factor
+//! values and the key ([`SensitivityError::Row`]). [`super::plan`] checks every row before a
+//! plan exists, so a job whose ranges hold invalid points fails at once and nothing is
+//! simulated: narrow the ranges. Diverged runs (a non-finite state, or a vehicle beyond 10 km:
+//! [`SimError`]) and non-finite metrics count as a formation RMSE of [`DIVERGED_RMSE`], a finite
+//! penalty (the analysis stays defined and such factors rank high), and are counted
+//! ([`ModelEvaluator::diverged_runs`]).
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+use quadform_model::disturbance::DisturbanceKind;
+use quadform_model::metrics::Metrics;
+use quadform_model::{ConfigError, Scenario, SimError, Simulation};
+use rayon::prelude::*;
+
+use super::job::{case_output, ModelTarget, MEAN_OUTPUT};
+use super::{Factor, Job, Method, Plan, Result, SensitivityError, Target};
+use crate::cli::PresetName;
+use crate::presets;
+
+type Table = toml::map::Map<String, toml::Value>;
+
+/// Formation RMSE (m) given to a run that diverged or gave non-finite metrics: about 200 times
+/// the paper system's typical value (≈ 0.5 m), finite so that the analysis stays defined.
+pub const DIVERGED_RMSE: f64 = 100.0;
+
+/// One simulation of every design row: its case and its base scenario (everything but the
+/// factors applied).
+#[derive(Debug, Clone)]
+struct Run {
+    case: usize,
+    base: Scenario,
+}
+
+/// Evaluates design rows of a model target: factor values → one value per job output.
+#[derive(Debug)]
+pub struct ModelEvaluator {
+    runs: Vec<Run>,
+    cases: Vec<DisturbanceKind>,
+    /// (factor index, key path) for every key a spec sets, in spec order.
+    keys: Vec<(usize, Vec<String>)>,
+    /// Per output: `None` = mean over the cases, `Some(c)` = case c.
+    outputs: Vec<Option<usize>>,
+    factor_names: Vec<String>,
+    diverged: AtomicUsize,
+    failed: AtomicUsize,
+    first_failure: Mutex<Option<String>>,
+}
+
+impl ModelEvaluator {
+    /// Builds the evaluator of a model target: resolves the preset, `set`, cases and seeds into
+    /// base scenarios (validated), and the specs into scenario keys. Errors name the field.
+    pub fn new(target: &ModelTarget, factors: &[Factor], outputs: &[String]) -> Result<Self> {
+        let preset = match target.preset.as_str() {
+            "paper" => PresetName::Paper,
+            "tuned" => PresetName::Tuned,
+            other => {
+                return Err(ConfigError::new(
+                    "target.model.preset",
+                    other,
+                    "must be \"paper\" or \"tuned\"",
+                )
+                .into())
+            }
+        };
+        let preset = presets::preset(preset).map_err(|e| e.within("target.model"))?;
+        let mut set = Table::new();
+        for (key, value) in &target.set {
+            let path: Vec<String> = key.split('.').map(|p| p.trim().to_string()).collect();
+            insert_path(&mut set, &path, value.clone())
+                .map_err(|e| e.within("target.model.set"))?;
+        }
+        let with_set =
+            Scenario::from_table_over(&preset, set).map_err(|e| e.within("target.model.set"))?;
+        let mut runs = Vec::new();
+        for (case, &kind) in target.scenarios.iter().enumerate() {
+            let seeds = if kind == DisturbanceKind::Nominal {
+                &target.seeds[..1]
+            } else {
+                &target.seeds[..]
+            };
+            for &seed in seeds {
+                let mut patch = Table::new();
+                patch.insert("duration".into(), toml::Value::Float(target.duration));
+                patch.insert("seed".into(), toml::Value::Integer(seed_value(seed)?));
+                let mut dist = Table::new();
+                dist.insert("kind".into(), toml::Value::String(kind.name().into()));
+                patch.insert("disturbance".into(), toml::Value::Table(dist));
+                let base = Scenario::from_table_over(&with_set, patch)
+                    .map_err(|e| e.within("target.model"))?;
+                runs.push(Run { case, base });
+            }
+        }
+        let mut keys = Vec::new();
+        for spec in &target.factors {
+            let Some(index) = factors.iter().position(|f| f.name == spec.factor) else {
+                return Err(ConfigError::new(
+                    "target.model.factors",
+                    &spec.factor,
+                    "must name one of the job's [[factors]]",
+                )
+                .into());
+            };
+            for key in spec.keys() {
+                keys.push((index, key.split('.').map(str::to_string).collect()));
+            }
+        }
+        let mut outs = Vec::with_capacity(outputs.len());
+        for (i, name) in outputs.iter().enumerate() {
+            if name == MEAN_OUTPUT {
+                outs.push(None);
+            } else if let Some(c) = target
+                .scenarios
+                .iter()
+                .position(|&k| case_output(k) == *name)
+            {
+                outs.push(Some(c));
+            } else {
+                return Err(ConfigError::new(
+                    format!("outputs[{i}]"),
+                    name,
+                    "must be rmse.mean or rmse.<case> of a listed case",
+                )
+                .into());
+            }
+        }
+        Ok(ModelEvaluator {
+            runs,
+            cases: target.scenarios.clone(),
+            keys,
+            outputs: outs,
+            factor_names: factors.iter().map(|f| f.name.clone()).collect(),
+            diverged: AtomicUsize::new(0),
+            failed: AtomicUsize::new(0),
+            first_failure: Mutex::new(None),
+        })
+    }
+
+    /// The evaluator of a plan whose target is the model (`None` for a built-in function).
+    pub fn from_plan(plan: &Plan) -> Result<Option<Self>> {
+        match &plan.target {
+            Target::Model(m) => Ok(Some(ModelEvaluator::new(m, &plan.factors, &plan.outputs)?)),
+            Target::Function(_) => Ok(None),
+        }
+    }
+
+    /// Simulations per design row.
+    pub fn runs_per_row(&self) -> usize {
+        self.runs.len()
+    }
+
+    /// The disturbance cases, in output order of `rmse.<case>`.
+    pub fn cases(&self) -> &[DisturbanceKind] {
+        &self.cases
+    }
+
+    /// The scenario patch of a row: every spec key set to its factor's value.
+    pub fn patch(&self, row: &[f64]) -> std::result::Result<Table, ConfigError> {
+        let mut t = Table::new();
+        for (index, path) in &self.keys {
+            let v = row.get(*index).copied().ok_or_else(|| {
+                ConfigError::new(
+                    "row",
+                    format!("{} values", row.len()),
+                    format!(
+                        "must have one value per factor ({})",
+                        self.factor_names.len()
+                    ),
+                )
+            })?;
+            insert_path(&mut t, path, toml::Value::Float(v))?;
+        }
+        Ok(t)
+    }
+
+    /// The scenarios of every run of a row, in run order (cases in job order, seeds within).
+    pub fn scenarios(&self, row: &[f64]) -> std::result::Result<Vec<Scenario>, ConfigError> {
+        let patch = self.patch(row)?;
+        self.runs
+            .iter()
+            .map(|r| Scenario::from_table_over(&r.base, patch.clone()))
+            .collect()
+    }
+
+    /// Checks that a row gives a valid scenario (the factors do not interact with the case or
+    /// seed, so the first run's base stands for all).
+    pub fn validate(&self, row: &[f64]) -> std::result::Result<(), ConfigError> {
+        let patch = self.patch(row)?;
+        match self.runs.first() {
+            Some(r) => Scenario::from_table_over(&r.base, patch).map(|_| ()),
+            None => Ok(()),
+        }
+    }
+
+    /// Checks every row (in parallel); the error names the first invalid row.
+    pub fn check_rows(&self, rows: &[Vec<f64>]) -> Result<()> {
+        let bad = rows
+            .par_iter()
+            .enumerate()
+            .map(|(i, r)| (i, self.validate(r).err()))
+            .find_first(|(_, e)| e.is_some());
+        match bad {
+            Some((row, Some(source))) => Err(SensitivityError::Row {
+                row,
+                values: self.describe(&rows[row]),
+                source,
+            }),
+            _ => Ok(()),
+        }
+    }
+
+    /// `name = value, …` of a row, for messages.
+    pub fn describe(&self, row: &[f64]) -> String {
+        self.factor_names
+            .iter()
+            .zip(row)
+            .map(|(n, v)| format!("{n} = {v}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// Simulates every run of a row (in parallel) and reduces the formation RMSEs to the
+    /// outputs. Errors only when the row's patch is invalid.
+    pub fn eval_row(&self, row: &[f64]) -> std::result::Result<Vec<f64>, ConfigError> {
+        let scenarios = self.scenarios(row)?;
+        let rmse: Vec<f64> = scenarios
+            .par_iter()
+            .map(|s| {
+                let mut sim = Simulation::new(s)?;
+                Ok(formation_rmse(&sim.run()).unwrap_or_else(|| {
+                    self.diverged.fetch_add(1, Ordering::Relaxed);
+                    DIVERGED_RMSE
+                }))
+            })
+            .collect::<std::result::Result<_, ConfigError>>()?;
+        let mut sum = vec![0.0; self.cases.len()];
+        let mut count = vec![0usize; self.cases.len()];
+        for (run, v) in self.runs.iter().zip(&rmse) {
+            sum[run.case] += v;
+            count[run.case] += 1;
+        }
+        let per_case: Vec<f64> = sum.iter().zip(&count).map(|(s, &n)| s / n as f64).collect();
+        let mean = per_case.iter().sum::<f64>() / per_case.len() as f64;
+        Ok(self
+            .outputs
+            .iter()
+            .map(|o| o.map_or(mean, |c| per_case[c]))
+            .collect())
+    }
+
+    /// [`Self::eval_row`] as the closure the runners take: an invalid row (impossible for a
+    /// plan made by [`super::plan`], which checks every row) gives NaN outputs, which the
+    /// analysis refuses naming the row; the failure is counted and the first one kept
+    /// ([`Self::failures`]).
+    pub fn eval(&self, row: &[f64]) -> Vec<f64> {
+        match self.eval_row(row) {
+            Ok(y) => y,
+            Err(e) => {
+                self.failed.fetch_add(1, Ordering::Relaxed);
+                if let Ok(mut first) = self.first_failure.lock() {
+                    first.get_or_insert_with(|| format!("{}: {e}", self.describe(row)));
+                }
+                vec![f64::NAN; self.outputs.len()]
+            }
+        }
+    }
+
+    /// Runs so far that diverged (penalised with [`DIVERGED_RMSE`]).
+    pub fn diverged_runs(&self) -> usize {
+        self.diverged.load(Ordering::Relaxed)
+    }
+
+    /// Rows so far whose patch was invalid, and the first such message.
+    pub fn failures(&self) -> (usize, Option<String>) {
+        let first = self.first_failure.lock().ok().and_then(|f| f.clone());
+        (self.failed.load(Ordering::Relaxed), first)
+    }
+}
+
+/// The formation RMSE of a finished run: mean over x, y, z of the vehicle-averaged RMSE (m);
+/// `None` when the run diverged or the value is not finite.
+pub fn formation_rmse(result: &std::result::Result<Metrics, SimError>) -> Option<f64> {
+    match result {
+        Ok(m) => Some(m.aggregate.rmse.mean()).filter(|v| v.is_finite()),
+        Err(_) => None,
+    }
+}
+
+/// Checks every row of a model plan (called by [`super::plan`]).
+pub(super) fn check_plan_rows(
+    target: &ModelTarget,
+    factors: &[Factor],
+    outputs: &[String],
+    rows: &[Vec<f64>],
+) -> Result<()> {
+    ModelEvaluator::new(target, factors, outputs)?.check_rows(rows)
+}
+
+fn seed_value(seed: u64) -> std::result::Result<i64, ConfigError> {
+    i64::try_from(seed).map_err(|_| {
+        ConfigError::new(
+            "target.model.seeds",
+            seed,
+            format!("must be at most {}", i64::MAX),
+        )
+    })
+}
+
+/// Inserts `value` at the dotted `path`, creating tables; refuses to go through a non-table.
+fn insert_path(
+    t: &mut Table,
+    path: &[String],
+    value: toml::Value,
+) -> std::result::Result<(), ConfigError> {
+    let key = path.join(".");
+    let Some((last, parents)) = path.split_last() else {
+        return Err(ConfigError::new("", "", "an empty key"));
+    };
+    let mut table = t;
+    for p in parents {
+        let entry = table
+            .entry(p.clone())
+            .or_insert_with(|| toml::Value::Table(Table::new()));
+        table = entry.as_table_mut().ok_or_else(|| {
+            ConfigError::new(key.as_str(), "", format!("`{p}` is a value, not a table"))
+        })?;
+    }
+    table.insert(last.clone(), value);
+    Ok(())
+}
+
+/// Factor ranges of the built-in job: (parameter, name suffix, lo, hi, paper value).
+const MF_FACTORS: [(&str, &str, f64, f64, f64); 3] = [
+    ("center_shift", "shift", -1.0, 1.0, 0.0),
+    ("width_scale", "width", 0.5, 1.5, 1.0),
+    ("overlap_ratio", "overlap", 0.2, 1.0, 1.0),
+];
+/// Channel groups of the built-in job: (name suffix, channels).
+const GROUPS: [(&str, &str); 3] = [
+    ("xy", "\"x\", \"y\""),
+    ("z", "\"z\""),
+    ("att", "\"roll\", \"pitch\", \"yaw\""),
+];
+
+/// The built-in job (SPEC §12, §13) as TOML: the input MFs of the `paper` preset per channel
+/// group — center shift s ∈ [−1, 1], width scale w ∈ [0.5, 1.5], overlap ratio o ∈ [0.2, 1]
+/// for xy, z and attitude (9 factors; each moves the e and ė terms of every channel of its
+/// group; every point of these ranges is valid) — on the nominal, noise and wind cases, seeds
+/// 1 and 2, 30 s per run, outputs `rmse.mean` and `rmse.<case>`. Method settings: Morris
+/// r = 20, p = 4 (200 rows); Sobol N = 64 (704 rows); one-at-a-time 5 levels around the paper
+/// point (s, w, o) = (0, 1, 1).
+pub fn default_job_toml(method: Method) -> String {
+    let mut s = String::from(
+        "# Built-in sensitivity job: the input membership functions of the `paper` preset.\n",
+    );
+    s.push_str(&format!("method = \"{}\"\nseed = 1\n", method.name()));
+    match method {
+        Method::Morris => s.push_str("trajectories = 20\nlevels = 4\n"),
+        Method::Sobol => s.push_str("samples = 64\n"),
+        Method::Oat => {
+            let nominal: Vec<String> = GROUPS
+                .iter()
+                .flat_map(|_| MF_FACTORS.iter().map(|f| format!("{:?}", f.4)))
+                .collect();
+            s.push_str(&format!("levels = 5\nnominal = [{}]\n", nominal.join(", ")));
+        }
+    }
+    s.push_str(
+        "outputs = [\"rmse.mean\", \"rmse.nominal\", \"rmse.noise\", \"rmse.wind\"]\n\n\
+         [target.model]\npreset = \"paper\"\nscenarios = [\"nominal\", \"noise\", \"wind\"]\n\
+         seeds = [1, 2]\nduration = 30.0\n",
+    );
+    for (group, channels) in GROUPS {
+        for (parameter, suffix, lo, hi, _) in MF_FACTORS {
+            s.push_str(&format!(
+                "\n[[factors]]\nname = \"{suffix}_{group}\"\nlo = {lo:?}\nhi = {hi:?}\n\
+                 [[target.model.factors]]\nfactor = \"{suffix}_{group}\"\n\
+                 parameter = \"{parameter}\"\nchannels = [{channels}]\n"
+            ));
+        }
+    }
+    s
+}
+
+/// The built-in job for `method` ([`default_job_toml`], parsed and checked).
+pub fn default_job(method: Method) -> Result<Job> {
+    Job::from_toml(&default_job_toml(method))
+}
