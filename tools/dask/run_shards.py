@@ -7,32 +7,51 @@ Each shard k of N is one Dask task running
 
 on whichever worker the scheduler picks; when every shard has finished, the driver runs
 
-    QUADFORM sensitivity analyze --plan PLAN --out REPORT OUT_DIR/shard-1.jsonl ... shard-N.jsonl
+    QUADFORM sensitivity analyze --plan PLAN --out REPORT_DIR --json OUT_DIR/shard-1.jsonl ...
 
-on the client. PLAN and OUT_DIR must be at the same path on every worker (a shared
-filesystem, or one machine). A failed shard is retried (``--retries``); since a shard resumes
-from its own file, a retry only evaluates the rows still missing.
+on the client (REPORT_DIR gets report.json, report.md and the plot; the JSON is returned).
+PLAN and OUT_DIR must be at the same path on every worker (a shared filesystem, or one
+machine). A failed shard is retried (``--retries``); since a shard resumes from its own file, a
+retry only evaluates the rows still missing.
 
-QUADFORM is a command line, split like a shell would (``--quadform "python3 fake.py"`` works);
-default ``quadform``. Without ``--scheduler`` a LocalCluster of ``--workers`` single-threaded
-worker processes on 127.0.0.1 is started for the run.
+QUADFORM is a command line, split like a shell would; default: ``$QUADFORM_BIN`` when set (the
+release binary, as tests/run exports it), else
+``cargo run --quiet --release --manifest-path <repo>/Cargo.toml -p quadform-tuner --bin quadform --``.
+Without ``--scheduler`` a LocalCluster of ``--workers`` single-threaded worker processes on
+127.0.0.1 is started for the run.
 
 Example::
 
-    quadform sensitivity plan --job job.toml --out plan.json
+    quadform sensitivity plan job.toml --out plan.json
     python3 tools/dask/run_shards.py --plan plan.json --shards 16 --out-dir shards \\
-        --scheduler tcp://scheduler:8786 --report report.json
+        --scheduler tcp://scheduler:8786 --report-dir report
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import shlex
 import subprocess
 import sys
 import uuid
 from pathlib import Path
 from typing import Sequence
+
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def default_quadform() -> list[str]:
+    """``$QUADFORM_BIN`` if set, else ``cargo run`` of the release binary of this checkout."""
+    binary = os.environ.get("QUADFORM_BIN")
+    if binary:
+        return [binary]
+    return [
+        "cargo", "run", "--quiet", "--release", "--manifest-path", str(ROOT / "Cargo.toml"),
+        "-p", "quadform-tuner", "--bin", "quadform", "--",
+    ]
 
 
 def shard_path(out_dir: Path, k: int) -> Path:
@@ -45,9 +64,9 @@ def eval_command(quadform: Sequence[str], plan: Path, k: int, n: int, out: Path)
     return [*quadform, "sensitivity", "eval", "--plan", str(plan), "--shard", f"{k}/{n}", "--out", str(out)]
 
 
-def analyze_command(quadform: Sequence[str], plan: Path, shards: Sequence[Path], report: Path) -> list[str]:
-    """The command that merges the shard files and writes the report."""
-    return [*quadform, "sensitivity", "analyze", "--plan", str(plan), "--out", str(report), *map(str, shards)]
+def analyze_command(quadform: Sequence[str], plan: Path, shards: Sequence[Path], report_dir: Path) -> list[str]:
+    """The command that merges the shard files, writes the report and prints it as JSON."""
+    return [*quadform, "sensitivity", "analyze", "--plan", str(plan), "--out", str(report_dir), "--json", *map(str, shards)]
 
 
 def run_command(cmd: list[str]) -> str:
@@ -67,18 +86,19 @@ def run_shards(
     plan: Path,
     shards: int,
     out_dir: Path,
-    quadform: Sequence[str] = ("quadform",),
+    quadform: Sequence[str] | None = None,
     scheduler: str | None = None,
     workers: int = 2,
     retries: int = 2,
-    report: Path | None = None,
-) -> list[Path]:
-    """Evaluates every shard on the cluster, then (with report) analyses them. Returns the
-    shard files in shard order."""
+    report_dir: Path | None = None,
+) -> tuple[list[Path], dict | list | None]:
+    """Evaluates every shard on the cluster, then (with report_dir) analyses them. Returns the
+    shard files in shard order and the analysis JSON (None without report_dir)."""
     from dask.distributed import Client, LocalCluster
 
     if shards < 1:
         raise ValueError(f"shards = {shards}: must be >= 1")
+    quadform = list(quadform) if quadform is not None else default_quadform()
     plan = Path(plan).resolve()
     out_dir = Path(out_dir).resolve()
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -122,9 +142,9 @@ def run_shards(
         if cluster is not None:
             cluster.close()
 
-    if report is not None:
-        run_command(analyze_command(quadform, plan, paths, Path(report)))
-    return paths
+    if report_dir is None:
+        return paths, None
+    return paths, json.loads(run_command(analyze_command(quadform, plan, paths, Path(report_dir))))
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -132,22 +152,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--plan", required=True, type=Path, help="plan JSON (quadform sensitivity plan)")
     p.add_argument("--shards", required=True, type=int, help="number of shards N")
     p.add_argument("--out-dir", required=True, type=Path, help="directory of the shard-k.jsonl files")
-    p.add_argument("--report", type=Path, help="write the analysis here after all shards finished")
+    p.add_argument("--report-dir", type=Path, help="analyse into this directory after all shards finished")
     p.add_argument("--scheduler", help="Dask scheduler address; default: a LocalCluster on 127.0.0.1")
     p.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes (default 2)")
     p.add_argument("--retries", type=int, default=2, help="retries of a failed shard (default 2)")
-    p.add_argument("--quadform", default="quadform", help="the quadform command line (default: quadform)")
+    p.add_argument("--quadform", help="the quadform command line (default: $QUADFORM_BIN, else cargo run)")
     args = p.parse_args(argv)
     try:
-        paths = run_shards(
+        paths, _ = run_shards(
             args.plan,
             args.shards,
             args.out_dir,
-            quadform=shlex.split(args.quadform),
+            quadform=shlex.split(args.quadform) if args.quadform else None,
             scheduler=args.scheduler,
             workers=args.workers,
             retries=args.retries,
-            report=args.report,
+            report_dir=args.report_dir,
         )
     except (RuntimeError, ValueError, OSError) as e:
         print(f"run_shards: {e}", file=sys.stderr)
