@@ -1,8 +1,13 @@
 //! Speed of the Sobol analysis (estimators + 1000 bootstrap resamples) at N = 2^14 on Ishigami,
-//! and of the Saltelli design.
+//! and of the Saltelli design; of one row of the built-in model job (5 simulations of 30 s) and
+//! of the plan-time validity check of its 200 rows.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use quadform_tuner::sensitivity::{analyze, builtin_evaluator, evaluate, plan, Job};
+use quadform_tuner::sensitivity::model::default_job;
+use quadform_tuner::sensitivity::plan as plan_fn;
+use quadform_tuner::sensitivity::{
+    analyze, builtin_evaluator, evaluate, plan, Job, Method, ModelEvaluator,
+};
 
 const JOB: &str = r#"
 method = "sobol"
@@ -23,6 +28,21 @@ fn bench(c: &mut Criterion) {
     g.bench_function("design", |b| b.iter(|| plan_of(&job)));
     g.bench_function("analysis_1000_resamples", |b| {
         b.iter(|| analyze(&plan, &outputs).expect("analysis"))
+    });
+    g.finish();
+
+    let job = default_job(Method::Morris).expect("built-in job");
+    let model_plan = plan_fn(&job).expect("built-in plan");
+    let ev = ModelEvaluator::from_plan(&model_plan)
+        .expect("evaluator")
+        .expect("model target");
+    let mut g = c.benchmark_group("model_builtin_morris");
+    g.sample_size(10);
+    g.bench_function("row_5_runs_of_30s", |b| {
+        b.iter(|| ev.eval_row(&model_plan.rows[0]).expect("valid row"))
+    });
+    g.bench_function("check_200_rows", |b| {
+        b.iter(|| ev.check_rows(&model_plan.rows).expect("valid rows"))
     });
     g.finish();
 }

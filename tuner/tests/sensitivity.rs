@@ -649,7 +649,7 @@ fn model_target_parses_into_factor_specs() {
     let plan = plan(&job).expect("plan");
     assert!(
         builtin_evaluator(&plan).is_none(),
-        "the model is the caller's closure"
+        "the model is evaluated by ModelEvaluator"
     );
     assert_eq!(plan.outputs, ["rmse.mean", "rmse.wind"]);
     // Two outputs from a stand-in closure: two reports, in output order.
