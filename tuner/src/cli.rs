@@ -24,6 +24,9 @@ pub enum Command {
     /// Export, evaluate and plot a channel's fuzzy inference system.
     #[command(subcommand)]
     Fis(FisCommand),
+    /// Tune the fuzzy controller (or, with --controller pid, the PID baseline) over the
+    /// training scenarios and seeds; report before/after on held-out seeds.
+    Tune(TuneArgs),
 }
 
 /// Disturbance case.
@@ -233,4 +236,44 @@ pub enum FisCommand {
         #[arg(long)]
         config: Option<PathBuf>,
     },
+}
+
+#[derive(Debug, Args)]
+pub struct TuneArgs {
+    /// Tuning job TOML, merged over the built-in defaults (see --print-job).
+    #[arg(long)]
+    pub job: Option<PathBuf>,
+    /// Evaluation budget (overrides the job's max_evals).
+    #[arg(long)]
+    pub max_evals: Option<u64>,
+    /// Stop after the iteration that ends past this wall time, s; --resume continues.
+    #[arg(long, value_name = "SECONDS")]
+    pub time_limit: Option<f64>,
+    /// Controller to tune (overrides the job's; pid uses the PID free set unless the job names one).
+    #[arg(long, value_enum)]
+    pub controller: Option<ControllerName>,
+    /// Seed of the search (overrides the job's).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Continue this job from its checkpoint in --out.
+    #[arg(long, conflicts_with = "fresh")]
+    pub resume: bool,
+    /// Delete this job's checkpoint and trace in --out and start over.
+    #[arg(long)]
+    pub fresh: bool,
+    /// Output directory: checkpoint, trace, report.json, report.md, convergence.png, tuned.toml.
+    #[arg(long, default_value = "out/tune")]
+    pub out: PathBuf,
+    /// Print report.json to standard output (and no progress bar).
+    #[arg(long)]
+    pub json: bool,
+    /// Worker threads (default: one per core). Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Also write a QuadFormation.fmu with the tuned start values.
+    #[arg(long, value_name = "OUT.fmu")]
+    pub write_fmu: Option<PathBuf>,
+    /// Print the effective job as TOML and exit.
+    #[arg(long)]
+    pub print_job: bool,
 }

@@ -9,3 +9,4 @@ pub mod plot;
 pub mod presets;
 pub mod sensitivity;
 pub mod trace;
+pub mod tune;

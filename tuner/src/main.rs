@@ -10,6 +10,7 @@ fn main() {
         Command::Config(c) => commands::config::run(c),
         Command::Fis(f) => commands::fis::run(f),
         Command::Paper(a) => quadform_tuner::paper::run(a),
+        Command::Tune(a) => quadform_tuner::tune::command::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

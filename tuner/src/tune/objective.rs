@@ -1,0 +1,319 @@
+//! Costs (SPEC §11): runs a candidate scenario on a [`RunSet`], reduces each run to one figure
+//! ([`Metric`]), normalises each scenario by the baseline PID on the same runs, and aggregates.
+//! A run that diverged, crashed (panicked) or was invalid counts as `penalty` (normalised);
+//! costs are always finite.
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use quadform_model::control::ControllerKind;
+use quadform_model::disturbance::DisturbanceKind;
+use quadform_model::metrics::Axes;
+use quadform_model::signals::SignalId;
+use quadform_model::{Scenario, Simulation};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::job::{Aggregation, Backend, Job, Metric, RunSet};
+use super::TuneError;
+
+/// What one candidate costs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Evaluation {
+    /// The aggregate cost: finite, penalised when runs failed.
+    pub cost: f64,
+    /// Runs that diverged, crashed or were invalid.
+    pub failures: usize,
+    /// Normalised cost per scenario, in run-set order (empty for objectives without scenarios).
+    pub scenarios: Vec<(String, f64)>,
+}
+
+/// Anything the tuner can minimise over scenarios: the simulation cost, or (in tests) an
+/// analytic function of the configuration.
+pub trait Objective: Sync {
+    /// The cost of one candidate scenario (the base with the free parameters applied).
+    fn evaluate(&self, candidate: &Scenario) -> Evaluation;
+}
+
+/// One finished run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunOutcome {
+    pub scenario: DisturbanceKind,
+    pub seed: u64,
+    /// `None` when the run diverged, crashed or was invalid; else the formation RMSE per axis.
+    pub rmse: Option<Axes>,
+    /// The run's figure of merit (`None` when failed).
+    pub figure: Option<f64>,
+    /// Why the run failed.
+    pub failure: Option<String>,
+}
+
+/// One scenario of a run set: per-axis RMSE and the figure, means over its seeds.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ScenarioSummary {
+    pub scenario: DisturbanceKind,
+    /// Mean over the successful runs (NaN-free: zeros when every run failed).
+    pub rmse: Axes,
+    /// Mean figure over the successful runs.
+    pub figure: f64,
+    pub runs: usize,
+    pub failures: usize,
+    /// Every run's figure in seed order (`None` = failed).
+    pub figures: Vec<Option<f64>>,
+}
+
+/// Runs `candidate` on every run of `set` (in parallel; results in run order).
+pub fn run_set(candidate: &Scenario, set: &RunSet, metric: Metric) -> Vec<RunOutcome> {
+    set.runs()
+        .par_iter()
+        .map(|&(kind, seed)| run_one(candidate, kind, seed, set.duration, metric))
+        .collect()
+}
+
+/// Summaries per scenario of a run set's outcomes.
+pub fn summarise(set: &RunSet, runs: &[RunOutcome]) -> Vec<ScenarioSummary> {
+    set.scenarios
+        .iter()
+        .map(|&k| {
+            let mine: Vec<&RunOutcome> = runs.iter().filter(|r| r.scenario == k).collect();
+            let ok: Vec<&RunOutcome> = mine
+                .iter()
+                .copied()
+                .filter(|r| r.figure.is_some())
+                .collect();
+            let n = ok.len().max(1) as f64;
+            let sum = ok.iter().fold(Axes::default(), |a, r| {
+                let x = r.rmse.unwrap_or_default();
+                Axes {
+                    x: a.x + x.x,
+                    y: a.y + x.y,
+                    z: a.z + x.z,
+                }
+            });
+            ScenarioSummary {
+                scenario: k,
+                rmse: sum.map(|v| v / n),
+                figure: ok.iter().filter_map(|r| r.figure).sum::<f64>() / n,
+                runs: mine.len(),
+                failures: mine.len() - ok.len(),
+                figures: mine.iter().map(|r| r.figure).collect(),
+            }
+        })
+        .collect()
+}
+
+/// Normalised scenario costs and their aggregate: scenario cost = mean over its runs of
+/// figure / baseline (a failed run counts `penalty`), aggregate = mean or max over scenarios.
+pub fn normalised_cost(
+    summaries: &[ScenarioSummary],
+    baseline: &[f64],
+    aggregation: Aggregation,
+    penalty: f64,
+) -> Evaluation {
+    let mut scenarios = Vec::with_capacity(summaries.len());
+    let mut failures = 0;
+    for (s, &b) in summaries.iter().zip(baseline) {
+        let total: f64 = s
+            .figures
+            .iter()
+            .map(|f| match f {
+                Some(v) if v.is_finite() => (v / b).min(penalty),
+                _ => penalty,
+            })
+            .sum();
+        failures += s.failures;
+        scenarios.push((s.scenario.name().to_string(), total / s.runs.max(1) as f64));
+    }
+    let values = scenarios.iter().map(|(_, v)| *v);
+    let cost = match aggregation {
+        Aggregation::Mean => values.sum::<f64>() / scenarios.len().max(1) as f64,
+        Aggregation::Max => values.fold(f64::NEG_INFINITY, f64::max),
+    };
+    Evaluation {
+        cost: if cost.is_finite() { cost } else { penalty },
+        failures,
+        scenarios,
+    }
+}
+
+/// One run of `candidate` on case `kind` with `seed` for `duration` seconds.
+pub fn run_one(
+    candidate: &Scenario,
+    kind: DisturbanceKind,
+    seed: u64,
+    duration: f64,
+    metric: Metric,
+) -> RunOutcome {
+    let mut s = candidate.clone();
+    s.disturbance.kind = kind;
+    s.seed = seed;
+    s.duration = duration;
+    let fail = |why: String| RunOutcome {
+        scenario: kind,
+        seed,
+        rmse: None,
+        figure: None,
+        failure: Some(why),
+    };
+    let result = catch_unwind(AssertUnwindSafe(|| run_figure(&s, metric)));
+    match result {
+        Ok(Ok((rmse, figure)))
+            if figure.is_finite() && [rmse.x, rmse.y, rmse.z].iter().all(|v| v.is_finite()) =>
+        {
+            RunOutcome {
+                scenario: kind,
+                seed,
+                rmse: Some(rmse),
+                figure: Some(figure),
+                failure: None,
+            }
+        }
+        Ok(Ok(_)) => fail("non-finite metric".into()),
+        Ok(Err(why)) => fail(why),
+        Err(_) => fail("the simulation panicked".into()),
+    }
+}
+
+fn run_figure(s: &Scenario, metric: Metric) -> Result<(Axes, f64), String> {
+    let mut sim = Simulation::new(s).map_err(|e| format!("invalid: {e}"))?;
+    match metric {
+        Metric::Rmse | Metric::Ise => {
+            let m = sim.run().map_err(|e| e.to_string())?;
+            let a = m.aggregate;
+            let fig = match metric {
+                Metric::Rmse => a.rmse.mean(),
+                _ => a.mse.mean() * s.duration,
+            };
+            Ok((a.rmse, fig))
+        }
+        Metric::Iae | Metric::Itae => {
+            let ints = error_integrals(&mut sim)?;
+            let m = sim.metrics();
+            let fig = match metric {
+                Metric::Iae => ints.iae,
+                _ => ints.itae,
+            };
+            Ok((m.aggregate.rmse, fig))
+        }
+    }
+}
+
+/// Time integrals of the tracking error e = r_i − p_i (SPEC §8's error), trapezoid rule on the
+/// physics samples, averaged over vehicles and axes x, y, z.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ErrorIntegrals {
+    /// ∫|e| dt, m·s.
+    pub iae: f64,
+    /// ∫e² dt, m²·s.
+    pub ise: f64,
+    /// ∫t|e| dt, m·s².
+    pub itae: f64,
+}
+
+/// Runs `sim` to its duration one physics step at a time, integrating the error signals.
+pub fn error_integrals(sim: &mut Simulation) -> Result<ErrorIntegrals, String> {
+    let n = sim.vehicles();
+    let mut ids: Vec<SignalId> = Vec::with_capacity(3 * n);
+    for i in 1..=n {
+        for a in ["x", "y", "z"] {
+            let name = format!("uav{i}.err.{a}");
+            ids.push(
+                sim.signal_id(&name)
+                    .ok_or_else(|| format!("no signal {name}"))?,
+            );
+        }
+    }
+    let duration = sim.scenario().duration;
+    let dt = sim.dt();
+    let tol = 1e-9 * dt;
+    let sample = |sim: &Simulation| -> (f64, f64) {
+        let (mut abs, mut sq) = (0.0, 0.0);
+        for &id in &ids {
+            let e = sim.signal(id);
+            abs += e.abs();
+            sq += e * e;
+        }
+        (abs, sq)
+    };
+    let (mut t0, (mut a0, mut s0)) = (sim.time(), sample(sim));
+    let (mut iae, mut ise, mut itae) = (0.0, 0.0, 0.0);
+    let mut k: u64 = 0;
+    while t0 < duration - tol {
+        k += 1;
+        let t1 = (k as f64 * dt).min(duration);
+        sim.step_to(t1).map_err(|e| e.to_string())?;
+        let t1 = sim.time();
+        let (a1, s1) = sample(sim);
+        let h = t1 - t0;
+        iae += 0.5 * (a0 + a1) * h;
+        ise += 0.5 * (s0 + s1) * h;
+        itae += 0.5 * (t0 * a0 + t1 * a1) * h;
+        (t0, a0, s0) = (t1, a1, s1);
+    }
+    let m = ids.len().max(1) as f64;
+    Ok(ErrorIntegrals {
+        iae: iae / m,
+        ise: ise / m,
+        itae: itae / m,
+    })
+}
+
+/// The simulation cost of a job: the training runs, normalised by the baseline PID.
+#[derive(Debug, Clone)]
+pub struct SimObjective {
+    pub set: RunSet,
+    pub metric: Metric,
+    pub aggregation: Aggregation,
+    pub penalty: f64,
+    /// The baseline PID's mean figure per scenario of `set`.
+    pub baseline: Vec<f64>,
+    /// The baseline PID's summaries on `set`.
+    pub baseline_summary: Vec<ScenarioSummary>,
+}
+
+impl SimObjective {
+    /// Checks the backend and measures the baseline PID (the base scenario with
+    /// controller = pid) on `set`.
+    pub fn new(job: &Job, base: &Scenario, set: &RunSet) -> Result<SimObjective, TuneError> {
+        if let Backend::Fmu(p) = &job.backend {
+            return Err(TuneError::Usage(format!(
+                "backend = \"fmu:{}\": the FMU backend is not available in this build (the FMI \
+                 importer is not part of it yet); use backend = \"native\"",
+                p.display()
+            )));
+        }
+        let mut pid = base.clone();
+        pid.controller = ControllerKind::Pid;
+        let runs = run_set(&pid, set, job.cost.metric);
+        if let Some(bad) = runs.iter().find(|r| r.figure.is_none_or(|f| f <= 0.0)) {
+            return Err(TuneError::Runtime(format!(
+                "the baseline PID cannot normalise the cost: {} seed {}: {}",
+                bad.scenario.name(),
+                bad.seed,
+                bad.failure.as_deref().unwrap_or("zero figure")
+            )));
+        }
+        let summary = summarise(set, &runs);
+        Ok(SimObjective {
+            set: set.clone(),
+            metric: job.cost.metric,
+            aggregation: job.cost.aggregate,
+            penalty: job.cost.penalty,
+            baseline: summary.iter().map(|s| s.figure).collect(),
+            baseline_summary: summary,
+        })
+    }
+
+    /// Summaries and cost of one candidate.
+    pub fn assess(&self, candidate: &Scenario) -> (Vec<ScenarioSummary>, Evaluation) {
+        let runs = run_set(candidate, &self.set, self.metric);
+        let summary = summarise(&self.set, &runs);
+        let eval = normalised_cost(&summary, &self.baseline, self.aggregation, self.penalty);
+        (summary, eval)
+    }
+}
+
+impl Objective for SimObjective {
+    fn evaluate(&self, candidate: &Scenario) -> Evaluation {
+        self.assess(candidate).1
+    }
+}

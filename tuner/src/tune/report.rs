@@ -1,0 +1,484 @@
+//! What a finished (or time-stopped) tuning job leaves behind: `report.json`, `report.md`,
+//! `convergence.png` and `tuned.toml` (the best parameters as a patch over `paper`).
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::{anyhow, Result};
+use plotters::prelude::*;
+use quadform_model::Scenario;
+use serde_json::{json, Value};
+
+use super::driver::{Outcome, Status};
+use super::job::{Aggregation, Job, RunSet};
+use super::objective::{Evaluation, ScenarioSummary};
+use super::space::Space;
+
+/// A candidate measured on a run set.
+#[derive(Debug, Clone)]
+pub struct Assessment {
+    pub summaries: Vec<ScenarioSummary>,
+    pub eval: Evaluation,
+}
+
+/// The baseline PID, the untuned start (`paper`) and the tuned result on one run set.
+#[derive(Debug, Clone)]
+pub struct Comparison {
+    pub set: RunSet,
+    pub pid: Assessment,
+    pub before: Assessment,
+    pub after: Assessment,
+}
+
+/// Everything the reports are written from.
+pub struct Report<'a> {
+    pub job: &'a Job,
+    pub job_hash: &'a str,
+    pub space: &'a Space,
+    /// The search base (paper preset + job base, job controller).
+    pub base: &'a Scenario,
+    pub outcome: &'a Outcome,
+    pub training: Comparison,
+    pub validation: Comparison,
+    /// The command line that produced it.
+    pub command: String,
+    pub threads: usize,
+    /// Wall time of the whole command (baselines, search, validation), s.
+    pub wall_time: f64,
+}
+
+fn scen_map(a: &Assessment) -> Value {
+    let mut m = serde_json::Map::new();
+    for (s, (_, c)) in a.summaries.iter().zip(&a.eval.scenarios) {
+        m.insert(
+            s.scenario.name().into(),
+            json!({"x": s.rmse.x, "y": s.rmse.y, "z": s.rmse.z, "cost": c, "failures": s.failures}),
+        );
+    }
+    Value::Object(m)
+}
+
+fn side(c: &Comparison) -> Value {
+    json!({
+        "scenarios": c.set.scenarios.iter().map(|k| k.name()).collect::<Vec<_>>(),
+        "seeds": c.set.seeds,
+        "duration": c.set.duration,
+        "cost": {"pid": c.pid.eval.cost, "before": c.before.eval.cost, "after": c.after.eval.cost},
+        "pid": scen_map(&c.pid),
+        "before": scen_map(&c.before),
+        "after": scen_map(&c.after),
+    })
+}
+
+/// Best-so-far cost after each evaluation.
+pub fn best_so_far(costs: &[f64]) -> Vec<f64> {
+    let mut best = f64::INFINITY;
+    costs
+        .iter()
+        .map(|&c| {
+            best = best.min(c);
+            best
+        })
+        .collect()
+}
+
+fn toml_to_json(v: &toml::Value) -> Value {
+    match v {
+        toml::Value::Float(f) => json!(f),
+        toml::Value::Integer(i) => json!(i),
+        toml::Value::String(s) => json!(s),
+        toml::Value::Boolean(b) => json!(b),
+        toml::Value::Array(a) => Value::Array(a.iter().map(toml_to_json).collect()),
+        other => json!(other.to_string()),
+    }
+}
+
+impl Report<'_> {
+    fn best_values(&self) -> BTreeMap<String, toml::Value> {
+        self.space.scenario_values(self.base, &self.outcome.best_u)
+    }
+
+    /// `report.json`.
+    pub fn json(&self) -> Value {
+        let o = self.outcome;
+        let params: serde_json::Map<String, Value> = self
+            .best_values()
+            .iter()
+            .map(|(k, v)| (k.clone(), toml_to_json(v)))
+            .collect();
+        let before: serde_json::Map<String, Value> = self
+            .space
+            .scenario_keys()
+            .iter()
+            .filter_map(|k| self.base.get(k).map(|v| (k.clone(), toml_to_json(&v))))
+            .collect();
+        let search: serde_json::Map<String, Value> = self
+            .space
+            .dims()
+            .iter()
+            .zip(self.space.natural(&o.best_u))
+            .map(|(d, v)| {
+                (
+                    d.name.clone(),
+                    json!({"best": v, "start": d.start, "lower": d.lo, "upper": d.hi}),
+                )
+            })
+            .collect();
+        let best = best_so_far(&o.costs);
+        let history: Vec<Value> = best
+            .iter()
+            .enumerate()
+            .filter(|(i, b)| *i == 0 || **b < best[i - 1])
+            .map(|(i, b)| json!([i, b]))
+            .collect();
+        let versions: serde_json::Map<String, Value> = super::crate_versions()
+            .into_iter()
+            .map(|(k, v)| (k, json!(v)))
+            .collect();
+        let session_evals = o.evaluations - o.resumed_at.unwrap_or(0);
+        json!({
+            "job_hash": self.job_hash,
+            "status": o.status,
+            "controller": self.job.controller.name(),
+            "best": {
+                "params": params,
+                "search": search,
+                "cost": o.best_cost,
+                "evaluation": o.best_index,
+            },
+            "baseline": {
+                "preset": "paper",
+                "params": before,
+                "cost": self.training.before.eval.cost,
+            },
+            "normalised_by": {"preset": "paper", "controller": "pid"},
+            "training": side(&self.training),
+            "validation": side(&self.validation),
+            "evaluations": o.evaluations,
+            "evaluations_swarm": o.swarm_evaluations,
+            "evaluations_polish": o.evaluations - o.swarm_evaluations,
+            "resumed_at": o.resumed_at,
+            "history": history,
+            "seed": self.job.seed,
+            "cost": self.job.cost,
+            "solver": self.job.solver,
+            "max_evals": self.job.max_evals,
+            "job": self.job.to_toml(),
+            "versions": versions,
+            "threads": self.threads,
+            "search_time_s": o.elapsed,
+            "evaluations_per_second": if o.elapsed > 0.0 { session_evals as f64 / o.elapsed } else { 0.0 },
+            "wall_time_s": self.wall_time,
+            "command": self.command,
+            "files": {"trace": o.trace, "checkpoint": o.checkpoint},
+        })
+    }
+
+    /// `tuned.toml`: the job's base patch and the best parameters, as a patch over `paper`.
+    pub fn tuned_toml(&self) -> String {
+        let mut root = self.job.base.clone();
+        for (key, value) in self.best_values() {
+            let parts: Vec<&str> = key.split('.').collect();
+            let mut t = &mut root;
+            for p in &parts[..parts.len() - 1] {
+                let entry = t
+                    .entry(p.to_string())
+                    .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+                if !entry.is_table() {
+                    *entry = toml::Value::Table(toml::Table::new());
+                }
+                t = match entry.as_table_mut() {
+                    Some(t) => t,
+                    None => unreachable!("just made a table"),
+                };
+            }
+            t.insert(parts[parts.len() - 1].to_string(), value);
+        }
+        let o = self.outcome;
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "# The `tuned` preset (SPEC §13): the tuner's result for the {} controller,",
+            self.job.controller.name()
+        );
+        let _ = writeln!(s, "# a patch over the `paper` preset. Reproduce it with:");
+        let _ = writeln!(s, "#   {}", self.command);
+        let _ = writeln!(
+            s,
+            "# job {}, {} evaluations, seed {}; cost (mean over scenarios of the RMSE normalised by the paper PID):",
+            self.job_hash, o.evaluations, self.job.seed
+        );
+        let _ = writeln!(
+            s,
+            "#   training   {:.4} -> {:.4} (seeds {}, {} s)",
+            self.training.before.eval.cost,
+            self.training.after.eval.cost,
+            seeds_text(&self.training.set.seeds),
+            self.training.set.duration
+        );
+        let _ = writeln!(
+            s,
+            "#   validation {:.4} -> {:.4} (held-out seeds {}, {} s)",
+            self.validation.before.eval.cost,
+            self.validation.after.eval.cost,
+            seeds_text(&self.validation.set.seeds),
+            self.validation.set.duration
+        );
+        s.push('\n');
+        s.push_str(&toml::to_string(&root).unwrap_or_default());
+        s
+    }
+
+    /// `report.md`.
+    pub fn markdown(&self) -> String {
+        let o = self.outcome;
+        let j = self.job;
+        let mut s = String::new();
+        let _ = writeln!(s, "# quadform tune: job {}\n", self.job_hash);
+        let status = match o.status {
+            Status::Finished => "finished",
+            Status::Stopped => "stopped by the time limit (`--resume` continues it)",
+            Status::Running => "running",
+        };
+        let agg = match j.cost.aggregate {
+            Aggregation::Mean => "mean",
+            Aggregation::Max => "max",
+        };
+        let _ = writeln!(
+            s,
+            "Status: {status}. Controller `{}`; cost `{}`, the {agg} over scenarios of each scenario's mean \
+             over seeds divided by the paper-preset PID's; seed {}.\n",
+            j.controller.name(),
+            j.cost.metric.name(),
+            j.seed
+        );
+        let session = o.evaluations - o.resumed_at.unwrap_or(0);
+        let _ =
+            writeln!(
+            s,
+            "Evaluations: {} of {} ({} swarm, {} polish), best at evaluation {}{}. Search {:.1} s \
+             ({:.2} evaluations/s on {} threads); whole command {:.1} s.\n",
+            o.evaluations,
+            j.max_evals,
+            o.swarm_evaluations,
+            o.evaluations - o.swarm_evaluations,
+            o.best_index,
+            o.resumed_at.map_or(String::new(), |r| format!(", resumed at {r}")),
+            o.elapsed,
+            if o.elapsed > 0.0 { session as f64 / o.elapsed } else { 0.0 },
+            self.threads,
+            self.wall_time
+        );
+        let _ = writeln!(s, "Reproduce: `{}`\n", self.command);
+        let _ = writeln!(
+            s,
+            "## Cost (normalised by the paper PID; lower is better)\n"
+        );
+        let _ = writeln!(
+            s,
+            "| runs | PID | paper (before) | tuned (after) | change |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|");
+        for (name, c) in [
+            ("training", &self.training),
+            ("validation (held out)", &self.validation),
+        ] {
+            let b = c.before.eval.cost;
+            let a = c.after.eval.cost;
+            let _ = writeln!(
+                s,
+                "| {name}: seeds {}, {} s | {:.4} | {:.4} | {:.4} | {:+.1} % |",
+                seeds_text(&c.set.seeds),
+                c.set.duration,
+                c.pid.eval.cost,
+                b,
+                a,
+                100.0 * (a - b) / b
+            );
+        }
+        for (name, c) in [
+            ("training", &self.training),
+            ("validation", &self.validation),
+        ] {
+            let _ = writeln!(
+                s,
+                "\n## Formation RMSE (m), {name} seeds {}, {} s (mean over seeds)\n",
+                seeds_text(&c.set.seeds),
+                c.set.duration
+            );
+            let _ = writeln!(s, "| scenario | PID x | PID y | PID z | paper x | paper y | paper z | tuned x | tuned y | tuned z |");
+            let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+            for ((p, b), a) in c
+                .pid
+                .summaries
+                .iter()
+                .zip(&c.before.summaries)
+                .zip(&c.after.summaries)
+            {
+                let fail = if a.failures + b.failures > 0 {
+                    format!(" ({} / {} failed runs)", b.failures, a.failures)
+                } else {
+                    String::new()
+                };
+                let _ = writeln!(
+                    s,
+                    "| {}{fail} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} |",
+                    p.scenario.name(),
+                    p.rmse.x,
+                    p.rmse.y,
+                    p.rmse.z,
+                    b.rmse.x,
+                    b.rmse.y,
+                    b.rmse.z,
+                    a.rmse.x,
+                    a.rmse.y,
+                    a.rmse.z
+                );
+            }
+        }
+        let _ = writeln!(s, "\n## Parameters\n");
+        let _ = writeln!(s, "| key | paper | tuned |");
+        let _ = writeln!(s, "|---|---|---|");
+        let best = self.best_values();
+        for key in self.space.scenario_keys() {
+            let before = self.base.get(&key).map_or("-".into(), |v| show(&v));
+            let after = best.get(&key).map_or("-".into(), show);
+            let _ = writeln!(s, "| `{key}` | {before} | {after} |");
+        }
+        let _ = writeln!(s, "\n## Search space (reparameterised, SPEC §11)\n");
+        let _ = writeln!(s, "| dimension | lower | upper | start | best |");
+        let _ = writeln!(s, "|---|---|---|---|---|");
+        for (d, v) in self.space.dims().iter().zip(self.space.natural(&o.best_u)) {
+            let _ = writeln!(
+                s,
+                "| `{}` | {} | {} | {:.6} | {:.6} |",
+                d.name, d.lo, d.hi, d.start, v
+            );
+        }
+        let _ = writeln!(s, "\n## Versions\n");
+        for (k, v) in super::crate_versions() {
+            let _ = writeln!(s, "- {k} {v}");
+        }
+        let _ = writeln!(
+            s,
+            "\nFiles: trace `{}`, checkpoint `{}`, convergence plot `convergence.png`, preset patch `tuned.toml`.",
+            o.trace.display(),
+            o.checkpoint.display()
+        );
+        s
+    }
+}
+
+fn show(v: &toml::Value) -> String {
+    match v {
+        toml::Value::Float(f) => format!("{f:.6}"),
+        toml::Value::Array(a) => {
+            let parts: Vec<String> = a.iter().map(show).collect();
+            format!("[{}]", parts.join(", "))
+        }
+        other => other.to_string(),
+    }
+}
+
+/// `1001–1004` for a run of consecutive seeds, else a comma list.
+pub fn seeds_text(seeds: &[u64]) -> String {
+    let consecutive = seeds.windows(2).all(|w| w[1] == w[0] + 1);
+    match (seeds.first(), seeds.last()) {
+        (Some(a), Some(b)) if consecutive && seeds.len() > 2 => format!("{a}–{b}"),
+        _ => seeds
+            .iter()
+            .map(|s| s.to_string())
+            .collect::<Vec<_>>()
+            .join(", "),
+    }
+}
+
+/// The convergence plot: every evaluation's cost (points), the best so far (line) and the
+/// swarm → polish boundary. Penalised outliers above twice the start cost are left off.
+pub fn convergence_png(path: &Path, outcome: &Outcome, title: &str) -> Result<()> {
+    crate::plot::ensure_font();
+    let costs = &outcome.costs;
+    let best = best_so_far(costs);
+    let n = costs.len().max(1) as f64;
+    let top = (2.0 * outcome.start_cost).max(best[0]);
+    let lo = best.last().copied().unwrap_or(0.0);
+    let visible_max = costs
+        .iter()
+        .copied()
+        .filter(|c| *c <= top)
+        .fold(lo, f64::max);
+    let pad = ((visible_max - lo) * 0.06).max(1e-6);
+    let (y0, y1) = (lo - pad, visible_max + pad);
+    let root = BitMapBackend::new(path, (1000, 560)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20).into_font())
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..n, y0..y1)
+        .map_err(|e| anyhow!("{e}"))?;
+    chart
+        .configure_mesh()
+        .x_desc("evaluation")
+        .y_desc("normalised cost")
+        .label_style(("sans-serif", 13))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|e| anyhow!("{e}"))?;
+    let sw = outcome.swarm_evaluations as f64;
+    chart
+        .draw_series(DashedLineSeries::new(
+            vec![(sw, y0), (sw, y1)],
+            6,
+            4,
+            ShapeStyle {
+                color: RGBColor(120, 120, 120).to_rgba(),
+                filled: false,
+                stroke_width: 1,
+            },
+        ))
+        .map_err(|e| anyhow!("{e}"))?
+        .label("swarm | polish")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RGBColor(120, 120, 120)));
+    chart
+        .draw_series(
+            costs
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| **c <= top)
+                .map(|(i, &c)| Circle::new((i as f64, c), 2, crate::plot::PID.mix(0.5).filled())),
+        )
+        .map_err(|e| anyhow!("{e}"))?
+        .label("evaluation")
+        .legend(|(x, y)| Circle::new((x + 9, y), 3, crate::plot::PID.filled()));
+    chart
+        .draw_series(LineSeries::new(
+            best.iter().enumerate().map(|(i, &b)| (i as f64, b)),
+            ShapeStyle {
+                color: crate::plot::FUZZY.to_rgba(),
+                filled: false,
+                stroke_width: 2,
+            },
+        ))
+        .map_err(|e| anyhow!("{e}"))?
+        .label("best so far")
+        .legend(|(x, y)| {
+            PathElement::new(
+                vec![(x, y), (x + 18, y)],
+                crate::plot::FUZZY.stroke_width(2),
+            )
+        });
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(200, 200, 200))
+        .label_font(("sans-serif", 13))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| anyhow!("{e}"))?;
+    root.present()
+        .map_err(|e| anyhow!("writing {}: {e}", path.display()))?;
+    Ok(())
+}
