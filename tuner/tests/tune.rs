@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use proptest::prelude::*;
-use quadform_model::disturbance::DisturbanceKind;
+use quadform_model::disturbance::{DisturbanceConfig, DisturbanceKind};
 use quadform_model::{Scenario, Simulation};
 use quadform_tuner::tune::driver::{Outcome, RunOptions};
 use quadform_tuner::tune::job::Job;
@@ -473,9 +473,11 @@ fn the_start_point_is_the_base_configuration() {
 #[test]
 fn sampled_error_integral_matches_the_model_mse() {
     // ISE from the tuner's step-by-step sampler against T·MSE from the model's own recorder.
-    let mut s = Scenario::default();
-    s.duration = 3.0;
-    s.disturbance.kind = DisturbanceKind::Noise;
+    let s = Scenario {
+        duration: 3.0,
+        disturbance: DisturbanceConfig::preset(DisturbanceKind::Noise),
+        ..Scenario::default()
+    };
     let mut sim = Simulation::new(&s).unwrap();
     let ints = error_integrals(&mut sim).unwrap();
     let m = sim.metrics();

@@ -118,7 +118,7 @@ pub fn run(args: &TuneArgs) -> CliResult<()> {
             p.display()
         )));
     }
-    let time_limit = match args.time_limit {
+    let time_limit = match args.time_limit.or(job.time_limit) {
         None => None,
         Some(t) if t.is_finite() && t > 0.0 => Some(Duration::from_secs_f64(t)),
         Some(t) => {

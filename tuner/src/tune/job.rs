@@ -315,6 +315,9 @@ pub struct Job {
     pub seed: u64,
     /// Evaluation budget (≥ solver.particles).
     pub max_evals: u64,
+    /// Wall-time limit of the search, s (`None` = none); not part of the job's identity.
+    #[serde(skip)]
+    pub time_limit: Option<f64>,
     pub backend: Backend,
     /// Scenario patch over the paper preset.
     pub base: Table,
@@ -420,6 +423,10 @@ impl Job {
         );
         t.insert("seed".into(), Value::Integer(self.seed as i64));
         t.insert("max_evals".into(), Value::Integer(self.max_evals as i64));
+        t.insert(
+            "time_limit".into(),
+            Value::Float(self.time_limit.unwrap_or(0.0)),
+        );
         let backend = match &self.backend {
             Backend::Native => "native".to_string(),
             Backend::Fmu(p) => format!("fmu:{}", p.display()),
@@ -811,6 +818,8 @@ fn parse_job(t: &Table) -> Result<Job, ConfigError> {
     };
     let seed = r.u64_in("seed", 0, i64::MAX as u64)?;
     let max_evals = r.u64_in("max_evals", 1, 10_000_000)?;
+    let time_limit = r.f64_in("time_limit", 0.0, 1e9)?;
+    let time_limit = (time_limit > 0.0).then_some(time_limit);
     let backend = match r.string("backend")? {
         "native" => Backend::Native,
         s if s.starts_with("fmu:") && s.len() > 4 => Backend::Fmu(PathBuf::from(&s[4..])),
@@ -937,6 +946,7 @@ fn parse_job(t: &Table) -> Result<Job, ConfigError> {
         "controller",
         "seed",
         "max_evals",
+        "time_limit",
         "backend",
         "base",
         "cost",
@@ -949,6 +959,7 @@ fn parse_job(t: &Table) -> Result<Job, ConfigError> {
         controller,
         seed,
         max_evals,
+        time_limit,
         backend,
         base,
         cost: CostSettings {

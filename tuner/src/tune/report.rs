@@ -422,6 +422,7 @@ pub fn convergence_png(path: &Path, outcome: &Outcome, title: &str) -> Result<()
     chart
         .configure_mesh()
         .x_desc("evaluation")
+        .x_label_formatter(&|v| format!("{v:.0}"))
         .y_desc("normalised cost")
         .label_style(("sans-serif", 13))
         .light_line_style(RGBColor(235, 235, 235))
