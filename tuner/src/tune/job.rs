@@ -16,14 +16,14 @@ pub const DEFAULT_JOB: &str = include_str!("default_job.toml");
 /// The free set used when `controller = "pid"` and the job file has no `[params]` table.
 pub const DEFAULT_PID_PARAMS: &str = r#"
 [params.xy]
-kp = [0.2, 3.0]
-ki = [0.0, 1.0]
+kp = [0.2, 4.0]
+ki = [0.0, 1.5]
 kd = [0.3, 4.0]
 
 [params.z]
-kp = [0.3, 5.0]
-ki = [0.0, 1.5]
-kd = [0.5, 6.0]
+kp = [0.3, 10.0]
+ki = [0.0, 2.0]
+kd = [0.5, 8.0]
 "#;
 
 type Table = toml::Table;
