@@ -5,8 +5,9 @@ use quadform_model::{ConfigError, Scenario};
 
 use crate::cli::PresetName;
 
-/// The committed tuned preset (TOML patch over `paper`), if the tuner has produced one.
-pub const TUNED: Option<&str> = None;
+/// The committed tuned preset (TOML patch over `paper`), if the tuner has produced one: the
+/// result of the command in its header comment (`quadform tune`, SPEC §11).
+pub const TUNED: Option<&str> = Some(include_str!("../presets/tuned.toml"));
 
 /// The preset used when none is named: `tuned` once committed, else `paper`.
 pub fn default_preset() -> PresetName {

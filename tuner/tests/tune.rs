@@ -635,3 +635,26 @@ fn time_limited_run_resumes_to_the_uninterrupted_result() {
     };
     assert_eq!(trace(&a), trace(&b));
 }
+
+#[test]
+fn committed_tuned_preset_is_a_patch_over_paper_that_names_its_command() {
+    use quadform_tuner::cli::PresetName;
+    use quadform_tuner::presets;
+    let text = presets::TUNED.expect("a tuned preset is committed");
+    assert!(text.lines().any(|l| l
+        .trim_start_matches('#')
+        .trim()
+        .starts_with("quadform tune")));
+    let tuned = presets::preset(PresetName::Tuned).unwrap();
+    let paper = presets::preset(PresetName::Paper).unwrap();
+    assert_eq!(presets::default_preset(), PresetName::Tuned);
+    // Only the fuzzy controller's searched values differ from paper (the default free set:
+    // x, y and z), and x and y share theirs.
+    assert_ne!(tuned.fuzzy.z, paper.fuzzy.z);
+    assert_eq!(tuned.fuzzy.x, tuned.fuzzy.y);
+    assert_eq!(tuned.fuzzy.roll, paper.fuzzy.roll);
+    assert_eq!(tuned.pid, paper.pid);
+    let mut rest = tuned.clone();
+    rest.fuzzy = paper.fuzzy.clone();
+    assert_eq!(rest, paper);
+}
