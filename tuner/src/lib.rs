@@ -10,3 +10,4 @@ pub mod plot;
 pub mod presets;
 pub mod sensitivity;
 pub mod trace;
+pub mod tune;
