@@ -186,8 +186,16 @@ fn config_show_parses_back_to_the_defaults() {
     assert!(shown.contains("# mass (kg)"), "commented TOML");
     let path = tmp("shown.toml");
     std::fs::write(&path, &shown).unwrap();
+    // It shows the default preset (`tuned` once committed), and parses back to exactly it.
     let parsed = quadform_model::Scenario::from_toml_str(&shown).unwrap();
-    assert_eq!(parsed, quadform_model::Scenario::default());
+    let preset =
+        quadform_tuner::presets::preset(quadform_tuner::presets::default_preset()).unwrap();
+    assert_eq!(parsed, preset);
+    let paper = ok(&["config", "show", "--preset", "paper"]);
+    assert_eq!(
+        quadform_model::Scenario::from_toml_str(&paper).unwrap(),
+        quadform_model::Scenario::default()
+    );
     let out = ok(&["config", "check", path.to_str().unwrap()]);
     assert!(out.contains("valid"));
 }
