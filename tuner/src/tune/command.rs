@@ -9,7 +9,7 @@ use quadform_model::Scenario;
 
 use super::driver::{RunOptions, Status};
 use super::job::Job;
-use super::objective::SimObjective;
+use super::objective::{normalised_cost, SimObjective};
 use super::report::{self, Assessment, Comparison, Report};
 use super::{job_hash, search_base, tune_with};
 use crate::cli::{ControllerName, TuneArgs};
@@ -65,12 +65,15 @@ fn assessment(obj: &SimObjective, candidate: &Scenario) -> Assessment {
     Assessment { summaries, eval }
 }
 
+/// The baseline PID (already run by the objective), the untuned start and the result.
 fn comparison(obj: &SimObjective, before: &Scenario, after: &Scenario) -> Comparison {
-    let mut pid = before.clone();
-    pid.controller = ControllerKind::Pid;
+    let pid = Assessment {
+        summaries: obj.baseline_summary.clone(),
+        eval: normalised_cost(&obj.baseline_summary, &obj.baseline, obj.aggregation, obj.penalty),
+    };
     Comparison {
         set: obj.set.clone(),
-        pid: assessment(obj, &pid),
+        pid,
         before: assessment(obj, before),
         after: assessment(obj, after),
     }
