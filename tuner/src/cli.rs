@@ -285,7 +285,7 @@ pub struct TuneArgs {
     /// Also write a QuadFormation.fmu with the tuned start values.
     #[arg(long, value_name = "OUT.fmu")]
     pub write_fmu: Option<PathBuf>,
-    /// Print the effective job as TOML and exit.
+    /// Print the job as TOML and exit (the commented built-in job when nothing overrides it).
     #[arg(long)]
     pub print_job: bool,
 }

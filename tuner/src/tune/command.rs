@@ -69,7 +69,12 @@ fn assessment(obj: &SimObjective, candidate: &Scenario) -> Assessment {
 fn comparison(obj: &SimObjective, before: &Scenario, after: &Scenario) -> Comparison {
     let pid = Assessment {
         summaries: obj.baseline_summary.clone(),
-        eval: normalised_cost(&obj.baseline_summary, &obj.baseline, obj.aggregation, obj.penalty),
+        eval: normalised_cost(
+            &obj.baseline_summary,
+            &obj.baseline,
+            obj.aggregation,
+            obj.penalty,
+        ),
     };
     Comparison {
         set: obj.set.clone(),
@@ -111,7 +116,12 @@ pub fn run(args: &TuneArgs) -> CliResult<()> {
     let began = Instant::now();
     let job = load_job(args)?;
     if args.print_job {
-        print!("{}", job.to_toml());
+        // The commented built-in job when nothing overrides it, else the resolved job.
+        if job == Job::default_job() {
+            print!("{}", super::job::DEFAULT_JOB);
+        } else {
+            print!("{}", job.to_toml());
+        }
         return Ok(());
     }
     if let Some(p) = &args.write_fmu {
