@@ -264,8 +264,14 @@ fn resume_skips_completed_rows() {
     assert_eq!(rows, (1..256 * 5).step_by(3).count());
     // A partial file: the header and 5 rows, the third of them tampered with (a resumed run
     // must keep it, proving the row is skipped, not evaluated again), plus a cut-off line.
-    let tampered = "{\"row\":7,\"outputs\":[12345.5]}";
-    assert!(lines[3].starts_with("{\"row\":7,"), "{}", lines[3]);
+    // Rows are appended as they finish, so the third line's row number is read, not assumed.
+    let row3: u64 = lines[3]
+        .strip_prefix("{\"row\":")
+        .and_then(|r| r.split(',').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("{}", lines[3]));
+    let tampered_line = format!("{{\"row\":{row3},\"outputs\":[12345.5]}}");
+    let tampered = tampered_line.as_str();
     let mut kept: Vec<&str> = lines[..6].to_vec();
     kept[3] = tampered;
     let partial = dir.join("partial.jsonl");
