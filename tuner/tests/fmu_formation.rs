@@ -375,6 +375,8 @@ fn outputs_equal_the_quadform_simulate_csv() {
     let status = std::process::Command::new(env!("CARGO_BIN_EXE_quadform"))
         .args([
             "simulate",
+            "--preset",
+            "paper",
             "--duration",
             "5",
             "--seed",
