@@ -6,6 +6,8 @@ use std::path::Path;
 use anyhow::Result;
 
 use super::study::{RunResult, Trace};
+use plotters::style::RGBColor;
+
 use crate::plot::{self, Panel, Path3, Series, FUZZY, PALETTE, PID, REFERENCE};
 
 /// Mean and standard deviation over runs, sample by sample.
@@ -26,6 +28,24 @@ fn band(traces: &[&Trace], get: impl Fn(&Trace, usize) -> f64) -> Band {
         std[k] = v.sqrt();
     }
     Band { mean, std }
+}
+
+/// One controller's mean curve, with its ±std band when there are several seeds.
+fn controller_series<'a>(
+    color: RGBColor,
+    label: &str,
+    t: &'a [f64],
+    b: &'a Band,
+    multi: bool,
+) -> Series<'a> {
+    Series {
+        label: label.into(),
+        color,
+        x: t,
+        y: &b.mean,
+        std: multi.then_some(&b.std[..]),
+        dashed: false,
+    }
 }
 
 fn traces<'a>(results: &'a [RunResult], scen: &str, ctrl: &str) -> Vec<&'a Trace> {
@@ -78,22 +98,8 @@ pub fn scenario_figures(dir: &Path, results: &[RunResult], scen: &str, label: &s
                     std: None,
                     dashed: true,
                 },
-                Series {
-                    label: "PID".into(),
-                    color: PID,
-                    x: t,
-                    y: &bp.mean,
-                    std: multi.then_some(&bp.std[..]),
-                    dashed: false,
-                },
-                Series {
-                    label: "fuzzy PID".into(),
-                    color: FUZZY,
-                    x: t,
-                    y: &bf.mean,
-                    std: multi.then_some(&bf.std[..]),
-                    dashed: false,
-                },
+                controller_series(PID, "PID", t, bp, multi),
+                controller_series(FUZZY, "fuzzy PID", t, bf, multi),
             ],
         })
         .collect();
@@ -124,22 +130,8 @@ pub fn scenario_figures(dir: &Path, results: &[RunResult], scen: &str, label: &s
             x_label: "t (s)".into(),
             y_label: "m".into(),
             series: vec![
-                Series {
-                    label: "PID".into(),
-                    color: PID,
-                    x: t,
-                    y: &bp.mean,
-                    std: multi.then_some(&bp.std[..]),
-                    dashed: false,
-                },
-                Series {
-                    label: "fuzzy PID".into(),
-                    color: FUZZY,
-                    x: t,
-                    y: &bf.mean,
-                    std: multi.then_some(&bf.std[..]),
-                    dashed: false,
-                },
+                controller_series(PID, "PID", t, bp, multi),
+                controller_series(FUZZY, "fuzzy PID", t, bf, multi),
             ],
         })
         .collect();
