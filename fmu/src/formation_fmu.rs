@@ -28,10 +28,11 @@ use crate::variables::{
 /// Model identifier and model name.
 pub const NAME: &str = "QuadFormation";
 
-/// The scenario whose scalar settings define the parameter list for `n` vehicles (the
-/// structure never depends on start values): the defaults, as a line when n ≠ 3.
+/// The compiled defaults for `n` vehicles: the default preset (`tuned`, SPEC §13), as a line
+/// when n ≠ 3. Its scalar settings define the parameter list (the structure never depends on
+/// start values).
 pub fn canonical_scenario(n: usize) -> Scenario {
-    let mut s = Scenario::default();
+    let mut s = quadform_model::preset::default_scenario();
     if n != 3 {
         s.formation.shape = Shape::Line;
         s.formation.vehicles = n;
@@ -430,10 +431,17 @@ impl FormationRuntime {
 
 /// The start.toml of an N-vehicle FMU: the documented default scenario.
 pub fn start_toml(n: usize) -> String {
-    let s = canonical_scenario(n);
+    start_toml_of(
+        &canonical_scenario(n),
+        "the default preset (SPEC §13), as built by build-fmu",
+    )
+}
+
+/// A start.toml holding `scenario` in full, with a header saying where it came from.
+pub fn start_toml_of(scenario: &Scenario, origin: &str) -> String {
     format!(
-        "# QuadFormation start values (SPEC §10): the scenario, read at fmi2Instantiate.\n# The XML start values are generated from this file; edit both with `quadform` (tuned FMUs).\n{}",
-        quadform_model::scenario::commented_toml(&s)
+        "# QuadFormation start values (SPEC §10): the scenario, read at fmi2Instantiate.\n# Origin: {origin}.\n# The XML start values are generated from this file; edit both with `quadform` (tuned FMUs).\n{}",
+        quadform_model::scenario::commented_toml(scenario)
     )
 }
 
@@ -463,23 +471,68 @@ pub fn reference_csv(scenario: &Scenario, step: f64) -> Result<String, String> {
     Ok(csv)
 }
 
-/// Writes QuadFormation.fmu for `n` vehicles.
+/// Writes `<out>/QuadFormation.fmu` for `n` vehicles with the compiled defaults.
 pub fn package(n: usize, library: &Path, out: &Path) -> Result<PathBuf, String> {
-    let start = start_toml(n);
-    let scenario = Scenario::from_toml_str(&start).map_err(|e| format!("start.toml: {e}"))?;
-    let t = table(n, &scenario)?;
-    let csv = reference_csv(&scenario, t.info.default_step)?;
+    std::fs::create_dir_all(out).map_err(|e| format!("creating {}: {e}", out.display()))?;
+    let path = out.join(format!("{NAME}.fmu"));
+    write(&canonical_scenario(n), &start_toml(n), library, &path)?;
+    Ok(path)
+}
+
+/// Writes a QuadFormation.fmu at `path` whose start values (resources/start.toml and the XML)
+/// are `scenario`: a tuned FMU (SPEC §11). `origin` says where the values came from (it heads
+/// start.toml and the documentation page). The vehicle count is the scenario's.
+pub fn package_scenario(
+    scenario: &Scenario,
+    origin: &str,
+    library: &Path,
+    path: &Path,
+) -> Result<(), String> {
+    write(scenario, &start_toml_of(scenario, origin), library, path)
+}
+
+fn write(scenario: &Scenario, start: &str, library: &Path, path: &Path) -> Result<(), String> {
+    let n = scenario.formation.count();
+    if !(1..=crate::MAX_VEHICLES).contains(&n) {
+        return Err(format!(
+            "formation has {n} vehicles: a QuadFormation FMU takes 1 to {}",
+            crate::MAX_VEHICLES
+        ));
+    }
+    // What fmi2Instantiate will do with this start.toml: find the table by GUID.
+    let t = match for_guid(&table(n, &canonical_scenario(n))?.guid(), Some(start))? {
+        Some((t, _)) => t,
+        None => {
+            return Err(format!(
+                "the scenario's settings do not have the structure of a {n}-vehicle QuadFormation \
+                 (formation.shape and the per-channel laws must be those of the defaults)"
+            ))
+        }
+    };
+    let parsed = Scenario::from_toml_str(start).map_err(|e| format!("start.toml: {e}"))?;
+    let csv = reference_csv(&parsed, t.info.default_step)?;
     let notes = format!(
-        "<h2>Use</h2><p>{n} vehicles (fixed when built). Every scalar scenario setting is a parameter (<code>controller</code>, <code>seed</code>, <code>disturbance.kind</code>, gains, fuzzy bounds, MF centers, <code>sim.dt</code>, <code>ctrl.period</code>, ...); <code>config</code> takes TOML for the rest. Any positive communication step works: the FMU steps its 1 ms RK4 grid and takes one shortened step to an off-grid point. A diverged run returns fmi2Discard; fmi2GetRealStatus(fmi2LastSuccessfulTime) tells how far it got.</p><p>Outputs after a step hold the state at that time and the controller outputs of the update there (SPEC 15).</p>"
+        "<h2>Use</h2><p>{n} vehicles (fixed when built). Every scalar scenario setting is a parameter (<code>controller</code>, <code>seed</code>, <code>disturbance.kind</code>, gains, fuzzy bounds, MF centers, <code>sim.dt</code>, <code>ctrl.period</code>, ...); <code>config</code> takes TOML for the rest. Any positive communication step works: the FMU steps its 1 ms RK4 grid and takes one shortened step to an off-grid point. A diverged run returns fmi2Discard; fmi2GetRealStatus(fmi2LastSuccessfulTime) tells how far it got.</p><p>Outputs after a step hold the state at that time and the controller outputs of the update there (SPEC 15).</p><p>Start values: {}.</p>",
+        package_origin(start)
     );
     let contents = FmuContents {
         table: &t,
-        start_toml: start,
+        start_toml: start.to_string(),
         library,
         reference_csv: csv,
         doc_notes: notes,
     };
-    package::write_fmu(&contents, out).map_err(|e| e.to_string())
+    package::write_fmu(&contents, path).map_err(|e| e.to_string())
+}
+
+/// The "Origin:" line of a start.toml, HTML-escaped (empty when there is none).
+fn package_origin(start: &str) -> String {
+    let origin = start
+        .lines()
+        .find_map(|l| l.strip_prefix("# Origin: "))
+        .unwrap_or("")
+        .trim_end_matches('.');
+    crate::model_description::escape(origin)
 }
 
 #[cfg(test)]

@@ -44,19 +44,28 @@ pub struct FmuContents<'a> {
     pub doc_notes: String,
 }
 
-/// Writes `<out>/<modelIdentifier>.fmu`.
-pub fn write_fmu(c: &FmuContents, out_dir: &Path) -> Result<std::path::PathBuf, PackageError> {
+/// Writes the archive at `path`, atomically: into a temporary file beside it, renamed at the
+/// end, so an interrupted write never leaves a broken .fmu under the final name.
+pub fn write_fmu(c: &FmuContents, path: &Path) -> Result<(), PackageError> {
     let name = c.table.info.name;
-    std::fs::create_dir_all(out_dir).map_err(io(out_dir))?;
-    let path = out_dir.join(format!("{name}.fmu"));
     let lib = std::fs::read(c.library).map_err(io(c.library))?;
-    let file = std::fs::File::create(&path).map_err(io(&path))?;
+    let tmp = path.with_extension(format!("fmu.tmp{}", std::process::id()));
+    let result = write_archive(c, name, &lib, &tmp)
+        .and_then(|()| std::fs::rename(&tmp, path).map_err(io(path)));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+fn write_archive(c: &FmuContents, name: &str, lib: &[u8], path: &Path) -> Result<(), PackageError> {
+    let file = std::fs::File::create(path).map_err(io(path))?;
     let mut z = zip::ZipWriter::new(file);
     let opts = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
     let xml = render(c.table);
     let entries: Vec<(String, Vec<u8>)> = vec![
         ("modelDescription.xml".into(), xml.into_bytes()),
-        (format!("binaries/linux64/{name}.so"), lib),
+        (format!("binaries/linux64/{name}.so"), lib.to_vec()),
         (
             "resources/start.toml".into(),
             c.start_toml.clone().into_bytes(),
@@ -72,10 +81,10 @@ pub fn write_fmu(c: &FmuContents, out_dir: &Path) -> Result<std::path::PathBuf, 
     ];
     for (entry, data) in entries {
         z.start_file(entry, opts)?;
-        z.write_all(&data).map_err(io(&path))?;
+        z.write_all(&data).map_err(io(path))?;
     }
     z.finish()?;
-    Ok(path)
+    Ok(())
 }
 
 /// documentation/index.html: what the FMU is and every variable.

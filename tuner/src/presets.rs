@@ -1,44 +1,38 @@
-//! Named parameter sets (SPEC §13): `paper` (the specification's values) and `tuned` (the
-//! tuner's committed result for the fuzzy controller, once it exists).
+//! Named parameter sets (SPEC §13) on the command line: `--preset paper|tuned` maps onto
+//! [`quadform_model::Preset`], which holds the values (one source for the CLI and the FMUs).
 
-use quadform_model::{ConfigError, Scenario};
+use quadform_model::{ConfigError, Preset, Scenario};
 
 use crate::cli::PresetName;
 
-/// The committed tuned preset (TOML patch over `paper`), if the tuner has produced one: the
-/// result of the command in its header comment (`quadform tune`, SPEC §11).
-pub const TUNED: Option<&str> = Some(include_str!("../presets/tuned.toml"));
+/// The committed tuned preset (TOML patch over `paper`): the result of the command in its
+/// header comment (`quadform tune`, SPEC §11).
+pub const TUNED: Option<&str> = Some(quadform_model::preset::TUNED_TOML);
 
-/// The preset used when none is named: `tuned` once committed, else `paper`.
+/// The model's preset for a command-line name.
+pub fn model_preset(p: PresetName) -> Preset {
+    match p {
+        PresetName::Paper => Preset::Paper,
+        PresetName::Tuned => Preset::Tuned,
+    }
+}
+
+/// The preset used when none is named (the model's default, `tuned`).
 pub fn default_preset() -> PresetName {
-    if TUNED.is_some() {
-        PresetName::Tuned
-    } else {
-        PresetName::Paper
+    match Preset::DEFAULT {
+        Preset::Paper => PresetName::Paper,
+        Preset::Tuned => PresetName::Tuned,
     }
 }
 
 /// The preset's name as shown in reports.
 pub fn preset_name(p: PresetName) -> &'static str {
-    match p {
-        PresetName::Paper => "paper",
-        PresetName::Tuned => "tuned",
-    }
+    model_preset(p).name()
 }
 
 /// The scenario a preset starts from.
 pub fn preset(p: PresetName) -> Result<Scenario, ConfigError> {
-    match p {
-        PresetName::Paper => Ok(Scenario::default()),
-        PresetName::Tuned => match TUNED {
-            Some(text) => Scenario::from_toml_str(text),
-            None => Err(ConfigError::new(
-                "preset",
-                "tuned",
-                "no tuned preset has been committed yet; use --preset paper",
-            )),
-        },
-    }
+    model_preset(p).scenario()
 }
 
 /// `noise.scale` of the `noise-paper` and `wind-paper` presets (SPEC §7), found by

@@ -7,7 +7,7 @@ mod fmu_common;
 use std::process::Command;
 
 use fmu_common::*;
-use quadform_model::{Scenario, Simulation};
+use quadform_model::Simulation;
 
 #[test]
 fn c_host_runs_quadformation_for_one_second() {
@@ -45,7 +45,7 @@ fn c_host_runs_quadformation_for_one_second() {
             .and_then(|v| v.parse().ok())
             .unwrap_or_else(|| panic!("no {name} in {stdout}"))
     };
-    let mut sim = Simulation::new(&Scenario::default()).unwrap();
+    let mut sim = Simulation::new(&quadform_model::preset::default_scenario()).unwrap();
     for n in 1..=100 {
         sim.step_to(n as f64 * 0.01).unwrap();
     }

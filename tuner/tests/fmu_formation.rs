@@ -27,7 +27,7 @@ fn sim_row(sim: &Simulation, names: &[String]) -> Vec<f64> {
 }
 
 fn scenario(sets: &[(&str, &str)]) -> Scenario {
-    let mut s = Scenario::default();
+    let mut s = quadform_model::preset::default_scenario();
     for (k, v) in sets {
         s.set(k, v).unwrap();
     }
@@ -38,12 +38,12 @@ fn scenario(sets: &[(&str, &str)]) -> Scenario {
 fn outputs_are_exactly_the_signals_of_spec_1() {
     let fmu = formation();
     let (names, _) = outputs(&fmu);
-    let sim = Simulation::new(&Scenario::default()).unwrap();
+    let sim = Simulation::new(&quadform_model::preset::default_scenario()).unwrap();
     assert_eq!(names, sim.signal_names());
     assert!(names.contains(&"formation.pair23".to_string()));
     assert!(names.contains(&"uav3.gain.yaw.kd".to_string()));
     // Every scalar setting is a parameter with the scenario's default as start value.
-    for (key, v) in Scenario::default().scalar_settings() {
+    for (key, v) in quadform_model::preset::default_scenario().scalar_settings() {
         let var = fmu.variable(&key).unwrap();
         if key == "formation.vehicles" {
             assert_eq!(var.variability, "constant");
@@ -69,7 +69,7 @@ fn fmpy_sequence_equals_simulation_over_the_default_experiment() {
     e.outputs = names.clone();
     let trace = simulate_cs(&fmu, &e).unwrap();
     assert_eq!(trace.time.len(), 6001);
-    let mut sim = Simulation::new(&Scenario::default()).unwrap();
+    let mut sim = Simulation::new(&quadform_model::preset::default_scenario()).unwrap();
     for (k, t) in trace.time.iter().enumerate() {
         if k > 0 {
             sim.step_to(*t).unwrap();
@@ -138,7 +138,7 @@ fn variable_and_off_grid_steps_follow_simulation_step_to() {
     assert_eq!(i.setup_experiment(None, 0.0, Some(3.0)), Status::Ok);
     assert_eq!(i.enter_initialization_mode(), Status::Ok);
     assert_eq!(i.exit_initialization_mode(), Status::Ok);
-    let mut sim = Simulation::new(&Scenario::default()).unwrap();
+    let mut sim = Simulation::new(&quadform_model::preset::default_scenario()).unwrap();
     let steps = [0.0105, 0.0095, 0.001, 0.0333, 0.25, 0.0002, 0.1, 0.00049];
     let mut t = 0.0;
     let mut out = vec![0.0; vrs.len()];
@@ -216,7 +216,11 @@ fn config_string_sets_what_is_not_scalar() {
         vec![("config".into(), StartValue::String(toml_text.into()))],
         4.0,
     );
-    let s = Scenario::from_toml_str(toml_text).unwrap();
+    let s = Scenario::from_table_over(
+        &quadform_model::preset::default_scenario(),
+        toml::from_str(toml_text).unwrap(),
+    )
+    .unwrap();
     let mut sim = Simulation::new(&s).unwrap();
     sim.step_to(4.0).unwrap();
     let z = sim.signal(sim.signal_id("uav1.z").unwrap());
@@ -375,8 +379,6 @@ fn outputs_equal_the_quadform_simulate_csv() {
     let status = std::process::Command::new(env!("CARGO_BIN_EXE_quadform"))
         .args([
             "simulate",
-            "--preset",
-            "paper",
             "--duration",
             "5",
             "--seed",
@@ -414,4 +416,25 @@ fn outputs_equal_the_quadform_simulate_csv() {
         assert!((r[0] - trace.time[k]).abs() < 1e-12);
         assert_close(&trace.rows[k], &r[1..], 1e-12, &format!("row {k}"));
     }
+}
+
+#[test]
+fn start_values_are_the_tuned_preset_not_paper() {
+    use quadform_model::Preset;
+    let fmu = formation();
+    let tuned = Preset::Tuned.scenario().unwrap();
+    let paper = Preset::Paper.scenario().unwrap();
+    assert_ne!(tuned.fuzzy.z.kp_max, paper.fuzzy.z.kp_max);
+    let start: f64 = fmu
+        .variable("fuzzy.z.kp_max")
+        .unwrap()
+        .start
+        .as_deref()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(start, tuned.fuzzy.z.kp_max);
+    let text = std::fs::read_to_string(fmu.dir().join("resources/start.toml")).unwrap();
+    let from_file = Scenario::from_toml_str(&text).unwrap();
+    assert_eq!(from_file, tuned);
 }

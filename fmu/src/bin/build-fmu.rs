@@ -111,7 +111,9 @@ fn run(p: &Plan) -> Result<(), String> {
         reference_csv: package::plant_reference(&table).map_err(|e| e.to_string())?,
         doc_notes: package::plant_notes(),
     };
-    let path = package::write_fmu(&plant, &p.out).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(&p.out).map_err(|e| format!("creating {}: {e}", p.out.display()))?;
+    let path = p.out.join(format!("{}.fmu", table.info.name));
+    package::write_fmu(&plant, &path).map_err(|e| e.to_string())?;
     println!("wrote {}", path.display());
     let path = quadform_fmu::formation_fmu::package(p.vehicles, &p.library, &p.out)?;
     println!("wrote {}", path.display());
