@@ -1,9 +1,11 @@
 //! Speed of the tuner's evaluation: one candidate of the default job (every training run:
-//! nominal once, noise and wind × 4 seeds, 25 s each) on 2 threads, and the parameter mapping.
+//! nominal once, noise and wind × 4 seeds, 25 s each) on 2 threads, natively and through
+//! QuadFormation.fmu (the `fmu:` backend; `$QUADFORM_FMU_DIR`, default `target/fmu`, skipped
+//! when the FMU has not been built), and the parameter mapping.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use quadform_tuner::tune::job::Job;
-use quadform_tuner::tune::objective::{Objective, SimObjective};
+use quadform_tuner::tune::job::{Backend, Job};
+use quadform_tuner::tune::objective::{Engine, Objective, SimObjective};
 use quadform_tuner::tune::{search_base, Space};
 
 fn bench(c: &mut Criterion) {
@@ -16,13 +18,24 @@ fn bench(c: &mut Criterion) {
         .num_threads(2)
         .build()
         .unwrap();
-    let obj = pool.install(|| SimObjective::new(&job, &base, &job.training).unwrap());
     let cand = space.apply(&base, &start);
+    let fmu_dir = std::env::var_os("QUADFORM_FMU_DIR")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/fmu"));
+    let fmu = fmu_dir.join("QuadFormation.fmu");
+    let mut engines = vec![("evaluation_2_threads", Engine::Native)];
+    if fmu.is_file() {
+        engines.push((
+            "evaluation_2_threads_fmu",
+            Engine::open(&Backend::Fmu(fmu)).unwrap(),
+        ));
+    }
     let mut g = c.benchmark_group("default_job");
     g.sample_size(10);
-    g.bench_function("evaluation_2_threads", |b| {
-        b.iter(|| pool.install(|| obj.evaluate(&cand)))
-    });
+    for (name, engine) in &engines {
+        let obj = pool.install(|| SimObjective::new(&job, engine, &base, &job.training).unwrap());
+        g.bench_function(*name, |b| b.iter(|| pool.install(|| obj.evaluate(&cand))));
+    }
     g.finish();
 }
 

@@ -10,7 +10,9 @@ use quadform_model::disturbance::{DisturbanceConfig, DisturbanceKind};
 use quadform_model::{Scenario, Simulation};
 use quadform_tuner::tune::driver::{Outcome, RunOptions};
 use quadform_tuner::tune::job::Job;
-use quadform_tuner::tune::objective::{error_integrals, Evaluation, Objective, SimObjective};
+use quadform_tuner::tune::objective::{
+    error_integrals, Engine, Evaluation, Objective, SimObjective,
+};
 use quadform_tuner::tune::{search_base, tune_with, Space, TuneError};
 
 fn scratch(name: &str) -> PathBuf {
@@ -154,7 +156,7 @@ fn sim_run(threads: usize, dir: &Path) -> (Outcome, Vec<u8>) {
         .unwrap();
     pool.install(|| {
         let base = search_base(&job).unwrap();
-        let obj = SimObjective::new(&job, &base, &job.training).unwrap();
+        let obj = SimObjective::new(&job, &Engine::Native, &base, &job.training).unwrap();
         let (_, out) = tune_with(&job, &obj, &opts(dir)).unwrap();
         let trace = std::fs::read(&out.trace).unwrap();
         (out, trace)
@@ -575,15 +577,13 @@ fn tune_command_reports_json_and_refuses_to_rerun_a_finished_job() {
         assert_eq!(r.status.code(), Some(2));
         assert!(String::from_utf8_lossy(&r.stderr).contains("already finished"));
     }
-    // Unavailable pieces say so and exit 2 before any work.
-    let r = quadform(&["tune", "--job", jobs, "--out", outs, "--write-fmu", "x.fmu"]);
-    assert_eq!(r.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&r.stderr).contains("not available in this build"));
+    // A missing backend FMU is named, exit 2, before any work.
     let fmu_job = dir.join("fmu.toml");
     std::fs::write(&fmu_job, format!("backend = \"fmu:Q.fmu\"\n{CLI_JOB}")).unwrap();
     let r = quadform(&["tune", "--job", fmu_job.to_str().unwrap(), "--out", outs]);
     assert_eq!(r.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&r.stderr).contains("not available in this build"));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(err.contains("backend = \"fmu:Q.fmu\""), "{err}");
     // A bad job file names the field and exits 2.
     let bad = dir.join("bad.toml");
     std::fs::write(&bad, "[solver]\nparticles = 0\n").unwrap();

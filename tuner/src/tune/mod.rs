@@ -6,12 +6,14 @@
 //! - [`space`]: normalised points ↔ scenarios, with the ordering constraints removed by
 //!   reparameterisation.
 //! - [`objective`]: run sets, per-run figures (rmse, iae, ise, itae), normalisation, penalties.
+//! - [`fmu_backend`]: the `fmu:PATH` backend (runs through a QuadFormation.fmu).
 //! - [`driver`]: argmin particle swarm + Nelder–Mead, parallel evaluation, checkpoint/resume.
 //! - [`report`]: JSON and Markdown reports, convergence plot, the tuned preset patch.
 //! - [`command`]: `quadform tune`.
 
 pub mod command;
 pub mod driver;
+pub mod fmu_backend;
 pub mod job;
 pub mod objective;
 pub mod report;

@@ -4,17 +4,47 @@
 //! costs are always finite.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::Arc;
 
 use quadform_model::control::ControllerKind;
 use quadform_model::disturbance::DisturbanceKind;
+use quadform_model::metrics::integral::Trapezoid;
 use quadform_model::metrics::Axes;
 use quadform_model::signals::SignalId;
 use quadform_model::{Scenario, Simulation};
 use rayon::prelude::*;
 use serde::Serialize;
 
+use super::fmu_backend::FmuBackend;
 use super::job::{Aggregation, Backend, Job, Metric, RunSet};
 use super::TuneError;
+
+/// What simulates a run: the in-process model or a QuadFormation FMU (the job's `backend`).
+#[derive(Debug, Clone)]
+pub enum Engine {
+    Native,
+    Fmu(Arc<FmuBackend>),
+}
+
+impl Engine {
+    /// Opens the job's backend (the FMU once, shared by every run).
+    pub fn open(backend: &Backend) -> Result<Engine, TuneError> {
+        match backend {
+            Backend::Native => Ok(Engine::Native),
+            Backend::Fmu(p) => Ok(Engine::Fmu(Arc::new(
+                FmuBackend::open(p).map_err(TuneError::Usage)?,
+            ))),
+        }
+    }
+
+    /// One run's per-axis RMSE and figure.
+    fn run(&self, s: &Scenario, metric: Metric) -> Result<(Axes, f64), String> {
+        match self {
+            Engine::Native => run_figure(s, metric),
+            Engine::Fmu(f) => f.run(s, metric),
+        }
+    }
+}
 
 /// What one candidate costs.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -62,10 +92,15 @@ pub struct ScenarioSummary {
 }
 
 /// Runs `candidate` on every run of `set` (in parallel; results in run order).
-pub fn run_set(candidate: &Scenario, set: &RunSet, metric: Metric) -> Vec<RunOutcome> {
+pub fn run_set(
+    engine: &Engine,
+    candidate: &Scenario,
+    set: &RunSet,
+    metric: Metric,
+) -> Vec<RunOutcome> {
     set.runs()
         .par_iter()
-        .map(|&(kind, seed)| run_one(candidate, kind, seed, set.duration, metric))
+        .map(|&(kind, seed)| run_one(engine, candidate, kind, seed, set.duration, metric))
         .collect()
 }
 
@@ -137,6 +172,7 @@ pub fn normalised_cost(
 
 /// One run of `candidate` on case `kind` with `seed` for `duration` seconds.
 pub fn run_one(
+    engine: &Engine,
     candidate: &Scenario,
     kind: DisturbanceKind,
     seed: u64,
@@ -154,7 +190,7 @@ pub fn run_one(
         figure: None,
         failure: Some(why),
     };
-    let result = catch_unwind(AssertUnwindSafe(|| run_figure(&s, metric)));
+    let result = catch_unwind(AssertUnwindSafe(|| engine.run(&s, metric)));
     match result {
         Ok(Ok((rmse, figure)))
             if figure.is_finite() && [rmse.x, rmse.y, rmse.z].iter().all(|v| v.is_finite()) =>
@@ -209,6 +245,106 @@ pub struct ErrorIntegrals {
     pub itae: f64,
 }
 
+/// What [`integrate_errors`] measures.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ErrorRecord {
+    pub integrals: ErrorIntegrals,
+    /// Formation MSE per axis (mean over vehicles), m².
+    pub mse: Axes,
+    /// Formation RMSE per axis (mean over vehicles of the per-vehicle RMSE, SPEC §8), m.
+    pub rmse: Axes,
+}
+
+/// A closed loop that can be advanced and read at the physics steps: the native `Simulation`
+/// or a QuadFormation FMU instance.
+pub trait ErrorSource {
+    /// Advances to `t`, s.
+    fn step_to(&mut self, t: f64) -> Result<(), String>;
+    /// The tracking errors e = r_i − p_i now, vehicle-major (x, y, z of each vehicle), m.
+    fn errors(&mut self, out: &mut [f64]) -> Result<(), String>;
+}
+
+impl ErrorSource for (&mut Simulation, &[SignalId]) {
+    fn step_to(&mut self, t: f64) -> Result<(), String> {
+        self.0.step_to(t).map_err(|e| e.to_string())
+    }
+
+    fn errors(&mut self, out: &mut [f64]) -> Result<(), String> {
+        for (o, &id) in out.iter_mut().zip(self.1) {
+            *o = self.0.signal(id);
+        }
+        Ok(())
+    }
+}
+
+/// Steps `src` from t = 0 to `duration` on the physics grid k·`dt` (the last step shortened)
+/// and integrates its errors by the trapezoid rule: the per-vehicle MSE of SPEC §8 and the
+/// IAE/ISE/ITAE integrals.
+pub fn integrate_errors(
+    src: &mut impl ErrorSource,
+    vehicles: usize,
+    duration: f64,
+    dt: f64,
+) -> Result<ErrorRecord, String> {
+    let m = 3 * vehicles;
+    let mut e = vec![0.0; m];
+    let mut squared = vec![Trapezoid::new(); m];
+    let (mut iae, mut itae) = (Trapezoid::new(), Trapezoid::new());
+    let mut push = |t: f64, e: &[f64]| {
+        let mut abs = 0.0;
+        for (acc, v) in squared.iter_mut().zip(e) {
+            acc.push(t, v * v);
+            abs += v.abs();
+        }
+        iae.push(t, abs);
+        itae.push(t, t * abs);
+    };
+    src.errors(&mut e)?;
+    push(0.0, &e);
+    let tol = 1e-9 * dt;
+    let mut t = 0.0;
+    let mut k: u64 = 0;
+    while t < duration - tol {
+        k += 1;
+        t = (k as f64 * dt).min(duration);
+        src.step_to(t)?;
+        src.errors(&mut e)?;
+        push(t, &e);
+    }
+    let per_vehicle = |f: &dyn Fn(f64) -> f64| -> Axes {
+        let mut sum = [0.0; 3];
+        for (j, acc) in squared.iter().enumerate() {
+            sum[j % 3] += f(acc.mean());
+        }
+        let n = vehicles.max(1) as f64;
+        Axes {
+            x: sum[0] / n,
+            y: sum[1] / n,
+            z: sum[2] / n,
+        }
+    };
+    let mf = m.max(1) as f64;
+    Ok(ErrorRecord {
+        integrals: ErrorIntegrals {
+            iae: iae.integral() / mf,
+            ise: squared.iter().map(Trapezoid::integral).sum::<f64>() / mf,
+            itae: itae.integral() / mf,
+        },
+        mse: per_vehicle(&|v| v),
+        rmse: per_vehicle(&f64::sqrt),
+    })
+}
+
+/// The figure of `metric` from a record of a run of `duration` s.
+pub fn figure_of(r: &ErrorRecord, metric: Metric, duration: f64) -> f64 {
+    match metric {
+        Metric::Rmse => r.rmse.mean(),
+        Metric::Ise => r.mse.mean() * duration,
+        Metric::Iae => r.integrals.iae,
+        Metric::Itae => r.integrals.itae,
+    }
+}
+
 /// Runs `sim` to its duration one physics step at a time, integrating the error signals.
 pub fn error_integrals(sim: &mut Simulation) -> Result<ErrorIntegrals, String> {
     let n = sim.vehicles();
@@ -224,42 +360,14 @@ pub fn error_integrals(sim: &mut Simulation) -> Result<ErrorIntegrals, String> {
     }
     let duration = sim.scenario().duration;
     let dt = sim.dt();
-    let tol = 1e-9 * dt;
-    let sample = |sim: &Simulation| -> (f64, f64) {
-        let (mut abs, mut sq) = (0.0, 0.0);
-        for &id in &ids {
-            let e = sim.signal(id);
-            abs += e.abs();
-            sq += e * e;
-        }
-        (abs, sq)
-    };
-    let (mut t0, (mut a0, mut s0)) = (sim.time(), sample(sim));
-    let (mut iae, mut ise, mut itae) = (0.0, 0.0, 0.0);
-    let mut k: u64 = 0;
-    while t0 < duration - tol {
-        k += 1;
-        let t1 = (k as f64 * dt).min(duration);
-        sim.step_to(t1).map_err(|e| e.to_string())?;
-        let t1 = sim.time();
-        let (a1, s1) = sample(sim);
-        let h = t1 - t0;
-        iae += 0.5 * (a0 + a1) * h;
-        ise += 0.5 * (s0 + s1) * h;
-        itae += 0.5 * (t0 * a0 + t1 * a1) * h;
-        (t0, a0, s0) = (t1, a1, s1);
-    }
-    let m = ids.len().max(1) as f64;
-    Ok(ErrorIntegrals {
-        iae: iae / m,
-        ise: ise / m,
-        itae: itae / m,
-    })
+    let record = integrate_errors(&mut (sim, ids.as_slice()), n, duration, dt)?;
+    Ok(record.integrals)
 }
 
 /// The simulation cost of a job: the training runs, normalised by the baseline PID.
 #[derive(Debug, Clone)]
 pub struct SimObjective {
+    pub engine: Engine,
     pub set: RunSet,
     pub metric: Metric,
     pub aggregation: Aggregation,
@@ -271,19 +379,17 @@ pub struct SimObjective {
 }
 
 impl SimObjective {
-    /// Checks the backend and measures the baseline PID (the base scenario with
-    /// controller = pid) on `set`.
-    pub fn new(job: &Job, base: &Scenario, set: &RunSet) -> Result<SimObjective, TuneError> {
-        if let Backend::Fmu(p) = &job.backend {
-            return Err(TuneError::Usage(format!(
-                "backend = \"fmu:{}\": the FMU backend is not available in this build (the FMI \
-                 importer is not part of it yet); use backend = \"native\"",
-                p.display()
-            )));
-        }
+    /// Measures the baseline PID (the base scenario with controller = pid) on `set` with
+    /// `engine` (see [`Engine::open`]).
+    pub fn new(
+        job: &Job,
+        engine: &Engine,
+        base: &Scenario,
+        set: &RunSet,
+    ) -> Result<SimObjective, TuneError> {
         let mut pid = base.clone();
         pid.controller = ControllerKind::Pid;
-        let runs = run_set(&pid, set, job.cost.metric);
+        let runs = run_set(engine, &pid, set, job.cost.metric);
         if let Some(bad) = runs.iter().find(|r| r.figure.is_none_or(|f| f <= 0.0)) {
             return Err(TuneError::Runtime(format!(
                 "the baseline PID cannot normalise the cost: {} seed {}: {}",
@@ -294,6 +400,7 @@ impl SimObjective {
         }
         let summary = summarise(set, &runs);
         Ok(SimObjective {
+            engine: engine.clone(),
             set: set.clone(),
             metric: job.cost.metric,
             aggregation: job.cost.aggregate,
@@ -305,7 +412,7 @@ impl SimObjective {
 
     /// Summaries and cost of one candidate.
     pub fn assess(&self, candidate: &Scenario) -> (Vec<ScenarioSummary>, Evaluation) {
-        let runs = run_set(candidate, &self.set, self.metric);
+        let runs = run_set(&self.engine, candidate, &self.set, self.metric);
         let summary = summarise(&self.set, &runs);
         let eval = normalised_cost(&summary, &self.baseline, self.aggregation, self.penalty);
         (summary, eval)
