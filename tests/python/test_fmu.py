@@ -1,5 +1,6 @@
 """QuadFormation.fmu and QuadPlant.fmu in fmpy: validation, simulation, start values,
-Model Exchange with CVode against Co-Simulation, FMU state save/restore, bad parameters.
+Model Exchange with CVode against Co-Simulation, FMU state save/restore, bad parameters, and
+a tuned QuadFormation.fmu written by `quadform tune --write-fmu`.
 
 The FMUs come from $QUADFORM_FMU_DIR if set (tests/run builds them once), otherwise from
 `cargo run --release -p quadform-fmu --bin build-fmu -- --out <tmp>`.
@@ -43,6 +44,46 @@ def formation(fmu_dir):
 @pytest.fixture(scope="session")
 def plant(fmu_dir):
     return str(fmu_dir / "QuadPlant.fmu")
+
+
+def quadform_cmd():
+    env = os.environ.get("QUADFORM_BIN")
+    if env:
+        return [env]
+    return ["cargo", "run", "--quiet", "--release", "-p", "quadform-tuner", "--bin", "quadform",
+            "--"]
+
+
+TUNE_JOB = """\
+max_evals = 8
+[training]
+scenarios = ["nominal", "noise"]
+seeds = [5]
+duration = 1.5
+[validation]
+seeds = [6]
+duration = 1.0
+[solver]
+particles = 4
+pso_fraction = 0.8
+[params.z]
+kp_min = [0.3, 4.0]
+kd_min = [0.5, 5.0]
+"""
+
+
+@pytest.fixture(scope="session")
+def tuned(tmp_path_factory):
+    """A small tuning job's result: (tuned FMU path, tuned.toml path, report JSON)."""
+    import json
+    d = tmp_path_factory.mktemp("tuned")
+    (d / "job.toml").write_text(TUNE_JOB)
+    fmu = d / "Tuned.fmu"
+    done = subprocess.run([*quadform_cmd(), "tune", "--json", "--job", str(d / "job.toml"),
+                           "--out", str(d / "out"), "--write-fmu", str(fmu)],
+                          cwd=ROOT, capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stderr
+    return fmu, d / "out" / "tuned.toml", json.loads(done.stdout)
 
 
 def fmpy_cli(*args):
@@ -193,3 +234,34 @@ def test_fmpy_command_line_simulate(formation, tmp_path):
     direct = simulate_fmu(formation, stop_time=2.0, output_interval=0.01,
                           start_values={"controller": "pid"}, output=["uav1.z"])
     assert np.allclose(result["uav1.z"], direct["uav1.z"], rtol=1e-12, atol=1e-12)
+
+
+def test_tuned_fmu_validates_and_runs_the_tuned_scenario_without_start_values(tuned, formation,
+                                                                               tmp_path):
+    fmu, tuned_toml, report = tuned
+    out = fmpy_cli("validate", str(fmu))
+    assert "No problems found." in out.stdout, out.stdout + out.stderr
+    md = read_model_description(str(fmu))
+    starts = {v.name: v.start for v in md.modelVariables}
+    for key, value in report["best"]["params"].items():
+        assert float(starts[key]) == value, key
+    # fmpy is told nothing: the default experiment of the tuned FMU ...
+    names = ["uav1.z", "uav2.x", "uav3.y", "mse.z", "uav1.gain.z.kp"]
+    got = simulate_fmu(str(fmu), output=names)
+    # ... equals `quadform simulate` of tuned.toml (a patch over paper) over the same 60 s ...
+    csv_path = tmp_path / "tuned.csv"
+    done = subprocess.run([*quadform_cmd(), "simulate", "--preset", "paper", "--config",
+                           str(tuned_toml),
+                           "--out", str(csv_path)], cwd=ROOT, capture_output=True, text=True,
+                          timeout=600)
+    assert done.returncode == 0, done.stderr
+    want = read_csv(str(csv_path))
+    assert got["time"][-1] == pytest.approx(60.0)
+    # fmpy widens the output interval (0.08 s over 60 s); the CSV has every 0.01 s.
+    rows = np.rint(got["time"] / 0.01).astype(int)
+    assert np.allclose(want["time"][rows], got["time"], rtol=0, atol=1e-9)
+    for name in names:
+        assert np.allclose(got[name], want[name][rows], rtol=1e-12, atol=1e-12), name
+    # ... and differs from the default FMU's (the committed preset's) behaviour.
+    plain = simulate_fmu(formation, output=names)
+    assert not np.array_equal(plain["uav1.gain.z.kp"], got["uav1.gain.z.kp"])

@@ -383,7 +383,8 @@ pub struct TuneArgs {
     /// Worker threads (default: one per core). Results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Also write a QuadFormation.fmu with the tuned start values.
+    /// Also write a QuadFormation.fmu whose start values are the result (its binary: the fmu
+    /// backend's, else the libquadform_fmu.so built with quadform, or $QUADFORM_FMU_LIBRARY).
     #[arg(long, value_name = "OUT.fmu")]
     pub write_fmu: Option<PathBuf>,
     /// Print the job as TOML and exit (the commented built-in job when nothing overrides it).

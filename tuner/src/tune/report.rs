@@ -202,7 +202,11 @@ impl Report<'_> {
             "# The `tuned` preset (SPEC §13): the tuner's result for the {} controller,",
             self.job.controller.name()
         );
-        let _ = writeln!(s, "# a patch over the `paper` preset. Reproduce it with:");
+        let _ = writeln!(
+            s,
+            "# a patch over the `paper` preset: run it with `quadform simulate --preset paper --config <this file>`."
+        );
+        let _ = writeln!(s, "# Reproduce it with:");
         let _ = writeln!(s, "#   {}", self.command);
         let _ = writeln!(
             s,
