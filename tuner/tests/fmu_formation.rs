@@ -425,16 +425,6 @@ fn start_values_are_the_tuned_preset_not_paper() {
     let tuned = Preset::Tuned.scenario().unwrap();
     let paper = Preset::Paper.scenario().unwrap();
     assert_ne!(tuned.fuzzy.z.kp_max, paper.fuzzy.z.kp_max);
-    let start: f64 = fmu
-        .variable("fuzzy.z.kp_max")
-        .unwrap()
-        .start
-        .as_deref()
-        .unwrap()
-        .parse()
-        .unwrap();
-    assert_eq!(start, tuned.fuzzy.z.kp_max);
-    let text = std::fs::read_to_string(fmu.dir().join("resources/start.toml")).unwrap();
-    let from_file = Scenario::from_toml_str(&text).unwrap();
-    assert_eq!(from_file, tuned);
+    assert_eq!(start_real(&fmu, "fuzzy.z.kp_max"), tuned.fuzzy.z.kp_max);
+    assert_eq!(start_scenario(&fmu), tuned);
 }

@@ -130,20 +130,13 @@ fn write_fmu_holds_the_tuned_start_values_and_runs_the_tuned_behaviour() {
     let fmu = Fmu::open(&fmu_path).unwrap();
     // The XML's start values are the best parameters...
     for key in ["fuzzy.z.kp_min", "fuzzy.z.de_max", "fuzzy.x.kp_min"] {
-        let start: f64 = fmu
-            .variable(key)
-            .unwrap()
-            .start
-            .as_deref()
-            .unwrap()
-            .parse()
-            .unwrap();
-        assert_eq!(start, v["best"]["params"][key].as_f64().unwrap(), "{key}");
+        let want = v["best"]["params"][key].as_f64().unwrap();
+        assert_eq!(start_real(&fmu, key), want, "{key}");
     }
     // ... start.toml is the tuned scenario, headed by where it came from ...
     let start = std::fs::read_to_string(fmu.dir().join("resources/start.toml")).unwrap();
     assert!(start.contains(v["job_hash"].as_str().unwrap()));
-    assert_eq!(Scenario::from_toml_str(&start).unwrap(), tuned);
+    assert_eq!(start_scenario(&fmu), tuned);
     // ... the binary is the backend's, the one evaluated ...
     let default = Fmu::open(&backend).unwrap();
     let so = |f: &Fmu| std::fs::read(f.dir().join("binaries/linux64/QuadFormation.so")).unwrap();

@@ -68,6 +68,24 @@ pub fn formation() -> Fmu {
     Fmu::open(&formation_path()).expect("QuadFormation.fmu opens")
 }
 
+/// The XML start value of a Real variable.
+pub fn start_real(fmu: &Fmu, name: &str) -> f64 {
+    let v = fmu.variable(name).unwrap_or_else(|e| panic!("{e}"));
+    let start = v
+        .start
+        .as_deref()
+        .unwrap_or_else(|| panic!("{name}: no start"));
+    start
+        .parse()
+        .unwrap_or_else(|e| panic!("{name} = {start}: {e}"))
+}
+
+/// The scenario in the FMU's resources/start.toml.
+pub fn start_scenario(fmu: &Fmu) -> quadform_model::Scenario {
+    let text = std::fs::read_to_string(fmu.dir().join("resources/start.toml")).unwrap();
+    quadform_model::Scenario::from_toml_str(&text).unwrap()
+}
+
 /// Asserts two slices are equal to `tol` (absolute, relative to max(1, |a|)).
 pub fn assert_close(a: &[f64], b: &[f64], tol: f64, what: &str) {
     assert_eq!(a.len(), b.len(), "{what}: lengths");
