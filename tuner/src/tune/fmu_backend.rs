@@ -112,29 +112,18 @@ impl FmuBackend {
             .instantiate("quadform-tune", Interface::CoSimulation, false)
             .map_err(|e| e.to_string())?;
         let config = s.to_toml();
-        let calls = [
-            (
-                "fmi2SetupExperiment",
-                inst.setup_experiment(None, 0.0, Some(s.duration)),
-            ),
-            (
-                "fmi2SetString",
-                inst.set_string(&[self.config], &[config.as_str()]),
-            ),
-            (
-                "fmi2EnterInitializationMode",
-                inst.enter_initialization_mode(),
-            ),
-            (
-                "fmi2ExitInitializationMode",
-                inst.exit_initialization_mode(),
-            ),
-        ];
-        for (function, status) in calls {
-            // After a failure the FMU refuses the later calls; report the first.
-            inst.check(function, status)
-                .map_err(|e| format!("invalid: {e}"))?;
-        }
+        let invalid = |e: crate::fmi::FmiError| format!("invalid: {e}");
+        let st = inst.setup_experiment(None, 0.0, Some(s.duration));
+        inst.check("fmi2SetupExperiment", st).map_err(invalid)?;
+        let st = inst.set_string(&[self.config], &[config.as_str()]);
+        inst.check("fmi2SetString", st).map_err(invalid)?;
+        let st = inst.enter_initialization_mode();
+        inst.check("fmi2EnterInitializationMode", st)
+            .map_err(invalid)?;
+        // A bad configuration is reported here, with the FMU's message naming the key.
+        let st = inst.exit_initialization_mode();
+        inst.check("fmi2ExitInitializationMode", st)
+            .map_err(invalid)?;
         let mut run = FmuRun {
             inst,
             time: 0.0,
