@@ -163,3 +163,22 @@ fn write_fmu_holds_the_tuned_start_values_and_runs_the_tuned_behaviour() {
     assert_ne!(plain.rows.last(), got.rows.last());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn fmu_backend_refuses_what_it_cannot_run() {
+    let err = |p: std::path::PathBuf| match Engine::open(&Backend::Fmu(p)) {
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("opened"),
+    };
+    assert!(err(plant_path()).contains("not a QuadFormation FMU"));
+    assert!(err("no/such.fmu".into()).contains("backend = \"fmu:no/such.fmu\""));
+    // A formation of another size is a usage error before any run.
+    let fmu = Engine::open(&Backend::Fmu(formation_path())).unwrap();
+    let mut five = quadform_model::preset::default_scenario();
+    five.formation.shape = quadform_model::formation::Shape::Line;
+    five.formation.vehicles = 5;
+    let e = fmu.check(&five).unwrap_err().to_string();
+    assert!(e.contains("built for 3 vehicles"), "{e}");
+    fmu.check(&quadform_model::preset::default_scenario())
+        .unwrap();
+}

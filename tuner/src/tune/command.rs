@@ -157,6 +157,7 @@ fn run_in_pool(
     let base = search_base(job)?;
     let hash = job_hash(job, &base);
     let engine = Engine::open(&job.backend)?;
+    engine.check(&base)?;
     // Found before the search, so a missing library costs no search time.
     let fmu_out = match &args.write_fmu {
         Some(p) => Some((p.clone(), fmu_library(p, &engine)?)),

@@ -37,6 +37,23 @@ impl Engine {
         }
     }
 
+    /// Checks that the engine can run `base` at all (an FMU's fixed vehicle count), so a
+    /// mismatch is a usage error before any run.
+    pub fn check(&self, base: &Scenario) -> Result<(), TuneError> {
+        match self {
+            Engine::Fmu(f) if f.vehicles() != base.formation.count() => {
+                Err(TuneError::Usage(format!(
+                    "backend = \"fmu:{}\": the FMU was built for {} vehicles, the job's scenario \
+                     has {} (build-fmu --vehicles N)",
+                    f.path().display(),
+                    f.vehicles(),
+                    base.formation.count()
+                )))
+            }
+            _ => Ok(()),
+        }
+    }
+
     /// One run's per-axis RMSE and figure.
     fn run(&self, s: &Scenario, metric: Metric) -> Result<(Axes, f64), String> {
         match self {
