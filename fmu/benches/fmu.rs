@@ -97,7 +97,8 @@ fn bench(c: &mut Criterion) {
         });
         unsafe { fmi2FreeInstance(comp) };
     }
-    let mut sim = Simulation::new(&Scenario::default()).unwrap();
+    // The FMU's own start values (the default preset), so the two rows compare like for like.
+    let mut sim = Simulation::new(&quadform_fmu::formation_fmu::canonical_scenario(3)).unwrap();
     let mut n: u64 = 0;
     g.bench_function("Simulation_step_to_baseline", |b| {
         b.iter(|| {

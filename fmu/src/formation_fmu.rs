@@ -437,8 +437,13 @@ pub fn start_toml(n: usize) -> String {
     )
 }
 
-/// A start.toml holding `scenario` in full, with a header saying where it came from.
+/// A start.toml holding `scenario` in full, with a header saying where it came from (control
+/// characters in `origin` become spaces, so it stays one comment line).
 pub fn start_toml_of(scenario: &Scenario, origin: &str) -> String {
+    let origin: String = origin
+        .chars()
+        .map(|c| if c.is_control() { ' ' } else { c })
+        .collect();
     format!(
         "# QuadFormation start values (SPEC §10): the scenario, read at fmi2Instantiate.\n# Origin: {origin}.\n# The XML start values are generated from this file; edit both with `quadform` (tuned FMUs).\n{}",
         quadform_model::scenario::commented_toml(scenario)
@@ -502,10 +507,10 @@ fn write(scenario: &Scenario, start: &str, library: &Path, path: &Path) -> Resul
     // What fmi2Instantiate will do with this start.toml: find the table by GUID.
     let t = match for_guid(&table(n, &canonical_scenario(n))?.guid(), Some(start))? {
         Some((t, _)) => t,
+        // The GUID depends only on n: unreachable unless the table and for_guid disagree.
         None => {
             return Err(format!(
-                "the scenario's settings do not have the structure of a {n}-vehicle QuadFormation \
-                 (formation.shape and the per-channel laws must be those of the defaults)"
+                "internal error: a {n}-vehicle start.toml does not map to its own GUID"
             ))
         }
     };

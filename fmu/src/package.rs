@@ -44,12 +44,15 @@ pub struct FmuContents<'a> {
     pub doc_notes: String,
 }
 
-/// Writes the archive at `path`, atomically: into a temporary file beside it, renamed at the
-/// end, so an interrupted write never leaves a broken .fmu under the final name.
+/// Writes the archive at `path`, atomically: into `<name>.partial-<pid>` beside it (created
+/// new, never through an existing file or link), renamed at the end, so an interrupted write
+/// never leaves a broken .fmu under the final name.
 pub fn write_fmu(c: &FmuContents, path: &Path) -> Result<(), PackageError> {
     let name = c.table.info.name;
     let lib = std::fs::read(c.library).map_err(io(c.library))?;
-    let tmp = path.with_extension(format!("fmu.tmp{}", std::process::id()));
+    let mut tmp_name = path.file_name().unwrap_or_default().to_os_string();
+    tmp_name.push(format!(".partial-{}", std::process::id()));
+    let tmp = path.with_file_name(tmp_name);
     let result = write_archive(c, name, &lib, &tmp)
         .and_then(|()| std::fs::rename(&tmp, path).map_err(io(path)));
     if result.is_err() {
@@ -59,7 +62,12 @@ pub fn write_fmu(c: &FmuContents, path: &Path) -> Result<(), PackageError> {
 }
 
 fn write_archive(c: &FmuContents, name: &str, lib: &[u8], path: &Path) -> Result<(), PackageError> {
-    let file = std::fs::File::create(path).map_err(io(path))?;
+    let _ = std::fs::remove_file(path); // a leftover of an interrupted write by this process id
+    let file = std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(path)
+        .map_err(io(path))?;
     let mut z = zip::ZipWriter::new(file);
     let opts = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
     let xml = render(c.table);

@@ -384,7 +384,7 @@ pub struct TuneArgs {
     #[arg(long)]
     pub threads: Option<usize>,
     /// Also write a QuadFormation.fmu whose start values are the result (its binary: the fmu
-    /// backend's, else the libquadform_fmu.so built with quadform, or $QUADFORM_FMU_LIBRARY).
+    /// backend's, else $QUADFORM_FMU_LIBRARY, else the libquadform_fmu.so built with quadform).
     #[arg(long, value_name = "OUT.fmu")]
     pub write_fmu: Option<PathBuf>,
     /// Print the job as TOML and exit (the commented built-in job when nothing overrides it).

@@ -7,7 +7,7 @@ use crate::cli::PresetName;
 
 /// The committed tuned preset (TOML patch over `paper`): the result of the command in its
 /// header comment (`quadform tune`, SPEC §11).
-pub const TUNED: Option<&str> = Some(quadform_model::preset::TUNED_TOML);
+pub const TUNED: &str = quadform_model::preset::TUNED_TOML;
 
 /// The model's preset for a command-line name.
 pub fn model_preset(p: PresetName) -> Preset {

@@ -186,7 +186,7 @@ fn config_show_parses_back_to_the_defaults() {
     assert!(shown.contains("# mass (kg)"), "commented TOML");
     let path = tmp("shown.toml");
     std::fs::write(&path, &shown).unwrap();
-    // It shows the default preset (`tuned` once committed), and parses back to exactly it.
+    // It shows the default preset (`tuned`), and parses back to exactly it.
     let parsed = quadform_model::Scenario::from_toml_str(&shown).unwrap();
     let preset =
         quadform_tuner::presets::preset(quadform_tuner::presets::default_preset()).unwrap();

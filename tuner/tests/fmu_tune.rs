@@ -182,3 +182,49 @@ fn fmu_backend_refuses_what_it_cannot_run() {
     fmu.check(&quadform_model::preset::default_scenario())
         .unwrap();
 }
+
+/// A copy of QuadFormation.fmu whose resources/start.toml is `start`.
+fn with_start_toml(start: &str, out: &std::path::Path) {
+    use std::io::{Read, Write};
+    let src = std::fs::File::open(formation_path()).unwrap();
+    let mut zin = zip::ZipArchive::new(src).unwrap();
+    let mut zout = zip::ZipWriter::new(std::fs::File::create(out).unwrap());
+    let opts = zip::write::SimpleFileOptions::default();
+    for k in 0..zin.len() {
+        let mut entry = zin.by_index(k).unwrap();
+        let name = entry.name().to_string();
+        let mut data = Vec::new();
+        entry.read_to_end(&mut data).unwrap();
+        zout.start_file(name.as_str(), opts).unwrap();
+        if name == "resources/start.toml" {
+            zout.write_all(start.as_bytes()).unwrap();
+        } else {
+            zout.write_all(&data).unwrap();
+        }
+    }
+    zout.finish().unwrap();
+}
+
+#[test]
+fn fmu_backend_refuses_an_fmu_whose_start_toml_would_leak_into_the_runs() {
+    // start.toml sets an optional setting (the mean wind) that the job's scenario leaves unset:
+    // merged under the candidate it would survive, so the FMU would not run the candidate.
+    let mut leaky = quadform_model::preset::default_scenario();
+    leaky.disturbance.wind.w20 = Some(9.0);
+    let dir = std::env::temp_dir().join(format!("quadform-leak-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("Leaky.fmu");
+    with_start_toml(
+        &quadform_fmu::formation_fmu::start_toml_of(&leaky, "a test"),
+        &path,
+    );
+    let engine = Engine::open(&Backend::Fmu(path)).unwrap();
+    let base = search_base(&Job::default_job()).unwrap();
+    let e = engine.check(&base).unwrap_err().to_string();
+    assert!(e.contains("w20 = 9"), "{e}");
+    // The scenario that sets it too is run as it is.
+    let mut windy = base.clone();
+    windy.disturbance.wind.w20 = Some(9.0);
+    engine.check(&windy).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -640,7 +640,7 @@ fn time_limited_run_resumes_to_the_uninterrupted_result() {
 fn committed_tuned_preset_is_a_patch_over_paper_that_names_its_command() {
     use quadform_tuner::cli::PresetName;
     use quadform_tuner::presets;
-    let text = presets::TUNED.expect("a tuned preset is committed");
+    let text = presets::TUNED;
     assert!(text.lines().any(|l| l
         .trim_start_matches('#')
         .trim()
@@ -657,4 +657,84 @@ fn committed_tuned_preset_is_a_patch_over_paper_that_names_its_command() {
     let mut rest = tuned.clone();
     rest.fuzzy = paper.fuzzy.clone();
     assert_eq!(rest, paper);
+}
+
+#[test]
+fn write_fmu_problems_are_found_before_the_search() {
+    let dir = scratch("write_fmu_early");
+    let job = dir.join("job.toml");
+    std::fs::write(&job, CLI_JOB).unwrap();
+    let out = dir.join("out");
+    let run = |lib: &str| {
+        Command::new(env!("CARGO_BIN_EXE_quadform"))
+            .args(["tune", "--job", job.to_str().unwrap(), "--out"])
+            .arg(&out)
+            .arg("--write-fmu")
+            .arg(dir.join("t.fmu"))
+            .env("QUADFORM_FMU_LIBRARY", lib)
+            .output()
+            .unwrap()
+    };
+    // No such library: a usage error naming it.
+    let r = run("/no/such/lib.so");
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("QUADFORM_FMU_LIBRARY = /no/such/lib.so"));
+    // A library that is not an FMU: the trial write fails, before any evaluation.
+    let r = run("/lib/x86_64-linux-gnu/libm.so.6");
+    assert_eq!(r.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("--write-fmu") && err.contains("libm.so.6"),
+        "{err}"
+    );
+    let searched = std::fs::read_dir(&out).map(|d| d.count()).unwrap_or(0);
+    assert_eq!(searched, 0, "nothing was evaluated");
+    assert!(!dir.join("t.fmu").exists());
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with("t.fmu"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+#[test]
+fn a_tuned_pid_says_so_in_tuned_toml() {
+    let dir = scratch("pid_tuned");
+    let job = dir.join("job.toml");
+    std::fs::write(
+        &job,
+        "max_evals = 6\n[training]\nscenarios = [\"nominal\"]\nseeds = [5]\nduration = 1.0\n\
+         [validation]\nseeds = [7]\nduration = 1.0\n[solver]\nparticles = 3\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let r = quadform(&[
+        "tune",
+        "--controller",
+        "pid",
+        "--json",
+        "--job",
+        job.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    let tuned =
+        Scenario::from_toml_str(&std::fs::read_to_string(out.join("tuned.toml")).unwrap()).unwrap();
+    assert_eq!(
+        tuned.controller,
+        quadform_model::control::ControllerKind::Pid
+    );
+    let key = v["best"]["params"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .find(|k| k.starts_with("pid."))
+        .expect("a PID gain was searched")
+        .clone();
+    let got = tuned.get(&key).and_then(|t| t.as_float()).unwrap();
+    assert_eq!(got, v["best"]["params"][&key].as_f64().unwrap(), "{key}");
 }

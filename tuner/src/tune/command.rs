@@ -11,6 +11,7 @@ use super::driver::{RunOptions, Status};
 use super::job::Job;
 use super::objective::{normalised_cost, Engine, SimObjective};
 use super::report::{self, Assessment, Comparison, Report};
+use super::write_fmu::FmuTarget;
 use super::{job_hash, search_base, tune_with};
 use crate::cli::{ControllerName, TuneArgs};
 use crate::error::{CliError, CliResult};
@@ -158,9 +159,9 @@ fn run_in_pool(
     let hash = job_hash(job, &base);
     let engine = Engine::open(&job.backend)?;
     engine.check(&base)?;
-    // Found before the search, so a missing library costs no search time.
+    // Checked before the search (a dry run), so a failure costs no search time.
     let fmu_out = match &args.write_fmu {
-        Some(p) => Some((p.clone(), fmu_library(p, &engine)?)),
+        Some(p) => Some(FmuTarget::prepare(p, &engine, &base)?),
         None => None,
     };
     let training = SimObjective::new(job, &engine, &base, &job.training)?;
@@ -203,7 +204,7 @@ fn run_in_pool(
         ),
     )
     .map_err(CliError::Runtime)?;
-    if let Some((path, library)) = &fmu_out {
+    if let Some(target) = &fmu_out {
         let v = &report.validation;
         let origin = format!(
             "`{}` (job {hash}, {} evaluations{}; validation cost {:.4} -> {:.4})",
@@ -216,9 +217,9 @@ fn run_in_pool(
             v.before.eval.cost,
             v.after.eval.cost
         );
-        write_tuned_fmu(&tuned, &origin, library, path)?;
+        target.write(&tuned, &origin)?;
         if !args.json {
-            println!("tuned QuadFormation FMU: {}", path.display());
+            println!("tuned QuadFormation FMU: {}", target.path.display());
         }
     }
     if args.json {
@@ -250,77 +251,4 @@ fn run_in_pool(
         println!("reports in {}", out.display());
     }
     Ok(())
-}
-
-/// The shared library a tuned FMU is packaged with: the binary of the `fmu:` backend (exactly
-/// what was evaluated), else `$QUADFORM_FMU_LIBRARY`, else the `libquadform_fmu.so` that cargo
-/// built together with this `quadform` (in `deps/` beside it, or beside it).
-fn fmu_library(out: &Path, engine: &Engine) -> CliResult<std::path::PathBuf> {
-    if let Engine::Fmu(f) = engine {
-        return f.library().map_err(CliError::usage);
-    }
-    if let Some(p) = std::env::var_os("QUADFORM_FMU_LIBRARY") {
-        let p = std::path::PathBuf::from(p);
-        return if p.is_file() {
-            Ok(p)
-        } else {
-            Err(CliError::usage(format!(
-                "--write-fmu {}: QUADFORM_FMU_LIBRARY = {} is not a file",
-                out.display(),
-                p.display()
-            )))
-        };
-    }
-    let exe = std::env::current_exe().ok();
-    let dir = exe.as_deref().and_then(Path::parent);
-    let candidates = dir
-        .map(|d| {
-            vec![
-                d.join("deps").join("libquadform_fmu.so"),
-                d.join("libquadform_fmu.so"),
-            ]
-        })
-        .unwrap_or_default();
-    candidates.into_iter().find(|p| p.is_file()).ok_or_else(|| {
-        CliError::usage(format!(
-            "--write-fmu {}: the FMU library libquadform_fmu.so is not beside this quadform \
-             binary; build the workspace (`cargo build --release`), set QUADFORM_FMU_LIBRARY, \
-             or tune with backend = \"fmu:PATH\"",
-            out.display()
-        ))
-    })
-}
-
-/// Writes a QuadFormation.fmu whose start values are `tuned`, then opens it with the importer
-/// and initialises one instance, so a library that does not accept the archive is reported
-/// here and not in the user's FMI tool.
-pub fn write_tuned_fmu(
-    tuned: &Scenario,
-    origin: &str,
-    library: &Path,
-    path: &Path,
-) -> CliResult<()> {
-    let fail =
-        |m: String| CliError::Runtime(anyhow::anyhow!("--write-fmu {}: {m}", path.display()));
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| fail(e.to_string()))?;
-    }
-    quadform_fmu::formation_fmu::package_scenario(tuned, origin, library, path).map_err(fail)?;
-    let check = || -> Result<(), crate::fmi::FmiError> {
-        let fmu = crate::fmi::Fmu::open(path)?;
-        let mut i = fmu.instantiate("check", crate::fmi::Interface::CoSimulation, false)?;
-        let s = i.setup_experiment(None, 0.0, None);
-        i.check("fmi2SetupExperiment", s)?;
-        let s = i.enter_initialization_mode();
-        i.check("fmi2EnterInitializationMode", s)?;
-        let s = i.exit_initialization_mode();
-        i.check("fmi2ExitInitializationMode", s)?;
-        Ok(())
-    };
-    check().map_err(|e| {
-        let _ = std::fs::remove_file(path);
-        fail(format!(
-            "the written FMU does not initialise ({e}); removed it"
-        ))
-    })
 }

@@ -2,7 +2,8 @@
 //! FMI importer ([`crate::fmi`]), so a job can tune exactly the FMU that will be shipped.
 //!
 //! One run: instantiate (Co-Simulation), the whole candidate scenario as the `config` parameter
-//! (TOML over the FMU's start.toml, so nothing of the FMU's own start values leaks in),
+//! (TOML over the FMU's start.toml; a run whose merge would not be the candidate itself, where
+//! start.toml sets an optional setting the candidate leaves unset, is refused),
 //! initialise, then one doStep per physics step while the tracking errors `uavN.err.{x,y,z}`
 //! are integrated by the same sampler the native IAE/ITAE path uses
 //! ([`super::objective::integrate_errors`]). The cost of a run is therefore the native one up to
@@ -26,6 +27,8 @@ pub struct FmuBackend {
     config: u32,
     /// `uavN.err.{x,y,z}`, vehicle-major.
     errors: Vec<u32>,
+    /// What `config` is merged over: resources/start.toml, else the compiled defaults.
+    start: Scenario,
 }
 
 impl fmt::Debug for FmuBackend {
@@ -71,13 +74,45 @@ impl FmuBackend {
                 "not a QuadFormation FMU (no output uav1.err.x)".into(),
             ));
         }
+        let start_path = fmu.dir().join("resources").join("start.toml");
+        let start = match std::fs::read_to_string(&start_path) {
+            Ok(text) => Scenario::from_toml_str(&text)
+                .map_err(|e| what(format!("resources/start.toml: {e}")))?,
+            Err(_) => quadform_fmu::formation_fmu::canonical_scenario(vehicles),
+        };
         Ok(FmuBackend {
             path: path.to_path_buf(),
             fmu,
             vehicles,
             config,
             errors,
+            start,
         })
+    }
+
+    /// Checks that the FMU runs `s` itself: its start.toml under `s` merged as `config` gives
+    /// `s` back (it would not when start.toml sets an optional setting, a per-channel law or
+    /// `wind.w20`, that `s` leaves unset).
+    pub fn agrees(&self, s: &Scenario) -> Result<(), String> {
+        let seen = Scenario::from_table_over(&self.start, s.to_table())
+            .map_err(|e| format!("invalid: {e}"))?;
+        if seen == *s {
+            return Ok(());
+        }
+        let mine: std::collections::HashSet<String> =
+            s.to_toml().lines().map(String::from).collect();
+        let extra: Vec<String> = seen
+            .to_toml()
+            .lines()
+            .filter(|l| !mine.contains(*l))
+            .take(3)
+            .map(String::from)
+            .collect();
+        Err(format!(
+            "the FMU's resources/start.toml sets what the scenario leaves unset ({}), so the FMU \
+             would not run the scenario; use an FMU without those settings",
+            extra.join("; ")
+        ))
     }
 
     /// The FMU file.
@@ -107,6 +142,7 @@ impl FmuBackend {
                 self.vehicles
             ));
         }
+        self.agrees(s)?;
         let mut inst = self
             .fmu
             .instantiate("quadform-tune", Interface::CoSimulation, false)

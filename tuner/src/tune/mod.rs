@@ -9,6 +9,7 @@
 //! - [`fmu_backend`]: the `fmu:PATH` backend (runs through a QuadFormation.fmu).
 //! - [`driver`]: argmin particle swarm + Nelder–Mead, parallel evaluation, checkpoint/resume.
 //! - [`report`]: JSON and Markdown reports, convergence plot, the tuned preset patch.
+//! - [`write_fmu`]: `--write-fmu`, a QuadFormation.fmu with the tuned start values.
 //! - [`command`]: `quadform tune`.
 
 pub mod command;
@@ -18,6 +19,7 @@ pub mod job;
 pub mod objective;
 pub mod report;
 pub mod space;
+pub mod write_fmu;
 
 use quadform_model::{ConfigError, Scenario};
 use sha2::{Digest, Sha256};
@@ -89,8 +91,9 @@ pub fn crate_versions() -> Vec<(String, String)> {
 }
 
 /// The job's identity: SHA-256 (first 16 hex digits) of the job with its base patch replaced
-/// by the full base scenario, the crate versions and the checkpoint format. The time limit,
-/// thread count and output paths are not part of it: they do not change the result.
+/// by the full base scenario, the crate versions, the checkpoint format and, for the `fmu:`
+/// backend, the SHA-256 of the FMU file (a rebuilt FMU is another job). The time limit, thread
+/// count and output paths are not part of it: they do not change the result.
 pub fn job_hash(job: &Job, base: &Scenario) -> String {
     let mut v = match serde_json::to_value(job) {
         Ok(v) => v,
@@ -100,6 +103,13 @@ pub fn job_hash(job: &Job, base: &Scenario) -> String {
         o.insert("base".into(), serde_json::Value::String(base.to_toml()));
         o.insert("versions".into(), serde_json::json!(crate_versions()));
         o.insert("checkpoint_format".into(), serde_json::json!(1));
+        if let job::Backend::Fmu(p) = &job.backend {
+            // Unreadable: the backend fails to open right after, with the reason.
+            let content = std::fs::read(p)
+                .map(|b| format!("{:x}", Sha256::digest(&b)))
+                .unwrap_or_default();
+            o.insert("fmu_sha256".into(), serde_json::Value::String(content));
+        }
     }
     let digest = Sha256::digest(v.to_string().as_bytes());
     digest.iter().take(8).map(|b| format!("{b:02x}")).collect()

@@ -37,9 +37,16 @@ impl Engine {
         }
     }
 
-    /// Checks that the engine can run `base` at all (an FMU's fixed vehicle count), so a
-    /// mismatch is a usage error before any run.
+    /// Checks that the engine can run `base` at all (an FMU's fixed vehicle count, its
+    /// start.toml), so a mismatch is a usage error before any run.
     pub fn check(&self, base: &Scenario) -> Result<(), TuneError> {
+        if let Engine::Fmu(f) = self {
+            if f.vehicles() == base.formation.count() {
+                return f.agrees(base).map_err(|e| {
+                    TuneError::Usage(format!("backend = \"fmu:{}\": {e}", f.path().display()))
+                });
+            }
+        }
         match self {
             Engine::Fmu(f) if f.vehicles() != base.formation.count() => {
                 Err(TuneError::Usage(format!(

@@ -178,6 +178,13 @@ impl Report<'_> {
     /// `tuned.toml`: the job's base patch and the best parameters, as a patch over `paper`.
     pub fn tuned_toml(&self) -> String {
         let mut root = self.job.base.clone();
+        // `paper` runs fuzzy; a tuned PID must say so to run as tuned.
+        if self.job.controller != Scenario::default().controller {
+            root.insert(
+                "controller".into(),
+                toml::Value::String(self.job.controller.name().into()),
+            );
+        }
         for (key, value) in self.best_values() {
             let parts: Vec<&str> = key.split('.').collect();
             let mut t = &mut root;
