@@ -368,7 +368,8 @@ pub struct TuneArgs {
     /// Seed of the search (overrides the job's).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Continue this job from its checkpoint in --out.
+    /// Continue this job from its checkpoint in --out (with --write-fmu, a finished job is
+    /// packaged from its recorded result without searching again).
     #[arg(long, conflicts_with = "fresh")]
     pub resume: bool,
     /// Delete this job's checkpoint and trace in --out and start over.

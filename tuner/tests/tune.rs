@@ -577,6 +577,41 @@ fn tune_command_reports_json_and_refuses_to_rerun_a_finished_job() {
         assert_eq!(r.status.code(), Some(2));
         assert!(String::from_utf8_lossy(&r.stderr).contains("already finished"));
     }
+    // --resume --write-fmu packages the finished job's recorded result: no new evaluation,
+    // the same best point, and an FMU whose start values are that point.
+    let trace_before = std::fs::read(out.join(format!("trace-{hash}.jsonl"))).unwrap();
+    let fmu = dir.join("finished.fmu");
+    let r = quadform(&[
+        "tune",
+        "--job",
+        jobs,
+        "--out",
+        outs,
+        "--resume",
+        "--json",
+        "--write-fmu",
+        fmu.to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let again: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    assert_eq!(again["evaluations"], v["evaluations"]);
+    assert_eq!(again["best"], v["best"]);
+    assert_eq!(again["validation"], v["validation"]);
+    let trace_after = std::fs::read(out.join(format!("trace-{hash}.jsonl"))).unwrap();
+    assert_eq!(trace_before, trace_after, "no evaluation was added");
+    let f = quadform_tuner::fmi::Fmu::open(&fmu).unwrap();
+    let start: f64 = f
+        .variable("fuzzy.z.kp_min")
+        .unwrap()
+        .start
+        .as_deref()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(
+        start,
+        v["best"]["params"]["fuzzy.z.kp_min"].as_f64().unwrap()
+    );
     // A missing backend FMU is named, exit 2, before any work.
     let fmu_job = dir.join("fmu.toml");
     std::fs::write(&fmu_job, format!("backend = \"fmu:Q.fmu\"\n{CLI_JOB}")).unwrap();

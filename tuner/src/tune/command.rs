@@ -172,6 +172,7 @@ fn run_in_pool(
         time_limit,
         progress: !args.json,
         checkpoint_interval: Duration::from_secs(1),
+        reopen_finished: args.write_fmu.is_some(),
         kill_after: None,
     };
     let (space, outcome) = tune_with(job, &training, &opts)?;

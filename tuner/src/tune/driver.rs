@@ -90,6 +90,9 @@ pub struct RunOptions {
     /// the end and a time-limit stop are always checkpointed. Resuming from any checkpoint
     /// gives the same result; this only bounds the fsync cost of very cheap objectives.
     pub checkpoint_interval: Duration,
+    /// With `resume`: a finished job returns its recorded result (no evaluation) instead of
+    /// being refused; `quadform tune --resume --write-fmu` uses it to package a finished job.
+    pub reopen_finished: bool,
     /// Test hook: panic, as a kill would stop the process, right after the evaluation that
     /// brings the count to at least this many has been written to the trace (before the
     /// iteration's checkpoint).
@@ -488,10 +491,12 @@ pub fn optimize(search: &Search, plan: &Plan, opts: &RunOptions) -> Result<Outco
                 format!("belongs to job {}, not {}", ck.job_hash, plan.job_hash),
             ));
         }
-        (Some(ck), _) if ck.status == Status::Finished => {
+        (Some(ck), _)
+            if ck.status == Status::Finished && !(opts.resume && opts.reopen_finished) =>
+        {
             return Err(TuneError::Usage(format!(
                 "job {} already finished ({} evaluations; checkpoint {}); its report is in {}; \
-                 pass --fresh to run it again",
+                 pass --fresh to run it again (or --resume --write-fmu OUT.fmu to package it)",
                 plan.job_hash,
                 ck.rows,
                 ck_path.display(),
