@@ -429,23 +429,22 @@ impl FormationRuntime {
     }
 }
 
-/// The start.toml of an N-vehicle FMU: the documented default scenario.
-pub fn start_toml(n: usize) -> String {
-    start_toml_of(
-        &canonical_scenario(n),
-        "the default preset (SPEC §13), as built by build-fmu",
-    )
-}
+/// Where the start values of a `build-fmu` FMU come from.
+const BUILT_ORIGIN: &str = "the default preset (SPEC §13), as built by build-fmu";
 
-/// A start.toml holding `scenario` in full, with a header saying where it came from (control
-/// characters in `origin` become spaces, so it stays one comment line).
-pub fn start_toml_of(scenario: &Scenario, origin: &str) -> String {
-    let origin: String = origin
+/// `origin` as one line: control characters become spaces.
+fn one_line(origin: &str) -> String {
+    origin
         .chars()
         .map(|c| if c.is_control() { ' ' } else { c })
-        .collect();
+        .collect()
+}
+
+/// A start.toml holding `scenario` in full, with a header saying where it came from.
+pub fn start_toml_of(scenario: &Scenario, origin: &str) -> String {
     format!(
-        "# QuadFormation start values (SPEC §10): the scenario, read at fmi2Instantiate.\n# Origin: {origin}.\n# The XML start values are generated from this file; edit both with `quadform` (tuned FMUs).\n{}",
+        "# QuadFormation start values (SPEC §10): the scenario, read at fmi2Instantiate.\n# Origin: {}.\n# The XML start values are generated from this file; edit both with `quadform` (tuned FMUs).\n{}",
+        one_line(origin),
         quadform_model::scenario::commented_toml(scenario)
     )
 }
@@ -480,23 +479,20 @@ pub fn reference_csv(scenario: &Scenario, step: f64) -> Result<String, String> {
 pub fn package(n: usize, library: &Path, out: &Path) -> Result<PathBuf, String> {
     std::fs::create_dir_all(out).map_err(|e| format!("creating {}: {e}", out.display()))?;
     let path = out.join(format!("{NAME}.fmu"));
-    write(&canonical_scenario(n), &start_toml(n), library, &path)?;
+    package_scenario(&canonical_scenario(n), BUILT_ORIGIN, library, &path)?;
     Ok(path)
 }
 
 /// Writes a QuadFormation.fmu at `path` whose start values (resources/start.toml and the XML)
 /// are `scenario`: a tuned FMU (SPEC §11). `origin` says where the values came from (it heads
-/// start.toml and the documentation page). The vehicle count is the scenario's.
+/// start.toml and the documentation page). The vehicle count is the scenario's; the GUID
+/// depends on it alone, so any scenario of that size maps to the binary's table.
 pub fn package_scenario(
     scenario: &Scenario,
     origin: &str,
     library: &Path,
     path: &Path,
 ) -> Result<(), String> {
-    write(scenario, &start_toml_of(scenario, origin), library, path)
-}
-
-fn write(scenario: &Scenario, start: &str, library: &Path, path: &Path) -> Result<(), String> {
     let n = scenario.formation.count();
     if !(1..=crate::MAX_VEHICLES).contains(&n) {
         return Err(format!(
@@ -504,40 +500,20 @@ fn write(scenario: &Scenario, start: &str, library: &Path, path: &Path) -> Resul
             crate::MAX_VEHICLES
         ));
     }
-    // What fmi2Instantiate will do with this start.toml: find the table by GUID.
-    let t = match for_guid(&table(n, &canonical_scenario(n))?.guid(), Some(start))? {
-        Some((t, _)) => t,
-        // The GUID depends only on n: unreachable unless the table and for_guid disagree.
-        None => {
-            return Err(format!(
-                "internal error: a {n}-vehicle start.toml does not map to its own GUID"
-            ))
-        }
-    };
-    let parsed = Scenario::from_toml_str(start).map_err(|e| format!("start.toml: {e}"))?;
-    let csv = reference_csv(&parsed, t.info.default_step)?;
+    let t = table(n, scenario)?;
+    let csv = reference_csv(scenario, t.info.default_step)?;
     let notes = format!(
         "<h2>Use</h2><p>{n} vehicles (fixed when built). Every scalar scenario setting is a parameter (<code>controller</code>, <code>seed</code>, <code>disturbance.kind</code>, gains, fuzzy bounds, MF centers, <code>sim.dt</code>, <code>ctrl.period</code>, ...); <code>config</code> takes TOML for the rest. Any positive communication step works: the FMU steps its 1 ms RK4 grid and takes one shortened step to an off-grid point. A diverged run returns fmi2Discard; fmi2GetRealStatus(fmi2LastSuccessfulTime) tells how far it got.</p><p>Outputs after a step hold the state at that time and the controller outputs of the update there (SPEC 15).</p><p>Start values: {}.</p>",
-        package_origin(start)
+        crate::model_description::escape(&one_line(origin))
     );
     let contents = FmuContents {
         table: &t,
-        start_toml: start.to_string(),
+        start_toml: start_toml_of(scenario, origin),
         library,
         reference_csv: csv,
         doc_notes: notes,
     };
     package::write_fmu(&contents, path).map_err(|e| e.to_string())
-}
-
-/// The "Origin:" line of a start.toml, HTML-escaped (empty when there is none).
-fn package_origin(start: &str) -> String {
-    let origin = start
-        .lines()
-        .find_map(|l| l.strip_prefix("# Origin: "))
-        .unwrap_or("")
-        .trim_end_matches('.');
-    crate::model_description::escape(origin)
 }
 
 #[cfg(test)]

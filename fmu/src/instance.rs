@@ -799,46 +799,42 @@ impl Instance {
         Ok(())
     }
 
-    /// fmi2SetReal.
-    pub fn set_real(&mut self, vrs: &[Fmi2ValueReference], vals: &[f64]) -> Fmi2Status {
-        const F: &str = "fmi2SetReal";
-        if let Err(s) = self.allowed(F, mask::SET_REAL) {
+    /// One fmi2Set* call: check the state for `mask`, then set each value in order (the first
+    /// refusal ends the call).
+    fn set_all<T: Copy>(
+        &mut self,
+        function: &'static str,
+        mask: u16,
+        vrs: &[Fmi2ValueReference],
+        vals: &[T],
+        value: impl Fn(T) -> Value,
+    ) -> Fmi2Status {
+        if let Err(s) = self.allowed(function, mask) {
             return s;
         }
         for (vr, v) in vrs.iter().zip(vals) {
-            if let Err(s) = self.set_value(F, *vr, Value::Real(*v)) {
+            if let Err(s) = self.set_value(function, *vr, value(*v)) {
                 return s;
             }
         }
         Fmi2Status::Ok
+    }
+
+    /// fmi2SetReal.
+    pub fn set_real(&mut self, vrs: &[Fmi2ValueReference], vals: &[f64]) -> Fmi2Status {
+        self.set_all("fmi2SetReal", mask::SET_REAL, vrs, vals, Value::Real)
     }
 
     /// fmi2SetInteger.
     pub fn set_integer(&mut self, vrs: &[Fmi2ValueReference], vals: &[i32]) -> Fmi2Status {
-        const F: &str = "fmi2SetInteger";
-        if let Err(s) = self.allowed(F, mask::SET_OTHER) {
-            return s;
-        }
-        for (vr, v) in vrs.iter().zip(vals) {
-            if let Err(s) = self.set_value(F, *vr, Value::Integer(*v)) {
-                return s;
-            }
-        }
-        Fmi2Status::Ok
+        self.set_all("fmi2SetInteger", mask::SET_OTHER, vrs, vals, Value::Integer)
     }
 
     /// fmi2SetBoolean.
     pub fn set_boolean(&mut self, vrs: &[Fmi2ValueReference], vals: &[Fmi2Boolean]) -> Fmi2Status {
-        const F: &str = "fmi2SetBoolean";
-        if let Err(s) = self.allowed(F, mask::SET_OTHER) {
-            return s;
-        }
-        for (vr, v) in vrs.iter().zip(vals) {
-            if let Err(s) = self.set_value(F, *vr, Value::Boolean(*v != FMI2_FALSE)) {
-                return s;
-            }
-        }
-        Fmi2Status::Ok
+        self.set_all("fmi2SetBoolean", mask::SET_OTHER, vrs, vals, |v| {
+            Value::Boolean(v != FMI2_FALSE)
+        })
     }
 
     /// fmi2SetString (already converted; `None` marks a NULL or non-UTF-8 entry).

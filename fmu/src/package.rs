@@ -71,25 +71,20 @@ fn write_archive(c: &FmuContents, name: &str, lib: &[u8], path: &Path) -> Result
     let mut z = zip::ZipWriter::new(file);
     let opts = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
     let xml = render(c.table);
-    let entries: Vec<(String, Vec<u8>)> = vec![
-        ("modelDescription.xml".into(), xml.into_bytes()),
-        (format!("binaries/linux64/{name}.so"), lib.to_vec()),
-        (
-            "resources/start.toml".into(),
-            c.start_toml.clone().into_bytes(),
-        ),
-        (
-            "documentation/index.html".into(),
-            documentation(c).into_bytes(),
-        ),
+    let doc = documentation(c);
+    let entries: [(String, &[u8]); 5] = [
+        ("modelDescription.xml".into(), xml.as_bytes()),
+        (format!("binaries/linux64/{name}.so"), lib),
+        ("resources/start.toml".into(), c.start_toml.as_bytes()),
+        ("documentation/index.html".into(), doc.as_bytes()),
         (
             format!("extra/{name}_reference.csv"),
-            c.reference_csv.clone().into_bytes(),
+            c.reference_csv.as_bytes(),
         ),
     ];
     for (entry, data) in entries {
         z.start_file(entry, opts)?;
-        z.write_all(&data).map_err(io(path))?;
+        z.write_all(data).map_err(io(path))?;
     }
     z.finish()?;
     Ok(())

@@ -40,25 +40,20 @@ impl Engine {
     /// Checks that the engine can run `base` at all (an FMU's fixed vehicle count, its
     /// start.toml), so a mismatch is a usage error before any run.
     pub fn check(&self, base: &Scenario) -> Result<(), TuneError> {
-        if let Engine::Fmu(f) = self {
-            if f.vehicles() == base.formation.count() {
-                return f.agrees(base).map_err(|e| {
-                    TuneError::Usage(format!("backend = \"fmu:{}\": {e}", f.path().display()))
-                });
-            }
+        let Engine::Fmu(f) = self else {
+            return Ok(());
+        };
+        let refuse =
+            |e: String| TuneError::Usage(format!("backend = \"fmu:{}\": {e}", f.path().display()));
+        if f.vehicles() != base.formation.count() {
+            return Err(refuse(format!(
+                "the FMU was built for {} vehicles, the job's scenario has {} (build-fmu \
+                 --vehicles N)",
+                f.vehicles(),
+                base.formation.count()
+            )));
         }
-        match self {
-            Engine::Fmu(f) if f.vehicles() != base.formation.count() => {
-                Err(TuneError::Usage(format!(
-                    "backend = \"fmu:{}\": the FMU was built for {} vehicles, the job's scenario \
-                     has {} (build-fmu --vehicles N)",
-                    f.path().display(),
-                    f.vehicles(),
-                    base.formation.count()
-                )))
-            }
-            _ => Ok(()),
-        }
+        f.agrees(base).map_err(refuse)
     }
 
     /// One run's per-axis RMSE and figure.
