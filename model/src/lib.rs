@@ -11,6 +11,7 @@ pub mod docs;
 pub mod error;
 pub mod formation;
 pub mod fuzzy;
+pub mod keypath;
 pub mod metrics;
 pub mod params;
 pub mod plant;

@@ -14,6 +14,7 @@ use crate::control::{
 use crate::disturbance::DisturbanceConfig;
 use crate::error::{check_range, ConfigError};
 use crate::formation::FormationConfig;
+use crate::keypath::{self, Leaves, PathError};
 use crate::params::PlantParams;
 use crate::reference::ReferenceConfig;
 
@@ -151,7 +152,7 @@ impl Scenario {
     pub fn from_table_over(base: &Scenario, user: Table) -> Result<Scenario, ConfigError> {
         let mut tree = base.to_table();
         let mut leaves = Vec::new();
-        merge(&mut tree, user, "", &mut leaves)?;
+        merge(&mut tree, user, &mut leaves)?;
         let s = from_tree(&tree, base, &leaves)?;
         s.validate()?;
         Ok(s)
@@ -173,13 +174,7 @@ impl Scenario {
     /// Sets one dotted key (array elements as `key[i]`) from text: a TOML value (`2.5`,
     /// `true`, `"pid"`, `[1, 2]`) or a bare word taken as a string. Validates the result.
     pub fn set(&mut self, key: &str, value: &str) -> Result<(), ConfigError> {
-        let parsed: toml::Value = match toml::from_str::<Table>(&format!("v = {value}")) {
-            Ok(mut t) => t
-                .remove("v")
-                .unwrap_or(toml::Value::String(value.to_string())),
-            Err(_) => toml::Value::String(value.to_string()),
-        };
-        self.set_value(key, parsed)
+        self.set_value(key, keypath::parse_value(value))
     }
 
     /// Sets one dotted key to a TOML value and validates the result.
@@ -196,15 +191,13 @@ impl Scenario {
     /// `key[i]`: the FMU's parameter list. Arrays of arrays (waypoints, offsets, rule
     /// tables) are not scalar and are left to the TOML `config` string.
     pub fn scalar_settings(&self) -> Vec<(String, toml::Value)> {
-        let mut out = Vec::new();
-        flatten(&self.to_table(), "", &mut out);
-        out
+        keypath::flatten(&self.to_table(), Leaves::Scalars)
     }
 
     /// The value at a dotted key, if it exists.
     pub fn get(&self, key: &str) -> Option<toml::Value> {
         let tree = self.to_table();
-        get_path(&tree, key).cloned()
+        keypath::get(&tree, key).cloned()
     }
 }
 
@@ -213,46 +206,17 @@ pub fn commented_toml(s: &Scenario) -> String {
     crate::docs::commented(&s.to_toml())
 }
 
-fn type_name(v: &toml::Value) -> &'static str {
-    match v {
-        toml::Value::String(_) => "a string",
-        toml::Value::Integer(_) => "an integer",
-        toml::Value::Float(_) => "a number",
-        toml::Value::Boolean(_) => "true or false",
-        toml::Value::Datetime(_) => "a date",
-        toml::Value::Array(_) => "an array",
-        toml::Value::Table(_) => "a table",
-    }
-}
-
 /// Merges `user` into `base` key by key; arrays and scalars replace. Records the dotted keys
 /// of every replaced leaf in `leaves` (to name the culprit of a later error).
-fn merge(
-    base: &mut Table,
-    user: Table,
-    prefix: &str,
-    leaves: &mut Vec<String>,
-) -> Result<(), ConfigError> {
-    for (k, v) in user {
-        let path = if prefix.is_empty() {
-            k.clone()
-        } else {
-            format!("{prefix}.{k}")
+fn merge(base: &mut Table, user: Table, leaves: &mut Vec<String>) -> Result<(), ConfigError> {
+    keypath::merge_with(base, user, "", &mut |path, old, v| {
+        let v = match old {
+            Some(b) => coerce(b, v, path)?,
+            None => v,
         };
-        match (base.get_mut(&k), v) {
-            (Some(toml::Value::Table(b)), toml::Value::Table(u)) => merge(b, u, &path, leaves)?,
-            (Some(b), v) => {
-                let v = coerce(b, v, &path)?;
-                *b = v;
-                leaves.push(path);
-            }
-            (None, v) => {
-                base.insert(k, v);
-                leaves.push(path);
-            }
-        }
-    }
-    Ok(())
+        leaves.push(path.to_string());
+        Ok(v)
+    })
 }
 
 /// Integer where a float is expected is fine; any other change of kind is an error.
@@ -265,7 +229,7 @@ fn coerce(old: &toml::Value, new: toml::Value, path: &str) -> Result<toml::Value
         (o, n) => Err(ConfigError::new(
             path,
             n.to_string(),
-            format!("must be {}", type_name(o)),
+            format!("must be {}", keypath::type_name(o)),
         )),
     }
 }
@@ -278,7 +242,7 @@ fn from_tree(tree: &Table, base: &Scenario, leaves: &[String]) -> Result<Scenari
             let base_tree = base.to_table();
             for leaf in leaves {
                 let mut t = base_tree.clone();
-                if let Some(v) = get_path(tree, leaf) {
+                if let Some(v) = keypath::get(tree, leaf) {
                     if set_path(&mut t, leaf, v.clone()).is_err() {
                         continue;
                     }
@@ -300,107 +264,25 @@ fn clean(msg: &str) -> String {
     msg.trim().replace('\n', " ")
 }
 
-/// Splits `a.b[2]` into ("a.b", Some(2)).
-fn split_index(seg: &str) -> (&str, Option<usize>) {
-    if let Some(open) = seg.find('[') {
-        if seg.ends_with(']') {
-            if let Ok(i) = seg[open + 1..seg.len() - 1].parse() {
-                return (&seg[..open], Some(i));
-            }
-        }
-    }
-    (seg, None)
-}
-
-fn get_path<'a>(tree: &'a Table, key: &str) -> Option<&'a toml::Value> {
-    let mut parts = key.split('.').peekable();
-    let mut table = tree;
-    while let Some(seg) = parts.next() {
-        let (name, idx) = split_index(seg);
-        let mut v = table.get(name)?;
-        if let Some(i) = idx {
-            v = v.as_array()?.get(i)?;
-        }
-        if parts.peek().is_none() {
-            return Some(v);
-        }
-        table = v.as_table()?;
-    }
-    None
-}
-
+/// Writes one dotted key of a scenario tree, coercing the value to the kind it replaces.
 fn set_path(tree: &mut Table, key: &str, value: toml::Value) -> Result<(), ConfigError> {
-    let segs: Vec<&str> = key.split('.').collect();
-    let unknown = || {
-        ConfigError::new(
-            key,
-            "",
-            "is not a configuration key (see `quadform config show`)",
-        )
-    };
-    let mut table = tree;
-    for (n, seg) in segs.iter().enumerate() {
-        let (name, idx) = split_index(seg);
-        let last = n + 1 == segs.len();
-        if last {
-            match idx {
-                None => {
-                    let v = match table.get(name) {
-                        Some(old) => coerce(old, value, key)?,
-                        None => value,
-                    };
-                    table.insert(name.to_string(), v);
-                }
-                Some(i) => {
-                    let arr = table
-                        .get_mut(name)
-                        .and_then(|v| v.as_array_mut())
-                        .ok_or_else(unknown)?;
-                    let len = arr.len();
-                    let slot = arr.get_mut(i).ok_or_else(|| {
-                        ConfigError::new(key, i, format!("index must be below {len}"))
-                    })?;
-                    *slot = coerce(slot, value, key)?;
-                }
+    keypath::set_with(
+        tree,
+        key,
+        value,
+        |old, v| match old {
+            Some(old) => coerce(old, v, key),
+            None => Ok(v),
+        },
+        |e| match e {
+            PathError::Index { index, len } => {
+                ConfigError::new(key, index, format!("index must be below {len}"))
             }
-            return Ok(());
-        }
-        let next = match idx {
-            None => {
-                if !table.contains_key(name) {
-                    table.insert(name.to_string(), toml::Value::Table(Table::new()));
-                }
-                table.get_mut(name)
-            }
-            Some(i) => table
-                .get_mut(name)
-                .and_then(|v| v.as_array_mut())
-                .and_then(|a| a.get_mut(i)),
-        };
-        table = next.and_then(|v| v.as_table_mut()).ok_or_else(unknown)?;
-    }
-    Ok(())
-}
-
-fn flatten(table: &Table, prefix: &str, out: &mut Vec<(String, toml::Value)>) {
-    for (k, v) in table {
-        let path = if prefix.is_empty() {
-            k.clone()
-        } else {
-            format!("{prefix}.{k}")
-        };
-        match v {
-            toml::Value::Table(t) => flatten(t, &path, out),
-            toml::Value::Array(a) => {
-                if a.iter()
-                    .all(|x| !matches!(x, toml::Value::Array(_) | toml::Value::Table(_)))
-                {
-                    for (i, x) in a.iter().enumerate() {
-                        out.push((format!("{path}[{i}]"), x.clone()));
-                    }
-                }
-            }
-            other => out.push((path, other.clone())),
-        }
-    }
+            PathError::Syntax | PathError::Missing => ConfigError::new(
+                key,
+                "",
+                "is not a configuration key (see `quadform config show`)",
+            ),
+        },
+    )
 }

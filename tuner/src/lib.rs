@@ -3,7 +3,6 @@
 pub mod cli;
 pub mod commands;
 pub mod error;
-pub mod fmi;
 pub mod paper;
 pub mod plan;
 pub mod plot;

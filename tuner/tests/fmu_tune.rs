@@ -1,15 +1,16 @@
 //! The tuner through QuadFormation.fmu: the `fmu:` backend costs exactly what the native one does
 //! for the same parameters, and `--write-fmu` writes an FMU whose start values are the result.
 
+#[path = "../../fmu/tests/common/mod.rs"]
 mod fmu_common;
 
 use std::process::Command;
 
 use fmu_common::*;
+use quadform_fmi_import::driver::{simulate_cs, Experiment};
+use quadform_fmi_import::Fmu;
 use quadform_model::metrics::Axes;
 use quadform_model::{Scenario, Simulation};
-use quadform_tuner::fmi::driver::{simulate_cs, Experiment};
-use quadform_tuner::fmi::Fmu;
 use quadform_tuner::tune::job::{Backend, Job};
 use quadform_tuner::tune::objective::{Engine, SimObjective};
 use quadform_tuner::tune::{search_base, Space};

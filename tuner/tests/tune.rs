@@ -599,7 +599,7 @@ fn tune_command_reports_json_and_refuses_to_rerun_a_finished_job() {
     assert_eq!(again["validation"], v["validation"]);
     let trace_after = std::fs::read(out.join(format!("trace-{hash}.jsonl"))).unwrap();
     assert_eq!(trace_before, trace_after, "no evaluation was added");
-    let f = quadform_tuner::fmi::Fmu::open(&fmu).unwrap();
+    let f = quadform_fmi_import::Fmu::open(&fmu).unwrap();
     let start: f64 = f
         .variable("fuzzy.z.kp_min")
         .unwrap()

@@ -1,5 +1,5 @@
 //! The `fmu:PATH` backend: every run of the tuner simulated by a QuadFormation.fmu through the
-//! FMI importer ([`crate::fmi`]), so a job can tune exactly the FMU that will be shipped.
+//! FMI importer ([`quadform_fmi_import`]), so a job can tune exactly the FMU that will be shipped.
 //!
 //! One run: instantiate (Co-Simulation), the whole candidate scenario as the `config` parameter
 //! (TOML over the FMU's start.toml; a run whose merge would not be the candidate itself, where
@@ -17,7 +17,7 @@ use quadform_model::Scenario;
 
 use super::job::Metric;
 use super::objective::{figure_of, integrate_errors, ErrorSource};
-use crate::fmi::{Fmu, Instance, Interface, Status, VarType};
+use quadform_fmi_import::{Fmu, Instance, Interface, Status, VarType};
 
 /// A QuadFormation.fmu opened for the tuner (unpacked once, shared by the parallel runs).
 pub struct FmuBackend {
@@ -148,7 +148,7 @@ impl FmuBackend {
             .instantiate("quadform-tune", Interface::CoSimulation, false)
             .map_err(|e| e.to_string())?;
         let config = s.to_toml();
-        let invalid = |e: crate::fmi::FmiError| format!("invalid: {e}");
+        let invalid = |e: quadform_fmi_import::FmiError| format!("invalid: {e}");
         let st = inst.setup_experiment(None, 0.0, Some(s.duration));
         inst.check("fmi2SetupExperiment", st).map_err(invalid)?;
         let st = inst.set_string(&[self.config], &[config.as_str()]);

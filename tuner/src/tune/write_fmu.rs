@@ -14,8 +14,8 @@ use quadform_model::Scenario;
 
 use super::objective::Engine;
 use crate::error::{CliError, CliResult};
-use crate::fmi::driver::{simulate_cs, Experiment};
-use crate::fmi::Fmu;
+use quadform_fmi_import::driver::{simulate_cs, Experiment};
+use quadform_fmi_import::Fmu;
 
 /// Seconds of the default experiment the check runs.
 const CHECK_SECONDS: f64 = 1.0;

@@ -1,11 +1,11 @@
 //! QuadPlant.fmu through the importer: CS against ME driven by RK4 on the importer side,
 //! against closed forms, ground contact, tunables, FMU states.
 
-mod fmu_common;
+mod common;
 
-use fmu_common::*;
-use quadform_tuner::fmi::driver::{simulate_cs, simulate_me_rk4, Experiment, StartValue};
-use quadform_tuner::fmi::{Fmu, Instance, Interface, Status};
+use common::*;
+use quadform_fmi_import::driver::{simulate_cs, simulate_me_rk4, Experiment, StartValue};
+use quadform_fmi_import::{Fmu, Instance, Interface, Status};
 
 const STATES: [&str; 12] = [
     "x",

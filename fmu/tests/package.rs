@@ -1,13 +1,13 @@
 //! The packaged .fmu files: contents, dependencies, GUID agreement, start.toml and the
 //! reference results in extra/.
 
-mod fmu_common;
+mod common;
 
 use std::process::Command;
 
-use fmu_common::*;
-use quadform_tuner::fmi::driver::{simulate_cs, Experiment};
-use quadform_tuner::fmi::{Fmu, Interface, Status};
+use common::*;
+use quadform_fmi_import::driver::{simulate_cs, Experiment};
+use quadform_fmi_import::{Fmu, Interface, Status};
 
 fn entries(path: &std::path::Path) -> Vec<String> {
     let f = std::fs::File::open(path).unwrap();

@@ -10,12 +10,13 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-use quadform_tuner::fmi::Fmu;
+use quadform_fmi_import::Fmu;
 
 pub fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("tuner/ has a parent")
+        .ancestors()
+        .find(|d| d.join("Cargo.lock").exists())
+        .expect("the crate lies inside the workspace")
         .to_path_buf()
 }
 

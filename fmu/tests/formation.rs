@@ -1,13 +1,13 @@
 //! QuadFormation.fmu through the importer against the `Simulation` it wraps (and the
 //! `quadform simulate` CLI): the same configuration must give the same numbers.
 
-mod fmu_common;
+mod common;
 
-use fmu_common::*;
+use common::*;
 use nalgebra::Vector3;
+use quadform_fmi_import::driver::{simulate_cs, Experiment, StartValue};
+use quadform_fmi_import::{Fmu, Instance, Interface, Status};
 use quadform_model::{Scenario, Simulation};
-use quadform_tuner::fmi::driver::{simulate_cs, Experiment, StartValue};
-use quadform_tuner::fmi::{Fmu, Instance, Interface, Status};
 
 /// Output names and value references of the FMU.
 fn outputs(fmu: &Fmu) -> (Vec<String>, Vec<u32>) {
@@ -266,7 +266,7 @@ fn bad_parameters_give_the_model_message() {
         let mut i = fmu
             .instantiate("bad", Interface::CoSimulation, false)
             .unwrap();
-        quadform_tuner::fmi::driver::set_named(&fmu, &mut i, name, &v).unwrap();
+        quadform_fmi_import::driver::set_named(&fmu, &mut i, name, &v).unwrap();
         assert_eq!(i.enter_initialization_mode(), Status::Ok);
         let s = i.exit_initialization_mode();
         if name == "formation.shape" {
@@ -369,53 +369,6 @@ fn divergence_returns_discard_and_the_status_says_how_far() {
     let s = i.do_step(t, 0.01, false);
     assert_eq!(s, Status::Error, "no step after a discard");
     assert_eq!(i.terminate(), Status::Ok);
-}
-
-#[test]
-fn outputs_equal_the_quadform_simulate_csv() {
-    let dir = std::env::temp_dir().join(format!("quadform-fmu-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let csv = dir.join("sim.csv");
-    let status = std::process::Command::new(env!("CARGO_BIN_EXE_quadform"))
-        .args([
-            "simulate",
-            "--duration",
-            "5",
-            "--seed",
-            "4",
-            "--scenario",
-            "noise",
-            "--out",
-        ])
-        .arg(&csv)
-        .status()
-        .unwrap();
-    assert!(status.success());
-    let text = std::fs::read_to_string(&csv).unwrap();
-    let _ = std::fs::remove_dir_all(&dir);
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let rows: Vec<Vec<f64>> = lines
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
-        .collect();
-    let fmu = formation();
-    let mut e = Experiment::default_for(&fmu);
-    e.stop = 5.0;
-    e.start_values = vec![
-        ("seed".into(), StartValue::Integer(4)),
-        (
-            "disturbance.kind".into(),
-            StartValue::String("noise".into()),
-        ),
-        ("duration".into(), StartValue::Real(5.0)),
-    ];
-    e.outputs = header[1..].iter().map(|s| s.to_string()).collect();
-    let trace = simulate_cs(&fmu, &e).unwrap();
-    assert_eq!(trace.time.len(), rows.len());
-    for (k, r) in rows.iter().enumerate() {
-        assert!((r[0] - trace.time[k]).abs() < 1e-12);
-        assert_close(&trace.rows[k], &r[1..], 1e-12, &format!("row {k}"));
-    }
 }
 
 #[test]

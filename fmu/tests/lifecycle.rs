@@ -1,12 +1,12 @@
 //! Instance life cycle through the importer: the state machine, illegal calls, logging,
 //! many instances, threads, unloading.
 
-mod fmu_common;
+mod common;
 
 use std::ffi::CString;
 
-use fmu_common::*;
-use quadform_tuner::fmi::{Fmu, Instance, Interface, Status};
+use common::*;
+use quadform_fmi_import::{Fmu, Instance, Interface, Status};
 
 fn last_message(i: &Instance) -> String {
     i.logs()

@@ -2,11 +2,11 @@
 //! (`cc`), loads QuadFormation with dlopen and runs it for 1 s; its numbers must equal the
 //! Simulation's.
 
-mod fmu_common;
+mod common;
 
 use std::process::Command;
 
-use fmu_common::*;
+use common::*;
 use quadform_model::Simulation;
 
 #[test]
