@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::names::{Choice, Named};
+
 /// A control channel of the cascade.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -25,31 +27,46 @@ impl Channel {
         Channel::Yaw,
     ];
 
-    /// The channel's name as used in config keys and signal names.
-    pub fn name(self) -> &'static str {
-        match self {
-            Channel::X => "x",
-            Channel::Y => "y",
-            Channel::Z => "z",
-            Channel::Roll => "roll",
-            Channel::Pitch => "pitch",
-            Channel::Yaw => "yaw",
-        }
-    }
-
     /// Index 0..6 in [`Channel::ALL`].
     pub fn index(self) -> usize {
         self as usize
     }
-
-    /// Parses a channel name.
-    pub fn from_name(name: &str) -> Option<Channel> {
-        Channel::ALL.into_iter().find(|c| c.name() == name)
-    }
 }
 
-impl std::fmt::Display for Channel {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
+impl Named for Channel {
+    const WHAT: &'static str = "channel";
+    const CHOICES: &'static [Choice<Self>] = &[
+        Choice {
+            value: Channel::X,
+            name: "x",
+            help: "position along world x",
+        },
+        Choice {
+            value: Channel::Y,
+            name: "y",
+            help: "position along world y",
+        },
+        Choice {
+            value: Channel::Z,
+            name: "z",
+            help: "altitude",
+        },
+        Choice {
+            value: Channel::Roll,
+            name: "roll",
+            help: "roll angle",
+        },
+        Choice {
+            value: Channel::Pitch,
+            name: "pitch",
+            help: "pitch angle",
+        },
+        Choice {
+            value: Channel::Yaw,
+            name: "yaw",
+            help: "yaw angle",
+        },
+    ];
 }
+
+crate::named_str!(Channel);

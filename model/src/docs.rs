@@ -2,6 +2,7 @@
 //! `quadform config show`, the FMU's variable descriptions and units, and the README.
 
 use crate::channel::Channel;
+use crate::names::Named;
 
 /// Documentation of one key.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -13,6 +13,7 @@ pub mod formation;
 pub mod fuzzy;
 pub mod keypath;
 pub mod metrics;
+pub mod names;
 pub mod params;
 pub mod plant;
 pub mod preset;
@@ -25,6 +26,7 @@ pub mod trace;
 
 pub use channel::Channel;
 pub use error::ConfigError;
+pub use names::Named;
 pub use params::PlantParams;
 pub use preset::Preset;
 pub use scenario::Scenario;

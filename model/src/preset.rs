@@ -7,6 +7,7 @@
 //! [`Preset::DEFAULT`] (`tuned`) is what `quadform simulate`, `quadform paper` and the FMUs use
 //! when no preset is named.
 
+use crate::names::{Choice, Named};
 use crate::{ConfigError, Scenario};
 
 /// The committed `tuned` preset: TOML over `paper`.
@@ -28,14 +29,6 @@ impl Preset {
     /// Every preset, in documentation order.
     pub const ALL: [Preset; 2] = [Preset::Paper, Preset::Tuned];
 
-    /// The name used on the command line and in reports.
-    pub fn name(self) -> &'static str {
-        match self {
-            Preset::Paper => "paper",
-            Preset::Tuned => "tuned",
-        }
-    }
-
     /// The scenario of this preset.
     pub fn scenario(self) -> Result<Scenario, ConfigError> {
         match self {
@@ -44,6 +37,24 @@ impl Preset {
         }
     }
 }
+
+impl Named for Preset {
+    const WHAT: &'static str = "preset";
+    const CHOICES: &'static [Choice<Self>] = &[
+        Choice {
+            value: Preset::Paper,
+            name: "paper",
+            help: "the values of the design document (untuned)",
+        },
+        Choice {
+            value: Preset::Tuned,
+            name: "tuned",
+            help: "the tuner's committed result for the fuzzy controller",
+        },
+    ];
+}
+
+crate::named_str!(Preset);
 
 /// The default preset's scenario (`tuned`): what runs when nothing else is said.
 ///

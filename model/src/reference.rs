@@ -3,6 +3,8 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
+use crate::names::{Choice, Named};
+
 use crate::error::{check_range, ConfigError};
 
 /// Which trajectory the leader follows.
@@ -19,6 +21,34 @@ pub enum ReferenceKind {
     /// Whatever the FMU's reference inputs say.
     External,
 }
+
+impl Named for ReferenceKind {
+    const WHAT: &'static str = "reference";
+    const CHOICES: &'static [Choice<Self>] = &[
+        Choice {
+            value: ReferenceKind::Step,
+            name: "step",
+            help: "a step at t = 0 to reference.step",
+        },
+        Choice {
+            value: ReferenceKind::Waypoints,
+            name: "waypoints",
+            help: "piecewise-constant reference.waypoints",
+        },
+        Choice {
+            value: ReferenceKind::Circle,
+            name: "circle",
+            help: "a climb, then a circle",
+        },
+        Choice {
+            value: ReferenceKind::External,
+            name: "external",
+            help: "the FMU's reference inputs",
+        },
+    ];
+}
+
+crate::named_str!(ReferenceKind);
 
 /// `[reference]` settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

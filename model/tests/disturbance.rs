@@ -2,6 +2,7 @@
 //! AR(1) force statistics, the mean wind profile, the gust shape, stream independence and
 //! reproducibility, configuration validation, and no allocation in the hot paths.
 
+use quadform_model::Named;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::f64::consts::PI;

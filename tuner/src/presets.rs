@@ -1,6 +1,7 @@
 //! Named parameter sets (SPEC §13) on the command line: `--preset paper|tuned` maps onto
 //! [`quadform_model::Preset`], which holds the values (one source for the CLI and the FMUs).
 
+use quadform_model::Named;
 use quadform_model::{ConfigError, Preset, Scenario};
 
 use crate::cli::PresetName;

@@ -4,6 +4,7 @@
 #[path = "../../fmu/tests/common/mod.rs"]
 mod fmu_common;
 
+use quadform_model::Named;
 use std::process::Command;
 
 use fmu_common::*;

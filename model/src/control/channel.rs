@@ -7,6 +7,7 @@ use super::pid::{clamp_dir, PidConfig, PidState, SaturationDir};
 use super::ControlConfig;
 use crate::channel::Channel;
 use crate::error::ConfigError;
+use crate::names::{Choice, Named};
 
 /// Which law a channel uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -19,14 +20,23 @@ pub enum ControllerKind {
     Fuzzy,
 }
 
-impl ControllerKind {
-    pub fn name(self) -> &'static str {
-        match self {
-            ControllerKind::Pid => "pid",
-            ControllerKind::Fuzzy => "fuzzy",
-        }
-    }
+impl Named for ControllerKind {
+    const WHAT: &'static str = "controller";
+    const CHOICES: &'static [Choice<Self>] = &[
+        Choice {
+            value: ControllerKind::Pid,
+            name: "pid",
+            help: "classical PID with fixed gains",
+        },
+        Choice {
+            value: ControllerKind::Fuzzy,
+            name: "fuzzy",
+            help: "Mamdani fuzzy gain-scheduled PID",
+        },
+    ];
 }
+
+crate::named_str!(ControllerKind);
 
 /// Output of one channel update.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

@@ -4,6 +4,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{check_positive, check_range, ConfigError};
 use crate::fuzzy::{FuzzySystem, InputMf, RuleSet};
+use crate::names::{Choice, Named};
 
 /// How the integral gain follows from the scheduled α.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -16,6 +17,24 @@ pub enum KiLaw {
     /// Ki = Kp² / (α Kd). A larger y_α means more integral action in both laws.
     Zti,
 }
+
+impl Named for KiLaw {
+    const WHAT: &'static str = "integral-gain law";
+    const CHOICES: &'static [Choice<Self>] = &[
+        Choice {
+            value: KiLaw::Paper,
+            name: "paper",
+            help: "the paper's Eq. 8",
+        },
+        Choice {
+            value: KiLaw::Zti,
+            name: "zti",
+            help: "Zhao-Tomizuka-Isaka's own law",
+        },
+    ];
+}
+
+crate::named_str!(KiLaw);
 
 /// One channel's fuzzy PID: gain bounds, normalisation ranges, membership functions, rules.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

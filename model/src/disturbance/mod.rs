@@ -24,6 +24,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_nonnegative, check_range, ConfigError};
+use crate::names::{Choice, Named};
 use dryden::Turbulence;
 use noise::VehicleNoise;
 
@@ -42,17 +43,35 @@ pub enum DisturbanceKind {
     WindStrong,
 }
 
-impl DisturbanceKind {
-    /// The name used in configuration files.
-    pub fn name(self) -> &'static str {
-        match self {
-            DisturbanceKind::Nominal => "nominal",
-            DisturbanceKind::Noise => "noise",
-            DisturbanceKind::Wind => "wind",
-            DisturbanceKind::WindStrong => "wind-strong",
-        }
-    }
+impl Named for DisturbanceKind {
+    const WHAT: &'static str = "disturbance case";
+    const CHOICES: &'static [Choice<Self>] = &[
+        Choice {
+            value: DisturbanceKind::Nominal,
+            name: "nominal",
+            help: "no disturbance",
+        },
+        Choice {
+            value: DisturbanceKind::Noise,
+            name: "noise",
+            help: "sensor noise plus external force and torque noise",
+        },
+        Choice {
+            value: DisturbanceKind::Wind,
+            name: "wind",
+            help: "noise plus mean wind, Dryden turbulence and the gust",
+        },
+        Choice {
+            value: DisturbanceKind::WindStrong,
+            name: "wind-strong",
+            help: "wind with W20 = 7.7 m/s",
+        },
+    ];
+}
 
+crate::named_str!(DisturbanceKind);
+
+impl DisturbanceKind {
     /// Whether this case has sensor, force and torque noise.
     pub fn has_noise(self) -> bool {
         self != DisturbanceKind::Nominal
@@ -69,12 +88,6 @@ impl DisturbanceKind {
             DisturbanceKind::WindStrong => 7.7,
             _ => 4.0,
         }
-    }
-}
-
-impl std::fmt::Display for DisturbanceKind {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
     }
 }
 

@@ -15,6 +15,36 @@ pub mod generic;
 pub mod terms;
 mod text;
 
+use crate::names::{Choice, Named};
+
+/// A file format of fuzzy inference systems.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FisFormat {
+    /// MATLAB Fuzzy Logic Toolbox `.fis`.
+    Fis,
+    /// FuzzyLite `.fll`.
+    Fll,
+}
+
+impl Named for FisFormat {
+    const WHAT: &'static str = "fuzzy system format";
+    const CHOICES: &'static [Choice<Self>] = &[
+        Choice {
+            value: FisFormat::Fis,
+            name: "fis",
+            help: "MATLAB Fuzzy Logic Toolbox",
+        },
+        Choice {
+            value: FisFormat::Fll,
+            name: "fll",
+            help: "FuzzyLite",
+        },
+    ];
+}
+
+crate::named_str!(FisFormat);
+
 pub use engine::{output_centroid, FuzzySystem, OUTPUT_NAMES};
 pub use generic::Mamdani;
 pub use terms::{InputMf, RuleSet, RuleTable, Term, Trapezoid, PAPER_RULES};

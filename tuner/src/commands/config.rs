@@ -1,5 +1,6 @@
 //! `quadform config show | check`.
 
+use quadform_model::Named;
 use std::path::Path;
 
 use quadform_model::scenario::commented_toml;

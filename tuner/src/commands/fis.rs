@@ -1,6 +1,7 @@
 //! `quadform fis export | eval | surface`: a channel's fuzzy inference system as MATLAB
 //! `.fis` / FuzzyLite `.fll`, evaluated on a grid, or drawn as a control surface.
 
+use quadform_model::Named;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 

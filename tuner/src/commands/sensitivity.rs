@@ -3,6 +3,7 @@
 //! Exit codes: 2 for a bad job, plan or shard file (the message names the field, row or file),
 //! 1 for failures while running (writing files, a model row that fails).
 
+use quadform_model::Named;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;

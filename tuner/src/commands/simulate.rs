@@ -1,5 +1,6 @@
 //! `quadform simulate`: one run, a CSV trace and the metrics.
 
+use quadform_model::Named;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 

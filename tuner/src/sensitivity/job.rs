@@ -22,6 +22,7 @@
 //! default the range centers). A setting that does not apply to the method is an error, as is
 //! any unknown key. The quadcopter model is the other target, `[target.model]` ([`ModelTarget`]).
 
+use quadform_model::Named;
 use std::collections::{BTreeMap, HashSet};
 use std::path::Path;
 

@@ -26,6 +26,7 @@
 //! penalty (the analysis stays defined and such factors rank high), and are counted
 //! ([`ModelEvaluator::diverged_runs`]).
 
+use quadform_model::Named;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 

@@ -2,6 +2,7 @@
 //! ([`DEFAULT_JOB`]), read into one validated [`Job`]. Every error names the dotted key, the
 //! value and what is allowed.
 
+use quadform_model::Named;
 use std::collections::BTreeSet;
 use std::path::PathBuf;
 

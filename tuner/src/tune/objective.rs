@@ -3,6 +3,7 @@
 //! A run that diverged, crashed (panicked) or was invalid counts as `penalty` (normalised);
 //! costs are always finite.
 
+use quadform_model::Named;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::Arc;
 

@@ -1,6 +1,7 @@
 //! What a finished (or time-stopped) tuning job leaves behind: `report.json`, `report.md`,
 //! `convergence.png` and `tuned.toml` (the best parameters as a patch over `paper`).
 
+use quadform_model::Named;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
