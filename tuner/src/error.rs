@@ -30,3 +30,14 @@ impl CliError {
 }
 
 pub type CliResult<T> = Result<T, CliError>;
+
+impl From<quadform_tune::TuneError> for CliError {
+    fn from(e: quadform_tune::TuneError) -> Self {
+        use quadform_tune::TuneError;
+        match e {
+            TuneError::Config(c) => CliError::Usage(format!("invalid tuning job: {c}")),
+            TuneError::Usage(m) => CliError::Usage(m),
+            TuneError::Runtime(m) => CliError::Runtime(anyhow::anyhow!(m)),
+        }
+    }
+}

@@ -5,8 +5,5 @@ pub mod commands;
 pub mod error;
 pub mod paper;
 pub mod plan;
-pub mod plot;
 pub mod presets;
-pub mod sensitivity;
 pub mod trace;
-pub mod tune;

@@ -12,7 +12,7 @@ fn main() {
         Command::Calibrate(a) => commands::calibrate::run(a),
         Command::Paper(a) => quadform_tuner::paper::run(a),
         Command::Sensitivity(a) => commands::sensitivity::run(a),
-        Command::Tune(a) => quadform_tuner::tune::command::run(a),
+        Command::Tune(a) => commands::tune::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

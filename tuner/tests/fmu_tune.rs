@@ -12,9 +12,9 @@ use quadform_fmi_import::driver::{simulate_cs, Experiment};
 use quadform_fmi_import::Fmu;
 use quadform_model::metrics::Axes;
 use quadform_model::{Scenario, Simulation};
-use quadform_tuner::tune::job::{Backend, Job};
-use quadform_tuner::tune::objective::{Engine, SimObjective};
-use quadform_tuner::tune::{search_base, Space};
+use quadform_tune::job::{Backend, Job};
+use quadform_tune::objective::{Engine, SimObjective};
+use quadform_tune::{search_base, Space};
 
 const JOB: &str = r#"
 [training]

@@ -8,12 +8,10 @@ use std::process::Command;
 use proptest::prelude::*;
 use quadform_model::disturbance::{DisturbanceConfig, DisturbanceKind};
 use quadform_model::{Scenario, Simulation};
-use quadform_tuner::tune::driver::{Outcome, RunOptions};
-use quadform_tuner::tune::job::Job;
-use quadform_tuner::tune::objective::{
-    error_integrals, Engine, Evaluation, Objective, SimObjective,
-};
-use quadform_tuner::tune::{search_base, tune_with, Space, TuneError};
+use quadform_tune::driver::{Outcome, RunOptions};
+use quadform_tune::job::Job;
+use quadform_tune::objective::{error_integrals, Engine, Evaluation, Objective, SimObjective};
+use quadform_tune::{search_base, tune_with, Space, TuneError};
 
 fn scratch(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))

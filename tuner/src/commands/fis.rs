@@ -79,7 +79,8 @@ pub fn run(cmd: &FisCommand) -> CliResult<()> {
             config,
         } => {
             let sys = channel_system(config.as_deref(), channel.channel())?;
-            crate::plot::surface::fis_surface(out, &sys, channel.channel().name())?;
+            quadform_plot::surface::fis_surface(out, &sys, channel.channel().name())
+                .map_err(|e| CliError::Runtime(e.into()))?;
             eprintln!("wrote {}", out.display());
             Ok(())
         }

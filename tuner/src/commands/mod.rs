@@ -5,3 +5,4 @@ pub mod config;
 pub mod fis;
 pub mod sensitivity;
 pub mod simulate;
+pub mod tune;

@@ -17,12 +17,12 @@ use crate::cli::{
 use crate::error::{CliError, CliResult};
 use plotters::style::RGBColor;
 
-use crate::plot::bars::{
+use quadform_plot::bars::{
     bar_grid, curve_grid, scatter_grid, BarGroup, BarPanel, Curve, CurvePanel, ScatterPanel,
     ScatterPoint,
 };
-use crate::plot::PALETTE;
-use crate::sensitivity::{
+use quadform_plot::PALETTE;
+use quadform_sensitivity::{
     self, analyze, analyze_files, eval_shard, model, read_shard, Analysis, Design, Job, Method,
     ModelEvaluator, Plan, SensitivityError, Shard, Target, TestFunction, DIVERGED_RMSE,
 };
@@ -173,7 +173,7 @@ impl Evaluator {
 fn evaluate_all(plan: &Plan, quiet: bool) -> CliResult<Vec<Vec<f64>>> {
     let evaluator = Evaluator::of(plan)?;
     let bar = evaluator.bar(plan.rows.len(), quiet);
-    let outputs = sensitivity::evaluate(plan, |x: &[f64]| {
+    let outputs = quadform_sensitivity::evaluate(plan, |x: &[f64]| {
         let y = evaluator.eval(x);
         bar.inc(1);
         y
@@ -199,7 +199,7 @@ fn write_text(path: &Path, text: &str) -> CliResult<()> {
 /// `quadform sensitivity [JOB.toml]`: plan, evaluate, analyse and report in one process.
 fn run_job(args: &SensitivityArgs) -> CliResult<()> {
     let job = job_from_args(&args.job)?;
-    let plan = sensitivity::plan(&job).map_err(cli_error)?;
+    let plan = quadform_sensitivity::plan(&job).map_err(cli_error)?;
     create_dir(&args.out)?;
     let job_text = toml::to_string(&job).context("encoding the job as TOML")?;
     write_text(&args.out.join("job.toml"), &job_text)?;
@@ -230,7 +230,7 @@ fn run_job(args: &SensitivityArgs) -> CliResult<()> {
 /// `quadform sensitivity plan`: writes the plan file.
 fn plan_command(job: &SensitivityJobArgs, out: &Path) -> CliResult<()> {
     let job = job_from_args(job)?;
-    let plan = sensitivity::plan(&job).map_err(cli_error)?;
+    let plan = quadform_sensitivity::plan(&job).map_err(cli_error)?;
     plan.save(out).map_err(cli_error)?;
     println!(
         "{} rows ({} of {} factors, seed {}), job {}: wrote {}",

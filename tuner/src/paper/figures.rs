@@ -8,7 +8,7 @@ use anyhow::Result;
 use super::study::{RunResult, Trace};
 use plotters::style::RGBColor;
 
-use crate::plot::{self, Panel, Path3, Series, FUZZY, PALETTE, PID, REFERENCE};
+use quadform_plot::{Panel, Path3, Series, FUZZY, PALETTE, PID, REFERENCE};
 
 /// Mean and standard deviation over runs, sample by sample.
 struct Band {
@@ -103,7 +103,7 @@ pub fn scenario_figures(dir: &Path, results: &[RunResult], scen: &str, label: &s
             ],
         })
         .collect();
-    plot::line_grid(
+    quadform_plot::line_grid(
         &dir.join(format!("responses_{scen}.png")),
         &format!("{label}: position responses, PID vs fuzzy PID{note}"),
         &panels,
@@ -135,7 +135,7 @@ pub fn scenario_figures(dir: &Path, results: &[RunResult], scen: &str, label: &s
             ],
         })
         .collect();
-    plot::line_grid(
+    quadform_plot::line_grid(
         &dir.join(format!("errors_{scen}.png")),
         &format!("{label}: tracking errors{note}"),
         &panels,
@@ -176,7 +176,7 @@ pub fn scenario_figures(dir: &Path, results: &[RunResult], scen: &str, label: &s
             })
             .collect(),
     };
-    plot::line_grid(
+    quadform_plot::line_grid(
         &dir.join(format!("sides_{scen}.png")),
         &format!("{label}: formation side lengths{note}"),
         &[mk(0, "PID"), mk(1, "fuzzy PID")],
@@ -205,7 +205,7 @@ pub fn scenario_figures(dir: &Path, results: &[RunResult], scen: &str, label: &s
                 .collect(),
         )
     }
-    plot::trajectories_3d(
+    quadform_plot::trajectories_3d(
         &dir.join(format!("trajectories_{scen}.png")),
         &format!(
             "{label}: 3-D trajectories (seed {})",

@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use quadform_model::Scenario;
 
 use super::objective::Engine;
-use crate::error::{CliError, CliResult};
+use crate::TuneError;
 use quadform_fmi_import::driver::{simulate_cs, Experiment};
 use quadform_fmi_import::Fmu;
 
@@ -31,7 +31,7 @@ impl FmuTarget {
     /// Finds the library and writes a trial FMU of `base` (then removes it), so that a missing
     /// library, an unwritable directory, a formation the FMU cannot hold or a library that does
     /// not reproduce the model fail before the search.
-    pub fn prepare(path: &Path, engine: &Engine, base: &Scenario) -> CliResult<FmuTarget> {
+    pub fn prepare(path: &Path, engine: &Engine, base: &Scenario) -> Result<FmuTarget, TuneError> {
         let target = FmuTarget {
             path: path.to_path_buf(),
             library: library(path, engine)?,
@@ -43,7 +43,7 @@ impl FmuTarget {
     }
 
     /// Writes the FMU of `tuned`; `origin` (one line) heads its start.toml.
-    pub fn write(&self, tuned: &Scenario, origin: &str) -> CliResult<()> {
+    pub fn write(&self, tuned: &Scenario, origin: &str) -> Result<(), TuneError> {
         let staged = self.sibling("staged");
         let result = self.write_to(tuned, origin, &staged).and_then(|()| {
             std::fs::rename(&staged, &self.path).map_err(|e| self.fail(e.to_string()))
@@ -54,7 +54,7 @@ impl FmuTarget {
         result
     }
 
-    fn write_to(&self, s: &Scenario, origin: &str, file: &Path) -> CliResult<()> {
+    fn write_to(&self, s: &Scenario, origin: &str, file: &Path) -> Result<(), TuneError> {
         if let Some(dir) = self.path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|e| self.fail(e.to_string()))?;
         }
@@ -70,22 +70,22 @@ impl FmuTarget {
         self.path.with_file_name(name)
     }
 
-    fn fail(&self, m: String) -> CliError {
-        CliError::Runtime(anyhow::anyhow!("--write-fmu {}: {m}", self.path.display()))
+    fn fail(&self, m: String) -> TuneError {
+        TuneError::Runtime(format!("--write-fmu {}: {m}", self.path.display()))
     }
 }
 
 /// The shared library to package (see the module documentation).
-fn library(out: &Path, engine: &Engine) -> CliResult<PathBuf> {
+fn library(out: &Path, engine: &Engine) -> Result<PathBuf, TuneError> {
     if let Engine::Fmu(f) = engine {
-        return f.library().map_err(CliError::usage);
+        return f.library().map_err(TuneError::usage);
     }
     if let Some(p) = std::env::var_os("QUADFORM_FMU_LIBRARY") {
         let p = PathBuf::from(p);
         return if p.is_file() {
             Ok(p)
         } else {
-            Err(CliError::usage(format!(
+            Err(TuneError::usage(format!(
                 "--write-fmu {}: QUADFORM_FMU_LIBRARY = {} is not a file",
                 out.display(),
                 p.display()
@@ -104,7 +104,7 @@ fn library(out: &Path, engine: &Engine) -> CliResult<PathBuf> {
         })
         .unwrap_or_default();
     candidates.into_iter().find(|p| p.is_file()).ok_or_else(|| {
-        CliError::usage(format!(
+        TuneError::usage(format!(
             "--write-fmu {}: the FMU library libquadform_fmu.so is not beside this quadform \
              binary; build the workspace (`cargo build --release`), set QUADFORM_FMU_LIBRARY, \
              or tune with backend = \"fmu:PATH\"",

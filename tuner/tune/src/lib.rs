@@ -10,9 +10,7 @@
 //! - [`driver`]: argmin particle swarm + Nelder–Mead, parallel evaluation, checkpoint/resume.
 //! - [`report`]: JSON and Markdown reports, convergence plot, the tuned preset patch.
 //! - [`write_fmu`]: `--write-fmu`, a QuadFormation.fmu with the tuned start values.
-//! - [`command`]: `quadform tune`.
 
-pub mod command;
 pub mod driver;
 pub mod fmu_backend;
 pub mod job;
@@ -24,7 +22,6 @@ pub mod write_fmu;
 use quadform_model::{ConfigError, Scenario};
 use sha2::{Digest, Sha256};
 
-use crate::error::CliError;
 pub use driver::{Outcome, RunOptions, Status};
 pub use job::Job;
 pub use objective::{Evaluation, Objective};
@@ -44,13 +41,9 @@ pub enum TuneError {
     Runtime(String),
 }
 
-impl From<TuneError> for CliError {
-    fn from(e: TuneError) -> Self {
-        match e {
-            TuneError::Config(c) => CliError::Usage(format!("invalid tuning job: {c}")),
-            TuneError::Usage(m) => CliError::Usage(m),
-            TuneError::Runtime(m) => CliError::Runtime(anyhow::anyhow!(m)),
-        }
+impl TuneError {
+    pub fn usage(m: impl Into<String>) -> Self {
+        TuneError::Usage(m.into())
     }
 }
 

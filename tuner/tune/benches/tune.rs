@@ -4,9 +4,9 @@
 //! when the FMU has not been built), and the parameter mapping.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use quadform_tuner::tune::job::{Backend, Job};
-use quadform_tuner::tune::objective::{Engine, Objective, SimObjective};
-use quadform_tuner::tune::{search_base, Space};
+use quadform_tune::job::{Backend, Job};
+use quadform_tune::objective::{Engine, Objective, SimObjective};
+use quadform_tune::{search_base, Space};
 
 fn bench(c: &mut Criterion) {
     let job = Job::default_job();

@@ -5,8 +5,8 @@
 
 use quadform_model::metrics::Metrics;
 use quadform_model::{Scenario, SimError, Simulation};
-use quadform_tuner::sensitivity::model::{default_job, default_job_toml, formation_rmse};
-use quadform_tuner::sensitivity::{
+use quadform_sensitivity::model::{default_job, default_job_toml, formation_rmse};
+use quadform_sensitivity::{
     morris, plan, Job, Method, ModelEvaluator, SensitivityError, Target, DIVERGED_RMSE,
 };
 

@@ -3,9 +3,9 @@
 //! of the plan-time validity check of its 200 rows.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use quadform_tuner::sensitivity::model::default_job;
-use quadform_tuner::sensitivity::plan as plan_fn;
-use quadform_tuner::sensitivity::{
+use quadform_sensitivity::model::default_job;
+use quadform_sensitivity::plan as plan_fn;
+use quadform_sensitivity::{
     analyze, builtin_evaluator, evaluate, plan, Job, Method, ModelEvaluator,
 };
 

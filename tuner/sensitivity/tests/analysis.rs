@@ -11,7 +11,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use quadform_tuner::sensitivity::{
+use quadform_sensitivity::{
     analyze, analyze_files, builtin_evaluator, eval_shard, evaluate, functions, merge_shards, plan,
     read_shard, Analysis, Design, Job, Method, ModelParameter, Plan, SensitivityError, Shard,
     Target, TestFunction,

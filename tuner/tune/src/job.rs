@@ -973,7 +973,7 @@ fn parse_job(t: &Table) -> Result<Job, ConfigError> {
         solver,
         params,
     };
-    if crate::tune::space::Space::new(&job, &base_scenario)?.dim() == 0 {
+    if crate::space::Space::new(&job, &base_scenario)?.dim() == 0 {
         return Err(ConfigError::new(
             "params",
             "(none free)",

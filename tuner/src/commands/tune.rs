@@ -7,14 +7,14 @@ use anyhow::Context;
 use quadform_model::control::ControllerKind;
 use quadform_model::Scenario;
 
-use super::driver::{RunOptions, Status};
-use super::job::Job;
-use super::objective::{normalised_cost, Engine, SimObjective};
-use super::report::{self, Assessment, Comparison, Report};
-use super::write_fmu::FmuTarget;
-use super::{job_hash, search_base, tune_with};
 use crate::cli::{ControllerName, TuneArgs};
 use crate::error::{CliError, CliResult};
+use quadform_tune::driver::{RunOptions, Status};
+use quadform_tune::job::Job;
+use quadform_tune::objective::{normalised_cost, Engine, SimObjective};
+use quadform_tune::report::{self, Assessment, Comparison, Report};
+use quadform_tune::write_fmu::FmuTarget;
+use quadform_tune::{job_hash, search_base, tune_with};
 
 /// Reads the job file (or the defaults) and applies the command-line overrides.
 pub fn load_job(args: &TuneArgs) -> CliResult<Job> {
@@ -119,7 +119,7 @@ pub fn run(args: &TuneArgs) -> CliResult<()> {
     if args.print_job {
         // The commented built-in job when nothing overrides it, else the resolved job.
         if job == Job::default_job() {
-            print!("{}", super::job::DEFAULT_JOB);
+            print!("{}", quadform_tune::job::DEFAULT_JOB);
         } else {
             print!("{}", job.to_toml());
         }
@@ -204,7 +204,7 @@ fn run_in_pool(
             hash, outcome.evaluations
         ),
     )
-    .map_err(CliError::Runtime)?;
+    .map_err(|e| CliError::Runtime(e.into()))?;
     if let Some(target) = &fmu_out {
         let v = &report.validation;
         let origin = format!(

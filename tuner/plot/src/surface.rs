@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use anyhow::{anyhow, Result};
+use crate::{PlotError, Result};
 use plotters::prelude::*;
 use quadform_model::fuzzy::FuzzySystem;
 
@@ -17,13 +17,13 @@ pub fn fis_surface(path: &Path, sys: &FuzzySystem, channel: &str) -> Result<()> 
         .map(|i| -2.0 + 4.0 * i as f64 / (n - 1) as f64)
         .collect();
     let root = BitMapBackend::new(path, (1500, 560)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    root.fill(&WHITE).map_err(PlotError::new)?;
     let root = root
         .titled(
             &format!("Fuzzy control surface, channel {channel} (gensurf)"),
             ("sans-serif", 24).into_font(),
         )
-        .map_err(|e| anyhow!("{e}"))?;
+        .map_err(PlotError::new)?;
     let areas = root.split_evenly((1, 3));
     for (k, (name, area)) in ["kp", "kd", "alpha"].iter().zip(areas.iter()).enumerate() {
         let mut chart = ChartBuilder::on(area)
@@ -33,7 +33,7 @@ pub fn fis_surface(path: &Path, sys: &FuzzySystem, channel: &str) -> Result<()> 
             )
             .margin(10)
             .build_cartesian_3d(-2.0..2.0, -2.0..2.0, -2.0..2.0)
-            .map_err(|e| anyhow!("{e}"))?;
+            .map_err(PlotError::new)?;
         chart.with_projection(|mut pb| {
             pb.yaw = 0.7;
             pb.pitch = 0.45;
@@ -46,7 +46,7 @@ pub fn fis_surface(path: &Path, sys: &FuzzySystem, channel: &str) -> Result<()> 
             .light_grid_style(RGBColor(230, 230, 230))
             .max_light_lines(3)
             .draw()
-            .map_err(|e| anyhow!("{e}"))?;
+            .map_err(PlotError::new)?;
         // x = e, z (depth) = de, y (up) = output.
         chart
             .draw_series(
@@ -58,9 +58,9 @@ pub fn fis_surface(path: &Path, sys: &FuzzySystem, channel: &str) -> Result<()> 
                     HSLColor(0.66 - 0.66 * t, 0.75, 0.5).mix(0.85).filled()
                 }),
             )
-            .map_err(|e| anyhow!("{e}"))?;
+            .map_err(PlotError::new)?;
     }
     root.present()
-        .map_err(|e| anyhow!("writing {}: {e}", path.display()))?;
+        .map_err(|e| PlotError(format!("writing {}: {e}", path.display())))?;
     Ok(())
 }

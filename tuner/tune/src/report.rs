@@ -6,9 +6,8 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
-use anyhow::{anyhow, Result};
-use plotters::prelude::*;
 use quadform_model::Scenario;
+use quadform_plot::PlotError;
 use serde_json::{json, Value};
 
 use super::driver::{Outcome, Status};
@@ -406,92 +405,15 @@ pub fn seeds_text(seeds: &[u64]) -> String {
     }
 }
 
-/// The convergence plot: every evaluation's cost (points), the best so far (line) and the
-/// swarm → polish boundary. Penalised outliers above twice the start cost are left off.
-pub fn convergence_png(path: &Path, outcome: &Outcome, title: &str) -> Result<()> {
-    crate::plot::ensure_font();
-    let costs = &outcome.costs;
-    let best = best_so_far(costs);
-    let n = costs.len().max(1) as f64;
-    let top = (2.0 * outcome.start_cost).max(best[0]);
-    let lo = best.last().copied().unwrap_or(0.0);
-    let visible_max = costs
-        .iter()
-        .copied()
-        .filter(|c| *c <= top)
-        .fold(lo, f64::max);
-    let pad = ((visible_max - lo) * 0.06).max(1e-6);
-    let (y0, y1) = (lo - pad, visible_max + pad);
-    let root = BitMapBackend::new(path, (1000, 560)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20).into_font())
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(0.0..n, y0..y1)
-        .map_err(|e| anyhow!("{e}"))?;
-    chart
-        .configure_mesh()
-        .x_desc("evaluation")
-        .x_label_formatter(&|v| format!("{v:.0}"))
-        .y_desc("normalised cost")
-        .label_style(("sans-serif", 13))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(|e| anyhow!("{e}"))?;
-    let sw = outcome.swarm_evaluations as f64;
-    chart
-        .draw_series(DashedLineSeries::new(
-            vec![(sw, y0), (sw, y1)],
-            6,
-            4,
-            ShapeStyle {
-                color: RGBColor(120, 120, 120).to_rgba(),
-                filled: false,
-                stroke_width: 1,
-            },
-        ))
-        .map_err(|e| anyhow!("{e}"))?
-        .label("swarm | polish")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RGBColor(120, 120, 120)));
-    chart
-        .draw_series(
-            costs
-                .iter()
-                .enumerate()
-                .filter(|(_, c)| **c <= top)
-                .map(|(i, &c)| Circle::new((i as f64, c), 2, crate::plot::PID.mix(0.5).filled())),
-        )
-        .map_err(|e| anyhow!("{e}"))?
-        .label("evaluation")
-        .legend(|(x, y)| Circle::new((x + 9, y), 3, crate::plot::PID.filled()));
-    chart
-        .draw_series(LineSeries::new(
-            best.iter().enumerate().map(|(i, &b)| (i as f64, b)),
-            ShapeStyle {
-                color: crate::plot::FUZZY.to_rgba(),
-                filled: false,
-                stroke_width: 2,
-            },
-        ))
-        .map_err(|e| anyhow!("{e}"))?
-        .label("best so far")
-        .legend(|(x, y)| {
-            PathElement::new(
-                vec![(x, y), (x + 18, y)],
-                crate::plot::FUZZY.stroke_width(2),
-            )
-        });
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(200, 200, 200))
-        .label_font(("sans-serif", 13))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(|e| anyhow!("{e}"))?;
-    root.present()
-        .map_err(|e| anyhow!("writing {}: {e}", path.display()))?;
-    Ok(())
+/// The convergence plot of a search (see [`quadform_plot::convergence`]).
+pub fn convergence_png(path: &Path, outcome: &Outcome, title: &str) -> Result<(), PlotError> {
+    let best = best_so_far(&outcome.costs);
+    quadform_plot::convergence::convergence(
+        path,
+        &outcome.costs,
+        &best,
+        outcome.start_cost,
+        outcome.swarm_evaluations,
+        title,
+    )
 }

@@ -2,13 +2,27 @@
 //! plotting needs no system fonts.
 
 pub mod bars;
+pub mod convergence;
 pub mod surface;
 
 use std::path::Path;
 use std::sync::Once;
 
-use anyhow::{anyhow, Result};
 use plotters::prelude::*;
+
+/// A plot that could not be drawn or written.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct PlotError(pub String);
+
+impl PlotError {
+    pub fn new(e: impl std::fmt::Display) -> Self {
+        PlotError(e.to_string())
+    }
+}
+
+/// The result of drawing a plot.
+pub type Result<T> = std::result::Result<T, PlotError>;
 
 static FONT: Once = Once::new();
 
@@ -94,17 +108,17 @@ pub fn line_grid(
 ) -> Result<()> {
     ensure_font();
     let root = BitMapBackend::new(path, size).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    root.fill(&WHITE).map_err(PlotError::new)?;
     let root = root
         .titled(title, ("sans-serif", 24).into_font())
-        .map_err(|e| anyhow!("{e}"))?;
+        .map_err(PlotError::new)?;
     let rows = panels.len().div_ceil(cols.max(1));
     let areas = root.split_evenly((rows, cols.max(1)));
     for (panel, area) in panels.iter().zip(areas.iter()) {
         draw_panel(area, panel)?;
     }
     root.present()
-        .map_err(|e| anyhow!("writing {}: {e}", path.display()))?;
+        .map_err(|e| PlotError(format!("writing {}: {e}", path.display())))?;
     Ok(())
 }
 
@@ -116,7 +130,7 @@ fn draw_panel(area: &DrawingArea<BitMapBackend, plotters::coord::Shift>, p: &Pan
         .x_label_area_size(34)
         .y_label_area_size(58)
         .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| anyhow!("{e}"))?;
+        .map_err(PlotError::new)?;
     chart
         .configure_mesh()
         .x_desc(p.x_label.as_str())
@@ -124,7 +138,7 @@ fn draw_panel(area: &DrawingArea<BitMapBackend, plotters::coord::Shift>, p: &Pan
         .label_style(("sans-serif", 13))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
-        .map_err(|e| anyhow!("{e}"))?;
+        .map_err(PlotError::new)?;
     for s in &p.series {
         if let Some(sd) = s.std {
             let upper: Vec<(f64, f64)> =
@@ -146,7 +160,7 @@ fn draw_panel(area: &DrawingArea<BitMapBackend, plotters::coord::Shift>, p: &Pan
                     band,
                     s.color.mix(0.18).filled(),
                 )))
-                .map_err(|e| anyhow!("{e}"))?;
+                .map_err(PlotError::new)?;
         }
         let pts: Vec<(f64, f64)> = s.x.iter().copied().zip(s.y.iter().copied()).collect();
         let style = ShapeStyle {
@@ -158,11 +172,11 @@ fn draw_panel(area: &DrawingArea<BitMapBackend, plotters::coord::Shift>, p: &Pan
         if s.dashed {
             chart
                 .draw_series(DashedLineSeries::new(pts, 6, 4, style))
-                .map_err(|e| anyhow!("{e}"))?
+                .map_err(PlotError::new)?
         } else {
             chart
                 .draw_series(LineSeries::new(pts, style))
-                .map_err(|e| anyhow!("{e}"))?
+                .map_err(PlotError::new)?
         }
         .label(s.label.as_str())
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
@@ -174,7 +188,7 @@ fn draw_panel(area: &DrawingArea<BitMapBackend, plotters::coord::Shift>, p: &Pan
         .label_font(("sans-serif", 13))
         .position(SeriesLabelPosition::UpperRight)
         .draw()
-        .map_err(|e| anyhow!("{e}"))?;
+        .map_err(PlotError::new)?;
     Ok(())
 }
 
@@ -195,10 +209,10 @@ pub fn trajectories_3d(
 ) -> Result<()> {
     ensure_font();
     let root = BitMapBackend::new(path, size).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    root.fill(&WHITE).map_err(PlotError::new)?;
     let root = root
         .titled(title, ("sans-serif", 24).into_font())
-        .map_err(|e| anyhow!("{e}"))?;
+        .map_err(PlotError::new)?;
     let areas = root.split_evenly((1, panels.len().max(1)));
     // Common bounds so panels compare.
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
@@ -228,7 +242,7 @@ pub fn trajectories_3d(
             .caption(name, ("sans-serif", 18).into_font())
             .margin(10)
             .build_cartesian_3d(lo[0]..hi[0], lo[2]..hi[2], lo[1]..hi[1])
-            .map_err(|e| anyhow!("{e}"))?;
+            .map_err(PlotError::new)?;
         chart.with_projection(|mut pb| {
             pb.yaw = 0.6;
             pb.pitch = 0.35;
@@ -241,7 +255,7 @@ pub fn trajectories_3d(
             .light_grid_style(RGBColor(230, 230, 230))
             .max_light_lines(3)
             .draw()
-            .map_err(|e| anyhow!("{e}"))?;
+            .map_err(PlotError::new)?;
         for p in paths {
             // plotters' 3-D axes are (x, y-up, z-depth): map world (x, y, z) to (x, z, y).
             let pts: Vec<(f64, f64, f64)> = p.points.iter().map(|&(x, y, z)| (x, z, y)).collect();
@@ -254,11 +268,11 @@ pub fn trajectories_3d(
             if p.dashed {
                 chart
                     .draw_series(DashedLineSeries::new(pts, 5, 4, style))
-                    .map_err(|e| anyhow!("{e}"))?
+                    .map_err(PlotError::new)?
             } else {
                 chart
                     .draw_series(LineSeries::new(pts, style))
-                    .map_err(|e| anyhow!("{e}"))?
+                    .map_err(PlotError::new)?
             }
             .label(p.label.as_str())
             .legend(move |(x, y)| {
@@ -271,9 +285,9 @@ pub fn trajectories_3d(
             .border_style(RGBColor(200, 200, 200))
             .label_font(("sans-serif", 13))
             .draw()
-            .map_err(|e| anyhow!("{e}"))?;
+            .map_err(PlotError::new)?;
     }
     root.present()
-        .map_err(|e| anyhow!("writing {}: {e}", path.display()))?;
+        .map_err(|e| PlotError(format!("writing {}: {e}", path.display())))?;
     Ok(())
 }

@@ -32,13 +32,11 @@ use std::sync::Mutex;
 
 use quadform_model::disturbance::DisturbanceKind;
 use quadform_model::metrics::Metrics;
-use quadform_model::{ConfigError, Scenario, SimError, Simulation};
+use quadform_model::{ConfigError, Preset, Scenario, SimError, Simulation};
 use rayon::prelude::*;
 
 use super::job::{case_output, ModelTarget, MEAN_OUTPUT};
 use super::{Factor, Job, Method, Plan, Result, SensitivityError, Target};
-use crate::cli::PresetName;
-use crate::presets;
 
 type Table = toml::map::Map<String, toml::Value>;
 
@@ -74,8 +72,8 @@ impl ModelEvaluator {
     /// base scenarios (validated), and the specs into scenario keys. Errors name the field.
     pub fn new(target: &ModelTarget, factors: &[Factor], outputs: &[String]) -> Result<Self> {
         let preset = match target.preset.as_str() {
-            "paper" => PresetName::Paper,
-            "tuned" => PresetName::Tuned,
+            "paper" => Preset::Paper,
+            "tuned" => Preset::Tuned,
             other => {
                 return Err(ConfigError::new(
                     "target.model.preset",
@@ -85,7 +83,7 @@ impl ModelEvaluator {
                 .into())
             }
         };
-        let preset = presets::preset(preset).map_err(|e| e.within("target.model"))?;
+        let preset = preset.scenario().map_err(|e| e.within("target.model"))?;
         let mut set = Table::new();
         for (key, value) in &target.set {
             let path: Vec<String> = key.split('.').map(|p| p.trim().to_string()).collect();

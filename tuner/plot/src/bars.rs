@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use anyhow::{anyhow, Result};
+use crate::{PlotError, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -48,8 +48,8 @@ const LABEL_FONT: u32 = 15;
 const GRID: RGBColor = RGBColor(235, 235, 235);
 const INK: RGBColor = RGBColor(40, 40, 40);
 
-fn err(e: impl std::fmt::Display) -> anyhow::Error {
-    anyhow!("{e}")
+fn err(e: impl std::fmt::Display) -> PlotError {
+    PlotError::new(e)
 }
 
 /// Splits a titled PNG canvas into `rows × cols` panel areas and calls `draw` on each panel.
@@ -73,7 +73,7 @@ fn grid<T>(
         draw(area, panel)?;
     }
     root.present()
-        .map_err(|e| anyhow!("writing {}: {e}", path.display()))?;
+        .map_err(|e| PlotError(format!("writing {}: {e}", path.display())))?;
     Ok(())
 }
 
@@ -409,7 +409,7 @@ pub fn curve_grid(
         draw_curves(area, panel)?;
     }
     root.present()
-        .map_err(|e| anyhow!("writing {}: {e}", path.display()))?;
+        .map_err(|e| PlotError(format!("writing {}: {e}", path.display())))?;
     Ok(())
 }
 
