@@ -187,6 +187,26 @@ impl Scenario {
         Ok(())
     }
 
+    /// Applies several dotted keys at once (each a TOML value, arrays indexed as `key[i]`) and
+    /// validates the result once, so their order never matters. A key given twice is an error.
+    pub fn with_settings(
+        &self,
+        settings: &[(String, toml::Value)],
+    ) -> Result<Scenario, ConfigError> {
+        let mut tree = self.to_table();
+        let mut keys: Vec<String> = Vec::with_capacity(settings.len());
+        for (key, value) in settings {
+            if keys.contains(key) {
+                return Err(ConfigError::new(key.as_str(), value, "is given twice"));
+            }
+            set_path(&mut tree, key, value.clone())?;
+            keys.push(key.clone());
+        }
+        let s = from_tree(&tree, self, &keys)?;
+        s.validate()?;
+        Ok(s)
+    }
+
     /// Every scalar setting as (dotted key, value), array elements of numeric arrays as
     /// `key[i]`: the FMU's parameter list. Arrays of arrays (waypoints, offsets, rule
     /// tables) are not scalar and are left to the TOML `config` string.
@@ -266,6 +286,7 @@ fn clean(msg: &str) -> String {
 
 /// Writes one dotted key of a scenario tree, coercing the value to the kind it replaces.
 fn set_path(tree: &mut Table, key: &str, value: toml::Value) -> Result<(), ConfigError> {
+    let shown = value.to_string();
     keypath::set_with(
         tree,
         key,
@@ -275,12 +296,12 @@ fn set_path(tree: &mut Table, key: &str, value: toml::Value) -> Result<(), Confi
             None => Ok(v),
         },
         |e| match e {
-            PathError::Index { index, len } => {
-                ConfigError::new(key, index, format!("index must be below {len}"))
+            PathError::Index { len, .. } => {
+                ConfigError::new(key, &shown, format!("index must be below {len}"))
             }
             PathError::Syntax | PathError::Missing => ConfigError::new(
                 key,
-                "",
+                &shown,
                 "is not a configuration key (see `quadform config show`)",
             ),
         },

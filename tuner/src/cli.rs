@@ -2,7 +2,36 @@
 
 use std::path::PathBuf;
 
+use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use quadform_model::control::ControllerKind;
+use quadform_model::disturbance::DisturbanceKind;
+use quadform_model::fuzzy::FisFormat;
+use quadform_model::reference::ReferenceKind;
+use quadform_model::{Channel, Named, Preset};
+
+use crate::study::Levels;
+
+/// A value parser for a named choice of the libraries (its names and help from the owner's
+/// table), leaving out `skip`.
+fn choice_except<T>(skip: &'static [T]) -> impl TypedValueParser<Value = T>
+where
+    T: Named + Clone + Send + Sync + 'static,
+{
+    let values = T::CHOICES
+        .iter()
+        .filter(|c| !skip.contains(&c.value))
+        .map(|c| PossibleValue::new(c.name).help(c.help));
+    PossibleValuesParser::new(values).try_map(|s: String| T::parse_name(&s))
+}
+
+/// A value parser for every value of a named choice.
+fn choice<T>() -> impl TypedValueParser<Value = T>
+where
+    T: Named + Clone + Send + Sync + 'static,
+{
+    choice_except::<T>(&[])
+}
 
 /// quadform: leader–follower quadcopter formations under a Mamdani fuzzy PID controller.
 #[derive(Debug, Parser)]
@@ -44,57 +73,6 @@ pub struct CalibrateArgs {
     pub max_scale: f64,
 }
 
-/// Disturbance case.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ScenarioName {
-    Nominal,
-    Noise,
-    Wind,
-    WindStrong,
-}
-
-impl ScenarioName {
-    pub fn key(self) -> &'static str {
-        match self {
-            ScenarioName::Nominal => "nominal",
-            ScenarioName::Noise => "noise",
-            ScenarioName::Wind => "wind",
-            ScenarioName::WindStrong => "wind-strong",
-        }
-    }
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ControllerName {
-    Pid,
-    Fuzzy,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ReferenceName {
-    Step,
-    Waypoints,
-    Circle,
-}
-
-/// Named parameter sets (SPEC §13).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum PresetName {
-    /// The values of the specification (untuned).
-    Paper,
-    /// The tuner's committed result for the fuzzy controller.
-    Tuned,
-}
-
-/// Noise levels of the paper study's noisy cases.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Levels {
-    /// SPEC §7's realistic sensor and force noise.
-    Realistic,
-    /// The `noise-paper` / `wind-paper` presets, scaled to the paper's PID z error.
-    Paper,
-}
-
 #[derive(Debug, Args)]
 pub struct PaperArgs {
     /// Number of seeds per noisy case (seeds S..S+N−1).
@@ -104,10 +82,10 @@ pub struct PaperArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Fuzzy parameter preset.
-    #[arg(long, value_enum)]
-    pub preset: Option<PresetName>,
+    #[arg(long, value_parser = choice::<Preset>())]
+    pub preset: Option<Preset>,
     /// Noise levels of the noisy cases.
-    #[arg(long, value_enum, default_value_t = Levels::Realistic)]
+    #[arg(long, value_parser = choice::<Levels>(), default_value = "realistic")]
     pub levels: Levels,
     /// Output directory for report.md, report.json, traces and plots.
     #[arg(long, default_value = "out/paper")]
@@ -126,14 +104,14 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Disturbance case.
-    #[arg(long, value_enum)]
-    pub scenario: Option<ScenarioName>,
+    #[arg(long, value_parser = choice::<DisturbanceKind>())]
+    pub scenario: Option<DisturbanceKind>,
     /// Controller on every channel.
-    #[arg(long, value_enum)]
-    pub controller: Option<ControllerName>,
+    #[arg(long, value_parser = choice::<ControllerKind>())]
+    pub controller: Option<ControllerKind>,
     /// Leader reference.
-    #[arg(long, value_enum)]
-    pub reference: Option<ReferenceName>,
+    #[arg(long, value_parser = choice_except(&[ReferenceKind::External]))]
+    pub reference: Option<ReferenceKind>,
     /// Seed of every random process.
     #[arg(long)]
     pub seed: Option<u64>,
@@ -141,8 +119,8 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub duration: Option<f64>,
     /// Parameter preset.
-    #[arg(long, value_enum)]
-    pub preset: Option<PresetName>,
+    #[arg(long, value_parser = choice::<Preset>())]
+    pub preset: Option<Preset>,
     /// Any configuration key, e.g. `--set fuzzy.z.kp_max=2.5` (repeatable, applied last).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
@@ -162,8 +140,8 @@ pub enum ConfigCommand {
     /// Print the full default configuration as commented TOML.
     Show {
         /// Parameter preset.
-        #[arg(long, value_enum)]
-        preset: Option<PresetName>,
+        #[arg(long, value_parser = choice::<Preset>())]
+        preset: Option<Preset>,
     },
     /// Validate a configuration file.
     Check {
@@ -172,45 +150,13 @@ pub enum ConfigCommand {
     },
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ChannelName {
-    X,
-    Y,
-    Z,
-    Roll,
-    Pitch,
-    Yaw,
-}
-
-impl ChannelName {
-    pub fn channel(self) -> quadform_model::Channel {
-        use quadform_model::Channel as C;
-        match self {
-            ChannelName::X => C::X,
-            ChannelName::Y => C::Y,
-            ChannelName::Z => C::Z,
-            ChannelName::Roll => C::Roll,
-            ChannelName::Pitch => C::Pitch,
-            ChannelName::Yaw => C::Yaw,
-        }
-    }
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum FisFormat {
-    /// MATLAB Fuzzy Logic Toolbox.
-    Fis,
-    /// FuzzyLite.
-    Fll,
-}
-
 #[derive(Debug, Subcommand)]
 pub enum FisCommand {
     /// Write a channel's fuzzy system as .fis or .fll.
     Export {
-        #[arg(long, value_enum)]
-        channel: ChannelName,
-        #[arg(long, value_enum, default_value_t = FisFormat::Fis)]
+        #[arg(long, value_parser = choice::<Channel>())]
+        channel: Channel,
+        #[arg(long, value_parser = choice::<FisFormat>(), default_value = "fis")]
         format: FisFormat,
         /// Scenario TOML whose fuzzy settings to export.
         #[arg(long)]
@@ -223,11 +169,11 @@ pub enum FisCommand {
     Eval {
         #[arg(
             long,
-            value_enum,
+            value_parser = choice::<Channel>(),
             conflicts_with = "file",
             required_unless_present = "file"
         )]
-        channel: Option<ChannelName>,
+        channel: Option<Channel>,
         /// A .fis or .fll file.
         #[arg(long)]
         file: Option<PathBuf>,
@@ -243,8 +189,8 @@ pub enum FisCommand {
     },
     /// Plot a channel's control surface (kp, kd, alpha over e, de) as MATLAB's gensurf does.
     Surface {
-        #[arg(long, value_enum)]
-        channel: ChannelName,
+        #[arg(long, value_parser = choice::<Channel>())]
+        channel: Channel,
         #[arg(long)]
         out: PathBuf,
         /// Scenario TOML.
@@ -363,8 +309,8 @@ pub struct TuneArgs {
     #[arg(long, value_name = "SECONDS")]
     pub time_limit: Option<f64>,
     /// Controller to tune (overrides the job's; pid uses the PID free set unless the job names one).
-    #[arg(long, value_enum)]
-    pub controller: Option<ControllerName>,
+    #[arg(long, value_parser = choice::<ControllerKind>())]
+    pub controller: Option<ControllerKind>,
     /// Seed of the search (overrides the job's).
     #[arg(long)]
     pub seed: Option<u64>,

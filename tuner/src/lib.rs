@@ -3,7 +3,6 @@
 pub mod cli;
 pub mod commands;
 pub mod error;
-pub mod paper;
-pub mod plan;
-pub mod presets;
+pub mod setup;
+pub mod study;
 pub mod trace;

@@ -10,7 +10,7 @@ fn main() {
         Command::Config(c) => commands::config::run(c),
         Command::Fis(f) => commands::fis::run(f),
         Command::Calibrate(a) => commands::calibrate::run(a),
-        Command::Paper(a) => quadform_tuner::paper::run(a),
+        Command::Paper(a) => commands::paper::run(a),
         Command::Sensitivity(a) => commands::sensitivity::run(a),
         Command::Tune(a) => commands::tune::run(a),
     };

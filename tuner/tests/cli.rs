@@ -188,8 +188,7 @@ fn config_show_parses_back_to_the_defaults() {
     std::fs::write(&path, &shown).unwrap();
     // It shows the default preset (`tuned`), and parses back to exactly it.
     let parsed = quadform_model::Scenario::from_toml_str(&shown).unwrap();
-    let preset =
-        quadform_tuner::presets::preset(quadform_tuner::presets::default_preset()).unwrap();
+    let preset = quadform_model::Preset::DEFAULT.scenario().unwrap();
     assert_eq!(parsed, preset);
     let paper = ok(&["config", "show", "--preset", "paper"]);
     assert_eq!(

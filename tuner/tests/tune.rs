@@ -671,16 +671,15 @@ fn time_limited_run_resumes_to_the_uninterrupted_result() {
 
 #[test]
 fn committed_tuned_preset_is_a_patch_over_paper_that_names_its_command() {
-    use quadform_tuner::cli::PresetName;
-    use quadform_tuner::presets;
-    let text = presets::TUNED;
+    use quadform_model::Preset;
+    let text = quadform_model::preset::TUNED_TOML;
     assert!(text.lines().any(|l| l
         .trim_start_matches('#')
         .trim()
         .starts_with("quadform tune")));
-    let tuned = presets::preset(PresetName::Tuned).unwrap();
-    let paper = presets::preset(PresetName::Paper).unwrap();
-    assert_eq!(presets::default_preset(), PresetName::Tuned);
+    let tuned = Preset::Tuned.scenario().unwrap();
+    let paper = Preset::Paper.scenario().unwrap();
+    assert_eq!(Preset::DEFAULT, Preset::Tuned);
     // Only the fuzzy controller's searched values differ from paper (the default free set:
     // x, y and z), and x and y share theirs.
     assert_ne!(tuned.fuzzy.z, paper.fuzzy.z);

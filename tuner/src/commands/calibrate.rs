@@ -1,83 +1,30 @@
-//! `quadform calibrate`: finds the `noise.scale` of the `noise-paper` and `wind-paper`
-//! presets (SPEC §7) by bisection, so that the PID's formation z steady-state error matches
-//! the paper (Table 7: 1.0272 m; Table 9: 0.7136 m), mean over seeds 1..5.
+//! `quadform calibrate`: the noise scales of the paper-level noise (design §7), by bisection on
+//! the PID's formation z steady-state error (the paper's Tables 7 and 9).
 
-use quadform_model::{Scenario, Simulation};
-use rayon::prelude::*;
+use quadform_model::{Named, Preset};
 
 use crate::cli::CalibrateArgs;
-use crate::error::{CliError, CliResult};
-use crate::presets;
-
-/// Mean PID formation z SSE over `seeds` at `scale`; None when any vehicle is lost or grounded.
-fn sse_at(base: &Scenario, kind: &str, scale: f64, seeds: &[u64]) -> CliResult<Option<f64>> {
-    let runs: Vec<CliResult<Option<f64>>> = seeds
-        .par_iter()
-        .map(|&seed| {
-            let mut s = base.clone();
-            s.set("controller", "\"pid\"")?;
-            s.set("disturbance.kind", &format!("\"{kind}\""))?;
-            s.set("disturbance.noise_scale", &format!("{scale:?}"))?;
-            s.set("seed", &seed.to_string())?;
-            let mut sim = Simulation::new(&s)?;
-            let Ok(m) = sim.run() else { return Ok(None) };
-            if (0..sim.vehicles()).any(|i| sim.vehicle(i).grounded) {
-                return Ok(None);
-            }
-            Ok(m.aggregate.step.z.steady_state_error)
-        })
-        .collect();
-    let mut sum = 0.0;
-    for r in runs {
-        match r? {
-            Some(v) if v.is_finite() => sum += v,
-            _ => return Ok(None),
-        }
-    }
-    Ok(Some(sum / seeds.len() as f64))
-}
+use crate::error::CliResult;
+use crate::study::calibrate::{calibrate, paper_targets, Search};
 
 pub fn run(args: &CalibrateArgs) -> CliResult<()> {
-    let base = presets::preset(crate::cli::PresetName::Paper)?;
-    let seeds: Vec<u64> = (1..=5).collect();
-    for (kind, target) in [("noise", 1.0272), ("wind", 0.7136)] {
-        let (mut lo, mut hi) = (0.0f64, 1.0f64);
-        // Grow the bracket until the SSE passes the target or the loop fails.
-        let mut hi_sse = sse_at(&base, kind, hi, &seeds)?;
-        while matches!(hi_sse, Some(v) if v < target) && hi < args.max_scale {
-            lo = hi;
-            hi *= 2.0;
-            hi_sse = sse_at(&base, kind, hi, &seeds)?;
-            eprintln!("{kind}: scale {hi} → SSE {hi_sse:?}");
-        }
-        for _ in 0..args.iterations {
-            let mid = 0.5 * (lo + hi);
-            match sse_at(&base, kind, mid, &seeds)? {
-                Some(v) if v < target => lo = mid,
-                _ => hi = mid,
-            }
-            eprintln!("{kind}: bracket [{lo}, {hi}]");
-        }
-        // The SSE of a noisy closed loop is not continuous in the scale at fine resolution
-        // (each scale is a different chaotic realisation), so report both ends of the final
-        // bracket and keep the one closer to the target that still flies.
-        let at_lo = sse_at(&base, kind, lo, &seeds)?;
-        let at_hi = sse_at(&base, kind, hi, &seeds)?;
-        let (scale, found) = match (at_lo, at_hi) {
-            (Some(a), Some(b)) if (b - target).abs() < (a - target).abs() => (hi, b),
-            (Some(a), _) => (lo, a),
-            (None, Some(b)) => (hi, b),
-            (None, None) => {
-                return Err(CliError::Runtime(anyhow::anyhow!(
-                    "{kind}: no stable scale found"
-                )))
-            }
-        };
+    let base = Preset::Paper.scenario()?;
+    let search = Search {
+        iterations: args.iterations,
+        max_scale: args.max_scale,
+    };
+    for target in paper_targets() {
+        let c = calibrate(&base, &target, search, |line| eprintln!("{line}"))?;
         let fmt =
             |v: Option<f64>| v.map_or("lost or grounded".to_string(), |v| format!("{v:.4} m"));
+        let [(lo, at_lo), (hi, at_hi)] = c.bracket;
         println!(
-            "{kind}-paper: noise_scale = {scale} gives PID formation z SSE {found:.4} m (target {target} m; \
+            "{}-paper: noise_scale = {} gives PID formation z SSE {:.4} m (target {} m; \
              final bracket [{lo}: {}, {hi}: {}])",
+            target.kind.name(),
+            c.scale,
+            c.sse,
+            target.sse,
             fmt(at_lo),
             fmt(at_hi)
         );

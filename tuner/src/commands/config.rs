@@ -1,35 +1,34 @@
 //! `quadform config show | check`.
 
-use quadform_model::Named;
 use std::path::Path;
 
 use quadform_model::scenario::commented_toml;
+use quadform_model::{Named, Preset};
 
-use crate::cli::{ConfigCommand, PresetName};
+use crate::cli::ConfigCommand;
 use crate::error::CliResult;
-use crate::{plan, presets};
+use crate::setup;
 
 pub fn run(cmd: &ConfigCommand) -> CliResult<()> {
     match cmd {
-        ConfigCommand::Show { preset } => show(*preset),
+        ConfigCommand::Show { preset } => show(preset.unwrap_or(Preset::DEFAULT)),
         ConfigCommand::Check { file } => check(file),
     }
 }
 
-fn show(preset: Option<PresetName>) -> CliResult<()> {
-    let p = preset.unwrap_or_else(presets::default_preset);
-    let s = presets::preset(p)?;
+fn show(p: Preset) -> CliResult<()> {
+    let s = p.scenario()?;
     println!(
         "# quadform scenario, preset `{}`. Every key is optional: a file that sets a few keys\n\
          # is completed from these values (`quadform config check FILE` validates one).\n",
-        presets::preset_name(p)
+        p.name()
     );
     print!("{}", commented_toml(&s));
     Ok(())
 }
 
 fn check(file: &Path) -> CliResult<()> {
-    let s = plan::load_config(file, presets::default_preset())?;
+    let s = setup::load_config(file, Preset::DEFAULT)?;
     println!(
         "{}: valid ({} vehicles, controller {}, {} s)",
         file.display(),

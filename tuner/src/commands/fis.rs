@@ -9,9 +9,12 @@ use anyhow::Context;
 use quadform_model::fuzzy::{fis, fll, FuzzySystem, Mamdani};
 use quadform_model::Channel;
 
-use crate::cli::{FisCommand, FisFormat};
+use quadform_model::fuzzy::FisFormat;
+use quadform_model::Preset;
+
+use crate::cli::FisCommand;
 use crate::error::{CliError, CliResult};
-use crate::plan;
+use crate::setup;
 
 pub fn run(cmd: &FisCommand) -> CliResult<()> {
     match cmd {
@@ -21,7 +24,7 @@ pub fn run(cmd: &FisCommand) -> CliResult<()> {
             config,
             out,
         } => {
-            let m = channel_system(config.as_deref(), channel.channel())?.to_mamdani();
+            let m = channel_system(config.as_deref(), *channel)?.to_mamdani();
             let text = match format {
                 FisFormat::Fis => fis::to_string(&m),
                 FisFormat::Fll => fll::to_string(&m),
@@ -39,7 +42,7 @@ pub fn run(cmd: &FisCommand) -> CliResult<()> {
             let mut csv_out = csv::Writer::from_writer(Vec::new());
             let eval: Box<dyn Fn(f64, f64) -> CliResult<[f64; 3]>> = match (channel, file) {
                 (Some(ch), _) => {
-                    let sys = channel_system(config.as_deref(), ch.channel())?;
+                    let sys = channel_system(config.as_deref(), *ch)?;
                     Box::new(move |e, de| Ok(sys.eval(e, de)))
                 }
                 (None, Some(path)) => {
@@ -78,8 +81,8 @@ pub fn run(cmd: &FisCommand) -> CliResult<()> {
             out,
             config,
         } => {
-            let sys = channel_system(config.as_deref(), channel.channel())?;
-            quadform_plot::surface::fis_surface(out, &sys, channel.channel().name())
+            let sys = channel_system(config.as_deref(), *channel)?;
+            quadform_plot::surface::fis_surface(out, &sys, channel.name())
                 .map_err(|e| CliError::Runtime(e.into()))?;
             eprintln!("wrote {}", out.display());
             Ok(())
@@ -89,7 +92,10 @@ pub fn run(cmd: &FisCommand) -> CliResult<()> {
 
 /// The fuzzy system of `ch` in the scenario (defaults, or a TOML file).
 fn channel_system(config: Option<&Path>, ch: Channel) -> CliResult<FuzzySystem> {
-    let s = plan::scenario(config, None, &[], &[])?;
+    let s = match config {
+        Some(p) => setup::load_config(p, Preset::DEFAULT)?,
+        None => Preset::DEFAULT.scenario()?,
+    };
     let f = s.fuzzy.get(ch);
     FuzzySystem::new(&f.e_mf, &f.de_mf, &f.rules)
         .map_err(|e| CliError::Config(e.within(&format!("fuzzy.{ch}"))))

@@ -3,6 +3,7 @@
 pub mod calibrate;
 pub mod config;
 pub mod fis;
+pub mod paper;
 pub mod sensitivity;
 pub mod simulate;
 pub mod tune;

@@ -1,37 +1,52 @@
 //! `quadform simulate`: one run, a CSV trace and the metrics.
 
-use quadform_model::Named;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 
 use anyhow::Context;
-use quadform_model::Simulation;
+use quadform_model::{Named, Preset, Simulation};
 use serde_json::json;
 
-use crate::cli::{ControllerName, ReferenceName, SimulateArgs};
-use crate::error::CliResult;
-use crate::plan;
+use crate::cli::SimulateArgs;
+use crate::error::{CliError, CliResult};
+use crate::setup::{self, Overrides};
 use crate::trace;
 
+/// Splits `--set KEY=VALUE` arguments into (key, value) pairs.
+pub fn settings(sets: &[String]) -> CliResult<Vec<(String, String)>> {
+    sets.iter()
+        .map(|kv| {
+            kv.split_once('=')
+                .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
+                .ok_or_else(|| {
+                    CliError::usage(format!(
+                        "--set {kv}: expected KEY=VALUE, e.g. --set fuzzy.z.kp_max=2.5"
+                    ))
+                })
+        })
+        .collect()
+}
+
 pub fn run(args: &SimulateArgs) -> CliResult<()> {
-    let mut flags: Vec<(&str, String)> = Vec::new();
-    if let Some(s) = args.scenario {
-        flags.push(("disturbance.kind", format!("\"{}\"", s.key())));
-    }
-    if let Some(c) = args.controller {
-        flags.push(("controller", format!("\"{}\"", controller_key(c))));
-    }
-    if let Some(r) = args.reference {
-        flags.push(("reference.kind", format!("\"{}\"", reference_key(r))));
-    }
-    if let Some(seed) = args.seed {
-        flags.push(("seed", seed.to_string()));
-    }
-    if let Some(d) = args.duration {
-        flags.push(("duration", format!("{d:?}")));
-    }
-    let scenario = plan::scenario(args.config.as_deref(), args.preset, &flags, &args.set)?;
-    let every = trace::interval_steps(args.output_interval, scenario.sim.dt)?;
+    let overrides = Overrides {
+        disturbance: args.scenario,
+        controller: args.controller,
+        reference: args.reference,
+        seed: args.seed,
+        duration: args.duration,
+    };
+    let scenario = setup::scenario(
+        args.preset.unwrap_or(Preset::DEFAULT),
+        args.config.as_deref(),
+        &overrides,
+        &settings(&args.set)?,
+    )?;
+    let every = trace::interval_steps(args.output_interval, scenario.sim.dt).ok_or_else(|| {
+        CliError::usage(format!(
+            "--output-interval = {}: must be a positive multiple of sim.dt = {} s",
+            args.output_interval, scenario.sim.dt
+        ))
+    })?;
     let mut sim = Simulation::new(&scenario)?;
 
     let metrics = match args.out.as_deref() {
@@ -73,7 +88,7 @@ pub fn run(args: &SimulateArgs) -> CliResult<()> {
             "{} / {} / {}: formation RMSE x {:.4} y {:.4} z {:.4} m; MSE x {:.6} y {:.6} z {:.6} m²",
             scenario.disturbance.kind.name(),
             scenario.controller.name(),
-            reference_name(&scenario),
+            scenario.reference.kind.name(),
             a.rmse.x,
             a.rmse.y,
             a.rmse.z,
@@ -102,26 +117,4 @@ pub fn run(args: &SimulateArgs) -> CliResult<()> {
 
 fn opt(v: Option<f64>) -> String {
     v.map_or_else(|| "—".to_string(), |v| format!("{v:.4}"))
-}
-
-fn controller_key(c: ControllerName) -> &'static str {
-    match c {
-        ControllerName::Pid => "pid",
-        ControllerName::Fuzzy => "fuzzy",
-    }
-}
-
-fn reference_key(r: ReferenceName) -> &'static str {
-    match r {
-        ReferenceName::Step => "step",
-        ReferenceName::Waypoints => "waypoints",
-        ReferenceName::Circle => "circle",
-    }
-}
-
-fn reference_name(s: &quadform_model::Scenario) -> String {
-    serde_json::to_value(s.reference.kind)
-        .ok()
-        .and_then(|v| v.as_str().map(str::to_string))
-        .unwrap_or_default()
 }

@@ -4,10 +4,9 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
-use quadform_model::control::ControllerKind;
 use quadform_model::Scenario;
 
-use crate::cli::{ControllerName, TuneArgs};
+use crate::cli::TuneArgs;
 use crate::error::{CliError, CliResult};
 use quadform_tune::driver::{RunOptions, Status};
 use quadform_tune::job::Job;
@@ -34,11 +33,7 @@ pub fn load_job(args: &TuneArgs) -> CliResult<Job> {
     };
     let bad = |e: quadform_model::ConfigError| CliError::usage(format!("invalid tuning job: {e}"));
     if let Some(c) = args.controller {
-        let kind = match c {
-            ControllerName::Pid => ControllerKind::Pid,
-            ControllerName::Fuzzy => ControllerKind::Fuzzy,
-        };
-        job = job.with_controller(kind, user_params).map_err(bad)?;
+        job = job.with_controller(c, user_params).map_err(bad)?;
     }
     let mut table = job.to_table();
     if let Some(n) = args.max_evals {

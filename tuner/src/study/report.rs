@@ -4,9 +4,10 @@
 use quadform_model::metrics::{mean_std, Metrics, StepInfo};
 use serde_json::{json, Value};
 
+use super::grid::{RunResult, CONTROLLERS, SCENARIOS};
 use super::published::{published, Published, ZStep};
-use super::study::{RunResult, CONTROLLERS, SCENARIOS};
-use crate::error::{CliError, CliResult};
+use crate::error::{Error, Result};
+use quadform_model::Named;
 
 /// Mean (and std over seeds when there are several) of one scenario × controller.
 #[derive(Debug, Clone)]
@@ -22,17 +23,16 @@ pub struct Agg {
 pub fn aggregate(
     results: &[RunResult],
     with_std: bool,
-) -> CliResult<Vec<(&'static str, &'static str, Agg)>> {
+) -> Result<Vec<(&'static str, &'static str, Agg)>> {
     let mut out = Vec::new();
-    for scen in SCENARIOS {
-        for ctrl in CONTROLLERS {
+    for scen in SCENARIOS.map(|k| k.name()) {
+        for ctrl in CONTROLLERS.map(|c| c.name()) {
             let runs: Vec<Metrics> = results
                 .iter()
                 .filter(|r| r.spec.scenario == scen && r.spec.controller == ctrl)
                 .map(|r| r.metrics.clone())
                 .collect();
-            let (mean, std) =
-                mean_std(&runs).map_err(|e| CliError::Runtime(anyhow::anyhow!("{e}")))?;
+            let (mean, std) = mean_std(&runs).map_err(|e| Error::Runtime(e.to_string()))?;
             let n = runs.len();
             out.push((
                 scen,
@@ -142,7 +142,7 @@ pub fn json_report(
     let mut runs = serde_json::Map::new();
     let mut paper = serde_json::Map::new();
     let mut imp = serde_json::Map::new();
-    for scen in SCENARIOS {
+    for scen in SCENARIOS.map(|k| k.name()) {
         let pid = find(aggs, scen, "pid");
         let fz = find(aggs, scen, "fuzzy");
         runs.insert(
@@ -229,7 +229,7 @@ pub fn markdown(
         seed + seeds - 1,
         if seeds > 1 { " ± standard deviation over seeds" } else { "" }
     ));
-    for scen in SCENARIOS {
+    for scen in SCENARIOS.map(|k| k.name()) {
         let pid = find(aggs, scen, "pid");
         let fz = find(aggs, scen, "fuzzy");
         let (pub_f, pub_p) = published(scen).expect("published values exist");

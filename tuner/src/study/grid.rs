@@ -1,27 +1,36 @@
-//! Running the paper study's grid of simulations in parallel, deterministically.
+//! The paper study's grid of simulations, run in parallel, deterministically.
 
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
 
-use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
+use quadform_model::control::ControllerKind;
+use quadform_model::disturbance::DisturbanceKind;
 use quadform_model::metrics::Metrics;
-use quadform_model::{Scenario, Simulation};
+use quadform_model::reference::ReferenceKind;
+use quadform_model::signals::{SignalId, VehicleQuantity};
+use quadform_model::{Named, Scenario, Simulation};
 use rayon::prelude::*;
 
-use crate::error::{CliError, CliResult};
+use crate::error::{Error, Result};
 use crate::trace::{self, CsvTrace};
 
-/// The three scenarios of the paper, in its order.
-pub const SCENARIOS: [&str; 3] = ["nominal", "noise", "wind"];
+/// The three disturbance cases of the paper, in its order.
+pub const SCENARIOS: [DisturbanceKind; 3] = [
+    DisturbanceKind::Nominal,
+    DisturbanceKind::Noise,
+    DisturbanceKind::Wind,
+];
 /// The two controllers compared.
-pub const CONTROLLERS: [&str; 2] = ["pid", "fuzzy"];
+pub const CONTROLLERS: [ControllerKind; 2] = [ControllerKind::Pid, ControllerKind::Fuzzy];
 
 /// One simulation of the grid.
 #[derive(Debug, Clone)]
 pub struct RunSpec {
+    /// The disturbance case's name.
     pub scenario: &'static str,
+    /// The controller's name.
     pub controller: &'static str,
     pub seed: u64,
     pub config: Scenario,
@@ -29,7 +38,7 @@ pub struct RunSpec {
 
 /// Time series kept for the plots (at the output interval).
 #[derive(Debug, Clone, Default)]
-pub struct Trace {
+pub struct PlotSeries {
     pub t: Vec<f64>,
     /// [vehicle][sample] = (x, y, z).
     pub position: Vec<Vec<[f64; 3]>>,
@@ -44,18 +53,19 @@ pub struct Trace {
 pub struct RunResult {
     pub spec: RunSpec,
     pub metrics: Metrics,
-    pub trace: Trace,
+    pub series: PlotSeries,
 }
 
-/// Builds the grid: nominal once, noisy scenarios for every seed, both controllers.
+/// Builds the grid: nominal once, the noisy cases for every seed, both controllers, the step
+/// reference. `noise_scale` = (noise case, wind case) scales of the paper-level noise.
 pub fn grid(
     base: &Scenario,
     seeds: &[u64],
     noise_scale: Option<(f64, f64)>,
-) -> CliResult<Vec<RunSpec>> {
+) -> Result<Vec<RunSpec>> {
     let mut specs = Vec::new();
-    for scenario in SCENARIOS {
-        let seeds_here: &[u64] = if scenario == "nominal" {
+    for kind in SCENARIOS {
+        let seeds_here: &[u64] = if kind == DisturbanceKind::Nominal {
             &seeds[..1]
         } else {
             seeds
@@ -63,20 +73,21 @@ pub fn grid(
         for &seed in seeds_here {
             for controller in CONTROLLERS {
                 let mut s = base.clone();
-                s.set("disturbance.kind", &format!("\"{scenario}\""))?;
-                s.set("controller", &format!("\"{controller}\""))?;
-                s.set("reference.kind", "\"step\"")?;
-                s.set("seed", &seed.to_string())?;
+                s.disturbance.kind = kind;
+                s.controller = controller;
+                s.reference.kind = ReferenceKind::Step;
+                s.seed = seed;
                 if let Some((noise, wind)) = noise_scale {
-                    match scenario {
-                        "noise" => s.set("disturbance.noise_scale", &format!("{noise:?}"))?,
-                        "wind" => s.set("disturbance.noise_scale", &format!("{wind:?}"))?,
+                    match kind {
+                        DisturbanceKind::Noise => s.disturbance.noise_scale = noise,
+                        DisturbanceKind::Wind => s.disturbance.noise_scale = wind,
                         _ => {}
                     }
                 }
+                s.validate()?;
                 specs.push(RunSpec {
-                    scenario,
-                    controller,
+                    scenario: kind.name(),
+                    controller: controller.name(),
                     seed,
                     config: s,
                 });
@@ -93,7 +104,7 @@ pub fn run_all(
     every: u64,
     traces_dir: Option<&Path>,
     quiet: bool,
-) -> CliResult<Vec<RunResult>> {
+) -> Result<Vec<RunResult>> {
     let bar = if quiet {
         ProgressBar::hidden()
     } else {
@@ -105,7 +116,7 @@ pub fn run_all(
         )
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let results: Vec<CliResult<RunResult>> = specs
+    let results: Vec<Result<RunResult>> = specs
         .par_iter()
         .map(|spec| {
             let r = run_one(spec, every, traces_dir);
@@ -121,30 +132,21 @@ pub fn run_all(
     results.into_iter().collect()
 }
 
-fn run_one(spec: &RunSpec, every: u64, traces_dir: Option<&Path>) -> CliResult<RunResult> {
+fn run_one(spec: &RunSpec, every: u64, traces_dir: Option<&Path>) -> Result<RunResult> {
     let mut sim = Simulation::new(&spec.config)?;
     let n = sim.vehicles();
-    let mut tr = Trace {
+    let mut tr = PlotSeries {
         position: vec![Vec::new(); n],
         target: vec![Vec::new(); n],
         pairs: vec![Vec::new(); n * (n - 1) / 2],
         ..Default::default()
     };
-    let pos_ids: Vec<_> = (1..=n)
-        .map(|i| {
-            ["x", "y", "z"].map(|a| {
-                sim.signal_id(&format!("uav{i}.{a}"))
-                    .expect("signal exists")
-            })
-        })
+    let axes = [0u8, 1, 2];
+    let pos_ids: Vec<_> = (0..n)
+        .map(|i| axes.map(|a| SignalId::Vehicle(i, VehicleQuantity::State(a))))
         .collect();
-    let ref_ids: Vec<_> = (1..=n)
-        .map(|i| {
-            ["x", "y", "z"].map(|a| {
-                sim.signal_id(&format!("uav{i}.ref.{a}"))
-                    .expect("signal exists")
-            })
-        })
+    let ref_ids: Vec<_> = (0..n)
+        .map(|i| axes.map(|a| SignalId::Vehicle(i, VehicleQuantity::Reference(a))))
         .collect();
     let mut collect = |s: &Simulation| {
         tr.t.push(s.time());
@@ -173,7 +175,7 @@ fn run_one(spec: &RunSpec, every: u64, traces_dir: Option<&Path>) -> CliResult<R
                 "{}_{}_seed{}.csv",
                 spec.scenario, spec.controller, spec.seed
             ));
-            let f = File::create(&path).with_context(|| format!("creating {}", path.display()))?;
+            let f = File::create(&path).map_err(|e| Error::io("creating", &path, e))?;
             let mut w = BufWriter::new(f);
             let mut csv = CsvTrace::new(&mut w, &sim)?;
             let m = trace::run_sampled(&mut sim, every, |s| {
@@ -193,13 +195,13 @@ fn run_one(spec: &RunSpec, every: u64, traces_dir: Option<&Path>) -> CliResult<R
     Ok(RunResult {
         spec: spec.clone(),
         metrics,
-        trace: tr,
+        series: tr,
     })
 }
 
-fn with_label(e: CliError, label: &str) -> CliError {
+fn with_label(e: Error, label: &str) -> Error {
     match e {
-        CliError::Runtime(e) => CliError::Runtime(e.context(format!("run {label}"))),
+        Error::Sim(m) => Error::Sim(format!("run {label}: {m}")),
         other => other,
     }
 }

@@ -3,9 +3,8 @@
 
 use std::path::Path;
 
-use anyhow::Result;
-
-use super::study::{RunResult, Trace};
+use super::grid::{PlotSeries, RunResult};
+use crate::error::Result;
 use plotters::style::RGBColor;
 
 use quadform_plot::{Panel, Path3, Series, FUZZY, PALETTE, PID, REFERENCE};
@@ -16,7 +15,7 @@ struct Band {
     std: Vec<f64>,
 }
 
-fn band(traces: &[&Trace], get: impl Fn(&Trace, usize) -> f64) -> Band {
+fn band(traces: &[&PlotSeries], get: impl Fn(&PlotSeries, usize) -> f64) -> Band {
     let len = traces.iter().map(|t| t.t.len()).min().unwrap_or(0);
     let n = traces.len().max(1) as f64;
     let mut mean = vec![0.0; len];
@@ -48,11 +47,11 @@ fn controller_series<'a>(
     }
 }
 
-fn traces<'a>(results: &'a [RunResult], scen: &str, ctrl: &str) -> Vec<&'a Trace> {
+fn traces<'a>(results: &'a [RunResult], scen: &str, ctrl: &str) -> Vec<&'a PlotSeries> {
     results
         .iter()
         .filter(|r| r.spec.scenario == scen && r.spec.controller == ctrl)
-        .map(|r| &r.trace)
+        .map(|r| &r.series)
         .collect()
 }
 
@@ -114,7 +113,7 @@ pub fn scenario_figures(dir: &Path, results: &[RunResult], scen: &str, label: &s
     // Tracking errors: formation mean |r − p| per axis.
     let mut err_bands = Vec::new();
     for a in 0..3 {
-        let e = |tr: &Trace, k: usize| {
+        let e = |tr: &PlotSeries, k: usize| {
             (0..n)
                 .map(|i| (tr.target[i][k][a] - tr.position[i][k][a]).abs())
                 .sum::<f64>()
@@ -185,7 +184,7 @@ pub fn scenario_figures(dir: &Path, results: &[RunResult], scen: &str, label: &s
     )?;
 
     // 3-D trajectories of the first seed.
-    let pts = |tr: &Trace, i: usize| -> Vec<(f64, f64, f64)> {
+    let pts = |tr: &PlotSeries, i: usize| -> Vec<(f64, f64, f64)> {
         tr.position[i].iter().map(|p| (p[0], p[1], p[2])).collect()
     };
     let pid_pts: Vec<Vec<(f64, f64, f64)>> = (0..n).map(|i| pts(pid[0], i)).collect();
