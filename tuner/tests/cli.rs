@@ -403,11 +403,14 @@ fn paper_study_json_report_and_files() {
     assert!(md.contains("Table 5") && md.contains("Table 10") && md.contains("paper PID"));
 }
 
+/// A calibration regression, not a check against a published figure: the paper-level noise
+/// scales were fitted by bisection (`quadform calibrate`) on exactly this figure, the PID's
+/// formation z steady-state error over seeds 1..5, to the paper's Table 7 (1.0272 m) and
+/// Table 9 (0.7136 m). Agreement is by construction; the test catches a change that moves the
+/// fitted figure (the next scale up, 10.0078, already gives 1.187 m: the error of the noisy
+/// loop is chaotic in the scale), after which the scales must be re-derived.
 #[test]
-fn paper_levels_reproduce_the_published_pid_steady_state_errors() {
-    // The noise-paper and wind-paper scales were calibrated so that the PID's formation z
-    // steady-state error over seeds 1..5 matches Table 7 (1.0272 m) and Table 9 (0.7136 m).
-    // The noisy loop's SSE jumps between neighbouring scales, so the match is within 3 %.
+fn calibration_regression_paper_level_scales_still_give_their_fitted_errors() {
     let dir = tmp("paper-levels");
     let out = ok(&[
         "paper",
