@@ -223,7 +223,7 @@ impl Simulation {
                 self.physics_step(next_grid - now)?;
                 self.state.k += 1;
                 self.state.t_off = 0.0;
-                if self.state.k % self.ratio == 0 {
+                if self.state.k.is_multiple_of(self.ratio) {
                     self.control_update();
                 }
             } else {

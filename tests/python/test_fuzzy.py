@@ -19,8 +19,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import skfuzzy as fuzz
+from skfuzzy import control as ctrl
 
-fuzz = pytest.importorskip("skfuzzy")
+from helpers import rust_example
 
 ROOT = Path(__file__).resolve().parents[2]
 LABELS = ["NL", "NS", "Z", "PS", "PL"]
@@ -38,10 +40,11 @@ TOL = 1e-6
 
 
 def rust_eval(points, args=()):
-    """Runs the Rust example on `points` and returns an (n, 5) array e, de, kp, kd, alpha."""
+    """Runs the Rust example on `points` and returns an (n, 5) array e, de, kp, kd, alpha: one
+    row per point, in order, echoing the point exactly (shortest round-trip floats)."""
     text = "e,de\n" + "".join(f"{e!r},{de!r}\n" for e, de in points)
     out = subprocess.run(
-        ["cargo", "run", "--quiet", "--release", "-p", "quadform-model", "--example", "fuzzy_eval", "--", *args],
+        [*rust_example("fuzzy_eval"), *args],
         input=text,
         capture_output=True,
         text=True,
@@ -51,7 +54,10 @@ def rust_eval(points, args=()):
     ).stdout
     lines = out.strip().splitlines()
     assert lines[0] == "e,de,kp,kd,alpha"
-    return np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
+    got = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
+    assert got.shape == (len(points), 5), (got.shape, len(points))
+    assert np.array_equal(got[:, :2], np.array(points, dtype=float))
+    return got
 
 
 def input_shapes(centers, width, overlap, shift):
@@ -94,8 +100,11 @@ def grid_and_random(n_grid, n_random, seed):
 
 
 def test_paper_system_matches_scikit_fuzzy():
+    """Oracle: scikit-fuzzy (trapmf, fmin/fmax aggregation, defuzz centroid) on SPEC §3.1."""
     pts = grid_and_random(15, 100, seed=1)  # 325 points, some outside [-2, 2] (clamped)
+    assert len(pts) == 15 * 15 + 100
     got = rust_eval(pts)
+    assert len(got) == len(pts)
     shapes = input_shapes([-2, -1, 0, 1, 2], 1.0, 1.0, 0.0)
     worst = 0.0
     for row in got:
@@ -104,7 +113,8 @@ def test_paper_system_matches_scikit_fuzzy():
         want = reference(e, de, shapes)
         worst = max(worst, abs(kp - want))
         assert abs(kp - want) < TOL, (e, de, kp, want)
-    assert worst > 0.0 or len(got) == 0  # the comparison really ran
+    # The comparison really ran: skfuzzy's sampled centroid is never bit-identical everywhere.
+    assert worst > 0.0
 
 
 @pytest.mark.parametrize(
@@ -116,10 +126,13 @@ def test_paper_system_matches_scikit_fuzzy():
     ],
 )
 def test_width_overlap_shift_match_scikit_fuzzy(centers, width, overlap, shift):
+    """Oracle: scikit-fuzzy, as above, on the SPEC §3.1 shapes with width, overlap and shift."""
     pts = grid_and_random(7, 40, seed=2)
+    assert len(pts) == 7 * 7 + 40
     args = ["--centers", ",".join(map(str, centers)), "--width", str(width), "--overlap", str(overlap)]
     args += ["--shift", str(shift)]
     got = rust_eval(pts, args)
+    assert len(got) == len(pts)
     shapes = input_shapes(centers, width, overlap, shift)
     for e, de, kp, _, _ in got:
         want = reference(e, de, shapes)
@@ -129,7 +142,6 @@ def test_width_overlap_shift_match_scikit_fuzzy(centers, width, overlap, shift):
 def test_paper_system_matches_skfuzzy_control():
     """scikit-fuzzy's own Mamdani engine (its interp_membership on a 0.001-step input universe is
     exact here: every vertex lies on the grid and the terms are linear in between)."""
-    ctrl = pytest.importorskip("skfuzzy.control")  # needs networkx
     x = np.linspace(-2.0, 2.0, 4001)
     e = ctrl.Antecedent(x, "e")
     de = ctrl.Antecedent(x, "de")
@@ -145,6 +157,7 @@ def test_paper_system_matches_skfuzzy_control():
     pts = [(0.5, -1.5), (-0.5, 1.5), (1.25, 0.0), (1.5, 0.0), (-1.7, 0.3), (0.9, 1.9), (0.013, -0.77)]
     pts += [(-1.21, -1.99), (1.999, 0.2), (0.3, 0.4), (-0.6, -0.1), (1.1, -1.3)]
     got = rust_eval(pts)
+    assert len(got) == len(pts) == 12
     for pe, pde, y, _, _ in got:
         sim.input["e"] = pe
         sim.input["de"] = pde

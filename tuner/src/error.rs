@@ -56,6 +56,15 @@ impl Error {
     }
 }
 
+impl From<std::io::Error> for Error {
+    fn from(cause: std::io::Error) -> Self {
+        Error::Write {
+            what: "writing",
+            cause,
+        }
+    }
+}
+
 /// A result of the study library.
 pub type Result<T> = std::result::Result<T, Error>;
 

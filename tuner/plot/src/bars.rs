@@ -62,19 +62,21 @@ fn grid<T>(
     draw: impl Fn(&DrawingArea<BitMapBackend, Shift>, &T) -> Result<()>,
 ) -> Result<()> {
     ensure_font();
-    let root = BitMapBackend::new(path, size).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
-    let root = root
-        .titled(title, ("sans-serif", 24).into_font())
-        .map_err(err)?;
-    let cols = cols.max(1);
-    let rows = panels.len().div_ceil(cols).max(1);
-    for (panel, area) in panels.iter().zip(root.split_evenly((rows, cols)).iter()) {
-        draw(area, panel)?;
-    }
-    root.present()
-        .map_err(|e| PlotError(format!("writing {}: {e}", path.display())))?;
-    Ok(())
+    quadform_output::render(path, |tmp: &Path| {
+        let root = BitMapBackend::new(tmp, size).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let root = root
+            .titled(title, ("sans-serif", 24).into_font())
+            .map_err(err)?;
+        let cols = cols.max(1);
+        let rows = panels.len().div_ceil(cols).max(1);
+        for (panel, area) in panels.iter().zip(root.split_evenly((rows, cols)).iter()) {
+            draw(area, panel)?;
+        }
+        root.present()
+            .map_err(|e| PlotError(format!("writing {}: {e}", path.display())))?;
+        Ok(())
+    })
 }
 
 /// Draws panels of horizontal grouped bars with whiskers into a PNG (`cols` panels wide).
@@ -379,38 +381,40 @@ pub fn curve_grid(
     size: (u32, u32),
 ) -> Result<()> {
     ensure_font();
-    let root = BitMapBackend::new(path, size).into_drawing_area();
-    root.fill(&WHITE).map_err(err)?;
-    let root = root
-        .titled(title, ("sans-serif", 24).into_font())
-        .map_err(err)?;
-    // The legend: one row of colour swatches and labels, centred.
-    let (w, _) = root.dim_in_pixel();
-    let entry = |l: &str| 22 + text_width(l) + 22;
-    let total: i32 = legend.iter().map(|(l, _)| entry(l)).sum();
-    let mut x = (w as i32 - total).max(0) / 2;
-    let style = TextStyle::from(("sans-serif", LABEL_FONT).into_font())
-        .color(&INK)
-        .pos(Pos::new(HPos::Left, VPos::Center));
-    for (label, color) in legend {
-        root.draw(&PathElement::new(
-            vec![(x, 12), (x + 18, 12)],
-            color.stroke_width(3),
-        ))
-        .map_err(err)?;
-        root.draw(&Text::new(label.as_str(), (x + 24, 12), &style))
+    quadform_output::render(path, |tmp: &Path| {
+        let root = BitMapBackend::new(tmp, size).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let root = root
+            .titled(title, ("sans-serif", 24).into_font())
             .map_err(err)?;
-        x += entry(label);
-    }
-    let (_, body) = root.split_vertically(26);
-    let cols = cols.max(1);
-    let rows = panels.len().div_ceil(cols).max(1);
-    for (panel, area) in panels.iter().zip(body.split_evenly((rows, cols)).iter()) {
-        draw_curves(area, panel)?;
-    }
-    root.present()
-        .map_err(|e| PlotError(format!("writing {}: {e}", path.display())))?;
-    Ok(())
+        // The legend: one row of colour swatches and labels, centred.
+        let (w, _) = root.dim_in_pixel();
+        let entry = |l: &str| 22 + text_width(l) + 22;
+        let total: i32 = legend.iter().map(|(l, _)| entry(l)).sum();
+        let mut x = (w as i32 - total).max(0) / 2;
+        let style = TextStyle::from(("sans-serif", LABEL_FONT).into_font())
+            .color(&INK)
+            .pos(Pos::new(HPos::Left, VPos::Center));
+        for (label, color) in legend {
+            root.draw(&PathElement::new(
+                vec![(x, 12), (x + 18, 12)],
+                color.stroke_width(3),
+            ))
+            .map_err(err)?;
+            root.draw(&Text::new(label.as_str(), (x + 24, 12), &style))
+                .map_err(err)?;
+            x += entry(label);
+        }
+        let (_, body) = root.split_vertically(26);
+        let cols = cols.max(1);
+        let rows = panels.len().div_ceil(cols).max(1);
+        for (panel, area) in panels.iter().zip(body.split_evenly((rows, cols)).iter()) {
+            draw_curves(area, panel)?;
+        }
+        root.present()
+            .map_err(|e| PlotError(format!("writing {}: {e}", path.display())))?;
+        Ok(())
+    })
 }
 
 fn draw_curves(area: &DrawingArea<BitMapBackend, Shift>, p: &CurvePanel) -> Result<()> {

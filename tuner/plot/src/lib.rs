@@ -15,6 +15,12 @@ use plotters::prelude::*;
 #[error("{0}")]
 pub struct PlotError(pub String);
 
+impl From<std::io::Error> for PlotError {
+    fn from(e: std::io::Error) -> Self {
+        PlotError(format!("writing the plot: {e}"))
+    }
+}
+
 impl PlotError {
     pub fn new(e: impl std::fmt::Display) -> Self {
         PlotError(e.to_string())
@@ -107,19 +113,21 @@ pub fn line_grid(
     size: (u32, u32),
 ) -> Result<()> {
     ensure_font();
-    let root = BitMapBackend::new(path, size).into_drawing_area();
-    root.fill(&WHITE).map_err(PlotError::new)?;
-    let root = root
-        .titled(title, ("sans-serif", 24).into_font())
-        .map_err(PlotError::new)?;
-    let rows = panels.len().div_ceil(cols.max(1));
-    let areas = root.split_evenly((rows, cols.max(1)));
-    for (panel, area) in panels.iter().zip(areas.iter()) {
-        draw_panel(area, panel)?;
-    }
-    root.present()
-        .map_err(|e| PlotError(format!("writing {}: {e}", path.display())))?;
-    Ok(())
+    quadform_output::render(path, |tmp: &Path| {
+        let root = BitMapBackend::new(tmp, size).into_drawing_area();
+        root.fill(&WHITE).map_err(PlotError::new)?;
+        let root = root
+            .titled(title, ("sans-serif", 24).into_font())
+            .map_err(PlotError::new)?;
+        let rows = panels.len().div_ceil(cols.max(1));
+        let areas = root.split_evenly((rows, cols.max(1)));
+        for (panel, area) in panels.iter().zip(areas.iter()) {
+            draw_panel(area, panel)?;
+        }
+        root.present()
+            .map_err(|e| PlotError(format!("writing {}: {e}", path.display())))?;
+        Ok(())
+    })
 }
 
 fn draw_panel(area: &DrawingArea<BitMapBackend, plotters::coord::Shift>, p: &Panel) -> Result<()> {
@@ -208,86 +216,89 @@ pub fn trajectories_3d(
     size: (u32, u32),
 ) -> Result<()> {
     ensure_font();
-    let root = BitMapBackend::new(path, size).into_drawing_area();
-    root.fill(&WHITE).map_err(PlotError::new)?;
-    let root = root
-        .titled(title, ("sans-serif", 24).into_font())
-        .map_err(PlotError::new)?;
-    let areas = root.split_evenly((1, panels.len().max(1)));
-    // Common bounds so panels compare.
-    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-    for (_, paths) in panels {
-        for p in paths {
-            for &(x, y, z) in p.points {
-                for (i, v) in [x, y, z].into_iter().enumerate() {
-                    if v.is_finite() {
-                        lo[i] = lo[i].min(v);
-                        hi[i] = hi[i].max(v);
+    quadform_output::render(path, |tmp: &Path| {
+        let root = BitMapBackend::new(tmp, size).into_drawing_area();
+        root.fill(&WHITE).map_err(PlotError::new)?;
+        let root = root
+            .titled(title, ("sans-serif", 24).into_font())
+            .map_err(PlotError::new)?;
+        let areas = root.split_evenly((1, panels.len().max(1)));
+        // Common bounds so panels compare.
+        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        for (_, paths) in panels {
+            for p in paths {
+                for &(x, y, z) in p.points {
+                    for (i, v) in [x, y, z].into_iter().enumerate() {
+                        if v.is_finite() {
+                            lo[i] = lo[i].min(v);
+                            hi[i] = hi[i].max(v);
+                        }
                     }
                 }
             }
         }
-    }
-    for i in 0..3 {
-        if !lo[i].is_finite() {
-            lo[i] = 0.0;
-            hi[i] = 1.0;
-        }
-        let pad = ((hi[i] - lo[i]) * 0.05).max(0.05);
-        lo[i] -= pad;
-        hi[i] += pad;
-    }
-    for ((name, paths), area) in panels.iter().zip(areas.iter()) {
-        let mut chart = ChartBuilder::on(area)
-            .caption(name, ("sans-serif", 18).into_font())
-            .margin(10)
-            .build_cartesian_3d(lo[0]..hi[0], lo[2]..hi[2], lo[1]..hi[1])
-            .map_err(PlotError::new)?;
-        chart.with_projection(|mut pb| {
-            pb.yaw = 0.6;
-            pb.pitch = 0.35;
-            pb.scale = 0.85;
-            pb.into_matrix()
-        });
-        chart
-            .configure_axes()
-            .label_style(("sans-serif", 12))
-            .light_grid_style(RGBColor(230, 230, 230))
-            .max_light_lines(3)
-            .draw()
-            .map_err(PlotError::new)?;
-        for p in paths {
-            // plotters' 3-D axes are (x, y-up, z-depth): map world (x, y, z) to (x, z, y).
-            let pts: Vec<(f64, f64, f64)> = p.points.iter().map(|&(x, y, z)| (x, z, y)).collect();
-            let color = p.color;
-            let style = ShapeStyle {
-                color: color.to_rgba(),
-                filled: false,
-                stroke_width: 2,
-            };
-            if p.dashed {
-                chart
-                    .draw_series(DashedLineSeries::new(pts, 5, 4, style))
-                    .map_err(PlotError::new)?
-            } else {
-                chart
-                    .draw_series(LineSeries::new(pts, style))
-                    .map_err(PlotError::new)?
+        for i in 0..3 {
+            if !lo[i].is_finite() {
+                lo[i] = 0.0;
+                hi[i] = 1.0;
             }
-            .label(p.label.as_str())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-            });
+            let pad = ((hi[i] - lo[i]) * 0.05).max(0.05);
+            lo[i] -= pad;
+            hi[i] += pad;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(200, 200, 200))
-            .label_font(("sans-serif", 13))
-            .draw()
-            .map_err(PlotError::new)?;
-    }
-    root.present()
-        .map_err(|e| PlotError(format!("writing {}: {e}", path.display())))?;
-    Ok(())
+        for ((name, paths), area) in panels.iter().zip(areas.iter()) {
+            let mut chart = ChartBuilder::on(area)
+                .caption(name, ("sans-serif", 18).into_font())
+                .margin(10)
+                .build_cartesian_3d(lo[0]..hi[0], lo[2]..hi[2], lo[1]..hi[1])
+                .map_err(PlotError::new)?;
+            chart.with_projection(|mut pb| {
+                pb.yaw = 0.6;
+                pb.pitch = 0.35;
+                pb.scale = 0.85;
+                pb.into_matrix()
+            });
+            chart
+                .configure_axes()
+                .label_style(("sans-serif", 12))
+                .light_grid_style(RGBColor(230, 230, 230))
+                .max_light_lines(3)
+                .draw()
+                .map_err(PlotError::new)?;
+            for p in paths {
+                // plotters' 3-D axes are (x, y-up, z-depth): map world (x, y, z) to (x, z, y).
+                let pts: Vec<(f64, f64, f64)> =
+                    p.points.iter().map(|&(x, y, z)| (x, z, y)).collect();
+                let color = p.color;
+                let style = ShapeStyle {
+                    color: color.to_rgba(),
+                    filled: false,
+                    stroke_width: 2,
+                };
+                if p.dashed {
+                    chart
+                        .draw_series(DashedLineSeries::new(pts, 5, 4, style))
+                        .map_err(PlotError::new)?
+                } else {
+                    chart
+                        .draw_series(LineSeries::new(pts, style))
+                        .map_err(PlotError::new)?
+                }
+                .label(p.label.as_str())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+                });
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(RGBColor(200, 200, 200))
+                .label_font(("sans-serif", 13))
+                .draw()
+                .map_err(PlotError::new)?;
+        }
+        root.present()
+            .map_err(|e| PlotError(format!("writing {}: {e}", path.display())))?;
+        Ok(())
+    })
 }

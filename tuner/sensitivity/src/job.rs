@@ -393,7 +393,7 @@ impl Job {
                     .into());
                 }
                 let levels = self.levels.unwrap_or(4);
-                if levels < 2 || levels % 2 != 0 || levels > 1000 {
+                if levels < 2 || !levels.is_multiple_of(2) || levels > 1000 {
                     return Err(ConfigError::new(
                         "levels",
                         levels,

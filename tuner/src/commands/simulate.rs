@@ -1,8 +1,5 @@
 //! `quadform simulate`: one run, a CSV trace and the metrics.
 
-use std::fs::File;
-use std::io::{BufWriter, Write};
-
 use anyhow::Context;
 use quadform_model::{Named, Preset, Simulation};
 use serde_json::json;
@@ -57,12 +54,18 @@ pub fn run(args: &SimulateArgs) -> CliResult<()> {
             trace::run_with_trace(&mut sim, every, Some(&mut lock))?
         }
         Some(p) => {
-            let f = File::create(p).with_context(|| format!("creating {}", p.display()))?;
-            let mut w = BufWriter::new(f);
-            let m = trace::run_with_trace(&mut sim, every, Some(&mut w))?;
-            w.flush()
-                .with_context(|| format!("writing {}", p.display()))?;
-            m
+            let mut metrics = None;
+            quadform_output::write_with(p, |w| -> crate::error::Result<()> {
+                metrics = Some(trace::run_with_trace(&mut sim, every, Some(w))?);
+                Ok(())
+            })
+            .map_err(|e| match e {
+                crate::error::Error::Write { cause, .. } => {
+                    CliError::Runtime(anyhow::anyhow!("writing {}: {cause}", p.display()))
+                }
+                other => other.into(),
+            })?;
+            metrics.ok_or_else(|| anyhow::anyhow!("no metrics"))?
         }
     };
 

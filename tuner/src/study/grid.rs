@@ -1,7 +1,5 @@
 //! The paper study's grid of simulations, run in parallel, deterministically.
 
-use std::fs::File;
-use std::io::BufWriter;
 use std::path::Path;
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -175,16 +173,19 @@ fn run_one(spec: &RunSpec, every: u64, traces_dir: Option<&Path>) -> Result<RunR
                 "{}_{}_seed{}.csv",
                 spec.scenario, spec.controller, spec.seed
             ));
-            let f = File::create(&path).map_err(|e| Error::io("creating", &path, e))?;
-            let mut w = BufWriter::new(f);
-            let mut csv = CsvTrace::new(&mut w, &sim)?;
-            let m = trace::run_sampled(&mut sim, every, |s| {
-                collect(s);
-                csv.row(s)
-            })
-            .map_err(|e| with_label(e, &label))?;
-            csv.finish()?;
-            m
+            let mut metrics = None;
+            quadform_output::write_with(&path, |w| -> Result<()> {
+                let mut csv = CsvTrace::new(w, &sim)?;
+                let m = trace::run_sampled(&mut sim, every, |s| {
+                    collect(s);
+                    csv.row(s)
+                })
+                .map_err(|e| with_label(e, &label))?;
+                csv.finish()?;
+                metrics = Some(m);
+                Ok(())
+            })?;
+            metrics.ok_or_else(|| Error::Runtime(format!("run {label}: no metrics")))?
         }
         None => trace::run_sampled(&mut sim, every, |s| {
             collect(s);

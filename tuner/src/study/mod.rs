@@ -45,11 +45,20 @@ pub struct StudyReport {
     pub markdown: String,
 }
 
+/// Takes the output directory for this process (design §14), removing what killed runs left.
+pub fn lock(dir: &std::path::Path) -> Result<quadform_output::DirLock> {
+    quadform_output::DirLock::acquire(dir).map_err(|e| match e {
+        quadform_output::LockError::Busy(_) => Error::Input(e.to_string()),
+        quadform_output::LockError::Io(..) => Error::Runtime(e.to_string()),
+    })
+}
+
 /// Time between trace rows and plot samples, s.
 const OUTPUT_INTERVAL: f64 = 0.01;
 
 /// Runs the study and writes its traces, then its report, then its plots.
 pub fn run(opts: &StudyOptions) -> Result<StudyReport> {
+    let _lock = lock(&opts.out)?;
     let mut base = opts.preset.scenario()?;
     base.duration = opts.duration;
     base.validate()?;
@@ -70,7 +79,7 @@ pub fn run(opts: &StudyOptions) -> Result<StudyReport> {
     let markdown = report::markdown(&aggs, opts.seeds, opts.seed, preset, levels);
     let write = |file: &str, text: &str| -> Result<()> {
         let p = opts.out.join(file);
-        std::fs::write(&p, text).map_err(|e| Error::io("writing", &p, e))
+        quadform_output::write(&p, text).map_err(|e| Error::io("writing", &p, e))
     };
     let text = serde_json::to_string_pretty(&json).map_err(|e| Error::Runtime(e.to_string()))?;
     write("report.json", &text)?;
