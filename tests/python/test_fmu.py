@@ -3,55 +3,29 @@ Model Exchange with CVode against Co-Simulation, FMU state save/restore, bad par
 a tuned QuadFormation.fmu written by `quadform tune --write-fmu`.
 
 The FMUs come from $QUADFORM_FMU_DIR if set (tests/run builds them once), otherwise from
-`cargo run --release -p quadform-fmu --bin build-fmu -- --out <tmp>`.
+`cargo run --release -p quadform-fmu --bin build-fmu -- --out <tmp>` (fixtures in conftest.py).
+
+Most of these are consistency checks of the project with itself (the reference CSV in extra/
+is the project's own output, ME against CS, state save/restore). The independent check of the
+plant's physics is test_plant_reference.py.
 """
 
 import csv
-import os
+import json
 import subprocess
 import sys
 from pathlib import Path
+from zipfile import ZipFile
 
 import numpy as np
 import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi2 import FMU2Slave
+from fmpy.util import read_csv
 
-fmpy = pytest.importorskip("fmpy")
-from fmpy import read_model_description, simulate_fmu  # noqa: E402
-from fmpy.fmi2 import FMU2Slave  # noqa: E402
-from fmpy.util import read_csv  # noqa: E402
+from helpers import quadform_cmd
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-@pytest.fixture(scope="session")
-def fmu_dir(tmp_path_factory):
-    env = os.environ.get("QUADFORM_FMU_DIR")
-    if env:
-        return Path(env)
-    out = tmp_path_factory.mktemp("fmu")
-    subprocess.run(
-        ["cargo", "run", "--quiet", "--release", "-p", "quadform-fmu", "--bin", "build-fmu",
-         "--", "--out", str(out)],
-        cwd=ROOT, check=True)
-    return out
-
-
-@pytest.fixture(scope="session")
-def formation(fmu_dir):
-    return str(fmu_dir / "QuadFormation.fmu")
-
-
-@pytest.fixture(scope="session")
-def plant(fmu_dir):
-    return str(fmu_dir / "QuadPlant.fmu")
-
-
-def quadform_cmd():
-    env = os.environ.get("QUADFORM_BIN")
-    if env:
-        return [env]
-    return ["cargo", "run", "--quiet", "--release", "-p", "quadform-tuner", "--bin", "quadform",
-            "--"]
 
 
 TUNE_JOB = """\
@@ -75,7 +49,6 @@ kd_min = [0.5, 5.0]
 @pytest.fixture(scope="session")
 def tuned(tmp_path_factory):
     """A small tuning job's result: (tuned FMU path, tuned.toml path, report JSON)."""
-    import json
     d = tmp_path_factory.mktemp("tuned")
     (d / "job.toml").write_text(TUNE_JOB)
     fmu = d / "Tuned.fmu"
@@ -98,7 +71,6 @@ def test_fmpy_validate_finds_no_problems(fmu_dir, name):
 
 
 def reference(fmu_path, name):
-    from zipfile import ZipFile
     with ZipFile(fmu_path) as z:
         text = z.read(f"extra/{name}_reference.csv").decode()
     rows = list(csv.reader(text.splitlines()))
@@ -117,6 +89,8 @@ def test_default_experiment_runs_and_matches_the_reference_result(formation):
     # The reference result in extra/ was computed through the Rust API: same numbers.
     header, data = reference(formation, "QuadFormation")
     times = data[:, 0]
+    # Every row of the run is compared: fmpy's 0.01 s default-experiment grid is the CSV's.
+    assert len(result) == len(data) == 6001
     for name in ["uav1.z", "uav2.x", "uav3.y", "mse.z", "formation.pair12"]:
         col = data[:, header.index(name)]
         for t, v in zip(result["time"], result[name]):
@@ -150,7 +124,7 @@ def test_plant_model_exchange_with_cvode_agrees_with_co_simulation(plant):
     me = simulate_fmu(plant, fmi_type="ModelExchange", solver="CVode", stop_time=2.0,
                       output_interval=0.01, relative_tolerance=1e-10, start_values=starts,
                       output=states)
-    assert len(cs) == len(me)
+    assert len(cs) == len(me) == 201
     for s in states:
         # RK4 at 1 ms (CS) against CVode at 1e-10: both converge to the same trajectory.
         scale = max(1.0, float(np.max(np.abs(cs[s]))))
@@ -162,7 +136,6 @@ def test_fmpy_state_save_and_restore(formation):
     md = read_model_description(formation)
     vrs = {v.name: v.valueReference for v in md.modelVariables}
     out = [vrs["uav1.z"], vrs["uav2.y"], vrs["mse.x"]]
-    from fmpy import extract
     unzipdir = extract(formation)
     fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
                     modelIdentifier=md.coSimulation.modelIdentifier, instanceName="state")

@@ -80,6 +80,9 @@ pub enum CliError {
     /// Anything that went wrong while running: exit code 1.
     #[error(transparent)]
     Runtime(#[from] anyhow::Error),
+    /// Standard output was closed by its reader (`quadform … | head`): a quiet end, exit 0.
+    #[error("standard output closed")]
+    StdoutClosed,
 }
 
 impl CliError {
@@ -87,6 +90,16 @@ impl CliError {
         match self {
             CliError::Usage(_) | CliError::Config(_) => 2,
             CliError::Runtime(_) => 1,
+            CliError::StdoutClosed => 0,
+        }
+    }
+
+    /// A failed write to standard output: quiet when the reader went away, else exit 1.
+    pub fn stdout(e: std::io::Error) -> Self {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            CliError::StdoutClosed
+        } else {
+            CliError::Runtime(anyhow::anyhow!("writing to standard output: {e}"))
         }
     }
 
@@ -100,6 +113,9 @@ impl From<Error> for CliError {
         match e {
             Error::Config(c) => CliError::Config(c),
             Error::Input(m) => CliError::Usage(m),
+            Error::Write { cause, .. } if cause.kind() == std::io::ErrorKind::BrokenPipe => {
+                CliError::StdoutClosed
+            }
             other => CliError::Runtime(anyhow::Error::new(other)),
         }
     }

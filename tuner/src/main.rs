@@ -1,7 +1,9 @@
 use clap::Parser;
 use quadform_tuner::cli::{Cli, Command};
 use quadform_tuner::commands;
-use quadform_tuner::error::CliResult;
+use std::io::Write;
+
+use quadform_tuner::error::{CliError, CliResult};
 
 fn main() {
     let cli = Cli::parse();
@@ -14,8 +16,13 @@ fn main() {
         Command::Sensitivity(a) => commands::sensitivity::run(a),
         Command::Tune(a) => commands::tune::run(a),
     };
-    if let Err(e) = result {
-        eprintln!("error: {e:#}");
-        std::process::exit(e.exit_code());
+    match result {
+        Ok(()) => {}
+        Err(CliError::StdoutClosed) => {}
+        Err(e) => {
+            // A closed standard error cannot be reported anywhere: exit with the code alone.
+            let _ = writeln!(std::io::stderr(), "error: {e:#}");
+            std::process::exit(e.exit_code());
+        }
     }
 }

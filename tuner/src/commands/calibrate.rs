@@ -18,7 +18,7 @@ pub fn run(args: &CalibrateArgs) -> CliResult<()> {
         let fmt =
             |v: Option<f64>| v.map_or("lost or grounded".to_string(), |v| format!("{v:.4} m"));
         let [(lo, at_lo), (hi, at_hi)] = c.bracket;
-        println!(
+        crate::outln!(
             "{}-paper: noise_scale = {} gives PID formation z SSE {:.4} m (target {} m; \
              final bracket [{lo}: {}, {hi}: {}])",
             target.kind.name(),
@@ -27,7 +27,7 @@ pub fn run(args: &CalibrateArgs) -> CliResult<()> {
             target.sse,
             fmt(at_lo),
             fmt(at_hi)
-        );
+        )?;
     }
     Ok(())
 }

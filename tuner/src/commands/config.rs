@@ -18,23 +18,23 @@ pub fn run(cmd: &ConfigCommand) -> CliResult<()> {
 
 fn show(p: Preset) -> CliResult<()> {
     let s = p.scenario()?;
-    println!(
+    crate::outln!(
         "# quadform scenario, preset `{}`. Every key is optional: a file that sets a few keys\n\
          # is completed from these values (`quadform config check FILE` validates one).\n",
         p.name()
-    );
-    print!("{}", commented_toml(&s));
+    )?;
+    crate::out!("{}", commented_toml(&s))?;
     Ok(())
 }
 
 fn check(file: &Path) -> CliResult<()> {
     let s = setup::load_config(file, Preset::DEFAULT)?;
-    println!(
+    crate::outln!(
         "{}: valid ({} vehicles, controller {}, {} s)",
         file.display(),
         s.formation.count(),
         s.controller.name(),
         s.duration
-    );
+    )?;
     Ok(())
 }

@@ -2,7 +2,6 @@
 //! `.fis` / FuzzyLite `.fll`, evaluated on a grid, or drawn as a control surface.
 
 use quadform_model::Named;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
@@ -162,10 +161,10 @@ fn read_grid(path: &Path) -> CliResult<Vec<(f64, f64)>> {
 
 fn write_out(out: Option<&PathBuf>, bytes: &[u8]) -> CliResult<()> {
     match out {
-        Some(p) => std::fs::write(p, bytes).with_context(|| format!("writing {}", p.display()))?,
-        None => std::io::stdout()
-            .write_all(bytes)
-            .context("writing to standard output")?,
+        Some(p) => {
+            quadform_output::write(p, bytes).with_context(|| format!("writing {}", p.display()))?
+        }
+        None => crate::commands::emit(format_args!("{}", String::from_utf8_lossy(bytes)))?,
     }
     Ok(())
 }

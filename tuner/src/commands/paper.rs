@@ -19,16 +19,16 @@ pub fn run(args: &PaperArgs) -> CliResult<()> {
     };
     let report = study::run(&opts)?;
     if args.json {
-        println!(
+        crate::outln!(
             "{}",
             serde_json::to_string_pretty(&report.json).context("encoding JSON")?
-        );
+        )?;
     } else {
-        print!("{}", report.markdown);
-        println!(
+        crate::out!("{}", report.markdown)?;
+        crate::outln!(
             "Wrote {}/report.md, report.json, traces/ and plots.",
             args.out.display()
-        );
+        )?;
     }
     Ok(())
 }

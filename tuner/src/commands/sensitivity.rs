@@ -210,10 +210,10 @@ fn run_job(args: &SensitivityArgs) -> CliResult<()> {
     let analysis = analyze(&plan, &outputs).map_err(cli_error)?;
     let written = write_reports(&args.out, &plan, &analysis)?;
     if args.json {
-        println!("{}", analysis.to_json_string());
+        crate::outln!("{}", analysis.to_json_string())?;
     } else {
-        print!("{}", analysis.to_markdown());
-        println!(
+        crate::out!("{}", analysis.to_markdown())?;
+        crate::outln!(
             "{} evaluations in {elapsed:.1} s. Wrote {} and {}.",
             plan.rows.len(),
             args.out.join("job.toml").display(),
@@ -222,7 +222,7 @@ fn run_job(args: &SensitivityArgs) -> CliResult<()> {
                 .map(|p| p.display().to_string())
                 .collect::<Vec<_>>()
                 .join(", ")
-        );
+        )?;
     }
     Ok(())
 }
@@ -232,7 +232,7 @@ fn plan_command(job: &SensitivityJobArgs, out: &Path) -> CliResult<()> {
     let job = job_from_args(job)?;
     let plan = quadform_sensitivity::plan(&job).map_err(cli_error)?;
     plan.save(out).map_err(cli_error)?;
-    println!(
+    crate::outln!(
         "{} rows ({} of {} factors, seed {}), job {}: wrote {}",
         plan.rows.len(),
         plan.method().name(),
@@ -240,7 +240,7 @@ fn plan_command(job: &SensitivityJobArgs, out: &Path) -> CliResult<()> {
         plan.seed,
         plan.job_hash,
         out.display()
-    );
+    )?;
     Ok(())
 }
 
@@ -266,7 +266,7 @@ fn eval_command(plan_path: &Path, shard: &str, out: &Path) -> CliResult<()> {
     .map_err(cli_error)?;
     bar.finish_and_clear();
     evaluator.finish()?;
-    println!(
+    crate::outln!(
         "shard {}: {} rows, {} already in {}, {} evaluated in {:.1} s",
         run.shard,
         run.rows,
@@ -274,7 +274,7 @@ fn eval_command(plan_path: &Path, shard: &str, out: &Path) -> CliResult<()> {
         out.display(),
         run.evaluated,
         start.elapsed().as_secs_f64()
-    );
+    )?;
     Ok(())
 }
 
@@ -295,18 +295,18 @@ fn analyze_command(
         None => Vec::new(),
     };
     if json {
-        println!("{}", analysis.to_json_string());
+        crate::outln!("{}", analysis.to_json_string())?;
     } else {
-        print!("{}", analysis.to_markdown());
+        crate::out!("{}", analysis.to_markdown())?;
         if !written.is_empty() {
-            println!(
+            crate::outln!(
                 "Wrote {}.",
                 written
                     .iter()
                     .map(|p| p.display().to_string())
                     .collect::<Vec<_>>()
                     .join(", ")
-            );
+            )?;
         }
     }
     Ok(())

@@ -81,13 +81,13 @@ pub fn run(args: &SimulateArgs) -> CliResult<()> {
         "effort": metrics.effort,
     });
     if args.json {
-        println!(
+        crate::outln!(
             "{}",
             serde_json::to_string_pretty(&report).context("encoding JSON")?
-        );
+        )?;
     } else {
         let a = &metrics.aggregate;
-        println!(
+        crate::outln!(
             "{} / {} / {}: formation RMSE x {:.4} y {:.4} z {:.4} m; MSE x {:.6} y {:.6} z {:.6} m²",
             scenario.disturbance.kind.name(),
             scenario.controller.name(),
@@ -98,22 +98,22 @@ pub fn run(args: &SimulateArgs) -> CliResult<()> {
             a.mse.x,
             a.mse.y,
             a.mse.z
-        );
+        )?;
         let z = &a.step.z;
-        println!(
+        crate::outln!(
             "z step: rise {} s, settling {} s, overshoot {} %, steady-state error {} m",
             opt(z.rise_time),
             opt(z.settling_time),
             opt(z.overshoot_pct),
             opt(z.steady_state_error)
-        );
+        )?;
         let f = &metrics.formation;
-        println!(
+        crate::outln!(
             "formation: side RMS error {:.4} m, max {:.4} m, min distance {} m",
             f.side_rms_error,
             f.side_max_error,
             opt(f.min_distance)
-        );
+        )?;
     }
     Ok(())
 }

@@ -114,9 +114,9 @@ pub fn run(args: &TuneArgs) -> CliResult<()> {
     if args.print_job {
         // The commented built-in job when nothing overrides it, else the resolved job.
         if job == Job::default_job() {
-            print!("{}", quadform_tune::job::DEFAULT_JOB);
+            crate::out!("{}", quadform_tune::job::DEFAULT_JOB)?;
         } else {
-            print!("{}", job.to_toml());
+            crate::out!("{}", job.to_toml())?;
         }
         return Ok(());
     }
@@ -215,15 +215,15 @@ fn run_in_pool(
         );
         target.write(&tuned, &origin)?;
         if !args.json {
-            println!("tuned QuadFormation FMU: {}", target.path.display());
+            crate::outln!("tuned QuadFormation FMU: {}", target.path.display())?;
         }
     }
     if args.json {
-        println!("{text}");
+        crate::outln!("{text}")?;
     } else {
         let v = &report.validation;
         let t = &report.training;
-        println!(
+        crate::outln!(
             "job {hash}: {} after {} evaluations in {:.1} s ({} threads)",
             match outcome.status {
                 Status::Finished => "finished",
@@ -232,19 +232,21 @@ fn run_in_pool(
             outcome.evaluations,
             report.wall_time,
             threads
-        );
-        println!(
+        )?;
+        crate::outln!(
             "training cost   {:.4} -> {:.4}   (PID = {:.4})",
-            t.before.eval.cost, t.after.eval.cost, t.pid.eval.cost
-        );
-        println!(
+            t.before.eval.cost,
+            t.after.eval.cost,
+            t.pid.eval.cost
+        )?;
+        crate::outln!(
             "validation cost {:.4} -> {:.4}   (PID = {:.4}, held-out seeds {})",
             v.before.eval.cost,
             v.after.eval.cost,
             v.pid.eval.cost,
             report::seeds_text(&v.set.seeds)
-        );
-        println!("reports in {}", out.display());
+        )?;
+        crate::outln!("reports in {}", out.display())?;
     }
     Ok(())
 }
