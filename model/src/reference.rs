@@ -119,7 +119,7 @@ impl ReferenceConfig {
                     return Err(ConfigError::new(
                         format!("waypoints[{i}]"),
                         format!("{w:?}"),
-                        "must be finite",
+                        "every value must be finite and within [-1e6, 1e6]",
                     ));
                 }
                 if i > 0 && w[0] <= self.waypoints[i - 1][0] {

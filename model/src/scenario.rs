@@ -85,7 +85,13 @@ type Table = toml::map::Map<String, toml::Value>;
 impl Scenario {
     /// Checks every field; the error's `field` is the full dotted key.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        check_range("duration", self.duration, 0.0, 1e6, "s")?;
+        if !(self.duration.is_finite() && self.duration > 0.0 && self.duration <= 1e6) {
+            return Err(ConfigError::new(
+                "duration",
+                self.duration,
+                "must be in (0, 1e6] s",
+            ));
+        }
         check_range("sim.dt", self.sim.dt, 1e-5, 0.1, "s")?;
         ControlConfig::validate_timing(self.ctrl.period, self.ctrl.max_tilt_deg)?;
         let ratio = self.ctrl.period / self.sim.dt;

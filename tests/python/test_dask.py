@@ -104,7 +104,9 @@ def test_local_cluster_gives_the_single_machine_indices(tmp_path: Path, job_text
     assert merged == single_machine(job, tmp_path)
     assert json.loads((tmp_path / "report" / "report.json").read_text()) == merged
     if job_text is ISHIGAMI_JOB:
-        # And the indices are Ishigami's, within 1.5 bootstrap half-widths (N = 512 is small).
+        # And the indices are Ishigami's (the analytic total indices), within 1.5 bootstrap
+        # half-widths (N = 512 is small).
+        assert len(merged["ST"]) == len(merged["ST_conf"]) == 3
         for got, conf, want in zip(merged["ST"], merged["ST_conf"], [0.5576, 0.4424, 0.2437]):
             assert abs(got - want) <= 1.5 * conf, (got, conf, want)
 

@@ -216,6 +216,7 @@ def test_tuned_fmu_validates_and_runs_the_tuned_scenario_without_start_values(tu
     assert "No problems found." in out.stdout, out.stdout + out.stderr
     md = read_model_description(str(fmu))
     starts = {v.name: v.start for v in md.modelVariables}
+    assert {"fuzzy.z.kp_min", "fuzzy.z.kd_min"} <= set(report["best"]["params"])
     for key, value in report["best"]["params"].items():
         assert float(starts[key]) == value, key
     # fmpy is told nothing: the default experiment of the tuned FMU ...
@@ -232,6 +233,8 @@ def test_tuned_fmu_validates_and_runs_the_tuned_scenario_without_start_values(tu
     assert got["time"][-1] == pytest.approx(60.0)
     # fmpy widens the output interval (0.08 s over 60 s); the CSV has every 0.01 s.
     rows = np.rint(got["time"] / 0.01).astype(int)
+    interval = got["time"][1] - got["time"][0]
+    assert len(got) == round(60.0 / interval) + 1, (len(got), interval)
     assert np.allclose(want["time"][rows], got["time"], rtol=0, atol=1e-9)
     for name in names:
         assert np.allclose(got[name], want[name][rows], rtol=1e-12, atol=1e-12), name

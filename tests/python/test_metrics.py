@@ -15,8 +15,11 @@ import control
 import numpy as np
 import pytest
 
+from helpers import rust_example
+
 REPO = Path(__file__).resolve().parents[2]
 DT = 1e-3
+N_CASES = 7
 
 
 def second_order(zeta, wn, duration):
@@ -49,7 +52,7 @@ def make_cases():
 def results():
     cases = make_cases()
     proc = subprocess.run(
-        ["cargo", "run", "--quiet", "--release", "-p", "quadform-model", "--example", "step_info"],
+        rust_example("step_info"),
         cwd=REPO,
         input=json.dumps(cases),
         capture_output=True,
@@ -57,7 +60,8 @@ def results():
         check=True,
     )
     infos = json.loads(proc.stdout)
-    assert len(infos) == len(cases)
+    # One record per case, in order (zip below must not drop any).
+    assert len(infos) == len(cases) == N_CASES
     return list(zip(cases, infos))
 
 
@@ -66,8 +70,9 @@ def test_cases_cover_settled_and_unsettled(results):
     assert any(settled) and not all(settled)
 
 
-@pytest.mark.parametrize("index", range(7))
+@pytest.mark.parametrize("index", range(N_CASES))
 def test_step_info_matches_python_control(results, index):
+    """Oracle: python-control's step_info on the same samples."""
     case, ours = results[index]
     t = np.asarray(case["t"])
     y = np.asarray(case["y"])

@@ -234,6 +234,69 @@ fn bad_configuration_exits_2_naming_the_field() {
     }
 }
 
+/// Every `--set` joins one patch over the file and the preset, validated once: settings that
+/// are only valid together pass in any order, a key given twice is a usage error, and messages
+/// show the value given.
+#[test]
+fn set_options_form_one_patch_validated_once() {
+    let lone = [
+        "--set",
+        "formation.shape=custom",
+        "--set",
+        "formation.offsets=[[0,0,0]]",
+        "--set",
+        "formation.vehicles=1",
+    ];
+    let mut reversed = lone;
+    reversed.swap(1, 5);
+    for sets in [lone, reversed] {
+        let mut args = vec!["simulate", "--duration", "1", "--json"];
+        args.extend(sets);
+        let j: Value = serde_json::from_str(&ok(&args)).unwrap();
+        assert_eq!(j["uavs"].as_array().unwrap().len(), 1, "{args:?}");
+    }
+    for sets in [
+        ["--set", "sim.dt=0.0015", "--set", "ctrl.period=0.003"],
+        ["--set", "ctrl.period=0.003", "--set", "sim.dt=0.0015"],
+    ] {
+        let mut args = vec![
+            "simulate",
+            "--duration",
+            "0.3",
+            "--output-interval",
+            "0.003",
+        ];
+        args.extend(sets);
+        ok(&args);
+    }
+    let bad = |args: &[&str], needle: &str| {
+        let out = run(args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    };
+    bad(
+        &["simulate", "--set", "seed=2", "--set", "seed=3"],
+        "seed = 3: is given twice",
+    );
+    bad(
+        &["simulate", "--set", "fuzzy.z.e_mf.centers[9]=1.5"],
+        "fuzzy.z.e_mf.centers[9] = 1.5: index must be below 5",
+    );
+    bad(
+        &["simulate", "--set", "plant.m.x=1"],
+        "plant.m.x = 1: is not a configuration key",
+    );
+    bad(
+        &["simulate", "--duration", "0"],
+        "duration = 0: must be in (0, 1e6] s",
+    );
+    bad(
+        &["paper", "--duration", "0"],
+        "duration = 0: must be in (0, 1e6] s",
+    );
+}
+
 #[test]
 fn fis_export_then_eval_file_equals_eval_channel() {
     let grid = tmp("grid.csv");
