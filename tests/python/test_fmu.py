@@ -89,8 +89,11 @@ def test_default_experiment_runs_and_matches_the_reference_result(formation):
     # The reference result in extra/ was computed through the Rust API: same numbers.
     header, data = reference(formation, "QuadFormation")
     times = data[:, 0]
-    # Every row of the run is compared: fmpy's 0.01 s default-experiment grid is the CSV's.
-    assert len(result) == len(data) == 6001
+    # The CSV has every 0.01 s (the default experiment's step); fmpy widens its output interval
+    # (0.08 s over 60 s) and every one of its rows is compared with the CSV row at that time.
+    assert len(data) == 6001
+    interval = result["time"][1] - result["time"][0]
+    assert len(result) == round(60.0 / interval) + 1 > 100, (len(result), interval)
     for name in ["uav1.z", "uav2.x", "uav3.y", "mse.z", "formation.pair12"]:
         col = data[:, header.index(name)]
         for t, v in zip(result["time"], result[name]):

@@ -43,7 +43,7 @@ Tolerances
 ----------
 - Co-Simulation: fixed-step RK4 at sim.dt = h = 1 ms inside. RK4's global error is C h⁴. The
   test integrates the reference equations with its own RK4 at h and at h/2 (same held inputs)
-  and measures E(h) = err(RK4_h) against DOP853; E(h)/E(h/2) ≈ 16 confirms the fourth-order
+  and measures E(h) = err(RK4_h) against DOP853; E(h)/E(h/2) near 16 confirms the fourth-order
   regime (asserted > 8), and E(h) also contains DOP853's own error. The tolerance is 10·E(h).
   Measured: E(h) = 1.1e-12 (paper) and 1.4e-12 (full), E(h)/E(h/2) ≈ 12 and 16; the FMU is at
   1.1e-12 and 1.4e-12. Design §2.6 also says the integrator is classical RK4 with inputs held

@@ -58,10 +58,10 @@ const OUTPUT_INTERVAL: f64 = 0.01;
 
 /// Runs the study and writes its traces, then its report, then its plots.
 pub fn run(opts: &StudyOptions) -> Result<StudyReport> {
-    let _lock = lock(&opts.out)?;
     let mut base = opts.preset.scenario()?;
     base.duration = opts.duration;
     base.validate()?;
+    let _lock = lock(&opts.out)?;
     let seeds: Vec<u64> = (0..opts.seeds).map(|i| opts.seed + i).collect();
     let specs = grid::grid(&base, &seeds, opts.levels.noise_scales())?;
     let traces_dir = opts.out.join("traces");
