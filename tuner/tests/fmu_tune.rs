@@ -14,7 +14,7 @@ use quadform_model::metrics::Axes;
 use quadform_model::{Scenario, Simulation};
 use quadform_tune::job::{Backend, Job};
 use quadform_tune::objective::{Engine, SimObjective};
-use quadform_tune::{search_base, Space};
+use quadform_tune::search_base;
 
 const JOB: &str = r#"
 [training]
@@ -61,7 +61,7 @@ fn fmu_backend_gives_the_same_cost_as_the_native_one() {
             close(*a, *b, &format!("{metric}: baseline"));
         }
         // The start point, two other points of the search space, and an invalid candidate.
-        let space = Space::new(&job, &base).unwrap();
+        let space = job.space(&base).unwrap();
         let mut candidates: Vec<Scenario> = [0.15, 0.85]
             .iter()
             .map(|&u| space.apply(&base, &vec![u; space.dim()]))

@@ -1,6 +1,6 @@
 //! The tuner (SPEC §11): the search machinery on a cost with a known optimum, determinism over
-//! thread counts, exact resume after a kill, reparameterisation invariants, job-file errors,
-//! the error integrals, and the `quadform tune` command.
+//! thread counts, exact resume after a kill, reparameterisation invariants, the error
+//! integrals, and the `quadform tune` command.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -11,7 +11,7 @@ use quadform_model::{Scenario, Simulation};
 use quadform_tune::driver::{Outcome, RunOptions};
 use quadform_tune::job::Job;
 use quadform_tune::objective::{error_integrals, Engine, Evaluation, Objective, SimObjective};
-use quadform_tune::{search_base, tune_with, Space, TuneError};
+use quadform_tune::{search_base, tune_with, TuneError};
 
 fn scratch(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
@@ -313,80 +313,6 @@ fn an_unfinished_checkpoint_needs_resume_and_resume_needs_a_checkpoint() {
     }
 }
 
-#[test]
-fn bad_job_files_name_the_field() {
-    let cases: &[(&str, &str)] = &[
-        ("max_evals = \"many\"", "max_evals"),
-        ("max_evals = 3", "max_evals"),
-        ("controller = \"lqr\"", "controller"),
-        ("backend = \"gpu\"", "backend"),
-        ("colour = \"red\"", "colour"),
-        ("[solver]\nparticles = 1", "solver.particles"),
-        ("[solver]\nbogus = 1", "solver.bogus"),
-        ("[solver]\npso_fraction = 1.5", "solver.pso_fraction"),
-        ("[cost]\nmetric = \"mae\"", "cost.metric"),
-        ("[cost]\naggregate = \"median\"", "cost.aggregate"),
-        ("[training]\nseeds = []", "training.seeds"),
-        ("[training]\nseeds = [1, -2]", "training.seeds[1]"),
-        (
-            "[training]\nscenarios = [\"noise\", \"storm\"]",
-            "training.scenarios[1]",
-        ),
-        ("[training]\nduration = 0", "training.duration"),
-        ("[validation]\nseeds = \"2001\"", "validation.seeds"),
-        ("[base]\nseed = 3", "base.seed"),
-        (
-            "[base.disturbance]\nkind = \"wind\"",
-            "base.disturbance.kind",
-        ),
-        ("[base.fuzzy.x]\nkp_min = -1.0", "base.fuzzy.x.kp_min"),
-        ("[params.xy]\nkp_min = [2.0, 1.0]", "params.xy.kp_min"),
-        ("[params.xy]\nkp_min = [0.6, 1.0]", "params.xy.kp_min"),
-        ("[params.xy]\nkp_min = [0.6]", "params.xy.kp_min"),
-        ("[params.xy]\nkp = [0.1, 2.0]", "params.xy.kp"),
-        (
-            "[params.xy]\nalpha_max_frac = [0.0, 1.5]",
-            "params.xy.alpha_max_frac",
-        ),
-        ("[params.xy]\nkp_span = [-1.0, 1.0]", "params.xy.kp_span"),
-        ("[params.xy]\ne_centers = \"wavy\"", "params.xy.e_centers"),
-        (
-            "[params.z]\ncenter_extent = [0.5, 3.0]\ne_centers = \"symmetric\"",
-            "params.z.center_extent",
-        ),
-        (
-            "[params.z]\ncenter_extent = [1.0, 1.5]\ne_centers = \"symmetric\"",
-            "params.z.center_extent",
-        ),
-        ("[params.wing]\nkp_min = [0.2, 2.0]", "params.wing"),
-        ("[params.xy]", "params"),
-        (
-            "controller = \"pid\"\n[params.z]\nkp_min = [0.2, 2.0]",
-            "params.z.kp_min",
-        ),
-    ];
-    for (text, field) in cases {
-        match Job::from_toml_str(text) {
-            Err(e) => {
-                assert_eq!(&e.field, field, "job {text:?}: {e}");
-                assert!(e.to_string().contains(field), "{e}");
-            }
-            Ok(_) => panic!("job {text:?} was accepted"),
-        }
-    }
-    // A valid pid job: the pid free set replaces the fuzzy one.
-    let pid = Job::from_toml_str("controller = \"pid\"").unwrap();
-    let base = search_base(&pid).unwrap();
-    let space = Space::new(&pid, &base).unwrap();
-    assert!(space
-        .dims()
-        .iter()
-        .all(|d| d.name.ends_with(".kp") || d.name.ends_with(".ki") || d.name.ends_with(".kd")));
-    // The default job round-trips through its TOML form.
-    let d = Job::default_job();
-    assert_eq!(Job::from_toml_str(&d.to_toml()).unwrap(), d);
-}
-
 fn all_free_job() -> Job {
     Job::from_toml_str(
         r#"
@@ -431,7 +357,7 @@ proptest! {
     fn every_point_of_the_box_is_a_valid_configuration(u in prop::collection::vec(-0.5f64..1.5, 30)) {
         let job = all_free_job();
         let base = search_base(&job).unwrap();
-        let space = Space::new(&job, &base).unwrap();
+        let space = job.space(&base).unwrap();
         prop_assert_eq!(space.dim(), 30);
         let s = space.apply(&base, &u);
         prop_assert!(s.validate().is_ok(), "{:?}", s.validate());
@@ -447,7 +373,7 @@ proptest! {
 fn the_start_point_is_the_base_configuration() {
     let job = all_free_job();
     let base = search_base(&job).unwrap();
-    let space = Space::new(&job, &base).unwrap();
+    let space = job.space(&base).unwrap();
     let s = space.apply(&base, &space.start());
     for key in space.scenario_keys() {
         let (a, b) = (s.get(&key).unwrap(), base.get(&key).unwrap());

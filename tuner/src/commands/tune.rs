@@ -119,7 +119,7 @@ pub fn run(args: &TuneArgs) -> CliResult<()> {
     if args.print_job {
         // The commented built-in job when nothing overrides it, else the resolved job.
         if job == Job::default_job() {
-            print!("{}", quadform_tune::job::DEFAULT_JOB);
+            print!("{}", quadform_tune::job_file::DEFAULT_JOB);
         } else {
             print!("{}", job.to_toml());
         }

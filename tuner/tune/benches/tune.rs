@@ -6,12 +6,12 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use quadform_tune::job::{Backend, Job};
 use quadform_tune::objective::{Engine, Objective, SimObjective};
-use quadform_tune::{search_base, Space};
+use quadform_tune::search_base;
 
 fn bench(c: &mut Criterion) {
     let job = Job::default_job();
     let base = search_base(&job).unwrap();
-    let space = Space::new(&job, &base).unwrap();
+    let space = job.space(&base).unwrap();
     let start = space.start();
     c.bench_function("space_apply", |b| b.iter(|| space.apply(&base, &start)));
     let pool = rayon::ThreadPoolBuilder::new()

@@ -2,9 +2,9 @@
 //! and input MF centers (or, for the fair comparison, the PID gains) to minimise the
 //! baseline-normalised cost over the training scenarios and seeds.
 //!
-//! - [`job`]: the TOML job, defaults and validation.
-//! - [`space`]: normalised points ↔ scenarios, with the ordering constraints removed by
-//!   reparameterisation.
+//! - [`job`]: the job and its settings; [`job_file`]: its TOML file, defaults and validation.
+//! - [`space`]: the free-set vocabulary and normalised points ↔ scenarios, with the ordering
+//!   constraints removed by reparameterisation; [`form`]: that form for one channel.
 //! - [`objective`]: run sets, per-run figures (rmse, iae, ise, itae), normalisation, penalties.
 //! - [`fmu_backend`]: the `fmu:PATH` backend (runs through a QuadFormation.fmu).
 //! - [`driver`]: argmin particle swarm + Nelder–Mead, parallel evaluation, checkpoint/resume.
@@ -13,7 +13,9 @@
 
 pub mod driver;
 pub mod fmu_backend;
+pub mod form;
 pub mod job;
+pub mod job_file;
 pub mod objective;
 pub mod report;
 pub mod space;
@@ -123,7 +125,7 @@ pub fn tune_with(
     opts: &RunOptions,
 ) -> Result<(Space, Outcome), TuneError> {
     let base = search_base(job)?;
-    let space = Space::new(job, &base)?;
+    let space = job.space(&base)?;
     let eval = |u: &[f64]| {
         let cand = space.apply(&base, u);
         let e = objective.evaluate(&cand);

@@ -1,5 +1,10 @@
 //! The search space: a point u of the normalised box [0, 1]^n ↔ a scenario (SPEC §11).
 //!
+//! This module owns the vocabulary of the free set: channel [`Group`]s, the searchable
+//! quantities ([`Param`]) of the reparameterised form, how input MF centers are searched
+//! ([`CenterMode`]) and one group's free set ([`GroupSpec`]). The job file names them; the
+//! [`Space`] maps them.
+//!
 //! Each free dimension is one quantity of the reparameterised form (`kp_min`, `kp_span`,
 //! `alpha_max_frac`, center extents and splits …) with its bounds, mapped linearly from u. The
 //! form is ordering-free by construction (spans ≥ 0, fractions of the integral-gain bound < 1,
@@ -9,10 +14,211 @@
 
 use std::collections::BTreeMap;
 
-use quadform_model::control::{ControllerKind, FuzzyConfig, KiLaw};
-use quadform_model::{ConfigError, Scenario};
+use quadform_model::control::{ControllerKind, KiLaw};
+use quadform_model::names::Choice;
+use quadform_model::{Channel, ConfigError, Named, Scenario};
+use serde::{Deserialize, Serialize};
 
-use super::job::{CenterMode, Group, GroupSpec, Job, Param};
+use crate::form;
+
+/// A channel group whose channels share one set of values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Group {
+    /// x and y.
+    Xy,
+    /// z.
+    Z,
+    /// roll, pitch and yaw.
+    Attitude,
+}
+
+impl Named for Group {
+    const WHAT: &'static str = "channel group";
+    const CHOICES: &'static [Choice<Self>] = &[
+        Choice {
+            value: Group::Xy,
+            name: "xy",
+            help: "x and y",
+        },
+        Choice {
+            value: Group::Z,
+            name: "z",
+            help: "z",
+        },
+        Choice {
+            value: Group::Attitude,
+            name: "attitude",
+            help: "roll, pitch and yaw",
+        },
+    ];
+}
+
+impl Group {
+    pub const ALL: [Group; 3] = [Group::Xy, Group::Z, Group::Attitude];
+
+    pub fn channels(self) -> &'static [Channel] {
+        match self {
+            Group::Xy => &[Channel::X, Channel::Y],
+            Group::Z => &[Channel::Z],
+            Group::Attitude => &[Channel::Roll, Channel::Pitch, Channel::Yaw],
+        }
+    }
+}
+
+/// One searchable quantity of a group (in the reparameterised form of SPEC §11).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Param {
+    KpMin,
+    KpSpan,
+    KdMin,
+    KdSpan,
+    /// α_max as a fraction of 0.5·kd_min²/kp_max (paper Ki law).
+    AlphaMaxFrac,
+    /// α_min as a fraction of α_max (paper Ki law).
+    AlphaMinFrac,
+    /// α_min (zti Ki law).
+    AlphaMin,
+    /// α_max − α_min (zti Ki law).
+    AlphaSpan,
+    EMax,
+    DeMax,
+    /// Fixed-gain PID.
+    Kp,
+    Ki,
+    Kd,
+}
+
+macro_rules! param_choices {
+    ($($v:ident $name:literal $help:literal),* $(,)?) => {
+        &[$(Choice { value: Param::$v, name: $name, help: $help }),*]
+    };
+}
+
+impl Named for Param {
+    const WHAT: &'static str = "free parameter";
+    const CHOICES: &'static [Choice<Self>] = param_choices![
+        KpMin "kp_min" "lower proportional gain",
+        KpSpan "kp_span" "kp_max − kp_min (≥ 0)",
+        KdMin "kd_min" "lower derivative gain",
+        KdSpan "kd_span" "kd_max − kd_min (≥ 0)",
+        AlphaMaxFrac "alpha_max_frac" "α_max over the integral-gain bound 0.5·kd_min²/kp_max (paper law)",
+        AlphaMinFrac "alpha_min_frac" "α_min over α_max (paper law)",
+        AlphaMin "alpha_min" "α_min (zti law)",
+        AlphaSpan "alpha_span" "α_max − α_min (zti law)",
+        EMax "e_max" "error normalisation range, m or rad",
+        DeMax "de_max" "error-rate normalisation range, m/s or rad/s",
+        Kp "kp" "PID proportional gain",
+        Ki "ki" "PID integral gain",
+        Kd "kd" "PID derivative gain",
+    ];
+}
+
+impl Param {
+    /// The range every bound of this parameter must lie in, with its wording.
+    pub fn limits(self) -> (f64, f64, &'static str) {
+        match self {
+            Param::KpMin | Param::KdMin | Param::EMax | Param::DeMax => {
+                (f64::MIN_POSITIVE, 1e6, "must be within (0, 1e6]")
+            }
+            Param::AlphaMin => (f64::MIN_POSITIVE, 1e6, "must be within (0, 1e6]"),
+            Param::KpSpan
+            | Param::KdSpan
+            | Param::AlphaSpan
+            | Param::Kp
+            | Param::Ki
+            | Param::Kd => (0.0, 1e6, "must be within [0, 1e6]"),
+            Param::AlphaMaxFrac => (
+                0.0,
+                0.99,
+                "must be within [0, 0.99] (the bound itself is excluded)",
+            ),
+            Param::AlphaMinFrac => (0.0, 1.0, "must be within [0, 1]"),
+        }
+    }
+
+    /// The quantities a group may free for `controller` under Ki law `law`, in canonical order.
+    pub fn free_set(controller: ControllerKind, law: KiLaw) -> &'static [Param] {
+        match (controller, law) {
+            (ControllerKind::Pid, _) => &PID,
+            (ControllerKind::Fuzzy, KiLaw::Paper) => &FUZZY_PAPER,
+            (ControllerKind::Fuzzy, KiLaw::Zti) => &FUZZY_ZTI,
+        }
+    }
+}
+
+const FUZZY_PAPER: [Param; 8] = [
+    Param::KpMin,
+    Param::KpSpan,
+    Param::KdMin,
+    Param::KdSpan,
+    Param::AlphaMaxFrac,
+    Param::AlphaMinFrac,
+    Param::EMax,
+    Param::DeMax,
+];
+const FUZZY_ZTI: [Param; 8] = [
+    Param::KpMin,
+    Param::KpSpan,
+    Param::KdMin,
+    Param::KdSpan,
+    Param::AlphaMin,
+    Param::AlphaSpan,
+    Param::EMax,
+    Param::DeMax,
+];
+const PID: [Param; 3] = [Param::Kp, Param::Ki, Param::Kd];
+
+/// How a group's input membership-function centers are searched.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CenterMode {
+    /// Not searched.
+    Fixed,
+    /// c = [−s, −f·s, 0, f·s, s]: extent s, split f (2 dimensions).
+    Symmetric,
+    /// c1 = −s_l, c5 = s_r, c3 = c1 + f_mid (c5 − c1), c2 = c1 + f_low (c3 − c1),
+    /// c4 = c3 + f_high (c5 − c3) (5 dimensions).
+    Free,
+}
+
+impl Named for CenterMode {
+    const WHAT: &'static str = "center mode";
+    const CHOICES: &'static [Choice<Self>] = &[
+        Choice {
+            value: CenterMode::Fixed,
+            name: "fixed",
+            help: "not searched",
+        },
+        Choice {
+            value: CenterMode::Symmetric,
+            name: "symmetric",
+            help: "[−s, −f s, 0, f s, s]: an extent and a split",
+        },
+        Choice {
+            value: CenterMode::Free,
+            name: "free",
+            help: "two extents and three split fractions",
+        },
+    ];
+}
+
+/// One group's free set: a `[params.<group>]` table of the job.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GroupSpec {
+    pub group: Group,
+    /// Free parameters with their [lower, upper] bounds, in canonical order.
+    pub params: Vec<(Param, [f64; 2])>,
+    /// Error-input MF centers.
+    pub e_centers: CenterMode,
+    /// Error-rate-input MF centers.
+    pub de_centers: CenterMode,
+    /// Bounds of the center extents (default [1, 2]; within (0, 2]).
+    pub center_extent: [f64; 2],
+    /// Bounds of the center split fractions (default [0.2, 0.8]; within [0.05, 0.95]).
+    pub center_split: [f64; 2],
+}
 
 /// One free dimension.
 #[derive(Debug, Clone, PartialEq)]
@@ -76,87 +282,34 @@ fn scalar_index(p: Param) -> usize {
     }
 }
 
-/// The integral-gain stability bound 0.5·kd_min²/kp_max (SPEC §3).
-fn alpha_bound(kd_min: f64, kp_max: f64) -> f64 {
-    0.5 * kd_min * kd_min / kp_max
-}
-
-fn fuzzy_form(c: &FuzzyConfig, law: KiLaw) -> Vec<f64> {
-    let (a_hi, a_lo) = match law {
-        KiLaw::Paper => {
-            let b = alpha_bound(c.kd_min, c.kp_max);
-            let hi = c.alpha_max / b;
-            let lo = if c.alpha_max > 0.0 {
-                c.alpha_min / c.alpha_max
-            } else {
-                0.0
-            };
-            (hi, lo)
-        }
-        KiLaw::Zti => (c.alpha_min, c.alpha_max - c.alpha_min),
-    };
-    vec![
-        c.kp_min,
-        c.kp_max - c.kp_min,
-        c.kd_min,
-        c.kd_max - c.kd_min,
-        a_hi,
-        a_lo,
-        c.e_max,
-        c.de_max,
-    ]
-}
-
 /// Centers → (extent, split) or (left, right, f_mid, f_low, f_high).
 fn center_form(field: &str, c: &[f64; 5], mode: CenterMode) -> Result<Vec<f64>, ConfigError> {
     match mode {
         CenterMode::Fixed => Ok(Vec::new()),
-        CenterMode::Symmetric => {
-            let sym = c[2] == 0.0 && c[3] == -c[1] && c[4] == -c[0];
-            if !sym || c[4] <= 0.0 {
-                return Err(ConfigError::new(
-                    field,
-                    format!("{c:?}"),
-                    "\"symmetric\" needs symmetric base centers [-s, -f s, 0, f s, s]; use \"free\"",
-                ));
-            }
-            Ok(vec![c[4], c[3] / c[4]])
-        }
-        CenterMode::Free => {
-            if !(c[0] < 0.0 && c[4] > 0.0) {
-                return Err(ConfigError::new(
-                    field,
-                    format!("{c:?}"),
-                    "\"free\" needs base centers with c1 < 0 < c5",
-                ));
-            }
-            Ok(vec![
-                -c[0],
-                c[4],
-                (c[2] - c[0]) / (c[4] - c[0]),
-                (c[1] - c[0]) / (c[2] - c[0]),
-                (c[3] - c[2]) / (c[4] - c[2]),
-            ])
-        }
+        CenterMode::Symmetric => form::symmetric_form(c).map(Vec::from).ok_or_else(|| {
+            ConfigError::new(
+                field,
+                format!("{c:?}"),
+                "\"symmetric\" needs symmetric base centers [-s, -f s, 0, f s, s]; use \"free\"",
+            )
+        }),
+        CenterMode::Free => form::free_form(c).map(Vec::from).ok_or_else(|| {
+            ConfigError::new(
+                field,
+                format!("{c:?}"),
+                "\"free\" needs base centers with c1 < 0 < c5",
+            )
+        }),
     }
 }
 
 /// The inverse of [`center_form`]: strictly increasing centers within [−2, 2] for any form in
 /// its bounds.
-fn centers_of(form: &[f64], mode: CenterMode, base: [f64; 5]) -> [f64; 5] {
+fn centers_of(values: &[f64], mode: CenterMode, base: [f64; 5]) -> [f64; 5] {
     match mode {
         CenterMode::Fixed => base,
-        CenterMode::Symmetric => {
-            let (s, f) = (form[0], form[1]);
-            [-s, -f * s, 0.0, f * s, s]
-        }
-        CenterMode::Free => {
-            let (c1, c5) = (-form[0], form[1]);
-            let c3 = c1 + form[2] * (c5 - c1);
-            let c2 = c1 + form[3] * (c3 - c1);
-            let c4 = c3 + form[4] * (c5 - c3);
-            [c1, c2, c3, c4, c5]
-        }
+        CenterMode::Symmetric => form::symmetric_centers(values),
+        CenterMode::Free => form::free_centers(values),
     }
 }
 
@@ -164,20 +317,25 @@ const SYM_NAMES: [&str; 2] = ["extent", "split"];
 const FREE_NAMES: [&str; 5] = ["left", "right", "split_mid", "split_low", "split_high"];
 
 impl Space {
-    /// Builds the space of `job` around `base`; fails when a base value lies outside its
-    /// bounds (the search starts from the base) or cannot be written in the requested form.
-    pub fn new(job: &Job, base: &Scenario) -> Result<Space, ConfigError> {
+    /// Builds the space of the free sets `groups` of `controller` around `base`; fails when a
+    /// base value lies outside its bounds (the search starts from the base) or cannot be
+    /// written in the requested form. A job's space is [`crate::job::Job::space`].
+    pub fn new(
+        controller: ControllerKind,
+        groups: &[GroupSpec],
+        base: &Scenario,
+    ) -> Result<Space, ConfigError> {
         let law = base.ki_law;
         let mut dims = Vec::new();
-        let mut groups = Vec::new();
-        for spec in &job.params {
-            groups.push(plan_group(job.controller, law, spec, base, &mut dims)?);
+        let mut plans = Vec::new();
+        for spec in groups {
+            plans.push(plan_group(controller, law, spec, base, &mut dims)?);
         }
         Ok(Space {
-            controller: job.controller,
+            controller,
             law,
             dims,
-            groups,
+            groups: plans,
         })
     }
 
@@ -260,7 +418,7 @@ impl Space {
                     }
                     ControllerKind::Fuzzy => {
                         let c = s.fuzzy.get_mut(ch);
-                        write_fuzzy(c, &form, &touched, self.law);
+                        form::write_fuzzy(c, &form.scalars, &touched, self.law);
                         if e_touched {
                             c.e_mf.centers = centers_of(&form.e_centers, g.e_mode, c.e_mf.centers);
                         }
@@ -334,46 +492,6 @@ impl Space {
     }
 }
 
-/// Writes the physical values that depend on a touched quantity (others stay exactly).
-fn write_fuzzy(c: &mut FuzzyConfig, form: &Form, touched: &[bool; 8], law: KiLaw) {
-    let f = &form.scalars;
-    if touched[0] {
-        c.kp_min = f[0];
-    }
-    if touched[0] || touched[1] {
-        c.kp_max = f[0] + f[1];
-    }
-    if touched[2] {
-        c.kd_min = f[2];
-    }
-    if touched[2] || touched[3] {
-        c.kd_max = f[2] + f[3];
-    }
-    match law {
-        KiLaw::Paper => {
-            if touched[0] || touched[1] || touched[2] || touched[4] || touched[5] {
-                let amax = f[4] * alpha_bound(c.kd_min, c.kp_max);
-                c.alpha_max = amax;
-                c.alpha_min = f[5] * amax;
-            }
-        }
-        KiLaw::Zti => {
-            if touched[4] {
-                c.alpha_min = f[4];
-            }
-            if touched[4] || touched[5] {
-                c.alpha_max = f[4] + f[5];
-            }
-        }
-    }
-    if touched[6] {
-        c.e_max = f[6];
-    }
-    if touched[7] {
-        c.de_max = f[7];
-    }
-}
-
 fn plan_group(
     controller: ControllerKind,
     law: KiLaw,
@@ -391,7 +509,7 @@ fn plan_group(
         }
         ControllerKind::Fuzzy => {
             let c = base.fuzzy.get(ch);
-            (fuzzy_form(c, law), c.e_mf.centers, c.de_mf.centers)
+            (form::gain_form(c, law), c.e_mf.centers, c.de_mf.centers)
         }
     };
     let (e_centers, de_centers) = match controller {

@@ -1,0 +1,575 @@
+//! The tuning job's TOML file (SPEC §18): a job file merged over the built-in defaults
+//! ([`DEFAULT_JOB`]), read with serde into a typed file form (unknown keys refused), then
+//! checked into one [`Job`]. Every error names the dotted key, the value and what is allowed.
+//!
+//! Merging: the file's tables merge key by key over the defaults, except `[params]`, which
+//! when present replaces the default free set; with `controller = "pid"` and no `[params]`,
+//! [`DEFAULT_PID_PARAMS`] is the free set. A value serde rejects is named by its path
+//! (`training.seeds[1]`, through `serde_path_to_error`) and shown as written (looked up in the
+//! merged table); ranges come from one table, [`crate::job::RANGES`], used both to word type
+//! errors and to check values.
+
+use std::collections::BTreeMap;
+
+use quadform_model::control::{ControllerKind, KiLaw};
+use quadform_model::disturbance::DisturbanceKind;
+use quadform_model::error::check_range;
+use quadform_model::{keypath, ConfigError, Named, Scenario};
+use serde::{Deserialize, Serialize};
+use toml::{Table, Value};
+
+use crate::job::{
+    Aggregation, Backend, CostSettings, Job, Metric, Range, RunSet, SolverSettings, RANGES,
+};
+use crate::space::{CenterMode, Group, GroupSpec, Param};
+
+/// The built-in job: `quadform tune` alone runs it.
+pub const DEFAULT_JOB: &str = include_str!("default_job.toml");
+
+/// The free set used when `controller = "pid"` and the job file has no `[params]` table.
+pub const DEFAULT_PID_PARAMS: &str = r#"
+[params.xy]
+kp = [0.2, 4.0]
+ki = [0.0, 1.5]
+kd = [0.3, 4.0]
+
+[params.z]
+kp = [0.3, 10.0]
+ki = [0.0, 2.0]
+kd = [0.5, 8.0]
+"#;
+
+/// Keys the tuner sets per run; a `[base]` patch may not contain them.
+const RESERVED_BASE: [&str; 3] = ["seed", "duration", "controller"];
+
+/// The job file after merging, typed but not yet checked (the file's layout, key for key).
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct JobFile {
+    controller: ControllerKind,
+    seed: u64,
+    max_evals: u64,
+    /// s; 0 = none.
+    time_limit: f64,
+    backend: Backend,
+    base: Table,
+    cost: CostSettings,
+    training: RunSet,
+    validation: RunSet,
+    solver: SolverSettings,
+    params: BTreeMap<String, GroupFile>,
+}
+
+/// One `[params.<group>]` table as written: every key any controller or Ki law accepts.
+#[derive(Debug, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GroupFile {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    kp_min: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    kp_span: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    kd_min: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    kd_span: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    alpha_max_frac: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    alpha_min_frac: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    alpha_min: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    alpha_span: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    e_max: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    de_max: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    kp: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    ki: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    kd: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    e_centers: Option<CenterMode>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    de_centers: Option<CenterMode>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    center_extent: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    center_split: Option<[f64; 2]>,
+}
+
+/// The group keys that are not parameter bounds (fuzzy controller only).
+const CENTER_KEYS: [&str; 4] = ["e_centers", "de_centers", "center_extent", "center_split"];
+
+impl GroupFile {
+    fn bound(&mut self, p: Param) -> &mut Option<[f64; 2]> {
+        match p {
+            Param::KpMin => &mut self.kp_min,
+            Param::KpSpan => &mut self.kp_span,
+            Param::KdMin => &mut self.kd_min,
+            Param::KdSpan => &mut self.kd_span,
+            Param::AlphaMaxFrac => &mut self.alpha_max_frac,
+            Param::AlphaMinFrac => &mut self.alpha_min_frac,
+            Param::AlphaMin => &mut self.alpha_min,
+            Param::AlphaSpan => &mut self.alpha_span,
+            Param::EMax => &mut self.e_max,
+            Param::DeMax => &mut self.de_max,
+            Param::Kp => &mut self.kp,
+            Param::Ki => &mut self.ki,
+            Param::Kd => &mut self.kd,
+        }
+    }
+
+    /// The keys this table sets, in alphabetical order.
+    fn keys(&mut self) -> Vec<&'static str> {
+        let mut keys: Vec<&str> = Param::CHOICES
+            .iter()
+            .filter(|c| self.bound(c.value).is_some())
+            .map(|c| c.name)
+            .collect();
+        let centers = [
+            self.e_centers.is_some(),
+            self.de_centers.is_some(),
+            self.center_extent.is_some(),
+            self.center_split.is_some(),
+        ];
+        keys.extend(
+            CENTER_KEYS
+                .iter()
+                .zip(centers)
+                .filter(|c| c.1)
+                .map(|c| *c.0),
+        );
+        keys.sort_unstable();
+        keys
+    }
+
+    /// The file form of `spec` (center settings only for the fuzzy controller).
+    fn of(spec: &GroupSpec, controller: ControllerKind) -> GroupFile {
+        let mut g = GroupFile::default();
+        for &(p, b) in &spec.params {
+            *g.bound(p) = Some(b);
+        }
+        if controller == ControllerKind::Fuzzy {
+            g.e_centers = Some(spec.e_centers);
+            g.de_centers = Some(spec.de_centers);
+            g.center_extent = Some(spec.center_extent);
+            g.center_split = Some(spec.center_split);
+        }
+        g
+    }
+}
+
+fn builtin(text: &str) -> Table {
+    match toml::from_str(text) {
+        Ok(t) => t,
+        Err(e) => unreachable!("the built-in job tables parse: {e}"),
+    }
+}
+
+impl Job {
+    /// The built-in default job.
+    pub fn default_job() -> Job {
+        match Job::from_toml_str("") {
+            Ok(j) => j,
+            Err(e) => unreachable!("the built-in job is valid: {e}"),
+        }
+    }
+
+    /// Reads a job file's text merged over the defaults.
+    pub fn from_toml_str(text: &str) -> Result<Job, ConfigError> {
+        let user: Table = toml::from_str(text)
+            .map_err(|e| ConfigError::new("job", e.message().trim(), "must be valid TOML"))?;
+        Job::from_table(user)
+    }
+
+    /// Reads a job table merged over the defaults.
+    pub fn from_table(user: Table) -> Result<Job, ConfigError> {
+        let mut merged = builtin(DEFAULT_JOB);
+        let user_has_params = user.contains_key("params");
+        if user_has_params {
+            merged.remove("params");
+        }
+        keypath::merge(&mut merged, user);
+        // The pid controller gets its own default free set unless the file names one.
+        let controller_is_pid =
+            matches!(merged.get("controller"), Some(Value::String(s)) if s == "pid");
+        if controller_is_pid && !user_has_params {
+            merged.insert(
+                "params".into(),
+                builtin(DEFAULT_PID_PARAMS)["params"].clone(),
+            );
+        }
+        read(&merged)
+    }
+
+    /// Sets the controller and, unless the job file named its own free set (`user_params`),
+    /// the controller's default free parameters.
+    pub fn with_controller(
+        self,
+        controller: ControllerKind,
+        user_params: bool,
+    ) -> Result<Job, ConfigError> {
+        if controller == self.controller {
+            return Ok(self);
+        }
+        let mut table = self.to_table();
+        table.insert("controller".into(), Value::String(controller.name().into()));
+        if !user_params {
+            let src = match controller {
+                ControllerKind::Pid => DEFAULT_PID_PARAMS,
+                ControllerKind::Fuzzy => DEFAULT_JOB,
+            };
+            table.insert("params".into(), builtin(src)["params"].clone());
+        }
+        read(&table)
+    }
+
+    /// The job as a TOML table in the job-file layout (round-trips through [`Job::from_table`]).
+    pub fn to_table(&self) -> Table {
+        let file = JobFile {
+            controller: self.controller,
+            seed: self.seed,
+            max_evals: self.max_evals,
+            time_limit: self.time_limit.unwrap_or(0.0),
+            backend: self.backend.clone(),
+            base: self.base.clone(),
+            cost: self.cost.clone(),
+            training: self.training.clone(),
+            validation: self.validation.clone(),
+            solver: self.solver.clone(),
+            params: self
+                .params
+                .iter()
+                .map(|g| (g.group.name().into(), GroupFile::of(g, self.controller)))
+                .collect(),
+        };
+        match Table::try_from(file) {
+            Ok(t) => t,
+            Err(e) => unreachable!("a job always serialises to TOML: {e}"),
+        }
+    }
+
+    /// The job as job-file TOML.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(&self.to_table()).unwrap_or_default()
+    }
+}
+
+/// Reads and checks a complete (merged) job table.
+fn read(merged: &Table) -> Result<Job, ConfigError> {
+    let file: JobFile = serde_path_to_error::deserialize(Value::Table(merged.clone()))
+        .map_err(|e| rejected(merged, &e))?;
+    for (key, range) in RANGES.iter() {
+        check(merged, key, *range)?;
+    }
+    file.check(merged)
+}
+
+/// The value at `field` of the merged table, as written.
+fn shown(raw: &Table, field: &str) -> String {
+    keypath::get(raw, field).map_or_else(|| "(missing)".into(), Value::to_string)
+}
+
+fn check(raw: &Table, key: &str, range: Range) -> Result<(), ConfigError> {
+    let Some(v) = keypath::get(raw, key) else {
+        return Ok(());
+    };
+    match (range, v) {
+        (Range::Integer(lo, hi), Value::Integer(i))
+            if *i >= 0 && (lo..=hi).contains(&(*i as u64)) =>
+        {
+            Ok(())
+        }
+        (Range::Integer(..), v) => Err(ConfigError::new(key, v, range.wording())),
+        (Range::Real(lo, hi), Value::Float(x)) => check_range(key, *x, lo, hi, ""),
+        (Range::Real(lo, hi), Value::Integer(i)) => check_range(key, *i as f64, lo, hi, ""),
+        (Range::Real(..), v) => Err(ConfigError::new(key, v, range.wording())),
+    }
+}
+
+/// `"a", "b" or "c"`: the names of a choice.
+fn names<T: Named>() -> String {
+    let names: Vec<String> = T::CHOICES
+        .iter()
+        .map(|c| format!("\"{}\"", c.name))
+        .collect();
+    match names.split_last() {
+        Some((last, [])) => last.clone(),
+        Some((last, rest)) => format!("{} or {last}", rest.join(", ")),
+        None => String::new(),
+    }
+}
+
+/// `must be "a", "b" or "c"`.
+fn one_of<T: Named>() -> String {
+    format!("must be {}", names::<T>())
+}
+
+const BOUNDS_SHAPE: &str = "must be [lower, upper] (two numbers)";
+const TABLES: [&str; 6] = ["base", "cost", "training", "validation", "solver", "params"];
+
+/// A value serde refused, named by its path.
+fn rejected(raw: &Table, e: &serde_path_to_error::Error<toml::de::Error>) -> ConfigError {
+    let path = e.path().to_string();
+    let (field, allowed) =
+        expected(raw, &path).unwrap_or_else(|| (path.clone(), reworded(e.inner().message())));
+    ConfigError::new(&field, shown(raw, &field), allowed)
+}
+
+/// serde's message for a key the file form does not have, ``unknown field `k`, expected one
+/// of `a`, `b` ``, as `unknown key; allowed: a, b`; any other message as it is.
+fn reworded(message: &str) -> String {
+    let message = message.trim().replace('\n', " ");
+    let expected = message
+        .strip_prefix("unknown field `")
+        .and_then(|m| m.split_once("`, expected "))
+        .map(|(_, e)| e.strip_prefix("one of ").unwrap_or(e));
+    match expected {
+        Some(keys) => format!("unknown key; allowed: {}", keys.replace('`', "")),
+        None => message,
+    }
+}
+
+/// What a known key may hold (with the field to name: a bound's whole pair), or `None` for a
+/// key the job file does not have (serde's own message then lists the keys it has).
+fn expected(raw: &Table, path: &str) -> Option<(String, String)> {
+    let key: String = path
+        .split('[')
+        .enumerate()
+        .map(|(i, s)| {
+            if i == 0 {
+                s
+            } else {
+                s.split_once(']').map_or(s, |x| x.1)
+            }
+        })
+        .collect();
+    let indexed = key != path;
+    let parts: Vec<&str> = key.split('.').collect();
+    let allowed = match parts.as_slice() {
+        [t] if TABLES.contains(t) => "must be a table".to_string(),
+        ["controller"] => one_of::<ControllerKind>(),
+        ["backend"] => "must be \"native\" or \"fmu:PATH\"".into(),
+        ["cost", "metric"] => one_of::<Metric>(),
+        ["cost", "aggregate"] => one_of::<Aggregation>(),
+        [_, "scenarios"] if indexed => one_of::<DisturbanceKind>(),
+        [_, "scenarios"] => format!("must be a list of cases: {}", names::<DisturbanceKind>()),
+        [_, "seeds"] if indexed => "must be an integer >= 0".into(),
+        [_, "seeds"] => "must be a list of integers >= 0".into(),
+        ["params", _] => "must be a table".into(),
+        ["params", group, k] => {
+            let field = format!("params.{group}.{k}");
+            return Some(
+                if Param::from_name(k).is_some() || CENTER_KEYS[2..].contains(k) {
+                    (field, BOUNDS_SHAPE.into())
+                } else if CENTER_KEYS[..2].contains(k) {
+                    (field, one_of::<CenterMode>())
+                } else {
+                    (field, unknown_group_key(group_keys(raw_controller(raw))))
+                },
+            );
+        }
+        _ => {
+            let (_, range) = RANGES.iter().find(|r| r.0 == key)?;
+            range.wording()
+        }
+    };
+    Some((path.to_string(), allowed))
+}
+
+/// The controller and Ki law a merged table names (for the wording of an unknown group key).
+fn raw_controller(raw: &Table) -> (ControllerKind, KiLaw) {
+    let is = |key: &str, v: &str| keypath::get(raw, key).and_then(Value::as_str) == Some(v);
+    let controller = if is("controller", "pid") {
+        ControllerKind::Pid
+    } else {
+        ControllerKind::Fuzzy
+    };
+    let law = if is("base.ki_law", "zti") {
+        KiLaw::Zti
+    } else {
+        KiLaw::Paper
+    };
+    (controller, law)
+}
+
+/// The keys a `[params.<group>]` table may hold for a controller and Ki law.
+fn group_keys((controller, law): (ControllerKind, KiLaw)) -> Vec<&'static str> {
+    let mut keys: Vec<&str> = Param::free_set(controller, law)
+        .iter()
+        .map(|p| p.name())
+        .collect();
+    if controller == ControllerKind::Fuzzy {
+        keys.extend(CENTER_KEYS);
+    }
+    keys
+}
+
+fn unknown_group_key(allowed: Vec<&str>) -> String {
+    format!("unknown key; allowed: {}", allowed.join(", "))
+}
+
+impl JobFile {
+    /// The checks beyond types and ranges, then the job.
+    fn check(self, raw: &Table) -> Result<Job, ConfigError> {
+        for k in RESERVED_BASE {
+            if let Some(v) = self.base.get(k) {
+                return Err(ConfigError::new(
+                    format!("base.{k}"),
+                    v,
+                    "is set per run by the tuner (use the training and validation seeds and \
+                     durations, or the job's controller)",
+                ));
+            }
+        }
+        if let Some(v) = keypath::get(&self.base, "disturbance.kind") {
+            return Err(ConfigError::new(
+                "base.disturbance.kind",
+                v,
+                "is set per run by the tuner (use training.scenarios)",
+            ));
+        }
+        let base = Scenario::from_table_over(&Scenario::default(), self.base.clone())
+            .map_err(|e| e.within("base"))?;
+        check_runs(raw, "training", &self.training)?;
+        check_runs(raw, "validation", &self.validation)?;
+        if self.max_evals < self.solver.particles as u64 {
+            return Err(ConfigError::new(
+                "max_evals",
+                self.max_evals,
+                format!(
+                    "must be >= solver.particles = {} (one swarm initialisation)",
+                    self.solver.particles
+                ),
+            ));
+        }
+        let mut groups: Vec<(String, GroupFile)> = self.params.into_iter().collect();
+        groups.sort_by_key(|(n, _)| Group::from_name(n).map_or(usize::MAX, |g| g as usize));
+        let mut params = Vec::new();
+        for (name, g) in groups {
+            params.push(group_spec(raw, self.controller, base.ki_law, &name, g)?);
+        }
+        let job = Job {
+            controller: self.controller,
+            seed: self.seed,
+            max_evals: self.max_evals,
+            time_limit: (self.time_limit > 0.0).then_some(self.time_limit),
+            backend: self.backend,
+            base: self.base,
+            cost: self.cost,
+            training: self.training,
+            validation: self.validation,
+            solver: self.solver,
+            params,
+        };
+        if job.space(&base)?.dim() == 0 {
+            return Err(ConfigError::new(
+                "params",
+                "(none free)",
+                "must make at least one parameter free",
+            ));
+        }
+        Ok(job)
+    }
+}
+
+fn check_runs(raw: &Table, name: &str, set: &RunSet) -> Result<(), ConfigError> {
+    if set.scenarios.is_empty() {
+        return Err(ConfigError::new(
+            format!("{name}.scenarios"),
+            "[]",
+            "must list at least one case",
+        ));
+    }
+    for (i, k) in set.scenarios.iter().enumerate() {
+        if set.scenarios[..i].contains(k) {
+            let field = format!("{name}.scenarios[{i}]");
+            return Err(ConfigError::new(
+                &field,
+                shown(raw, &field),
+                "is listed twice",
+            ));
+        }
+    }
+    if set.seeds.is_empty() {
+        return Err(ConfigError::new(
+            format!("{name}.seeds"),
+            "[]",
+            "must list at least one seed",
+        ));
+    }
+    Ok(())
+}
+
+/// Checks the bounds of `[params.<name>]` and builds its free set.
+fn group_spec(
+    raw: &Table,
+    controller: ControllerKind,
+    law: KiLaw,
+    name: &str,
+    mut g: GroupFile,
+) -> Result<GroupSpec, ConfigError> {
+    let prefix = format!("params.{name}");
+    let group = Group::from_name(name).ok_or_else(|| {
+        ConfigError::new(
+            &prefix,
+            "(table)",
+            "unknown group; allowed: xy, z, attitude",
+        )
+    })?;
+    let bounds = |key: &str, b: [f64; 2], lo_lim: f64, hi_lim: f64, allowed: &str| {
+        let field = format!("{prefix}.{key}");
+        let [lo, hi] = b;
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            return Err(ConfigError::new(
+                &field,
+                shown(raw, &field),
+                "must be [lower, upper] with lower < upper (omit the key to keep the value fixed)",
+            ));
+        }
+        if lo < lo_lim || hi > hi_lim {
+            return Err(ConfigError::new(&field, shown(raw, &field), allowed));
+        }
+        Ok(b)
+    };
+    let mut params = Vec::new();
+    for &p in Param::free_set(controller, law) {
+        if let Some(b) = g.bound(p).take() {
+            let (lo, hi, allowed) = p.limits();
+            params.push((p, bounds(p.name(), b, lo, hi, allowed)?));
+        }
+    }
+    let mut spec = GroupSpec {
+        group,
+        params,
+        e_centers: CenterMode::Fixed,
+        de_centers: CenterMode::Fixed,
+        center_extent: [1.0, 2.0],
+        center_split: [0.2, 0.8],
+    };
+    if controller == ControllerKind::Fuzzy {
+        spec.e_centers = g.e_centers.take().unwrap_or(spec.e_centers);
+        spec.de_centers = g.de_centers.take().unwrap_or(spec.de_centers);
+        if let Some(b) = g.center_extent.take() {
+            let allowed = "must be within (0, 2]";
+            spec.center_extent = bounds("center_extent", b, f64::MIN_POSITIVE, 2.0, allowed)?;
+        }
+        if let Some(b) = g.center_split.take() {
+            let allowed = "must be within [0.05, 0.95]";
+            spec.center_split = bounds("center_split", b, 0.05, 0.95, allowed)?;
+        }
+    }
+    // What is left was not read: keys of another controller or Ki law.
+    if let Some(k) = g.keys().first() {
+        let field = format!("{prefix}.{k}");
+        return Err(ConfigError::new(
+            &field,
+            shown(raw, &field),
+            unknown_group_key(group_keys((controller, law))),
+        ));
+    }
+    Ok(spec)
+}

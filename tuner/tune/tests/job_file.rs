@@ -1,0 +1,391 @@
+//! The tuning job's file (design §18): errors that name the field, the value and what is
+//! allowed; the free set per controller and Ki law; the TOML round trip; and the serialisation
+//! behind the job hash, held to its released digests.
+
+use quadform_model::control::ControllerKind;
+use quadform_model::Named;
+use quadform_tune::job::{Aggregation, Job, Metric};
+use quadform_tune::space::{CenterMode, Group, Param};
+use quadform_tune::{job_hash, search_base};
+use sha2::{Digest, Sha256};
+
+#[test]
+fn bad_job_files_name_the_field() {
+    let cases: &[(&str, &str)] = &[
+        ("max_evals = \"many\"", "max_evals"),
+        ("max_evals = 3", "max_evals"),
+        ("controller = \"lqr\"", "controller"),
+        ("backend = \"gpu\"", "backend"),
+        ("colour = \"red\"", "colour"),
+        ("[solver]\nparticles = 1", "solver.particles"),
+        ("[solver]\nbogus = 1", "solver.bogus"),
+        ("[solver]\npso_fraction = 1.5", "solver.pso_fraction"),
+        ("[cost]\nmetric = \"mae\"", "cost.metric"),
+        ("[cost]\naggregate = \"median\"", "cost.aggregate"),
+        ("[training]\nseeds = []", "training.seeds"),
+        ("[training]\nseeds = [1, -2]", "training.seeds[1]"),
+        (
+            "[training]\nscenarios = [\"noise\", \"storm\"]",
+            "training.scenarios[1]",
+        ),
+        ("[training]\nduration = 0", "training.duration"),
+        ("[validation]\nseeds = \"2001\"", "validation.seeds"),
+        ("[base]\nseed = 3", "base.seed"),
+        (
+            "[base.disturbance]\nkind = \"wind\"",
+            "base.disturbance.kind",
+        ),
+        ("[base.fuzzy.x]\nkp_min = -1.0", "base.fuzzy.x.kp_min"),
+        ("[params.xy]\nkp_min = [2.0, 1.0]", "params.xy.kp_min"),
+        ("[params.xy]\nkp_min = [0.6, 1.0]", "params.xy.kp_min"),
+        ("[params.xy]\nkp_min = [0.6]", "params.xy.kp_min"),
+        ("[params.xy]\nkp = [0.1, 2.0]", "params.xy.kp"),
+        (
+            "[params.xy]\nalpha_max_frac = [0.0, 1.5]",
+            "params.xy.alpha_max_frac",
+        ),
+        ("[params.xy]\nkp_span = [-1.0, 1.0]", "params.xy.kp_span"),
+        ("[params.xy]\ne_centers = \"wavy\"", "params.xy.e_centers"),
+        (
+            "[params.z]\ncenter_extent = [0.5, 3.0]\ne_centers = \"symmetric\"",
+            "params.z.center_extent",
+        ),
+        (
+            "[params.z]\ncenter_extent = [1.0, 1.5]\ne_centers = \"symmetric\"",
+            "params.z.center_extent",
+        ),
+        ("[params.wing]\nkp_min = [0.2, 2.0]", "params.wing"),
+        ("[params.xy]", "params"),
+        (
+            "controller = \"pid\"\n[params.z]\nkp_min = [0.2, 2.0]",
+            "params.z.kp_min",
+        ),
+    ];
+    for (text, field) in cases {
+        match Job::from_toml_str(text) {
+            Err(e) => {
+                assert_eq!(&e.field, field, "job {text:?}: {e}");
+                assert!(e.to_string().contains(field), "{e}");
+                assert!(
+                    !e.to_string().contains("--"),
+                    "a library names no flag: {e}"
+                );
+            }
+            Ok(_) => panic!("job {text:?} was accepted"),
+        }
+    }
+}
+
+#[test]
+fn values_serde_rejects_are_named_by_path_and_shown_as_written() {
+    // (job, field, value as written, part of what is allowed)
+    let cases: &[(&str, &str, &str, &str)] = &[
+        (
+            "max_evals = \"many\"",
+            "max_evals",
+            "\"many\"",
+            "integer in [1, 10000000]",
+        ),
+        (
+            "max_evals = 3.0",
+            "max_evals",
+            "3.0",
+            "integer in [1, 10000000]",
+        ),
+        (
+            "seed = -1",
+            "seed",
+            "-1",
+            "integer in [0, 9223372036854775807]",
+        ),
+        (
+            "time_limit = \"x\"",
+            "time_limit",
+            "\"x\"",
+            "number in [0, 1000000000]",
+        ),
+        ("training = 3", "training", "3", "must be a table"),
+        ("[params]\nxy = 3", "params.xy", "3", "must be a table"),
+        (
+            "[training]\nseeds = [1, -2]",
+            "training.seeds[1]",
+            "-2",
+            "integer >= 0",
+        ),
+        (
+            "[validation]\nseeds = \"2001\"",
+            "validation.seeds",
+            "\"2001\"",
+            "list of integers",
+        ),
+        (
+            "[training]\nscenarios = [\"noise\", \"storm\"]",
+            "training.scenarios[1]",
+            "\"storm\"",
+            "\"wind-strong\"",
+        ),
+        (
+            "[cost]\nmetric = \"mae\"",
+            "cost.metric",
+            "\"mae\"",
+            "\"itae\"",
+        ),
+        (
+            "controller = \"lqr\"",
+            "controller",
+            "\"lqr\"",
+            "\"pid\" or \"fuzzy\"",
+        ),
+        ("backend = \"fmu:\"", "backend", "\"fmu:\"", "fmu:PATH"),
+        // A bound's element of the wrong type names the bound, shown whole.
+        (
+            "[params.z]\nkp_min = [0.1, \"a\"]",
+            "params.z.kp_min",
+            "[0.1, \"a\"]",
+            "two numbers",
+        ),
+        (
+            "[params.xy]\nkp_min = [0.6]",
+            "params.xy.kp_min",
+            "[0.6]",
+            "two numbers",
+        ),
+        (
+            "[params.xy]\ne_centers = 3",
+            "params.xy.e_centers",
+            "3",
+            "\"symmetric\"",
+        ),
+        // Unknown keys list what the table allows (a group: for its controller).
+        (
+            "colour = \"red\"",
+            "colour",
+            "\"red\"",
+            "allowed: controller, seed,",
+        ),
+        (
+            "[solver]\nbogus = 1",
+            "solver.bogus",
+            "1",
+            "allowed: particles,",
+        ),
+        (
+            "[params.z]\nbogus = [1.0, 2.0]",
+            "params.z.bogus",
+            "[1.0, 2.0]",
+            "allowed: kp_min,",
+        ),
+        (
+            "controller = \"pid\"\n[params.z]\nbogus = [1.0, 2.0]",
+            "params.z.bogus",
+            "[1.0, 2.0]",
+            "allowed: kp, ki, kd",
+        ),
+        // Checks after parsing name the field the same way.
+        (
+            "[training]\nscenarios = [\"noise\", \"noise\"]",
+            "training.scenarios[1]",
+            "\"noise\"",
+            "twice",
+        ),
+        (
+            "[training]\nduration = nan",
+            "training.duration",
+            "NaN",
+            "[0.001, 3600]",
+        ),
+        (
+            "[solver]\nbounds_weight = -1",
+            "solver.bounds_weight",
+            "-1",
+            "[0, 1000000000000]",
+        ),
+        (
+            "[validation]\nscenarios = []",
+            "validation.scenarios",
+            "[]",
+            "at least one case",
+        ),
+        (
+            "[base]\ncontroller = \"pid\"",
+            "base.controller",
+            "\"pid\"",
+            "set per run",
+        ),
+    ];
+    for (text, field, value, allowed) in cases {
+        match Job::from_toml_str(text) {
+            Err(e) => {
+                assert_eq!(
+                    (e.field.as_str(), e.value.as_str()),
+                    (*field, *value),
+                    "job {text:?}: {e}"
+                );
+                assert!(e.allowed.contains(allowed), "job {text:?}: {e}");
+            }
+            Ok(_) => panic!("job {text:?} was accepted"),
+        }
+    }
+}
+
+/// Every channel's integral gain under the zti law needs α_min > 0.
+const ZTI_BASE: &str = "[base]\nki_law = \"zti\"\n[base.fuzzy.x]\nalpha_min = 0.01\n\
+    [base.fuzzy.y]\nalpha_min = 0.01\n[base.fuzzy.z]\nalpha_min = 0.01\n\
+    [base.fuzzy.roll]\nalpha_min = 0.01\n[base.fuzzy.pitch]\nalpha_min = 0.01\n\
+    [base.fuzzy.yaw]\nalpha_min = 0.01\n";
+
+#[test]
+fn the_free_set_follows_the_controller_and_the_ki_law() {
+    // pid: its own default free set replaces the fuzzy one.
+    let pid = Job::from_toml_str("controller = \"pid\"").unwrap();
+    let base = search_base(&pid).unwrap();
+    let space = pid.space(&base).unwrap();
+    assert!(space
+        .dims()
+        .iter()
+        .all(|d| d.name.ends_with(".kp") || d.name.ends_with(".ki") || d.name.ends_with(".kd")));
+    // zti: α_min and its span instead of the fractions of the bound.
+    let zti = format!("{ZTI_BASE}[params.z]\nalpha_min = [0.001, 1.0]\nalpha_span = [0.0, 1.0]\n");
+    let job = Job::from_toml_str(&zti).unwrap();
+    let names: Vec<String> = job
+        .space(&search_base(&job).unwrap())
+        .unwrap()
+        .dims()
+        .iter()
+        .map(|d| d.name.clone())
+        .collect();
+    assert_eq!(names, ["z.alpha_min", "z.alpha_span"]);
+    let e = Job::from_toml_str(&format!(
+        "{ZTI_BASE}[params.z]\nalpha_max_frac = [0.0, 0.9]\n"
+    ))
+    .unwrap_err();
+    assert_eq!(e.field, "params.z.alpha_max_frac", "{e}");
+    assert!(e.allowed.contains("alpha_min, alpha_span"), "{e}");
+}
+
+/// Jobs that use every part of the file: defaults, the golden job, pid, zti, every group and
+/// center mode, an FMU backend with every cost and run-set setting.
+fn sample_jobs() -> Vec<(&'static str, String)> {
+    vec![
+        ("default", String::new()),
+        ("golden", GOLDEN_JOB.to_string()),
+        ("pid", "controller = \"pid\"".into()),
+        (
+            "zti",
+            format!("{ZTI_BASE}[params.z]\nalpha_min = [0.001, 1.0]\nalpha_span = [0.0, 1.0]\ne_centers = \"symmetric\"\n"),
+        ),
+        (
+            "every group",
+            "time_limit = 5\n[base.fuzzy.x]\nkp_min = 0.5\n[params.xy]\nkp_min = [0.2, 2.0]\n\
+             kp_span = [0.0, 2.0]\nkd_min = [0.4, 3.0]\nkd_span = [0.0, 2.0]\n\
+             alpha_max_frac = [0.0, 0.95]\nalpha_min_frac = [0.0, 1.0]\ne_max = [0.25, 4.0]\n\
+             de_max = [0.5, 12.0]\ne_centers = \"symmetric\"\nde_centers = \"free\"\n\
+             center_extent = [0.3, 2.0]\ncenter_split = [0.05, 0.95]\n[params.attitude]\n\
+             kp_min = [2.0, 12.0]\n[params.z]\nkp_min = [0.3, 4.0]\n"
+                .into(),
+        ),
+        (
+            "fmu",
+            "backend = \"fmu:/no/such.fmu\"\nseed = 9\nmax_evals = 77\n[cost]\nmetric = \"itae\"\n\
+             aggregate = \"max\"\npenalty = 50\n[training]\nscenarios = [\"wind-strong\"]\n\
+             seeds = [3]\nduration = 2\n"
+                .into(),
+        ),
+    ]
+}
+
+const GOLDEN_JOB: &str = include_str!("../../../tests/golden/tune-job.toml");
+
+#[test]
+fn every_job_round_trips_through_its_toml_form() {
+    for (name, text) in sample_jobs() {
+        let job = Job::from_toml_str(&text).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(Job::from_toml_str(&job.to_toml()).unwrap(), job, "{name}");
+        assert_eq!(Job::from_table(job.to_table()).unwrap(), job, "{name}");
+    }
+    // Switching the controller and back gives the job again.
+    let d = Job::default_job();
+    let pid = d
+        .clone()
+        .with_controller(ControllerKind::Pid, false)
+        .unwrap();
+    assert_eq!(pid, Job::from_toml_str("controller = \"pid\"").unwrap());
+    assert_eq!(
+        pid.with_controller(ControllerKind::Fuzzy, false).unwrap(),
+        d
+    );
+}
+
+fn sha256(text: &str) -> String {
+    format!("{:x}", Sha256::digest(text.as_bytes()))
+}
+
+/// The job's serialisation feeds the job hash, which names checkpoints and heads every report:
+/// these are its digests as released (a change here is a change of every job's hash).
+#[test]
+fn the_serialisation_behind_the_job_hash_is_unchanged() {
+    let pinned = [
+        (
+            "default",
+            "220d4f1e1a1f0347176b52395e3320f304d1cbab50a475513bd1f398e5d5c7ac",
+        ),
+        (
+            "golden",
+            "d4302ba67ebd3424fc138b5c2fa98d77204533d8cd060b4615f7e3ad45ba94fc",
+        ),
+        (
+            "pid",
+            "d208343a70601970ee384eee8ac067f215dcc22ba26997301c34aa54133f39f6",
+        ),
+        (
+            "zti",
+            "c0fa1960c246af385d04d2c08296307591b9aded75ee2b4cf5b820075a99525b",
+        ),
+        (
+            "every group",
+            "cc13833381438e9736d295be96732e3d80d6a0fffa126b07f9aa163ccd96961b",
+        ),
+        (
+            "fmu",
+            "2323a291e4e76f3075b072ba145a2ba06b29b12bf416e311bb551f9ba82d0c42",
+        ),
+    ];
+    for ((name, text), (pinned_name, digest)) in sample_jobs().into_iter().zip(pinned) {
+        assert_eq!(name, pinned_name);
+        let job = Job::from_toml_str(&text).unwrap();
+        let json = serde_json::to_value(&job).unwrap().to_string();
+        assert_eq!(sha256(&json), digest, "{name}: {json}");
+    }
+}
+
+/// The golden tune report holds the golden job's hash and TOML form.
+#[test]
+fn the_golden_job_has_the_hash_and_toml_of_the_golden_report() {
+    let report: serde_json::Value =
+        serde_json::from_str(include_str!("../../../tests/golden/data/tune/report.json")).unwrap();
+    let job = Job::from_toml_str(GOLDEN_JOB).unwrap();
+    let base = search_base(&job).unwrap();
+    assert_eq!(job_hash(&job, &base), report["job_hash"].as_str().unwrap());
+    assert_eq!(job.to_toml(), report["job"].as_str().unwrap());
+}
+
+/// The names in messages and job files are the serde spellings (which the hash sees).
+#[test]
+fn named_choices_are_their_serde_spellings() {
+    fn check<T: Named + serde::Serialize + std::fmt::Debug>() {
+        for c in T::CHOICES {
+            assert_eq!(
+                serde_json::to_value(c.value).unwrap(),
+                c.name,
+                "{}",
+                T::WHAT
+            );
+            assert_eq!(T::from_name(c.name), Some(c.value));
+        }
+    }
+    check::<Metric>();
+    check::<Aggregation>();
+    check::<Group>();
+    check::<Param>();
+    check::<CenterMode>();
+}
