@@ -31,13 +31,21 @@ impl CliError {
 
 pub type CliResult<T> = Result<T, CliError>;
 
+/// The tuner's exit codes: a bad job, an unusable backend, a refused start or a missing FMU
+/// library is usage (2); a failure while running is runtime (1). The message is the library's
+/// (`commands::tune` words some for the command line first).
 impl From<quadform_tune::TuneError> for CliError {
     fn from(e: quadform_tune::TuneError) -> Self {
         use quadform_tune::TuneError;
         match e {
             TuneError::Config(c) => CliError::Usage(format!("invalid tuning job: {c}")),
-            TuneError::Usage(m) => CliError::Usage(m),
-            TuneError::Runtime(m) => CliError::Runtime(anyhow::anyhow!(m)),
+            TuneError::Backend { .. }
+            | TuneError::VehicleCount { .. }
+            | TuneError::Refused(_)
+            | TuneError::FmuLibrary { .. } => CliError::Usage(e.to_string()),
+            TuneError::Fmu { .. } | TuneError::Io { .. } | TuneError::Runtime(_) => {
+                CliError::Runtime(anyhow::anyhow!(e.to_string()))
+            }
         }
     }
 }

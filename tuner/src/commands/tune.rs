@@ -9,12 +9,50 @@ use quadform_model::Scenario;
 
 use crate::cli::{ControllerName, TuneArgs};
 use crate::error::{CliError, CliResult};
-use quadform_tune::driver::{RunOptions, Status};
+use quadform_tune::error::{LibraryProblem, Refusal, TuneError};
 use quadform_tune::job::Job;
+use quadform_tune::job_file::DEFAULT_JOB;
 use quadform_tune::objective::{normalised_cost, Engine, SimObjective};
 use quadform_tune::report::{self, Assessment, Comparison, Report};
 use quadform_tune::write_fmu::FmuTarget;
-use quadform_tune::{job_hash, search_base, tune_with};
+use quadform_tune::{job_hash, search_base, tune_with, RunOptions, SearchStatus};
+
+/// A tuner error worded for the command line (naming the flags that fix it); the exit code
+/// stays the library's class ([`CliError`]'s `From<TuneError>`).
+fn on_command_line(e: TuneError) -> CliError {
+    let worded = match &e {
+        TuneError::Refused(r @ Refusal::Finished { .. }) => Some(format!(
+            "{r}; pass --fresh to run it again (or --resume --write-fmu OUT.fmu to package it)"
+        )),
+        TuneError::Refused(r @ Refusal::Unfinished { .. }) => Some(format!(
+            "{r}; pass --resume to continue it or --fresh to start over"
+        )),
+        TuneError::Refused(r @ Refusal::NoCheckpoint { .. }) => Some(format!("--resume: {r}")),
+        TuneError::VehicleCount { .. } => Some(format!("{e} (build-fmu --vehicles N)")),
+        TuneError::Fmu { path, message } => {
+            Some(format!("--write-fmu {}: {message}", path.display()))
+        }
+        TuneError::FmuLibrary { target, problem } => {
+            let advice = match problem {
+                LibraryProblem::NotFound { .. } => {
+                    "; build the workspace (`cargo build --release`), set QUADFORM_FMU_LIBRARY, \
+                     or tune with backend = \"fmu:PATH\""
+                }
+                _ => "",
+            };
+            Some(format!(
+                "--write-fmu {}: {problem}{advice}",
+                target.display()
+            ))
+        }
+        _ => None,
+    };
+    match (CliError::from(e), worded) {
+        (CliError::Usage(_), Some(w)) => CliError::Usage(w),
+        (CliError::Runtime(_), Some(w)) => CliError::Runtime(anyhow::anyhow!(w)),
+        (c, _) => c,
+    }
+}
 
 /// Reads the job file (or the defaults) and applies the command-line overrides.
 pub fn load_job(args: &TuneArgs) -> CliResult<Job> {
@@ -119,7 +157,7 @@ pub fn run(args: &TuneArgs) -> CliResult<()> {
     if args.print_job {
         // The commented built-in job when nothing overrides it, else the resolved job.
         if job == Job::default_job() {
-            print!("{}", quadform_tune::job_file::DEFAULT_JOB);
+            print!("{DEFAULT_JOB}");
         } else {
             print!("{}", job.to_toml());
         }
@@ -155,16 +193,17 @@ fn run_in_pool(
     threads: usize,
     began: Instant,
 ) -> CliResult<()> {
-    let base = search_base(job)?;
+    let base = search_base(job).map_err(on_command_line)?;
     let hash = job_hash(job, &base);
-    let engine = Engine::open(&job.backend)?;
-    engine.check(&base)?;
+    let engine = Engine::open(&job.backend).map_err(on_command_line)?;
+    engine.check(&base).map_err(on_command_line)?;
     // Checked before the search (a dry run), so a failure costs no search time.
     let fmu_out = match &args.write_fmu {
-        Some(p) => Some(FmuTarget::prepare(p, &engine, &base)?),
+        Some(p) => Some(FmuTarget::prepare(p, &engine, &base).map_err(on_command_line)?),
         None => None,
     };
-    let training = SimObjective::new(job, &engine, &base, &job.training)?;
+    let training =
+        SimObjective::new(job, &engine, &base, &job.training).map_err(on_command_line)?;
     let opts = RunOptions {
         dir: args.out.clone(),
         resume: args.resume,
@@ -175,9 +214,10 @@ fn run_in_pool(
         reopen_finished: args.write_fmu.is_some(),
         kill_after: None,
     };
-    let (space, outcome) = tune_with(job, &training, &opts)?;
+    let (space, outcome) = tune_with(job, &training, &opts).map_err(on_command_line)?;
     let tuned = space.apply(&base, &outcome.best_u);
-    let validation = SimObjective::new(job, &engine, &base, &job.validation)?;
+    let validation =
+        SimObjective::new(job, &engine, &base, &job.validation).map_err(on_command_line)?;
     let report = Report {
         job,
         job_hash: &hash,
@@ -212,13 +252,13 @@ fn run_in_pool(
             report.command,
             outcome.evaluations,
             match outcome.status {
-                Status::Finished => "",
+                SearchStatus::Finished => "",
                 _ => ", stopped by the time limit: the best so far",
             },
             v.before.eval.cost,
             v.after.eval.cost
         );
-        target.write(&tuned, &origin)?;
+        target.write(&tuned, &origin).map_err(on_command_line)?;
         if !args.json {
             println!("tuned QuadFormation FMU: {}", target.path.display());
         }
@@ -231,7 +271,7 @@ fn run_in_pool(
         println!(
             "job {hash}: {} after {} evaluations in {:.1} s ({} threads)",
             match outcome.status {
-                Status::Finished => "finished",
+                SearchStatus::Finished => "finished",
                 _ => "stopped by the time limit (--resume continues)",
             },
             outcome.evaluations,

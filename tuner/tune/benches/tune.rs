@@ -21,7 +21,9 @@ fn bench(c: &mut Criterion) {
     let cand = space.apply(&base, &start);
     let fmu_dir = std::env::var_os("QUADFORM_FMU_DIR")
         .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/fmu"));
+        .unwrap_or_else(|| {
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu")
+        });
     let fmu = fmu_dir.join("QuadFormation.fmu");
     let mut engines = vec![("evaluation_2_threads", Engine::Native)];
     if fmu.is_file() {

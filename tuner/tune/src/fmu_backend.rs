@@ -6,7 +6,7 @@
 //! start.toml sets an optional setting the candidate leaves unset, is refused),
 //! initialise, then one doStep per physics step while the tracking errors `uavN.err.{x,y,z}`
 //! are integrated by the same sampler the native IAE/ITAE path uses
-//! ([`super::objective::integrate_errors`]). The cost of a run is therefore the native one up to
+//! ([`crate::figures::integrate_errors`]). The cost of a run is therefore the native one up to
 //! rounding; the tests find it bit-identical.
 
 use std::fmt;
@@ -15,8 +15,8 @@ use std::path::{Path, PathBuf};
 use quadform_model::metrics::Axes;
 use quadform_model::Scenario;
 
-use super::job::Metric;
-use super::objective::{figure_of, integrate_errors, ErrorSource};
+use crate::figures::{figure_of, integrate_errors, ErrorSource};
+use crate::job::Metric;
 use quadform_fmi_import::{Fmu, Instance, Interface, Status, VarType};
 
 /// A QuadFormation.fmu opened for the tuner (unpacked once, shared by the parallel runs).
@@ -41,20 +41,20 @@ impl fmt::Debug for FmuBackend {
 }
 
 impl FmuBackend {
-    /// Opens `path` and checks it is a QuadFormation FMU with Co-Simulation.
+    /// Opens `path` and checks it is a QuadFormation FMU with Co-Simulation; the error says
+    /// what is wrong with it.
     pub fn open(path: &Path) -> Result<FmuBackend, String> {
-        let what = |m: String| format!("backend = \"fmu:{}\": {m}", path.display());
-        let fmu = Fmu::open(path).map_err(|e| what(e.to_string()))?;
+        let fmu = Fmu::open(path).map_err(|e| e.to_string())?;
         let d = &fmu.description;
         if d.model_identifier(Interface::CoSimulation).is_none() {
-            return Err(what("the FMU has no Co-Simulation interface".into()));
+            return Err("the FMU has no Co-Simulation interface".into());
         }
         let config = match d.variable("config") {
             Some(v) if v.ty == VarType::String => v.value_reference,
-            _ => return Err(what(
+            _ => return Err(
                 "not a QuadFormation FMU (no String parameter `config`; build one with build-fmu)"
                     .into(),
-            )),
+            ),
         };
         let mut errors = Vec::new();
         let mut vehicles = 0;
@@ -64,20 +64,19 @@ impl FmuBackend {
                 let name = format!("uav{}.err.{a}", vehicles + 1);
                 let v = d
                     .variable(&name)
-                    .ok_or_else(|| what(format!("no output {name}")))?;
+                    .ok_or_else(|| format!("no output {name}"))?;
                 errors.push(v.value_reference);
             }
             vehicles += 1;
         }
         if vehicles == 0 {
-            return Err(what(
-                "not a QuadFormation FMU (no output uav1.err.x)".into(),
-            ));
+            return Err("not a QuadFormation FMU (no output uav1.err.x)".into());
         }
         let start_path = fmu.dir().join("resources").join("start.toml");
         let start = match std::fs::read_to_string(&start_path) {
-            Ok(text) => Scenario::from_toml_str(&text)
-                .map_err(|e| what(format!("resources/start.toml: {e}")))?,
+            Ok(text) => {
+                Scenario::from_toml_str(&text).map_err(|e| format!("resources/start.toml: {e}"))?
+            }
             Err(_) => quadform_fmu::formation_fmu::canonical_scenario(vehicles),
         };
         Ok(FmuBackend {

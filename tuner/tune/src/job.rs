@@ -2,7 +2,7 @@
 //! and validation of the TOML file are [`crate::job_file`]'s.
 //!
 //! The job's `Serialize` form (keys, order, number kinds) is its identity: it feeds
-//! [`crate::job_hash`], which names checkpoints and appears in every report, so a
+//! [`crate::identity::job_hash`], which names checkpoints and appears in every report, so a
 //! change to it is a change of every job's hash.
 
 use std::path::PathBuf;

@@ -3,112 +3,46 @@
 //! baseline-normalised cost over the training scenarios and seeds.
 //!
 //! - [`job`]: the job and its settings; [`job_file`]: its TOML file, defaults and validation.
-//! - [`space`]: the free-set vocabulary and normalised points ↔ scenarios, with the ordering
-//!   constraints removed by reparameterisation; [`form`]: that form for one channel.
-//! - [`objective`]: run sets, per-run figures (rmse, iae, ise, itae), normalisation, penalties.
-//! - [`fmu_backend`]: the `fmu:PATH` backend (runs through a QuadFormation.fmu).
-//! - [`driver`]: argmin particle swarm + Nelder–Mead, parallel evaluation, checkpoint/resume.
+//! - [`space`]: the free-set vocabulary and normalised points ↔ scenarios; [`form`]: the
+//!   ordering-free reparameterisation of one channel.
+//! - [`objective`]: run sets, normalisation, penalties; [`figures`]: per-run figures (rmse,
+//!   iae, ise, itae) shared by both backends; [`fmu_backend`]: the `fmu:PATH` backend.
+//! - [`search`]: the search loop (argmin particle swarm + Nelder–Mead, budget, time limit);
+//!   [`checkpoint`]: its checkpoint file and resume rules; [`observe`]: what watches it, the
+//!   JSONL [`trace`] and the [`progress`] bar.
+//! - [`identity`]: the job hash and crate versions.
 //! - [`report`]: JSON and Markdown reports, convergence plot, the tuned preset patch.
-//! - [`write_fmu`]: `--write-fmu`, a QuadFormation.fmu with the tuned start values.
+//! - [`write_fmu`]: a QuadFormation.fmu with the tuned start values.
+//! - [`error`]: what can fail, typed.
 
-pub mod driver;
+mod book;
+pub mod checkpoint;
+pub mod error;
+pub mod figures;
 pub mod fmu_backend;
 pub mod form;
+pub mod identity;
 pub mod job;
 pub mod job_file;
 pub mod objective;
+pub mod observe;
+mod phases;
+pub mod progress;
 pub mod report;
+pub mod search;
 pub mod space;
+pub mod trace;
 pub mod write_fmu;
 
-use quadform_model::{ConfigError, Scenario};
-use sha2::{Digest, Sha256};
+use quadform_model::Scenario;
 
-pub use driver::{Outcome, RunOptions, Status};
+pub use checkpoint::SearchStatus;
+pub use error::TuneError;
+pub use identity::{crate_versions, job_hash};
 pub use job::Job;
 pub use objective::{Evaluation, Objective};
+pub use search::{Outcome, RunOptions, SearchPlan};
 pub use space::Space;
-
-/// A failure of the tuner.
-#[derive(Debug, thiserror::Error)]
-pub enum TuneError {
-    /// A bad job value (names the field).
-    #[error("invalid tuning job: {0}")]
-    Config(#[from] ConfigError),
-    /// Bad usage: a refused resume, an unavailable backend.
-    #[error("{0}")]
-    Usage(String),
-    /// Anything that failed while running (I/O, the baseline).
-    #[error("{0}")]
-    Runtime(String),
-}
-
-impl TuneError {
-    pub fn usage(m: impl Into<String>) -> Self {
-        TuneError::Usage(m.into())
-    }
-}
-
-/// Versions of the crates that decide a result, read from the workspace's Cargo.lock at build
-/// time (name, version).
-pub fn crate_versions() -> Vec<(String, String)> {
-    const LOCK: &str = include_str!("../../../Cargo.lock");
-    const WANTED: [&str; 7] = [
-        "quadform-model",
-        "quadform-tuner",
-        "argmin",
-        "argmin-math",
-        "rayon",
-        "rand_chacha",
-        "clarabel",
-    ];
-    let mut out = Vec::new();
-    let mut name: Option<&str> = None;
-    for line in LOCK.lines() {
-        if let Some(n) = line
-            .strip_prefix("name = \"")
-            .and_then(|s| s.strip_suffix('"'))
-        {
-            name = Some(n);
-        } else if let Some(v) = line
-            .strip_prefix("version = \"")
-            .and_then(|s| s.strip_suffix('"'))
-        {
-            if let Some(n) = name.take() {
-                if WANTED.contains(&n) && !out.iter().any(|(m, _): &(String, String)| m == n) {
-                    out.push((n.to_string(), v.to_string()));
-                }
-            }
-        }
-    }
-    out.sort();
-    out
-}
-
-/// The job's identity: SHA-256 (first 16 hex digits) of the job with its base patch replaced
-/// by the full base scenario, the crate versions, the checkpoint format and, for the `fmu:`
-/// backend, the SHA-256 of the FMU file (a rebuilt FMU is another job). The time limit, thread
-/// count and output paths are not part of it: they do not change the result.
-pub fn job_hash(job: &Job, base: &Scenario) -> String {
-    let mut v = match serde_json::to_value(job) {
-        Ok(v) => v,
-        Err(e) => unreachable!("a job always serialises: {e}"),
-    };
-    if let Some(o) = v.as_object_mut() {
-        o.insert("base".into(), serde_json::Value::String(base.to_toml()));
-        o.insert("versions".into(), serde_json::json!(crate_versions()));
-        o.insert("checkpoint_format".into(), serde_json::json!(1));
-        if let job::Backend::Fmu(p) = &job.backend {
-            // Unreadable: the backend fails to open right after, with the reason.
-            let content = std::fs::read(p)
-                .map(|b| format!("{:x}", Sha256::digest(&b)))
-                .unwrap_or_default();
-            o.insert("fmu_sha256".into(), serde_json::Value::String(content));
-        }
-    }
-    let digest = Sha256::digest(v.to_string().as_bytes());
-    digest.iter().take(8).map(|b| format!("{b:02x}")).collect()
-}
 
 /// The scenario the search perturbs: the job's base with its controller.
 pub fn search_base(job: &Job) -> Result<Scenario, TuneError> {
@@ -140,23 +74,23 @@ pub fn tune_with(
             detail.insert("scenarios".into(), serde_json::Value::Object(m));
         }
         detail.insert("failures".into(), e.failures.into());
-        driver::Evaluated {
+        search::PointCost {
             cost: e.cost,
             detail,
         }
     };
-    let search = driver::Search {
+    let search = search::Search {
         dim: space.dim(),
         start: space.start(),
         eval: &eval,
         penalty: job.cost.penalty,
     };
-    let plan = driver::Plan {
+    let plan = SearchPlan {
         solver: job.solver.clone(),
         max_evals: job.max_evals,
         seed: job.seed,
         job_hash: job_hash(job, &base),
     };
-    let outcome = driver::optimize(&search, &plan, opts)?;
+    let outcome = search::optimize(&search, &plan, opts)?;
     Ok((space, outcome))
 }

@@ -1,19 +1,20 @@
 //! What a finished (or time-stopped) tuning job leaves behind: `report.json`, `report.md`,
 //! `convergence.png` and `tuned.toml` (the best parameters as a patch over `paper`).
 
-use quadform_model::Named;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
-use quadform_model::Scenario;
+use quadform_model::{Named, Scenario};
 use quadform_plot::PlotError;
 use serde_json::{json, Value};
 
-use super::driver::{Outcome, Status};
-use super::job::{Aggregation, Job, RunSet};
-use super::objective::{Evaluation, ScenarioSummary};
-use super::space::Space;
+use crate::checkpoint::SearchStatus;
+use crate::identity::crate_versions;
+use crate::job::{Job, RunSet};
+use crate::objective::{Evaluation, ScenarioSummary};
+use crate::search::Outcome;
+use crate::space::Space;
 
 /// A candidate measured on a run set.
 #[derive(Debug, Clone)]
@@ -132,7 +133,7 @@ impl Report<'_> {
             .filter(|(i, b)| *i == 0 || **b < best[i - 1])
             .map(|(i, b)| json!([i, b]))
             .collect();
-        let versions: serde_json::Map<String, Value> = super::crate_versions()
+        let versions: serde_json::Map<String, Value> = crate_versions()
             .into_iter()
             .map(|(k, v)| (k, json!(v)))
             .collect();
@@ -248,14 +249,11 @@ impl Report<'_> {
         let mut s = String::new();
         let _ = writeln!(s, "# quadform tune: job {}\n", self.job_hash);
         let status = match o.status {
-            Status::Finished => "finished",
-            Status::Stopped => "stopped by the time limit (`--resume` continues it)",
-            Status::Running => "running",
+            SearchStatus::Finished => "finished",
+            SearchStatus::Stopped => "stopped by the time limit (`--resume` continues it)",
+            SearchStatus::Running => "running",
         };
-        let agg = match j.cost.aggregate {
-            Aggregation::Mean => "mean",
-            Aggregation::Max => "max",
-        };
+        let agg = j.cost.aggregate.name();
         let _ = writeln!(
             s,
             "Status: {status}. Controller `{}`; cost `{}`, the {agg} over scenarios of each scenario's mean \
@@ -368,7 +366,7 @@ impl Report<'_> {
             );
         }
         let _ = writeln!(s, "\n## Versions\n");
-        for (k, v) in super::crate_versions() {
+        for (k, v) in crate_versions() {
             let _ = writeln!(s, "- {k} {v}");
         }
         let _ = writeln!(

@@ -1,5 +1,5 @@
-//! `quadform tune --write-fmu OUT.fmu` (SPEC §10, §11): a QuadFormation.fmu whose
-//! resources/start.toml and XML start values are the tuned scenario.
+//! A tuned QuadFormation.fmu (SPEC §10, §11): its resources/start.toml and XML start values
+//! are the tuned scenario.
 //!
 //! The shared library is the `fmu:` backend's (exactly what was evaluated), else
 //! `$QUADFORM_FMU_LIBRARY`, else the `libquadform_fmu.so` cargo built together with this
@@ -12,8 +12,8 @@ use std::path::{Path, PathBuf};
 
 use quadform_model::Scenario;
 
-use super::objective::Engine;
-use crate::TuneError;
+use crate::error::{LibraryProblem, TuneError};
+use crate::objective::Engine;
 use quadform_fmi_import::driver::{simulate_cs, Experiment};
 use quadform_fmi_import::Fmu;
 
@@ -70,30 +70,33 @@ impl FmuTarget {
         self.path.with_file_name(name)
     }
 
-    fn fail(&self, m: String) -> TuneError {
-        TuneError::Runtime(format!("--write-fmu {}: {m}", self.path.display()))
+    fn fail(&self, message: String) -> TuneError {
+        TuneError::Fmu {
+            path: self.path.clone(),
+            message,
+        }
     }
 }
 
 /// The shared library to package (see the module documentation).
 fn library(out: &Path, engine: &Engine) -> Result<PathBuf, TuneError> {
+    let missing = |problem: LibraryProblem| TuneError::FmuLibrary {
+        target: out.to_path_buf(),
+        problem,
+    };
     if let Engine::Fmu(f) = engine {
-        return f.library().map_err(TuneError::usage);
+        return f.library().map_err(|m| missing(LibraryProblem::Backend(m)));
     }
     if let Some(p) = std::env::var_os("QUADFORM_FMU_LIBRARY") {
         let p = PathBuf::from(p);
         return if p.is_file() {
             Ok(p)
         } else {
-            Err(TuneError::usage(format!(
-                "--write-fmu {}: QUADFORM_FMU_LIBRARY = {} is not a file",
-                out.display(),
-                p.display()
-            )))
+            Err(missing(LibraryProblem::NotAFile(p)))
         };
     }
     let exe = std::env::current_exe().ok();
-    let candidates = exe
+    let searched = exe
         .as_deref()
         .and_then(Path::parent)
         .map(|d| {
@@ -103,14 +106,10 @@ fn library(out: &Path, engine: &Engine) -> Result<PathBuf, TuneError> {
             ]
         })
         .unwrap_or_default();
-    candidates.into_iter().find(|p| p.is_file()).ok_or_else(|| {
-        TuneError::usage(format!(
-            "--write-fmu {}: the FMU library libquadform_fmu.so is not beside this quadform \
-             binary; build the workspace (`cargo build --release`), set QUADFORM_FMU_LIBRARY, \
-             or tune with backend = \"fmu:PATH\"",
-            out.display()
-        ))
-    })
+    match searched.iter().find(|p| p.is_file()) {
+        Some(p) => Ok(p.clone()),
+        None => Err(missing(LibraryProblem::NotFound { searched })),
+    }
 }
 
 /// Opens `file`, runs the first [`CHECK_SECONDS`] of its default experiment with no start

@@ -1,20 +1,15 @@
-//! The tuner through QuadFormation.fmu: the `fmu:` backend costs exactly what the native one does
-//! for the same parameters, and `--write-fmu` writes an FMU whose start values are the result.
+//! The `fmu:` backend (design §11): through QuadFormation.fmu a candidate costs exactly what it
+//! costs natively, and an FMU that cannot run the job's scenario as it is is refused.
 
-#[path = "../../fmu/tests/common/mod.rs"]
+#[path = "../../../fmu/tests/common/mod.rs"]
 mod fmu_common;
 
-use quadform_model::Named;
-use std::process::Command;
-
 use fmu_common::*;
-use quadform_fmi_import::driver::{simulate_cs, Experiment};
-use quadform_fmi_import::Fmu;
 use quadform_model::metrics::Axes;
-use quadform_model::{Scenario, Simulation};
+use quadform_model::{Named, Scenario};
 use quadform_tune::job::{Backend, Job};
 use quadform_tune::objective::{Engine, SimObjective};
-use quadform_tune::search_base;
+use quadform_tune::{search_base, TuneError};
 
 const JOB: &str = r#"
 [training]
@@ -98,75 +93,6 @@ fn fmu_backend_gives_the_same_cost_as_the_native_one() {
 }
 
 #[test]
-fn write_fmu_holds_the_tuned_start_values_and_runs_the_tuned_behaviour() {
-    let dir = std::env::temp_dir().join(format!("quadform-write-fmu-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let job = dir.join("job.toml");
-    let backend = formation_path();
-    std::fs::write(
-        &job,
-        format!(
-            "backend = \"fmu:{}\"\nmax_evals = 8\n[solver]\nparticles = 4\npso_fraction = 0.8\n{}",
-            backend.display(),
-            JOB.replace("duration = 2.5", "duration = 1.0")
-        ),
-    )
-    .unwrap();
-    let out = dir.join("out");
-    let fmu_path = dir.join("fmu").join("Tuned.fmu");
-    let r = Command::new(env!("CARGO_BIN_EXE_quadform"))
-        .args(["tune", "--json", "--job"])
-        .arg(&job)
-        .arg("--out")
-        .arg(&out)
-        .arg("--write-fmu")
-        .arg(&fmu_path)
-        .output()
-        .unwrap();
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
-    let tuned_text = std::fs::read_to_string(out.join("tuned.toml")).unwrap();
-    let tuned = Scenario::from_toml_str(&tuned_text).unwrap();
-
-    let fmu = Fmu::open(&fmu_path).unwrap();
-    // The XML's start values are the best parameters...
-    for key in ["fuzzy.z.kp_min", "fuzzy.z.de_max", "fuzzy.x.kp_min"] {
-        let want = v["best"]["params"][key].as_f64().unwrap();
-        assert_eq!(start_real(&fmu, key), want, "{key}");
-    }
-    // ... start.toml is the tuned scenario, headed by where it came from ...
-    let start = std::fs::read_to_string(fmu.dir().join("resources/start.toml")).unwrap();
-    assert!(start.contains(v["job_hash"].as_str().unwrap()));
-    assert_eq!(start_scenario(&fmu), tuned);
-    // ... the binary is the backend's, the one evaluated ...
-    let default = Fmu::open(&backend).unwrap();
-    let so = |f: &Fmu| std::fs::read(f.dir().join("binaries/linux64/QuadFormation.so")).unwrap();
-    assert_eq!(so(&fmu), so(&default));
-    // ... and the FMU runs the tuned scenario when told nothing.
-    let mut e = Experiment::default_for(&fmu);
-    e.stop = 3.0;
-    e.outputs = vec!["uav1.z".into(), "uav2.x".into(), "mse.z".into()];
-    let got = simulate_cs(&fmu, &e).unwrap();
-    let mut sim = Simulation::new(&tuned).unwrap();
-    for (k, t) in got.time.iter().enumerate() {
-        if k > 0 {
-            sim.step_to(*t).unwrap();
-        }
-        let want: Vec<f64> = e
-            .outputs
-            .iter()
-            .map(|n| sim.signal(sim.signal_id(n).unwrap()))
-            .collect();
-        assert_close(&got.rows[k], &want, 1e-12, &format!("t = {t}"));
-    }
-    // Not the default FMU's behaviour.
-    let plain = simulate_cs(&default, &e).unwrap();
-    assert_ne!(plain.rows.last(), got.rows.last());
-    let _ = std::fs::remove_dir_all(&dir);
-}
-
-#[test]
 fn fmu_backend_refuses_what_it_cannot_run() {
     let err = |p: std::path::PathBuf| match Engine::open(&Backend::Fmu(p)) {
         Err(e) => e.to_string(),
@@ -174,13 +100,28 @@ fn fmu_backend_refuses_what_it_cannot_run() {
     };
     assert!(err(plant_path()).contains("not a QuadFormation FMU"));
     assert!(err("no/such.fmu".into()).contains("backend = \"fmu:no/such.fmu\""));
+    assert!(matches!(
+        Engine::open(&Backend::Fmu("no/such.fmu".into())),
+        Err(TuneError::Backend { .. })
+    ));
     // A formation of another size is a usage error before any run.
     let fmu = Engine::open(&Backend::Fmu(formation_path())).unwrap();
     let mut five = quadform_model::preset::default_scenario();
     five.formation.shape = quadform_model::formation::Shape::Line;
     five.formation.vehicles = 5;
-    let e = fmu.check(&five).unwrap_err().to_string();
-    assert!(e.contains("built for 3 vehicles"), "{e}");
+    let e = fmu.check(&five).unwrap_err();
+    assert!(e.to_string().contains("built for 3 vehicles"), "{e}");
+    assert!(
+        matches!(
+            e,
+            TuneError::VehicleCount {
+                fmu: 3,
+                scenario: 5,
+                ..
+            }
+        ),
+        "{e}"
+    );
     fmu.check(&quadform_model::preset::default_scenario())
         .unwrap();
 }

@@ -1,0 +1,299 @@
+//! `quadform tune` on the command line: reports, refusals and their exit codes, a time-limited
+//! run resumed to the uninterrupted result, tuned presets and tuned FMUs written from the result,
+//! and problems with the FMU library found before the search.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use quadform_model::Scenario;
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("cli_tune")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn quadform(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_quadform"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+const CLI_JOB: &str = r#"
+max_evals = 10
+[training]
+scenarios = ["nominal", "noise"]
+seeds = [5, 6]
+duration = 1.5
+[validation]
+seeds = [7, 8]
+duration = 1.5
+[solver]
+particles = 4
+pso_fraction = 0.8
+[params.z]
+kp_min = [0.3, 4.0]
+kd_min = [0.5, 5.0]
+"#;
+
+#[test]
+fn tune_command_reports_json_and_refuses_to_rerun_a_finished_job() {
+    let dir = scratch("cli");
+    let job = dir.join("job.toml");
+    std::fs::write(&job, CLI_JOB).unwrap();
+    let out = dir.join("out");
+    let (jobs, outs) = (job.to_str().unwrap(), out.to_str().unwrap());
+    // Nothing to resume yet: a usage error that names the flag.
+    let r = quadform(&["tune", "--job", jobs, "--out", outs, "--resume"]);
+    assert_eq!(r.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(err.contains("--resume: no checkpoint of job"), "{err}");
+    let r = quadform(&[
+        "tune",
+        "--job",
+        jobs,
+        "--out",
+        outs,
+        "--json",
+        "--threads",
+        "2",
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    assert_eq!(v["evaluations"], 8);
+    assert!(v["best"]["cost"].as_f64().unwrap() <= v["baseline"]["cost"].as_f64().unwrap());
+    assert!(v["best"]["params"]["fuzzy.z.kp_min"].is_number());
+    for side in ["before", "after"] {
+        for scen in ["nominal", "noise"] {
+            for axis in ["x", "y", "z"] {
+                assert!(
+                    v["validation"][side][scen][axis].is_number(),
+                    "{side} {scen} {axis}"
+                );
+            }
+        }
+    }
+    let hash = v["job_hash"].as_str().unwrap();
+    assert_eq!(hash.len(), 16);
+    for f in ["report.json", "report.md", "convergence.png", "tuned.toml"] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    // tuned.toml is a patch over paper that loads and holds the best values.
+    let tuned = std::fs::read_to_string(out.join("tuned.toml")).unwrap();
+    assert!(tuned.lines().any(|l| l.starts_with("#   quadform tune")));
+    let s = Scenario::from_toml_str(&tuned).unwrap();
+    assert_eq!(
+        s.fuzzy.z.kp_min,
+        v["best"]["params"]["fuzzy.z.kp_min"].as_f64().unwrap()
+    );
+    // Training "after" is the best point measured again: the same cost.
+    assert_eq!(v["training"]["cost"]["after"], v["best"]["cost"]);
+
+    // Running the finished job again is refused (exit 2), as is --resume.
+    for extra in [&[][..], &["--resume"][..]] {
+        let mut a = vec!["tune", "--job", jobs, "--out", outs];
+        a.extend_from_slice(extra);
+        let r = quadform(&a);
+        assert_eq!(r.status.code(), Some(2));
+        assert!(String::from_utf8_lossy(&r.stderr).contains("already finished"));
+    }
+    // --resume --write-fmu packages the finished job's recorded result: no new evaluation,
+    // the same best point, and an FMU whose start values are that point.
+    let trace_before = std::fs::read(out.join(format!("trace-{hash}.jsonl"))).unwrap();
+    let fmu = dir.join("finished.fmu");
+    let r = quadform(&[
+        "tune",
+        "--job",
+        jobs,
+        "--out",
+        outs,
+        "--resume",
+        "--json",
+        "--write-fmu",
+        fmu.to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let again: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    assert_eq!(again["evaluations"], v["evaluations"]);
+    assert_eq!(again["best"], v["best"]);
+    assert_eq!(again["validation"], v["validation"]);
+    let trace_after = std::fs::read(out.join(format!("trace-{hash}.jsonl"))).unwrap();
+    assert_eq!(trace_before, trace_after, "no evaluation was added");
+    let f = quadform_fmi_import::Fmu::open(&fmu).unwrap();
+    let start: f64 = f
+        .variable("fuzzy.z.kp_min")
+        .unwrap()
+        .start
+        .as_deref()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(
+        start,
+        v["best"]["params"]["fuzzy.z.kp_min"].as_f64().unwrap()
+    );
+    // A missing backend FMU is named, exit 2, before any work.
+    let fmu_job = dir.join("fmu.toml");
+    std::fs::write(&fmu_job, format!("backend = \"fmu:Q.fmu\"\n{CLI_JOB}")).unwrap();
+    let r = quadform(&["tune", "--job", fmu_job.to_str().unwrap(), "--out", outs]);
+    assert_eq!(r.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(err.contains("backend = \"fmu:Q.fmu\""), "{err}");
+    // A bad job file names the field and exits 2.
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[solver]\nparticles = 0\n").unwrap();
+    let r = quadform(&["tune", "--job", bad.to_str().unwrap(), "--out", outs]);
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("solver.particles"));
+}
+
+#[test]
+fn time_limited_run_resumes_to_the_uninterrupted_result() {
+    let dir = scratch("cli_time");
+    let job = dir.join("job.toml");
+    std::fs::write(&job, CLI_JOB).unwrap();
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    let jobs = job.to_str().unwrap();
+    let run = |out: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "tune",
+            "--job",
+            jobs,
+            "--out",
+            out.to_str().unwrap(),
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let r = quadform(&args);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        serde_json::from_slice::<serde_json::Value>(&r.stdout).unwrap()
+    };
+    let whole = run(&a, &[]);
+    let first = run(&b, &["--time-limit", "1e-6"]);
+    assert_eq!(first["status"], "stopped");
+    assert_eq!(first["evaluations"], 4);
+    let rest = run(&b, &["--resume", "--threads", "1"]);
+    assert_eq!(rest["status"], "finished");
+    assert_eq!(rest["resumed_at"], 4);
+    for key in ["evaluations", "job_hash"] {
+        assert_eq!(whole[key], rest[key], "{key}");
+    }
+    assert_eq!(whole["best"]["params"], rest["best"]["params"]);
+    assert_eq!(whole["best"]["cost"], rest["best"]["cost"]);
+    assert_eq!(whole["validation"], rest["validation"]);
+    let trace = |d: &Path| {
+        std::fs::read(d.join(format!(
+            "trace-{}.jsonl",
+            whole["job_hash"].as_str().unwrap()
+        )))
+        .unwrap()
+    };
+    assert_eq!(trace(&a), trace(&b));
+}
+
+#[test]
+fn committed_tuned_preset_is_a_patch_over_paper_that_names_its_command() {
+    use quadform_tuner::cli::PresetName;
+    use quadform_tuner::presets;
+    let text = presets::TUNED;
+    assert!(text.lines().any(|l| l
+        .trim_start_matches('#')
+        .trim()
+        .starts_with("quadform tune")));
+    let tuned = presets::preset(PresetName::Tuned).unwrap();
+    let paper = presets::preset(PresetName::Paper).unwrap();
+    assert_eq!(presets::default_preset(), PresetName::Tuned);
+    // Only the fuzzy controller's searched values differ from paper (the default free set:
+    // x, y and z), and x and y share theirs.
+    assert_ne!(tuned.fuzzy.z, paper.fuzzy.z);
+    assert_eq!(tuned.fuzzy.x, tuned.fuzzy.y);
+    assert_eq!(tuned.fuzzy.roll, paper.fuzzy.roll);
+    assert_eq!(tuned.pid, paper.pid);
+    let mut rest = tuned.clone();
+    rest.fuzzy = paper.fuzzy.clone();
+    assert_eq!(rest, paper);
+}
+
+#[test]
+fn write_fmu_problems_are_found_before_the_search() {
+    let dir = scratch("write_fmu_early");
+    let job = dir.join("job.toml");
+    std::fs::write(&job, CLI_JOB).unwrap();
+    let out = dir.join("out");
+    let run = |lib: &str| {
+        Command::new(env!("CARGO_BIN_EXE_quadform"))
+            .args(["tune", "--job", job.to_str().unwrap(), "--out"])
+            .arg(&out)
+            .arg("--write-fmu")
+            .arg(dir.join("t.fmu"))
+            .env("QUADFORM_FMU_LIBRARY", lib)
+            .output()
+            .unwrap()
+    };
+    // No such library: a usage error naming it.
+    let r = run("/no/such/lib.so");
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("QUADFORM_FMU_LIBRARY = /no/such/lib.so"));
+    // A library that is not an FMU: the trial write fails, before any evaluation.
+    let r = run("/lib/x86_64-linux-gnu/libm.so.6");
+    assert_eq!(r.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("--write-fmu") && err.contains("libm.so.6"),
+        "{err}"
+    );
+    let searched = std::fs::read_dir(&out).map(|d| d.count()).unwrap_or(0);
+    assert_eq!(searched, 0, "nothing was evaluated");
+    assert!(!dir.join("t.fmu").exists());
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with("t.fmu"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+#[test]
+fn a_tuned_pid_says_so_in_tuned_toml() {
+    let dir = scratch("pid_tuned");
+    let job = dir.join("job.toml");
+    std::fs::write(
+        &job,
+        "max_evals = 6\n[training]\nscenarios = [\"nominal\"]\nseeds = [5]\nduration = 1.0\n\
+         [validation]\nseeds = [7]\nduration = 1.0\n[solver]\nparticles = 3\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let r = quadform(&[
+        "tune",
+        "--controller",
+        "pid",
+        "--json",
+        "--job",
+        job.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    let tuned =
+        Scenario::from_toml_str(&std::fs::read_to_string(out.join("tuned.toml")).unwrap()).unwrap();
+    assert_eq!(
+        tuned.controller,
+        quadform_model::control::ControllerKind::Pid
+    );
+    let key = v["best"]["params"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .find(|k| k.starts_with("pid."))
+        .expect("a PID gain was searched")
+        .clone();
+    let got = tuned.get(&key).and_then(|t| t.as_float()).unwrap();
+    assert_eq!(got, v["best"]["params"][&key].as_f64().unwrap(), "{key}");
+}

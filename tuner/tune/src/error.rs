@@ -1,0 +1,109 @@
+//! What can go wrong in the tuner, as typed values: a front end words them for its users
+//! (naming its own flags) and decides their exit codes from the variant.
+
+use std::path::{Path, PathBuf};
+
+use quadform_model::ConfigError;
+
+/// A failure of the tuner.
+#[derive(Debug, thiserror::Error)]
+pub enum TuneError {
+    /// A bad job value (names the field, the value and what is allowed).
+    #[error("invalid tuning job: {0}")]
+    Config(#[from] ConfigError),
+    /// The job's `fmu:` backend cannot be used: it does not open, is no QuadFormation FMU, or
+    /// would not run the job's scenario as it is.
+    #[error("backend = \"fmu:{}\": {message}", path.display())]
+    Backend { path: PathBuf, message: String },
+    /// The backend FMU holds another number of vehicles than the job's scenario.
+    #[error(
+        "backend = \"fmu:{}\": the FMU was built for {fmu} vehicles, the job's scenario has \
+         {scenario}",
+        path.display()
+    )]
+    VehicleCount {
+        path: PathBuf,
+        fmu: usize,
+        scenario: usize,
+    },
+    /// What the search directory holds does not allow the requested start.
+    #[error(transparent)]
+    Refused(#[from] Refusal),
+    /// No shared library to package the tuned FMU `target` with.
+    #[error("tuned FMU {}: {problem}", target.display())]
+    FmuLibrary {
+        target: PathBuf,
+        problem: LibraryProblem,
+    },
+    /// Writing (or checking) the tuned FMU `path`, or its trial before the search, failed.
+    #[error("tuned FMU {}: {message}", path.display())]
+    Fmu { path: PathBuf, message: String },
+    /// Reading or writing one of the search's files failed.
+    #[error("{}: {message}", path.display())]
+    Io { path: PathBuf, message: String },
+    /// Anything else that failed while running (the solver, the baseline).
+    #[error("{0}")]
+    Runtime(String),
+}
+
+/// Why a search cannot start from what its directory holds (design §11, checkpoint and resume).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum Refusal {
+    /// The job has finished; a fresh start or a reopening of the result was not asked for.
+    #[error(
+        "job {job} already finished ({evaluations} evaluations; checkpoint {}); its report is in {}",
+        checkpoint.display(),
+        dir.display()
+    )]
+    Finished {
+        job: String,
+        evaluations: u64,
+        checkpoint: PathBuf,
+        dir: PathBuf,
+    },
+    /// An unfinished checkpoint exists; neither resuming nor a fresh start was asked for.
+    #[error(
+        "an unfinished checkpoint of job {job} exists ({evaluations} evaluations, {})",
+        checkpoint.display()
+    )]
+    Unfinished {
+        job: String,
+        evaluations: u64,
+        checkpoint: PathBuf,
+    },
+    /// Resuming was asked for, but the directory holds no checkpoint of the job.
+    #[error("no checkpoint of job {job} in {}", dir.display())]
+    NoCheckpoint { job: String, dir: PathBuf },
+}
+
+/// Why no FMU library was found (see [`crate::write_fmu`]).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum LibraryProblem {
+    /// The backend FMU's own binary cannot be located.
+    #[error("the backend FMU's library: {0}")]
+    Backend(String),
+    /// `$QUADFORM_FMU_LIBRARY` names something that is not a file.
+    #[error("QUADFORM_FMU_LIBRARY = {} is not a file", .0.display())]
+    NotAFile(PathBuf),
+    /// `libquadform_fmu.so` is in none of these places.
+    #[error(
+        "the FMU library libquadform_fmu.so is not beside the running executable (looked in: {})",
+        paths(searched)
+    )]
+    NotFound { searched: Vec<PathBuf> },
+}
+
+fn paths(p: &[PathBuf]) -> String {
+    let shown: Vec<String> = p.iter().map(|p| p.display().to_string()).collect();
+    shown.join(", ")
+}
+
+impl TuneError {
+    /// An I/O failure on `path`.
+    pub fn io(path: &Path, e: impl std::fmt::Display) -> TuneError {
+        TuneError::Io {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        }
+    }
+}
