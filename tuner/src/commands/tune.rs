@@ -1,21 +1,19 @@
-//! `quadform tune`: the job, its baselines, the search, the held-out validation, the reports.
+//! `quadform tune`: the job from its file and the flags, then the tuner's run
+//! ([`quadform_tune::tune`]: baselines, search, held-out validation, reports), its errors
+//! worded for the command line, and a summary (or report.json) on standard output.
 
-use std::path::Path;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use quadform_model::control::ControllerKind;
-use quadform_model::Scenario;
 
 use crate::cli::{ControllerName, TuneArgs};
 use crate::error::{CliError, CliResult};
 use quadform_tune::error::{LibraryProblem, Refusal, TuneError};
 use quadform_tune::job::Job;
 use quadform_tune::job_file::DEFAULT_JOB;
-use quadform_tune::objective::{normalised_cost, Engine, SimObjective};
-use quadform_tune::report::{self, Assessment, Comparison, Report};
-use quadform_tune::write_fmu::FmuTarget;
-use quadform_tune::{job_hash, search_base, tune_with, RunOptions, SearchStatus};
+use quadform_tune::report::seeds_text;
+use quadform_tune::{tune, RunOptions, SearchStatus, TuneRequest};
 
 /// A tuner error worded for the command line (naming the flags that fix it); the exit code
 /// stays the library's class ([`CliError`]'s `From<TuneError>`).
@@ -99,30 +97,6 @@ pub fn load_job(args: &TuneArgs) -> CliResult<Job> {
     Ok(job)
 }
 
-fn assessment(obj: &SimObjective, candidate: &Scenario) -> Assessment {
-    let (summaries, eval) = obj.assess(candidate);
-    Assessment { summaries, eval }
-}
-
-/// The baseline PID (already run by the objective), the untuned start and the result.
-fn comparison(obj: &SimObjective, before: &Scenario, after: &Scenario) -> Comparison {
-    let pid = Assessment {
-        summaries: obj.baseline_summary.clone(),
-        eval: normalised_cost(
-            &obj.baseline_summary,
-            &obj.baseline,
-            obj.aggregation,
-            obj.penalty,
-        ),
-    };
-    Comparison {
-        set: obj.set.clone(),
-        pid,
-        before: assessment(obj, before),
-        after: assessment(obj, after),
-    }
-}
-
 /// The command line as typed (for "reproduce with").
 fn command_line() -> String {
     let mut parts: Vec<String> = std::env::args().collect();
@@ -142,12 +116,6 @@ fn command_line() -> String {
         })
         .collect::<Vec<_>>()
         .join(" ")
-}
-
-fn write(path: &Path, text: &str) -> CliResult<()> {
-    std::fs::write(path, text)
-        .with_context(|| format!("writing {}", path.display()))
-        .map_err(CliError::Runtime)
 }
 
 /// `quadform tune`.
@@ -183,113 +151,58 @@ pub fn run(args: &TuneArgs) -> CliResult<()> {
         .build()
         .map_err(|e| CliError::Runtime(anyhow::anyhow!("thread pool: {e}")))?;
     let threads = pool.current_num_threads();
-    pool.install(|| run_in_pool(args, &job, time_limit, threads, began))
-}
-
-fn run_in_pool(
-    args: &TuneArgs,
-    job: &Job,
-    time_limit: Option<Duration>,
-    threads: usize,
-    began: Instant,
-) -> CliResult<()> {
-    let base = search_base(job).map_err(on_command_line)?;
-    let hash = job_hash(job, &base);
-    let engine = Engine::open(&job.backend).map_err(on_command_line)?;
-    engine.check(&base).map_err(on_command_line)?;
-    // Checked before the search (a dry run), so a failure costs no search time.
-    let fmu_out = match &args.write_fmu {
-        Some(p) => Some(FmuTarget::prepare(p, &engine, &base).map_err(on_command_line)?),
-        None => None,
-    };
-    let training =
-        SimObjective::new(job, &engine, &base, &job.training).map_err(on_command_line)?;
-    let opts = RunOptions {
-        dir: args.out.clone(),
-        resume: args.resume,
-        fresh: args.fresh,
-        time_limit,
-        progress: !args.json,
-        checkpoint_interval: Duration::from_secs(1),
-        reopen_finished: args.write_fmu.is_some(),
-        kill_after: None,
-    };
-    let (space, outcome) = tune_with(job, &training, &opts).map_err(on_command_line)?;
-    let tuned = space.apply(&base, &outcome.best_u);
-    let validation =
-        SimObjective::new(job, &engine, &base, &job.validation).map_err(on_command_line)?;
-    let report = Report {
-        job,
-        job_hash: &hash,
-        space: &space,
-        base: &base,
-        outcome: &outcome,
-        training: comparison(&training, &base, &tuned),
-        validation: comparison(&validation, &base, &tuned),
+    let request = TuneRequest {
+        options: RunOptions {
+            dir: args.out.clone(),
+            resume: args.resume,
+            fresh: args.fresh,
+            time_limit,
+            progress: !args.json,
+            checkpoint_interval: Duration::from_secs(1),
+            // `--resume --write-fmu` packages a finished job from its recorded result.
+            reopen_finished: args.write_fmu.is_some(),
+            kill_after: None,
+        },
+        write_fmu: args.write_fmu.clone(),
         command: command_line(),
         threads,
-        wall_time: began.elapsed().as_secs_f64(),
+        began,
     };
-    let out = &args.out;
-    let json = report.json();
-    let text = serde_json::to_string_pretty(&json).map_err(|e| CliError::Runtime(e.into()))?;
-    write(&out.join("report.json"), &text)?;
-    write(&out.join("report.md"), &report.markdown())?;
-    write(&out.join("tuned.toml"), &report.tuned_toml())?;
-    report::convergence_png(
-        &out.join("convergence.png"),
-        &outcome,
-        &format!(
-            "quadform tune {} ({} evaluations)",
-            hash, outcome.evaluations
-        ),
-    )
-    .map_err(|e| CliError::Runtime(e.into()))?;
-    if let Some(target) = &fmu_out {
-        let v = &report.validation;
-        let origin = format!(
-            "`{}` (job {hash}, {} evaluations{}; validation cost {:.4} -> {:.4})",
-            report.command,
-            outcome.evaluations,
-            match outcome.status {
-                SearchStatus::Finished => "",
-                _ => ", stopped by the time limit: the best so far",
-            },
-            v.before.eval.cost,
-            v.after.eval.cost
-        );
-        target.write(&tuned, &origin).map_err(on_command_line)?;
+    let done = pool
+        .install(|| tune(&job, &request))
+        .map_err(on_command_line)?;
+    if let Some(fmu) = &done.fmu {
         if !args.json {
-            println!("tuned QuadFormation FMU: {}", target.path.display());
+            println!("tuned QuadFormation FMU: {}", fmu.display());
         }
     }
     if args.json {
-        println!("{text}");
+        println!("{}", done.report_json);
     } else {
-        let v = &report.validation;
-        let t = &report.training;
+        let (t, v) = (&done.training, &done.validation);
         println!(
-            "job {hash}: {} after {} evaluations in {:.1} s ({} threads)",
-            match outcome.status {
+            "job {}: {} after {} evaluations in {:.1} s ({} threads)",
+            done.job_hash,
+            match done.status {
                 SearchStatus::Finished => "finished",
                 _ => "stopped by the time limit (--resume continues)",
             },
-            outcome.evaluations,
-            report.wall_time,
+            done.evaluations,
+            done.wall_time,
             threads
         );
         println!(
             "training cost   {:.4} -> {:.4}   (PID = {:.4})",
-            t.before.eval.cost, t.after.eval.cost, t.pid.eval.cost
+            t.before, t.after, t.pid
         );
         println!(
             "validation cost {:.4} -> {:.4}   (PID = {:.4}, held-out seeds {})",
-            v.before.eval.cost,
-            v.after.eval.cost,
-            v.pid.eval.cost,
-            report::seeds_text(&v.set.seeds)
+            v.before,
+            v.after,
+            v.pid,
+            seeds_text(&done.validation_seeds)
         );
-        println!("reports in {}", out.display());
+        println!("reports in {}", args.out.display());
     }
     Ok(())
 }

@@ -1,4 +1,4 @@
-//! A search's checkpoint (SPEC §11, checkpoint and resume): the file format, the evaluation
+//! A search's checkpoint (design §11, checkpoint and resume): the file format, the evaluation
 //! records, and the rules that decide whether a search starts fresh, resumes or is refused.
 //!
 //! A job's directory holds, named by its hash, `checkpoint-<hash>.bin` (the magic bytes, then

@@ -1,4 +1,4 @@
-//! Per-run figures of merit (SPEC §8, §11): the native backend's run, and the time integrals
+//! Per-run figures of merit (design §8, §11): the native backend's run, and the time integrals
 //! of the tracking error that both backends compute on the physics grid, the native one from
 //! the `Simulation`, the `fmu:` one from the FMU's `uavN.err.*` outputs
 //! ([`crate::fmu_backend`]), with one sampler so that their figures agree bit for bit.

@@ -1,4 +1,4 @@
-//! The reparameterised form of one channel's fuzzy PID (SPEC §11): ordering-free quantities
+//! The reparameterised form of one channel's fuzzy PID (design §11): ordering-free quantities
 //! (minima and non-negative spans, fractions of the integral-gain bound, center extents and
 //! split fractions) and the physical values they stand for. Every form inside its bounds maps
 //! to a valid configuration; [`crate::space::Space`] decides which quantities are free.

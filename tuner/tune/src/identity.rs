@@ -1,4 +1,4 @@
-//! A job's identity (SPEC §11): the hash that names its checkpoint and trace and heads its
+//! A job's identity (design §11): the hash that names its checkpoint and trace and heads its
 //! reports, and the versions of the crates that decide a result.
 
 use quadform_model::Scenario;

@@ -1,4 +1,4 @@
-//! The tuning job (SPEC §11, §18): one validated [`Job`] and its settings. Reading, defaults
+//! The tuning job (design §11, §18): one validated [`Job`] and its settings. Reading, defaults
 //! and validation of the TOML file are [`crate::job_file`]'s.
 //!
 //! The job's `Serialize` form (keys, order, number kinds) is its identity: it feeds

@@ -1,4 +1,4 @@
-//! The tuning job's TOML file (SPEC §18): a job file merged over the built-in defaults
+//! The tuning job's TOML file (design §18): a job file merged over the built-in defaults
 //! ([`DEFAULT_JOB`]), read with serde into a typed file form (unknown keys refused), then
 //! checked into one [`Job`]. Every error names the dotted key, the value and what is allowed.
 //!

@@ -1,4 +1,4 @@
-//! The solvers' phases (SPEC §11): the initial population and argmin's particle swarm, then
+//! The solvers' phases (design §11): the initial population and argmin's particle swarm, then
 //! Nelder–Mead from the best points at least `separation` apart, each start with an equal share
 //! of the budget left. One step is one iteration (or one phase change); the phase, solver
 //! states included, is what a checkpoint holds.

@@ -12,7 +12,7 @@ use serde_json::{json, Value};
 use crate::checkpoint::SearchStatus;
 use crate::identity::crate_versions;
 use crate::job::{Job, RunSet};
-use crate::objective::{Evaluation, ScenarioSummary};
+use crate::objective::{normalised_cost, Evaluation, ScenarioSummary, SimObjective};
 use crate::search::Outcome;
 use crate::space::Space;
 
@@ -30,6 +30,35 @@ pub struct Comparison {
     pub pid: Assessment,
     pub before: Assessment,
     pub after: Assessment,
+}
+
+impl Assessment {
+    /// `candidate` measured by `obj`.
+    pub fn of(obj: &SimObjective, candidate: &Scenario) -> Assessment {
+        let (summaries, eval) = obj.assess(candidate);
+        Assessment { summaries, eval }
+    }
+}
+
+impl Comparison {
+    /// The baseline PID (already run by the objective), `before` and `after` on `obj`'s runs.
+    pub fn of(obj: &SimObjective, before: &Scenario, after: &Scenario) -> Comparison {
+        let pid = Assessment {
+            summaries: obj.baseline_summary.clone(),
+            eval: normalised_cost(
+                &obj.baseline_summary,
+                &obj.baseline,
+                obj.aggregation,
+                obj.penalty,
+            ),
+        };
+        Comparison {
+            set: obj.set.clone(),
+            pid,
+            before: Assessment::of(obj, before),
+            after: Assessment::of(obj, after),
+        }
+    }
 }
 
 /// Everything the reports are written from.

@@ -1,4 +1,4 @@
-//! The search loop (SPEC §11): argmin's particle swarm, then a Nelder–Mead polish (optionally
+//! The search loop (design §11): argmin's particle swarm, then a Nelder–Mead polish (optionally
 //! from several starts), on the normalised box [0, 1]^n, within an evaluation budget and a
 //! time limit.
 //!

@@ -1,0 +1,190 @@
+//! A whole tuning run (design §11): the baseline PID on the training runs, the search, the
+//! held-out validation, the reports in the output directory and, when asked, the tuned FMU
+//! (tried once before the search, so that a problem with it costs no search time). A front end
+//! turns its arguments into a [`TuneRequest`] and shows the [`TuneSummary`].
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use quadform_model::Scenario;
+
+use crate::checkpoint::SearchStatus;
+use crate::error::TuneError;
+use crate::identity::job_hash;
+use crate::job::Job;
+use crate::objective::{Engine, Objective, SimObjective};
+use crate::report::{self, Comparison, Report};
+use crate::search::{optimize, Outcome, PointCost, RunOptions, Search, SearchPlan};
+use crate::space::Space;
+use crate::write_fmu::FmuTarget;
+
+/// What a tuning run needs besides its job.
+#[derive(Debug, Clone)]
+pub struct TuneRequest {
+    /// The search's files, resume policy and limits; the reports go to `options.dir` too.
+    pub options: RunOptions,
+    /// Also write a tuned QuadFormation.fmu here.
+    pub write_fmu: Option<PathBuf>,
+    /// How the run was invoked: the "reproduce with" line of the reports and the FMU.
+    pub command: String,
+    /// Worker threads of the pool the run is installed in (reported, never deciding).
+    pub threads: usize,
+    /// When the run began: the reported wall time counts from here.
+    pub began: Instant,
+}
+
+/// Normalised costs of the baseline PID, the untuned start and the result on one run set.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Costs {
+    pub pid: f64,
+    pub before: f64,
+    pub after: f64,
+}
+
+/// What a tuning run did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TuneSummary {
+    pub job_hash: String,
+    pub status: SearchStatus,
+    pub evaluations: u64,
+    /// Wall time from [`TuneRequest::began`] to the reports, s.
+    pub wall_time: f64,
+    pub training: Costs,
+    pub validation: Costs,
+    /// The held-out seeds.
+    pub validation_seeds: Vec<u64>,
+    /// `report.json` as written.
+    pub report_json: String,
+    /// The tuned FMU, when one was asked for.
+    pub fmu: Option<PathBuf>,
+}
+
+fn costs(c: &Comparison) -> Costs {
+    Costs {
+        pid: c.pid.eval.cost,
+        before: c.before.eval.cost,
+        after: c.after.eval.cost,
+    }
+}
+
+fn write(path: &Path, text: &str) -> Result<(), TuneError> {
+    std::fs::write(path, text).map_err(|e| TuneError::io(path, e))
+}
+
+/// Runs (or resumes) `job` as `request` says and writes `report.json`, `report.md`,
+/// `tuned.toml` and `convergence.png` into the output directory.
+pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> {
+    let base = search_base(job)?;
+    let hash = job_hash(job, &base);
+    let engine = Engine::open(&job.backend)?;
+    engine.check(&base)?;
+    let fmu_out = match &request.write_fmu {
+        Some(p) => Some(FmuTarget::prepare(p, &engine, &base)?),
+        None => None,
+    };
+    let training = SimObjective::new(job, &engine, &base, &job.training)?;
+    let (space, outcome) = tune_with(job, &training, &request.options)?;
+    let tuned = space.apply(&base, &outcome.best_u);
+    let validation = SimObjective::new(job, &engine, &base, &job.validation)?;
+    let report = Report {
+        job,
+        job_hash: &hash,
+        space: &space,
+        base: &base,
+        outcome: &outcome,
+        training: Comparison::of(&training, &base, &tuned),
+        validation: Comparison::of(&validation, &base, &tuned),
+        command: request.command.clone(),
+        threads: request.threads,
+        wall_time: request.began.elapsed().as_secs_f64(),
+    };
+    let out = &request.options.dir;
+    let text = serde_json::to_string_pretty(&report.json())
+        .map_err(|e| TuneError::Runtime(format!("report.json: {e}")))?;
+    write(&out.join("report.json"), &text)?;
+    write(&out.join("report.md"), &report.markdown())?;
+    write(&out.join("tuned.toml"), &report.tuned_toml())?;
+    let png = out.join("convergence.png");
+    let title = format!(
+        "quadform tune {} ({} evaluations)",
+        hash, outcome.evaluations
+    );
+    report::convergence_png(&png, &outcome, &title).map_err(|e| TuneError::io(&png, e))?;
+    if let Some(target) = &fmu_out {
+        let v = &report.validation;
+        let origin = format!(
+            "`{}` (job {hash}, {} evaluations{}; validation cost {:.4} -> {:.4})",
+            report.command,
+            outcome.evaluations,
+            match outcome.status {
+                SearchStatus::Finished => "",
+                _ => ", stopped by the time limit: the best so far",
+            },
+            v.before.eval.cost,
+            v.after.eval.cost
+        );
+        target.write(&tuned, &origin)?;
+    }
+    Ok(TuneSummary {
+        job_hash: hash.clone(),
+        status: outcome.status,
+        evaluations: outcome.evaluations,
+        wall_time: report.wall_time,
+        training: costs(&report.training),
+        validation: costs(&report.validation),
+        validation_seeds: job.validation.seeds.clone(),
+        report_json: text,
+        fmu: fmu_out.map(|t| t.path),
+    })
+}
+
+/// The scenario the search perturbs: the job's base with its controller.
+pub fn search_base(job: &Job) -> Result<Scenario, TuneError> {
+    let mut base = job.base_scenario()?;
+    base.controller = job.controller;
+    Ok(base)
+}
+
+/// Runs (or resumes) the search of `job` on `objective`: the machinery [`tune`] uses, with
+/// any objective. Returns the space (to map the best point back) and the outcome.
+pub fn tune_with(
+    job: &Job,
+    objective: &dyn Objective,
+    opts: &RunOptions,
+) -> Result<(Space, Outcome), TuneError> {
+    let base = search_base(job)?;
+    let space = job.space(&base)?;
+    let eval = |u: &[f64]| {
+        let cand = space.apply(&base, u);
+        let e = objective.evaluate(&cand);
+        let mut detail = serde_json::Map::new();
+        detail.insert("params".into(), serde_json::json!(space.named(u)));
+        if !e.scenarios.is_empty() {
+            let m: serde_json::Map<String, serde_json::Value> = e
+                .scenarios
+                .iter()
+                .map(|(k, v)| (k.clone(), serde_json::json!(v)))
+                .collect();
+            detail.insert("scenarios".into(), serde_json::Value::Object(m));
+        }
+        detail.insert("failures".into(), e.failures.into());
+        PointCost {
+            cost: e.cost,
+            detail,
+        }
+    };
+    let search = Search {
+        dim: space.dim(),
+        start: space.start(),
+        eval: &eval,
+        penalty: job.cost.penalty,
+    };
+    let plan = SearchPlan {
+        solver: job.solver.clone(),
+        max_evals: job.max_evals,
+        seed: job.seed,
+        job_hash: job_hash(job, &base),
+    };
+    let outcome = optimize(&search, &plan, opts)?;
+    Ok((space, outcome))
+}
