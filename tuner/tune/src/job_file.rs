@@ -336,17 +336,17 @@ fn reworded(message: &str) -> String {
 /// What a known key may hold (with the field to name: a bound's whole pair), or `None` for a
 /// key the job file does not have (serde's own message then lists the keys it has).
 fn expected(raw: &Table, path: &str) -> Option<(String, String)> {
-    let key: String = path
-        .split('[')
-        .enumerate()
-        .map(|(i, s)| {
-            if i == 0 {
-                s
-            } else {
-                s.split_once(']').map_or(s, |x| x.1)
-            }
-        })
-        .collect();
+    // The key without its array indices: `training.seeds[1]` → `training.seeds`.
+    let mut key = String::new();
+    let mut depth = 0;
+    for c in path.chars() {
+        match c {
+            '[' => depth += 1,
+            ']' => depth -= 1,
+            c if depth == 0 => key.push(c),
+            _ => {}
+        }
+    }
     let indexed = key != path;
     let parts: Vec<&str> = key.split('.').collect();
     let allowed = match parts.as_slice() {
@@ -355,10 +355,12 @@ fn expected(raw: &Table, path: &str) -> Option<(String, String)> {
         ["backend"] => "must be \"native\" or \"fmu:PATH\"".into(),
         ["cost", "metric"] => one_of::<Metric>(),
         ["cost", "aggregate"] => one_of::<Aggregation>(),
-        [_, "scenarios"] if indexed => one_of::<DisturbanceKind>(),
-        [_, "scenarios"] => format!("must be a list of cases: {}", names::<DisturbanceKind>()),
-        [_, "seeds"] if indexed => "must be an integer >= 0".into(),
-        [_, "seeds"] => "must be a list of integers >= 0".into(),
+        ["training" | "validation", "scenarios"] if indexed => one_of::<DisturbanceKind>(),
+        ["training" | "validation", "scenarios"] => {
+            format!("must be a list of cases: {}", names::<DisturbanceKind>())
+        }
+        ["training" | "validation", "seeds"] if indexed => "must be an integer >= 0".into(),
+        ["training" | "validation", "seeds"] => "must be a list of integers >= 0".into(),
         ["params", _] => "must be a table".into(),
         ["params", group, k] => {
             let field = format!("params.{group}.{k}");

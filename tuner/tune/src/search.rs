@@ -4,7 +4,7 @@
 //!
 //! The solvers run through argmin's `Solver` trait; this loop plays argmin's executor: it owns
 //! the iteration, the time limit and when to checkpoint. Its parts: the solvers' phases
-//! ([`crate::phases`]), the book of evaluations with the budget ([`crate::book`]), the
+//! (`phases.rs`), the book of evaluations with the budget (`book.rs`), the
 //! checkpoint file ([`crate::checkpoint`]) and what watches the search ([`crate::observe`]:
 //! the trace, the progress bar).
 //!
