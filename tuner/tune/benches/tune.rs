@@ -6,12 +6,12 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use quadform_tune::job::{Backend, Job};
 use quadform_tune::objective::{Engine, Objective, SimObjective};
-use quadform_tune::{search_base, Space};
+use quadform_tune::search_base;
 
 fn bench(c: &mut Criterion) {
     let job = Job::default_job();
     let base = search_base(&job).unwrap();
-    let space = Space::new(&job, &base).unwrap();
+    let space = job.space(&base).unwrap();
     let start = space.start();
     c.bench_function("space_apply", |b| b.iter(|| space.apply(&base, &start)));
     let pool = rayon::ThreadPoolBuilder::new()
@@ -21,7 +21,9 @@ fn bench(c: &mut Criterion) {
     let cand = space.apply(&base, &start);
     let fmu_dir = std::env::var_os("QUADFORM_FMU_DIR")
         .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/fmu"));
+        .unwrap_or_else(|| {
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu")
+        });
     let fmu = fmu_dir.join("QuadFormation.fmu");
     let mut engines = vec![("evaluation_2_threads", Engine::Native)];
     if fmu.is_file() {
