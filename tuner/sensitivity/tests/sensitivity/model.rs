@@ -10,9 +10,7 @@ use quadform_sensitivity::{
     morris, plan, Job, Method, ModelEvaluator, SensitivityError, Target, DIVERGED_RMSE,
 };
 
-fn job(toml: &str) -> Job {
-    Job::from_toml(toml).unwrap_or_else(|e| panic!("job should parse: {e}\n{toml}"))
-}
+use crate::fixtures::job;
 
 fn evaluator(job: &Job) -> ModelEvaluator {
     let r = job.resolve().expect("resolve");
