@@ -4,10 +4,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use quadform_sensitivity::model::default_job;
-use quadform_sensitivity::plan as plan_fn;
-use quadform_sensitivity::{
-    analyze, builtin_evaluator, evaluate, plan, Job, Method, ModelEvaluator,
-};
+use quadform_sensitivity::{analyze, evaluate, plan, Evaluator, Job, Method};
 
 const JOB: &str = r#"
 method = "sobol"
@@ -20,22 +17,22 @@ function = "ishigami"
 
 fn bench(c: &mut Criterion) {
     let job = Job::from_toml(JOB).expect("bench job parses");
-    let plan = plan(&job).expect("bench plan");
-    let f = builtin_evaluator(&plan).expect("built-in target");
-    let outputs = evaluate(&plan, f).expect("evaluation");
+    let sobol_plan = plan(&job).expect("bench plan");
+    let f = Evaluator::new(&sobol_plan).expect("built-in target");
+    let outputs = evaluate(&sobol_plan, |x: &[f64]| f.eval(x)).expect("evaluation");
     let mut g = c.benchmark_group("sobol_ishigami_n16384");
     g.sample_size(10);
     g.bench_function("design", |b| b.iter(|| plan_of(&job)));
     g.bench_function("analysis_1000_resamples", |b| {
-        b.iter(|| analyze(&plan, &outputs).expect("analysis"))
+        b.iter(|| analyze(&sobol_plan, &outputs).expect("analysis"))
     });
     g.finish();
 
     let job = default_job(Method::Morris).expect("built-in job");
-    let model_plan = plan_fn(&job).expect("built-in plan");
-    let ev = ModelEvaluator::from_plan(&model_plan)
-        .expect("evaluator")
-        .expect("model target");
+    let model_plan = plan(&job).expect("built-in plan");
+    let Ok(Evaluator::Model(ev)) = Evaluator::new(&model_plan) else {
+        panic!("the built-in job's target is the model")
+    };
     let mut g = c.benchmark_group("model_builtin_morris");
     g.sample_size(10);
     g.bench_function("row_5_runs_of_30s", |b| {

@@ -54,6 +54,13 @@ pub enum SensitivityError {
         #[source]
         source: ConfigError,
     },
+    /// Design rows whose scenario patch was invalid while evaluating (impossible for a plan made
+    /// by [`crate::plan::plan`], which checks every row); their outputs were written as `null`.
+    #[error("{count} design rows gave an invalid scenario (written as null); first: {first}")]
+    InvalidRows { count: usize, first: String },
+    /// A plot could not be drawn or written.
+    #[error("plotting {}: {message}", path.display())]
+    Plot { path: PathBuf, message: String },
     /// Merging shard files: these design rows were in none of them.
     #[error("{} design rows missing from the shard files: {}", rows.len(), row_list(rows))]
     MissingRows { rows: Vec<usize> },

@@ -9,9 +9,10 @@
 
 use std::f64::consts::PI;
 
+use quadform_model::names::{Choice, Named};
 use serde::{Deserialize, Serialize};
 
-use super::Factor;
+use crate::factor::Factor;
 
 /// Ishigami constant a.
 pub const ISHIGAMI_A: f64 = 7.0;
@@ -20,7 +21,8 @@ pub const ISHIGAMI_B: f64 = 0.1;
 /// The G-function's a_i (importance falls as a_i grows).
 pub const SOBOL_G_A: [f64; 8] = [0.0, 1.0, 4.5, 9.0, 99.0, 99.0, 99.0, 99.0];
 
-/// A built-in function of the factors, selected in a job as `target = { function = "..." }`.
+/// A built-in function of the factors, selected in a job as `target = { function = "..." }`;
+/// its name there, in reports and on the command line is its [`Named`] name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TestFunction {
@@ -30,15 +32,25 @@ pub enum TestFunction {
     SobolG,
 }
 
-impl TestFunction {
-    /// The function's name as written in a job.
-    pub fn name(self) -> &'static str {
-        match self {
-            TestFunction::Ishigami => "ishigami",
-            TestFunction::SobolG => "sobol_g",
-        }
-    }
+impl Named for TestFunction {
+    const WHAT: &'static str = "test function";
+    const CHOICES: &'static [Choice<Self>] = &[
+        Choice {
+            value: TestFunction::Ishigami,
+            name: "ishigami",
+            help: "Ishigami-Homma (a = 7, b = 0.1), 3 factors",
+        },
+        Choice {
+            value: TestFunction::SobolG,
+            name: "sobol_g",
+            help: "Sobol' G-function, 8 factors",
+        },
+    ];
+}
 
+quadform_model::named_str!(TestFunction);
+
+impl TestFunction {
     /// Number of factors.
     pub fn dimension(self) -> usize {
         match self {
@@ -142,6 +154,20 @@ fn sobol_g_variances(a: &[f64]) -> (Vec<f64>, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn names_are_the_serde_names_and_parse_back() {
+        for c in TestFunction::CHOICES {
+            assert_eq!(
+                serde_json::to_value(c.value).ok(),
+                Some(serde_json::Value::String(c.name.into()))
+            );
+            assert_eq!(c.name.parse::<TestFunction>().ok(), Some(c.value));
+            assert_eq!(c.value.factors().len(), c.value.dimension());
+        }
+        let err = "rosenbrock".parse::<TestFunction>().unwrap_err();
+        assert!(err.to_string().contains("ishigami, sobol_g"), "{err}");
+    }
 
     #[test]
     fn ishigami_analytic_matches_published_values() {

@@ -1,183 +1,111 @@
-//! Report writers: JSON (one object per output, the issue's keys) and a Markdown table.
+//! The files of a run (design §12): job.toml and plan.json before evaluating; report.json,
+//! report.md (what was analysed, then the method's tables) and the method's plot after.
 
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use serde_json::Value;
+use quadform_model::Named;
 
-use super::{Analysis, Result, SensitivityError};
+use crate::error::{Result, SensitivityError};
+use crate::job::Job;
+use crate::methods::Analysis;
+use crate::plan::Plan;
+use crate::target::Target;
 
-impl Analysis {
-    /// The report as JSON. Each output gives one object: Sobol
-    /// `{"method": "sobol", "output", "factors", "S1", "S1_conf", "ST", "ST_conf", "confidence",
-    /// "evaluations"}`, Morris `{"method": "morris", "output", "factors", "mu", "mu_star", "sigma",
-    /// "mu_star_conf", "confidence", "evaluations"}`, one-at-a-time `{"method": "oat", "output",
-    /// "factors", "nominal", "levels", "values", "swing", "evaluations"}`. One output: that
-    /// object; several: an array of them in output order. NaN (a constant output) is `null`.
-    pub fn to_json(&self) -> Value {
-        let items: Result<Vec<Value>, serde_json::Error> = match self {
-            Analysis::Oat(v) => v.iter().map(serde_json::to_value).collect(),
-            Analysis::Morris(v) => v.iter().map(serde_json::to_value).collect(),
-            Analysis::Sobol(v) => v.iter().map(serde_json::to_value).collect(),
+fn create_dir(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| SensitivityError::io(dir, e))
+}
+
+fn write(path: &Path, text: &str) -> Result<()> {
+    std::fs::write(path, text).map_err(|e| SensitivityError::io(path, e))
+}
+
+/// Writes `job.toml` (the job as run: running it again gives the same plan) and `plan.json`
+/// into `dir`, created if missing; returns their paths.
+pub fn write_job(dir: &Path, job: &Job, plan: &Plan) -> Result<[PathBuf; 2]> {
+    create_dir(dir)?;
+    let job_path = dir.join("job.toml");
+    write(&job_path, &job.to_toml()?)?;
+    let plan_path = dir.join("plan.json");
+    plan.save(&plan_path)?;
+    Ok([job_path, plan_path])
+}
+
+/// Writes report.json, report.md and the method's plot (`<method>.png`) into `dir`, created if
+/// missing; returns their paths in that order.
+pub fn write_reports(dir: &Path, plan: &Plan, analysis: &Analysis) -> Result<Vec<PathBuf>> {
+    create_dir(dir)?;
+    let json = dir.join("report.json");
+    write(&json, &(analysis.to_json_string() + "\n"))?;
+    let png = dir.join(format!("{}.png", plan.method().name()));
+    analysis
+        .plot(&png, plan.target.value_label())
+        .map_err(|e| SensitivityError::Plot {
+            path: png.clone(),
+            message: e.to_string(),
+        })?;
+    let md = dir.join("report.md");
+    let mut text = describe_plan(plan);
+    text.push_str(&analysis.to_markdown());
+    let _ = writeln!(
+        text,
+        "![{} plot]({})",
+        plan.method().name(),
+        png.file_name().and_then(|n| n.to_str()).unwrap_or_default()
+    );
+    write(&md, &text)?;
+    Ok(vec![json, md, png])
+}
+
+/// The Markdown head of a report: what was analysed and how.
+pub fn describe_plan(plan: &Plan) -> String {
+    let mut s = format!("# Sensitivity analysis ({})\n\n", plan.method().name());
+    match &plan.target {
+        Target::Function(f) => {
+            let _ = writeln!(s, "- Target: the built-in function `{}`.", f.name());
+        }
+        Target::Model(m) => {
+            let cases: Vec<&str> = m.scenarios.iter().map(|c| c.name()).collect();
+            let _ = writeln!(
+                s,
+                "- Target: the formation, preset `{}`, cases {}, seeds {:?}, {} s per run \
+                 ({} simulations per row); output = formation RMSE (mean of x, y, z; m), \
+                 per case (mean over seeds) and `rmse.mean` over the cases.",
+                m.preset,
+                cases.join(", "),
+                m.seeds,
+                m.duration,
+                m.runs_per_row()
+            );
+            for (k, v) in &m.set {
+                let _ = writeln!(s, "- Fixed: `{k} = {v}`.");
+            }
+        }
+    }
+    let _ = writeln!(
+        s,
+        "- Design: {}; {} rows; seed {}; bootstrap {} resamples at {} %; job `{}`.\n",
+        plan.design.describe(),
+        plan.rows.len(),
+        plan.seed,
+        plan.bootstrap.resamples,
+        plan.bootstrap.confidence * 100.0,
+        &plan.job_hash[..plan.job_hash.len().min(16)]
+    );
+    s.push_str("| factor | range | drives |\n|---|---|---|\n");
+    for f in &plan.factors {
+        let drives = match &plan.target {
+            Target::Function(_) => String::new(),
+            Target::Model(m) => m
+                .factors
+                .iter()
+                .filter(|spec| spec.factor == f.name)
+                .map(|spec| spec.keys().join(", "))
+                .collect::<Vec<_>>()
+                .join(", "),
         };
-        let mut items = items.unwrap_or_default();
-        if items.len() == 1 {
-            items.pop().unwrap_or(Value::Null)
-        } else {
-            Value::Array(items)
-        }
+        let _ = writeln!(s, "| {} | [{}, {}] | {} |", f.name, f.lo, f.hi, drives);
     }
-
-    /// The report as Markdown: per output a heading and a table, factors ranked by ST (Sobol),
-    /// μ* (Morris) or swing (one-at-a-time), largest first.
-    pub fn to_markdown(&self) -> String {
-        let mut s = String::new();
-        match self {
-            Analysis::Sobol(v) => {
-                for r in v {
-                    let pct = r.confidence * 100.0;
-                    let _ = writeln!(
-                        s,
-                        "### Sobol indices of `{}` ({} evaluations, ± = {pct} % half-width)\n",
-                        r.output, r.evaluations
-                    );
-                    s.push_str("| factor | S1 | ± | ST | ± |\n|---|---:|---:|---:|---:|\n");
-                    for i in ranking(&r.st) {
-                        let _ = writeln!(
-                            s,
-                            "| {} | {} | {} | {} | {} |",
-                            r.factors[i],
-                            num(r.s1[i]),
-                            num(r.s1_conf[i]),
-                            num(r.st[i]),
-                            num(r.st_conf[i])
-                        );
-                    }
-                    s.push('\n');
-                }
-            }
-            Analysis::Morris(v) => {
-                for r in v {
-                    let pct = r.confidence * 100.0;
-                    let _ = writeln!(s, "### Morris elementary effects of `{}` ({} evaluations, ± = {pct} % half-width)\n", r.output, r.evaluations);
-                    s.push_str("| factor | μ* | ± | μ | σ |\n|---|---:|---:|---:|---:|\n");
-                    for i in ranking(&r.mu_star) {
-                        let _ = writeln!(
-                            s,
-                            "| {} | {} | {} | {} | {} |",
-                            r.factors[i],
-                            num(r.mu_star[i]),
-                            num(r.mu_star_conf[i]),
-                            num(r.mu[i]),
-                            num(r.sigma[i])
-                        );
-                    }
-                    s.push('\n');
-                }
-            }
-            Analysis::Oat(v) => {
-                for r in v {
-                    let _ = writeln!(
-                        s,
-                        "### One-at-a-time sweeps of `{}` ({} evaluations)\n",
-                        r.output, r.evaluations
-                    );
-                    s.push_str(
-                        "| factor | nominal | min | max | swing |\n|---|---:|---:|---:|---:|\n",
-                    );
-                    for i in ranking(&r.swing) {
-                        let min = r.values[i].iter().copied().fold(f64::INFINITY, f64::min);
-                        let max = r.values[i]
-                            .iter()
-                            .copied()
-                            .fold(f64::NEG_INFINITY, f64::max);
-                        let _ = writeln!(
-                            s,
-                            "| {} | {} | {} | {} | {} |",
-                            r.factors[i],
-                            num(r.nominal[i]),
-                            num(min),
-                            num(max),
-                            num(r.swing[i])
-                        );
-                    }
-                    s.push('\n');
-                }
-            }
-        }
-        s
-    }
-
-    /// [`Self::to_json`] as pretty text, keys in the order listed there.
-    pub fn to_json_string(&self) -> String {
-        fn pretty<T: serde::Serialize>(v: &[T]) -> String {
-            let text = match v {
-                [one] => serde_json::to_string_pretty(one),
-                many => serde_json::to_string_pretty(many),
-            };
-            text.unwrap_or_default()
-        }
-        match self {
-            Analysis::Oat(v) => pretty(v),
-            Analysis::Morris(v) => pretty(v),
-            Analysis::Sobol(v) => pretty(v),
-        }
-    }
-
-    /// Writes [`Self::to_json_string`] to `path`.
-    pub fn write_json(&self, path: &Path) -> Result<()> {
-        std::fs::write(path, self.to_json_string() + "\n")
-            .map_err(|e| SensitivityError::io(path, e))
-    }
-
-    /// Writes [`Self::to_markdown`] to `path`.
-    pub fn write_markdown(&self, path: &Path) -> Result<()> {
-        std::fs::write(path, self.to_markdown()).map_err(|e| SensitivityError::io(path, e))
-    }
-}
-
-/// Indices sorted by value, largest first (NaN last; ties keep factor order).
-fn ranking(values: &[f64]) -> Vec<usize> {
-    let mut idx: Vec<usize> = (0..values.len()).collect();
-    idx.sort_by(|&a, &b| {
-        let (x, y) = (values[a], values[b]);
-        match (x.is_nan(), y.is_nan()) {
-            (true, true) => std::cmp::Ordering::Equal,
-            (true, false) => std::cmp::Ordering::Greater,
-            (false, true) => std::cmp::Ordering::Less,
-            (false, false) => y.total_cmp(&x),
-        }
-    });
-    idx
-}
-
-/// A number with 4 significant digits (scientific outside [1e-3, 1e5)); `n/a` for NaN.
-fn num(x: f64) -> String {
-    if x.is_nan() {
-        return "n/a".to_string();
-    }
-    let a = x.abs();
-    if a == 0.0 {
-        "0".to_string()
-    } else if (1e-3..1e5).contains(&a) {
-        let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
-        format!("{x:.decimals$}")
-    } else {
-        format!("{x:.3e}")
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn numbers_have_four_significant_digits() {
-        assert_eq!(num(0.31391), "0.3139");
-        assert_eq!(num(12.3456), "12.35");
-        assert_eq!(num(-0.00123442), "-0.001234");
-        assert_eq!(num(1.5e-6), "1.500e-6");
-        assert_eq!(num(f64::NAN), "n/a");
-        assert_eq!(ranking(&[0.1, f64::NAN, 0.5, 0.1]), vec![2, 0, 3, 1]);
-    }
+    s.push('\n');
+    s
 }

@@ -21,7 +21,11 @@ use quadform_model::ConfigError;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{analyze, Analysis, Plan, Result, SensitivityError};
+use crate::analysis::analyze;
+use crate::error::{Result, SensitivityError};
+use crate::methods::Analysis;
+use crate::plan::Plan;
+use crate::progress::Progress;
 
 /// Shard `index` of `count` (1-based): the rows i with i mod count = index − 1.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -70,7 +74,7 @@ impl fmt::Display for Shard {
 impl FromStr for Shard {
     type Err = ConfigError;
 
-    /// Parses `k/N` (the CLI's `--shard`).
+    /// Parses `k/N`.
     fn from_str(s: &str) -> Result<Shard, ConfigError> {
         let bad = || ConfigError::new("shard", s, "must be k/N with 1 <= k <= N");
         let (k, n) = s.split_once('/').ok_or_else(bad)?;
@@ -256,9 +260,16 @@ pub struct ShardRun {
 }
 
 /// Evaluates shard `shard` of the plan into the JSONL file `out`, in parallel (rayon), writing
-/// and flushing each row as it completes. If `out` already holds part of this shard, only the
-/// missing rows are evaluated (resume); a file of another plan or shard is refused.
-pub fn eval_shard<F>(plan: &Plan, shard: Shard, out: &Path, f: F) -> Result<ShardRun>
+/// and flushing each row as it completes and telling `progress`. If `out` already holds part
+/// of this shard, only the missing rows are evaluated (resume); a file of another plan or shard
+/// is refused.
+pub fn eval_shard<F>(
+    plan: &Plan,
+    shard: Shard,
+    out: &Path,
+    f: F,
+    progress: &dyn Progress,
+) -> Result<ShardRun>
 where
     F: Fn(&[f64]) -> Vec<f64> + Sync,
 {
@@ -302,6 +313,7 @@ where
     };
     let todo: Vec<usize> = shard.rows(total).filter(|r| !done.contains(r)).collect();
     let expected = plan.outputs.len();
+    progress.start(shard.rows(total).count(), done.len());
     let (tx, rx) = std::sync::mpsc::channel::<(usize, Vec<f64>)>();
     let written = std::thread::scope(|scope| {
         let writer = scope.spawn(move || -> Result<usize> {
@@ -325,6 +337,7 @@ where
         });
         let evaluated = todo.par_iter().try_for_each_with(tx, |tx, &row| {
             let y = f(&plan.rows[row]);
+            progress.row_done();
             if y.len() != expected {
                 return Err(SensitivityError::OutputCount {
                     row,
@@ -339,7 +352,9 @@ where
             .join()
             .map_err(|_| SensitivityError::format(out, "the writer thread panicked"))??;
         evaluated.map(|()| written)
-    })?;
+    });
+    progress.finish();
+    let written = written?;
     Ok(ShardRun {
         shard,
         rows: shard.rows(total).count(),

@@ -1,7 +1,19 @@
-//! Small statistics helpers: the normal quantile, sample standard deviation, seeded streams.
+//! Small statistics helpers: bootstrap settings, the normal quantile, sample standard
+//! deviation, seeded streams.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// Bootstrap settings of the confidence half-widths.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bootstrap {
+    /// Number of resamples.
+    pub resamples: usize,
+    /// Confidence level in (0, 1).
+    pub confidence: f64,
+}
 
 /// The ChaCha8 stream of a plan's design (Morris trajectories).
 pub fn design_rng(seed: u64) -> ChaCha8Rng {

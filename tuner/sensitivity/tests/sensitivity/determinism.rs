@@ -1,7 +1,7 @@
 //! Determinism: the same seed gives bit-identical designs, analyses and shard files on one and
 //! two threads.
 
-use quadform_sensitivity::{eval_shard, merge_shards, Shard};
+use quadform_sensitivity::{eval_shard, merge_shards, Shard, Silent};
 
 use crate::fixtures::{
     analysis_bits, bits2, builtin, morris_job, plan_of, run_builtin, scratch, sobol_job,
@@ -29,7 +29,8 @@ fn same_seed_gives_identical_results_on_one_and_two_threads() {
                     let a = run_builtin(&plan);
                     let path = dir.join(format!("t{threads}.jsonl"));
                     let _ = std::fs::remove_file(&path);
-                    eval_shard(&plan, Shard::whole(), &path, builtin(&plan)).expect("shard");
+                    eval_shard(&plan, Shard::whole(), &path, builtin(&plan), &Silent)
+                        .expect("shard");
                     let merged = merge_shards(&plan, &[&path]).expect("merge");
                     (analysis_bits(&a), bits2(&plan.rows), bits2(&merged))
                 })

@@ -1,9 +1,10 @@
 //! Jobs, plans and reports: bad jobs name the field, the model target's specs, the plan
 //! file round trip and hash, the report keys.
 
+use quadform_model::names::Named;
 use quadform_sensitivity::{
-    analyze, builtin_evaluator, evaluate, plan, Design, Job, Method, ModelParameter, Plan,
-    SensitivityError, Target,
+    analyze, evaluate, plan, write_reports, Design, Evaluator, Job, JobRequest, JobSource, Method,
+    ModelParameter, Plan, SensitivityError, Sobol, Target, TestFunction,
 };
 
 use crate::fixtures::{bits2, job, morris_job, plan_of, run_builtin, scratch, sobol_job};
@@ -88,7 +89,7 @@ fn model_target_parses_into_factor_specs() {
     assert_eq!(model.factors[1].channels.len(), 3);
     let plan = plan(&job).expect("plan");
     assert!(
-        builtin_evaluator(&plan).is_none(),
+        matches!(Evaluator::new(&plan), Ok(Evaluator::Model(_))),
         "the model is evaluated by ModelEvaluator"
     );
     assert_eq!(plan.outputs, ["rmse.mean", "rmse.wind"]);
@@ -133,7 +134,7 @@ fn plan_round_trips_through_json_and_refuses_edits() {
     let dir = scratch("plan");
     let plan = plan_of(&sobol_job("ishigami", 32, 77));
     assert_eq!(plan.method(), Method::Sobol);
-    assert!(matches!(plan.design, Design::Sobol { samples: 32 }));
+    assert!(matches!(plan.design, Design::Sobol(Sobol { samples: 32 })));
     let path = dir.join("plan.json");
     plan.save(&path).expect("save");
     let back = Plan::load(&path).expect("load");
@@ -191,4 +192,96 @@ fn reports_have_the_issue_keys() {
         assert!(json.get(key).is_some(), "morris report lacks {key}: {json}");
     }
     assert_eq!(json["evaluations"], 6 * 4);
+}
+
+#[test]
+fn every_registered_method_plans_analyses_and_writes_its_reports() {
+    let dir = scratch("methods");
+    for choice in Method::CHOICES {
+        let method = choice.value;
+        let mut job = Job::function(method, TestFunction::Ishigami);
+        job.set_design_size(4);
+        let plan = plan(&job).expect("plan");
+        assert_eq!(plan.method(), method);
+        assert_eq!(plan.rows.len(), plan.design.row_count(3), "{}", choice.name);
+        // The design is stored under the method's name and reads back equal.
+        let text = plan.to_json();
+        let json: serde_json::Value = serde_json::from_str(&text).expect("plan json");
+        assert_eq!(json["method"], choice.name);
+        assert_eq!(Plan::from_json(&text).expect("plan back"), plan);
+
+        let analysis = run_builtin(&plan);
+        assert_eq!((analysis.method(), analysis.len()), (method, 1));
+        assert_eq!(analysis.to_json()["method"], choice.name);
+        let out = dir.join(choice.name);
+        let written = write_reports(&out, &plan, &analysis).expect("reports");
+        let png = format!("{}.png", choice.name);
+        assert_eq!(
+            written,
+            [
+                out.join("report.json"),
+                out.join("report.md"),
+                out.join(&png)
+            ]
+        );
+        let report = std::fs::read_to_string(&written[0]).expect("report.json");
+        assert_eq!(report, analysis.to_json_string() + "\n");
+        let md = std::fs::read_to_string(&written[1]).expect("report.md");
+        assert!(
+            md.starts_with(&format!("# Sensitivity analysis ({})\n", choice.name))
+                && md.contains(&analysis.to_markdown())
+                && md.ends_with(&format!("![{} plot]({png})\n", choice.name)),
+            "{md}"
+        );
+        let image = std::fs::read(&written[2]).expect("plot");
+        assert!(image.starts_with(b"\x89PNG"), "{png} is no PNG");
+    }
+}
+
+#[test]
+fn a_job_request_overrides_its_source() {
+    let request = |source: JobSource, method: Option<Method>, design_size: Option<usize>| {
+        JobRequest {
+            source,
+            method,
+            design_size,
+            seed: Some(9),
+        }
+        .job()
+    };
+    // The design size goes to the method's own key.
+    let job = request(JobSource::Builtin, Some(Method::Sobol), Some(32)).expect("sobol");
+    assert_eq!(
+        (job.method, job.samples, job.seed),
+        (Method::Sobol, Some(32), Some(9))
+    );
+    let job = request(JobSource::Builtin, Some(Method::Oat), Some(7)).expect("oat");
+    assert_eq!((job.levels, job.samples), (Some(7), None));
+    let function = JobSource::Function(TestFunction::SobolG);
+    let job = request(function, None, Some(12)).expect("morris");
+    assert_eq!(
+        (job.method, job.trajectories, job.factors.len()),
+        (Method::DEFAULT, Some(12), 0)
+    );
+    assert_eq!(job.target, Target::Function(TestFunction::SobolG));
+    // A file's key that does not apply to the method asked for is refused; a missing file
+    // names itself.
+    let dir = scratch("request");
+    let path = dir.join("job.toml");
+    std::fs::write(&path, sobol_job("ishigami", 64, 1)).expect("write job");
+    let err = request(JobSource::File(path.clone()), Some(Method::Morris), None)
+        .expect_err("samples for morris");
+    assert!(
+        err.to_string()
+            .contains("samples = 64: does not apply to method = \"morris\""),
+        "{err}"
+    );
+    let job = request(JobSource::File(path), None, Some(16)).expect("file");
+    assert_eq!((job.method, job.samples), (Method::Sobol, Some(16)));
+    let missing = dir.join("none.toml");
+    let err = request(JobSource::File(missing.clone()), None, None).expect_err("missing");
+    assert!(
+        matches!(&err, SensitivityError::Io { path, .. } if *path == missing),
+        "{err}"
+    );
 }

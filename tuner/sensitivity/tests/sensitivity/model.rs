@@ -7,7 +7,8 @@ use quadform_model::metrics::Metrics;
 use quadform_model::{Scenario, SimError, Simulation};
 use quadform_sensitivity::model::{default_job, default_job_toml, formation_rmse};
 use quadform_sensitivity::{
-    morris, plan, Job, Method, ModelEvaluator, SensitivityError, Target, DIVERGED_RMSE,
+    plan, Evaluator, Job, Method, ModelEvaluator, Morris, SensitivityError, SensitivityMethod,
+    Silent, Target, DIVERGED_RMSE,
 };
 
 use crate::fixtures::job;
@@ -237,7 +238,11 @@ channels = ["x", "y"]
     let job = job(text);
     let r = job.resolve().expect("resolve");
     // The first invalid row of the same design, found independently from the constraint.
-    let rows = morris::design(&r.factors, 20, 4, 5);
+    let rows = Morris {
+        trajectories: 20,
+        levels: 4,
+    }
+    .rows(&r.factors, 5);
     let first_bad = rows
         .iter()
         .position(|x| (1.0 - x[1]) / 2.0 >= x[0])
@@ -385,4 +390,43 @@ fn the_built_in_job_is_the_paper_mfs_per_channel_group() {
     for method in [Method::Oat, Method::Morris, Method::Sobol] {
         plan(&default_job(method).expect("job")).expect("all rows valid");
     }
+}
+
+#[test]
+fn a_row_made_invalid_after_planning_fails_the_evaluation() {
+    // The rows are not hashed: a plan whose row was edited to an invalid overlap still loads,
+    // and the evaluation counts that row, writes NaN for it and fails naming it.
+    let text = r#"
+method = "oat"
+levels = 2
+[[factors]]
+name = "overlap_z"
+lo = 0.5
+hi = 1.0
+[target.model]
+scenarios = ["nominal"]
+duration = 0.2
+[[target.model.factors]]
+factor = "overlap_z"
+parameter = "overlap_ratio"
+channels = ["z"]
+"#;
+    let mut p = plan(&job(text)).expect("plan");
+    p.rows[1][0] = 0.0;
+    p.check().expect("still a consistent plan");
+    let ev = Evaluator::new(&p).expect("evaluator");
+    assert_eq!(ev.simulations_per_row(), Some(1));
+    let err = ev.evaluate(&p, &Silent).expect_err("invalid row");
+    match &err {
+        SensitivityError::InvalidRows { count: 1, first } => {
+            assert!(
+                first.starts_with("overlap_z = 0: fuzzy.z.e_mf.overlap = 0"),
+                "{first}"
+            )
+        }
+        other => panic!("expected invalid rows, got {other}"),
+    }
+    // The NaN output is what the analysis would refuse.
+    assert!(ev.eval(&p.rows[1]).iter().all(|y| y.is_nan()));
+    assert!(ev.eval(&p.rows[0]).iter().all(|y| y.is_finite()));
 }

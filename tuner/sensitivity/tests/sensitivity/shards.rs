@@ -1,12 +1,15 @@
 //! Sharded evaluation: shards merge to the unsharded outputs bit for bit, foreign and missing
-//! shards are refused naming the rows, a shard resumes (also after a truncated line),
-//! non-finite outputs are refused.
+//! shards are refused naming the rows, a shard resumes (also after a truncated line) and
+//! reports its progress, non-finite outputs are refused.
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 
+use quadform_model::Named;
 use quadform_sensitivity::{
-    analyze, analyze_files, eval_shard, evaluate, merge_shards, read_shard, SensitivityError, Shard,
+    analyze, analyze_files, eval_shard, evaluate, merge_shards, read_shard, Progress,
+    SensitivityError, Shard, Silent,
 };
 
 use crate::fixtures::{analysis_bits, bits2, builtin, morris_job, plan_of, scratch, sobol_job};
@@ -27,8 +30,8 @@ fn shard_and_merge_equal_the_unsharded_run_exactly() {
             .map(|k| dir.join(format!("{}-{k}.jsonl", plan.method().name())))
             .collect();
         for (k, path) in (1..=n).zip(&paths) {
-            let run =
-                eval_shard(&plan, Shard::new(k, n).expect("shard"), path, &f).expect("shard run");
+            let run = eval_shard(&plan, Shard::new(k, n).expect("shard"), path, &f, &Silent)
+                .expect("shard run");
             assert_eq!(run.evaluated, run.rows);
             assert_eq!(run.skipped, 0);
             // The file holds exactly the rows i ≡ k − 1 (mod n).
@@ -79,7 +82,7 @@ fn merge_refuses_shards_of_another_plan() {
     let plan_b = plan_of(&sobol_job("ishigami", 16, 2));
     assert_ne!(plan_a.job_hash, plan_b.job_hash);
     let path = dir.join("a.jsonl");
-    eval_shard(&plan_a, Shard::whole(), &path, builtin(&plan_a)).expect("run");
+    eval_shard(&plan_a, Shard::whole(), &path, builtin(&plan_a), &Silent).expect("run");
     let err = merge_shards(&plan_b, &[&path]).expect_err("foreign shard");
     assert!(err.to_string().contains(&plan_a.job_hash), "{err}");
     // Resuming into a file of another shard is refused too.
@@ -88,9 +91,43 @@ fn merge_refuses_shards_of_another_plan() {
         Shard::new(1, 2).expect("shard"),
         &path,
         |_: &[f64]| vec![0.0],
+        &Silent,
     )
     .expect_err("wrong shard");
     assert!(err.to_string().contains("not shard 1/2"), "{err}");
+}
+
+/// A [`Progress`] that records what it is told.
+#[derive(Default)]
+struct Recorder {
+    starts: Mutex<Vec<(usize, usize)>>,
+    rows: AtomicUsize,
+    finished: AtomicUsize,
+}
+
+impl Progress for Recorder {
+    fn start(&self, rows: usize, done: usize) {
+        self.starts.lock().expect("lock").push((rows, done));
+    }
+
+    fn row_done(&self) {
+        self.rows.fetch_add(1, Ordering::SeqCst);
+    }
+
+    fn finish(&self) {
+        self.finished.fetch_add(1, Ordering::SeqCst);
+    }
+}
+
+impl Recorder {
+    /// (start calls, rows done, finish calls).
+    fn seen(&self) -> (Vec<(usize, usize)>, usize, usize) {
+        (
+            self.starts.lock().expect("lock").clone(),
+            self.rows.load(Ordering::SeqCst),
+            self.finished.load(Ordering::SeqCst),
+        )
+    }
 }
 
 #[test]
@@ -115,7 +152,7 @@ fn resume_skips_completed_rows_and_tolerates_a_truncated_line() {
             f(x)
         }
     };
-    let err = eval_shard(&plan, shard, &path, failing).expect_err("interrupted run");
+    let err = eval_shard(&plan, shard, &path, failing, &Silent).expect_err("interrupted run");
     assert!(
         matches!(err, SensitivityError::OutputCount { got: 0, .. }),
         "{err}"
@@ -137,7 +174,8 @@ fn resume_skips_completed_rows_and_tolerates_a_truncated_line() {
     );
 
     calls.store(0, Ordering::SeqCst);
-    let run = eval_shard(&plan, shard, &path, counted).expect("resume");
+    let progress = Recorder::default();
+    let run = eval_shard(&plan, shard, &path, counted, &progress).expect("resume");
     assert_eq!(run.skipped, complete);
     assert_eq!(run.evaluated, in_shard - complete);
     assert_eq!(
@@ -145,10 +183,15 @@ fn resume_skips_completed_rows_and_tolerates_a_truncated_line() {
         in_shard - complete,
         "only the missing rows are evaluated"
     );
+    // The observer heard of the shard's rows, those already done, each new row, and the end.
+    assert_eq!(
+        progress.seen(),
+        (vec![(in_shard, complete)], in_shard - complete, 1)
+    );
 
     // A second resume evaluates nothing.
     calls.store(0, Ordering::SeqCst);
-    let run = eval_shard(&plan, shard, &path, counted).expect("resume again");
+    let run = eval_shard(&plan, shard, &path, counted, &Silent).expect("resume again");
     assert_eq!(
         (run.skipped, run.evaluated, calls.load(Ordering::SeqCst)),
         (in_shard, 0, 0)
@@ -161,7 +204,7 @@ fn resume_skips_completed_rows_and_tolerates_a_truncated_line() {
     lines.remove(lines.len() - 2);
     std::fs::write(&path, lines.join("\n")).expect("rewrite without final newline");
     calls.store(0, Ordering::SeqCst);
-    let run = eval_shard(&plan, shard, &path, counted).expect("resume without newline");
+    let run = eval_shard(&plan, shard, &path, counted, &Silent).expect("resume without newline");
     assert_eq!(
         (run.skipped, run.evaluated, calls.load(Ordering::SeqCst)),
         (in_shard - 1, 1, 1)
@@ -173,7 +216,7 @@ fn resume_skips_completed_rows_and_tolerates_a_truncated_line() {
         .iter()
         .map(|&k| {
             let p = dir.join(format!("shard-{k}.jsonl"));
-            eval_shard(&plan, Shard::new(k, 3).expect("shard"), &p, &f).expect("run");
+            eval_shard(&plan, Shard::new(k, 3).expect("shard"), &p, &f, &Silent).expect("run");
             p
         })
         .collect();
@@ -190,13 +233,19 @@ fn non_finite_outputs_are_refused_by_the_analysis_naming_the_row() {
     let plan = plan_of(&sobol_job("ishigami", 8, 1));
     let path = dir.join("nan.jsonl");
     let bad_row = plan.rows[13].clone();
-    eval_shard(&plan, Shard::whole(), &path, |x: &[f64]| {
-        vec![if x == bad_row.as_slice() {
-            f64::NAN
-        } else {
-            1.0
-        }]
-    })
+    eval_shard(
+        &plan,
+        Shard::whole(),
+        &path,
+        |x: &[f64]| {
+            vec![if x == bad_row.as_slice() {
+                f64::NAN
+            } else {
+                1.0
+            }]
+        },
+        &Silent,
+    )
     .expect("run");
     let err = analyze_files(&plan, &[&path]).expect_err("NaN output");
     assert!(

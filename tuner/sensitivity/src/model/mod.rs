@@ -19,24 +19,28 @@
 //!
 //! Invalid combinations: a row whose patch fails validation (an overlap with (1 − o)/2 ≥ w,
 //! kp_min > kp_max, α_max beyond the stability bound, …) is an error naming the row, its factor
-//! values and the key ([`SensitivityError::Row`]). [`super::plan`] checks every row before a
+//! values and the key ([`SensitivityError::Row`]). [`crate::plan::plan`] checks every row before a
 //! plan exists, so a job whose ranges hold invalid points fails at once and nothing is
 //! simulated: narrow the ranges. Diverged runs (a non-finite state, or a vehicle beyond 10 km:
 //! [`SimError`]) and non-finite metrics count as a formation RMSE of [`DIVERGED_RMSE`], a finite
 //! penalty (the analysis stays defined and such factors rank high), and are counted
 //! ([`ModelEvaluator::diverged_runs`]).
 
-use quadform_model::Named;
+pub mod builtin;
+pub mod target;
+
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 use quadform_model::disturbance::DisturbanceKind;
 use quadform_model::metrics::Metrics;
-use quadform_model::{ConfigError, Preset, Scenario, SimError, Simulation};
+use quadform_model::{ConfigError, Named, Preset, Scenario, SimError, Simulation};
 use rayon::prelude::*;
 
-use super::job::{case_output, ModelTarget, MEAN_OUTPUT};
-use super::{Factor, Job, Method, Plan, Result, SensitivityError, Target};
+use crate::error::{Result, SensitivityError};
+use crate::factor::Factor;
+pub use builtin::{default_job, default_job_toml};
+pub use target::{case_output, MfInput, ModelFactor, ModelParameter, ModelTarget, MEAN_OUTPUT};
 
 type Table = toml::map::Map<String, toml::Value>;
 
@@ -156,14 +160,6 @@ impl ModelEvaluator {
         })
     }
 
-    /// The evaluator of a plan whose target is the model (`None` for a built-in function).
-    pub fn from_plan(plan: &Plan) -> Result<Option<Self>> {
-        match &plan.target {
-            Target::Model(m) => Ok(Some(ModelEvaluator::new(m, &plan.factors, &plan.outputs)?)),
-            Target::Function(_) => Ok(None),
-        }
-    }
-
     /// Simulations per design row.
     pub fn runs_per_row(&self) -> usize {
         self.runs.len()
@@ -269,7 +265,7 @@ impl ModelEvaluator {
     }
 
     /// [`Self::eval_row`] as the closure the runners take: an invalid row (impossible for a
-    /// plan made by [`super::plan`], which checks every row) gives NaN outputs, which the
+    /// plan made by [`crate::plan::plan`], which checks every row) gives NaN outputs, which the
     /// analysis refuses naming the row; the failure is counted and the first one kept
     /// ([`Self::failures`]).
     pub fn eval(&self, row: &[f64]) -> Vec<f64> {
@@ -306,16 +302,6 @@ pub fn formation_rmse(result: &std::result::Result<Metrics, SimError>) -> Option
     }
 }
 
-/// Checks every row of a model plan (called by [`super::plan`]).
-pub(super) fn check_plan_rows(
-    target: &ModelTarget,
-    factors: &[Factor],
-    outputs: &[String],
-    rows: &[Vec<f64>],
-) -> Result<()> {
-    ModelEvaluator::new(target, factors, outputs)?.check_rows(rows)
-}
-
 fn seed_value(seed: u64) -> std::result::Result<i64, ConfigError> {
     i64::try_from(seed).map_err(|_| {
         ConfigError::new(
@@ -347,62 +333,4 @@ fn insert_path(
     }
     table.insert(last.clone(), value);
     Ok(())
-}
-
-/// Factor ranges of the built-in job: (parameter, name suffix, lo, hi, paper value).
-const MF_FACTORS: [(&str, &str, f64, f64, f64); 3] = [
-    ("center_shift", "shift", -1.0, 1.0, 0.0),
-    ("width_scale", "width", 0.5, 1.5, 1.0),
-    ("overlap_ratio", "overlap", 0.2, 1.0, 1.0),
-];
-/// Channel groups of the built-in job: (name suffix, channels).
-const GROUPS: [(&str, &str); 3] = [
-    ("xy", "\"x\", \"y\""),
-    ("z", "\"z\""),
-    ("att", "\"roll\", \"pitch\", \"yaw\""),
-];
-
-/// The built-in job (SPEC §12, §13) as TOML: the input MFs of the `paper` preset per channel
-/// group — center shift s ∈ [−1, 1], width scale w ∈ [0.5, 1.5], overlap ratio o ∈ [0.2, 1]
-/// for xy, z and attitude (9 factors; each moves the e and ė terms of every channel of its
-/// group; every point of these ranges is valid) — on the nominal, noise and wind cases, seeds
-/// 1 and 2, 30 s per run, outputs `rmse.mean` and `rmse.<case>`. Method settings: Morris
-/// r = 20, p = 4 (200 rows); Sobol N = 64 (704 rows); one-at-a-time 5 levels around the paper
-/// point (s, w, o) = (0, 1, 1).
-pub fn default_job_toml(method: Method) -> String {
-    let mut s = String::from(
-        "# Built-in sensitivity job: the input membership functions of the `paper` preset.\n",
-    );
-    s.push_str(&format!("method = \"{}\"\nseed = 1\n", method.name()));
-    match method {
-        Method::Morris => s.push_str("trajectories = 20\nlevels = 4\n"),
-        Method::Sobol => s.push_str("samples = 64\n"),
-        Method::Oat => {
-            let nominal: Vec<String> = GROUPS
-                .iter()
-                .flat_map(|_| MF_FACTORS.iter().map(|f| format!("{:?}", f.4)))
-                .collect();
-            s.push_str(&format!("levels = 5\nnominal = [{}]\n", nominal.join(", ")));
-        }
-    }
-    s.push_str(
-        "outputs = [\"rmse.mean\", \"rmse.nominal\", \"rmse.noise\", \"rmse.wind\"]\n\n\
-         [target.model]\npreset = \"paper\"\nscenarios = [\"nominal\", \"noise\", \"wind\"]\n\
-         seeds = [1, 2]\nduration = 30.0\n",
-    );
-    for (group, channels) in GROUPS {
-        for (parameter, suffix, lo, hi, _) in MF_FACTORS {
-            s.push_str(&format!(
-                "\n[[factors]]\nname = \"{suffix}_{group}\"\nlo = {lo:?}\nhi = {hi:?}\n\
-                 [[target.model.factors]]\nfactor = \"{suffix}_{group}\"\n\
-                 parameter = \"{parameter}\"\nchannels = [{channels}]\n"
-            ));
-        }
-    }
-    s
-}
-
-/// The built-in job for `method` ([`default_job_toml`], parsed and checked).
-pub fn default_job(method: Method) -> Result<Job> {
-    Job::from_toml(&default_job_toml(method))
 }

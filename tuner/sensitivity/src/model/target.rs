@@ -1,0 +1,362 @@
+//! The model side of a job (design §12, §18): which scenario parameters each factor drives,
+//! which disturbance cases and seeds every design row runs, and what is reported.
+
+use std::collections::{BTreeMap, HashSet};
+
+use quadform_model::disturbance::DisturbanceKind;
+use quadform_model::error::ConfigError;
+use quadform_model::{Channel, Named};
+use serde::{Deserialize, Serialize};
+
+use crate::factor::Factor;
+
+/// The model target, `[target.model]`: evaluated by [`super::ModelEvaluator`]; the job's
+/// `outputs` name what is reported per row, chosen from `rmse.<case>` (the formation RMSE of
+/// that case, mean over seeds) and `rmse.mean` (their mean over the cases); default `rmse.mean`
+/// then one `rmse.<case>` per case.
+///
+/// ```toml
+/// [target.model]
+/// preset = "paper"                        # the preset the factors perturb (paper | tuned)
+/// scenarios = ["nominal", "noise", "wind"] # disturbance cases run for every row
+/// seeds = [1, 2]                          # noisy cases run once per seed; nominal once
+/// duration = 30.0                         # simulated time per run, s
+/// [target.model.set]                      # other scenario keys, the same for every row
+/// "ki_law" = "zti"
+/// [[target.model.factors]]
+/// factor = "shift_xy"                     # a name in the job's [[factors]]
+/// parameter = "center_shift"              # see ModelParameter
+/// channels = ["x", "y"]                   # the channel group it applies to
+/// inputs = ["e", "de"]                    # MF parameters: which inputs (default both)
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelTarget {
+    /// The preset the factors perturb (SPEC §13): `paper` (default) or `tuned`.
+    #[serde(default = "default_preset")]
+    pub preset: String,
+    /// Disturbance cases run for every design row (default nominal, noise, wind; unique).
+    #[serde(default = "default_cases")]
+    pub scenarios: Vec<DisturbanceKind>,
+    /// Seeds of the noisy cases (default [1, 2]; unique, non-empty). Every row runs the same
+    /// seeds (common random numbers), so output differences come from the factors alone. The
+    /// nominal case has no randomness and runs once, with the first seed.
+    #[serde(default = "default_seeds")]
+    pub seeds: Vec<u64>,
+    /// Simulated time per run, s (default 30: the step transient and the gust at 20 s);
+    /// range (0, 3600].
+    #[serde(default = "default_duration")]
+    pub duration: f64,
+    /// Further scenario keys (dotted, as `quadform simulate --set`) fixed for every row;
+    /// `seed`, `duration` and `disturbance.kind` are set from the fields above and may not
+    /// appear, nor may a key a factor drives.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub set: BTreeMap<String, toml::Value>,
+    /// One spec per (factor, parameter, channel group); every job factor drives at least one.
+    pub factors: Vec<ModelFactor>,
+}
+
+fn default_preset() -> String {
+    "paper".to_string()
+}
+
+fn default_cases() -> Vec<DisturbanceKind> {
+    vec![
+        DisturbanceKind::Nominal,
+        DisturbanceKind::Noise,
+        DisturbanceKind::Wind,
+    ]
+}
+
+fn default_seeds() -> Vec<u64> {
+    vec![1, 2]
+}
+
+fn default_duration() -> f64 {
+    30.0
+}
+
+/// Name of the output that averages the formation RMSE over the cases.
+pub const MEAN_OUTPUT: &str = "rmse.mean";
+
+/// The output name of disturbance case `kind`: `rmse.<case>`.
+pub fn case_output(kind: DisturbanceKind) -> String {
+    format!("rmse.{}", kind.name())
+}
+
+/// A model parameter driven by a job factor, over a group of channels.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelFactor {
+    /// The job factor whose value sets the parameter.
+    pub factor: String,
+    /// Which parameter.
+    pub parameter: ModelParameter,
+    /// The channel group the parameter is set on (non-empty, no repeats).
+    pub channels: Vec<Channel>,
+    /// MF parameters only: the inputs whose membership functions change (default both `e` and
+    /// `de`: the paper uses one set of terms for both inputs, so one factor moves both).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inputs: Option<Vec<MfInput>>,
+}
+
+/// An input of a channel's fuzzy system.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MfInput {
+    /// The normalised error e_n (`fuzzy.<ch>.e_mf`).
+    E,
+    /// The normalised error rate ė_n (`fuzzy.<ch>.de_mf`).
+    De,
+}
+
+impl MfInput {
+    /// The scenario table of this input's membership functions.
+    pub fn table(self) -> &'static str {
+        match self {
+            MfInput::E => "e_mf",
+            MfInput::De => "de_mf",
+        }
+    }
+}
+
+/// Model parameters open to sensitivity study (SPEC §3.1 MF shape; optionally §3 gain bounds
+/// and normalisation ranges). The factor value is written as the parameter's value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelParameter {
+    /// Input-MF center shift s (inner centers move by s·gap_min/2; range [−1, 1]):
+    /// `fuzzy.<ch>.<input>.shift`.
+    CenterShift,
+    /// Input-MF width scale w (half-base = w × gap; range [0.25, 3]): `fuzzy.<ch>.<input>.width`.
+    WidthScale,
+    /// Input-MF overlap ratio o ∈ (0, 1] (1 = triangles; needs (1 − o)/2 < w):
+    /// `fuzzy.<ch>.<input>.overlap`.
+    OverlapRatio,
+    /// `fuzzy.<ch>.kp_min`.
+    KpMin,
+    /// `fuzzy.<ch>.kp_max`.
+    KpMax,
+    /// `fuzzy.<ch>.kd_min`.
+    KdMin,
+    /// `fuzzy.<ch>.kd_max`.
+    KdMax,
+    /// `fuzzy.<ch>.alpha_min`.
+    AlphaMin,
+    /// `fuzzy.<ch>.alpha_max`.
+    AlphaMax,
+    /// `fuzzy.<ch>.e_max` (m or rad).
+    EMax,
+    /// `fuzzy.<ch>.de_max` (m/s or rad/s).
+    DeMax,
+}
+
+impl ModelParameter {
+    /// Whether this is a membership-function parameter (applies per input).
+    pub fn is_mf(self) -> bool {
+        matches!(
+            self,
+            ModelParameter::CenterShift | ModelParameter::WidthScale | ModelParameter::OverlapRatio
+        )
+    }
+
+    /// The last segment of the parameter's scenario key.
+    fn leaf(self) -> &'static str {
+        match self {
+            ModelParameter::CenterShift => "shift",
+            ModelParameter::WidthScale => "width",
+            ModelParameter::OverlapRatio => "overlap",
+            ModelParameter::KpMin => "kp_min",
+            ModelParameter::KpMax => "kp_max",
+            ModelParameter::KdMin => "kd_min",
+            ModelParameter::KdMax => "kd_max",
+            ModelParameter::AlphaMin => "alpha_min",
+            ModelParameter::AlphaMax => "alpha_max",
+            ModelParameter::EMax => "e_max",
+            ModelParameter::DeMax => "de_max",
+        }
+    }
+
+    /// The dotted scenario key of this parameter on channel `ch`; `input` is used by the MF
+    /// parameters only.
+    pub fn key(self, ch: Channel, input: MfInput) -> String {
+        if self.is_mf() {
+            format!("fuzzy.{ch}.{}.{}", input.table(), self.leaf())
+        } else {
+            format!("fuzzy.{ch}.{}", self.leaf())
+        }
+    }
+}
+
+impl ModelFactor {
+    /// The dotted scenario keys this spec sets, channel-major (`e` before `de`).
+    pub fn keys(&self) -> Vec<String> {
+        let inputs: &[MfInput] = match (&self.inputs, self.parameter.is_mf()) {
+            (Some(v), true) => v,
+            (_, true) => &[MfInput::E, MfInput::De],
+            (_, false) => &[MfInput::E],
+        };
+        self.channels
+            .iter()
+            .flat_map(|&ch| inputs.iter().map(move |&i| self.parameter.key(ch, i)))
+            .collect()
+    }
+}
+
+impl ModelTarget {
+    /// Checks the specs against the job factors and outputs: the preset is known, cases and
+    /// seeds are non-empty and unique, every spec names a job factor, every job factor is used,
+    /// channel groups and inputs are non-empty without repeats, no scenario key is set twice,
+    /// and every output is `rmse.mean` or `rmse.<case>` of a listed case.
+    pub fn check(&self, factors: &[Factor], outputs: &[String]) -> Result<(), ConfigError> {
+        if !["paper", "tuned"].contains(&self.preset.as_str()) {
+            return Err(ConfigError::new(
+                "target.model.preset",
+                &self.preset,
+                "must be \"paper\" or \"tuned\"",
+            ));
+        }
+        let mut seen = HashSet::new();
+        if self.scenarios.is_empty() || !self.scenarios.iter().all(|c| seen.insert(*c)) {
+            return Err(ConfigError::new(
+                "target.model.scenarios",
+                format!(
+                    "{:?}",
+                    self.scenarios.iter().map(|c| c.name()).collect::<Vec<_>>()
+                ),
+                "must list at least one disturbance case, each once",
+            ));
+        }
+        let mut seen = HashSet::new();
+        if self.seeds.is_empty() || !self.seeds.iter().all(|s| seen.insert(*s)) {
+            return Err(ConfigError::new(
+                "target.model.seeds",
+                format!("{:?}", self.seeds),
+                "must list at least one seed, each once",
+            ));
+        }
+        if !(self.duration.is_finite() && self.duration > 0.0 && self.duration <= 3600.0) {
+            return Err(ConfigError::new(
+                "target.model.duration",
+                self.duration,
+                "must be in (0, 3600] s",
+            ));
+        }
+        for key in self.set.keys() {
+            let field = format!("target.model.set.\"{key}\"");
+            if ["seed", "duration", "disturbance.kind", "disturbance"].contains(&key.as_str()) {
+                return Err(ConfigError::new(
+                    field,
+                    &self.set[key],
+                    "is set from target.model.seeds, duration and scenarios",
+                ));
+            }
+            if key.contains('[') || key.split('.').any(|p| p.trim().is_empty()) {
+                return Err(ConfigError::new(
+                    field,
+                    &self.set[key],
+                    "must be a dotted key without array indices (set the whole array)",
+                ));
+            }
+        }
+        // Key -> which entry set it first, to refuse a key set twice (or a table and a key
+        // inside it).
+        let mut keys: Vec<(String, String)> = self
+            .set
+            .keys()
+            .map(|k| (k.clone(), format!("target.model.set.\"{k}\"")))
+            .collect();
+        for (i, spec) in self.factors.iter().enumerate() {
+            let field = format!("target.model.factors[{i}]");
+            if !factors.iter().any(|f| f.name == spec.factor) {
+                return Err(ConfigError::new(
+                    format!("{field}.factor"),
+                    &spec.factor,
+                    "must name one of the job's [[factors]]",
+                ));
+            }
+            let mut seen = HashSet::new();
+            if spec.channels.is_empty() || !spec.channels.iter().all(|c| seen.insert(*c)) {
+                return Err(ConfigError::new(
+                    format!("{field}.channels"),
+                    format!("{:?}", spec.channels),
+                    "must list at least one channel, each once",
+                ));
+            }
+            if let Some(inputs) = &spec.inputs {
+                if !spec.parameter.is_mf() {
+                    return Err(ConfigError::new(
+                        format!("{field}.inputs"),
+                        format!("{inputs:?}"),
+                        "applies to the MF parameters (center_shift, width_scale, overlap_ratio) only",
+                    ));
+                }
+                let mut seen = HashSet::new();
+                if inputs.is_empty() || !inputs.iter().all(|c| seen.insert(*c)) {
+                    return Err(ConfigError::new(
+                        format!("{field}.inputs"),
+                        format!("{inputs:?}"),
+                        "must list \"e\", \"de\" or both, each once",
+                    ));
+                }
+            }
+            for key in spec.keys() {
+                let clash = keys.iter().find(|(k, _)| {
+                    k == &key
+                        || key.starts_with(&format!("{k}."))
+                        || k.starts_with(&format!("{key}."))
+                });
+                if let Some((k, owner)) = clash {
+                    return Err(ConfigError::new(
+                        field.clone(),
+                        &key,
+                        format!("sets a key already set by {owner} ({k})"),
+                    ));
+                }
+                keys.push((key, field.clone()));
+            }
+        }
+        for (i, f) in factors.iter().enumerate() {
+            if !self.factors.iter().any(|s| s.factor == f.name) {
+                return Err(ConfigError::new(
+                    format!("factors[{i}].name"),
+                    &f.name,
+                    "is driven by no [[target.model.factors]] entry",
+                ));
+            }
+        }
+        let allowed = self.default_outputs();
+        for (i, o) in outputs.iter().enumerate() {
+            if !allowed.contains(o) {
+                return Err(ConfigError::new(
+                    format!("outputs[{i}]"),
+                    o,
+                    format!("must be one of {}", allowed.join(", ")),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The default outputs, also every output allowed: `rmse.mean`, then `rmse.<case>` for
+    /// every case.
+    pub fn default_outputs(&self) -> Vec<String> {
+        std::iter::once(MEAN_OUTPUT.to_string())
+            .chain(self.scenarios.iter().map(|&c| case_output(c)))
+            .collect()
+    }
+
+    /// Simulations per design row: the nominal case once, every other case once per seed.
+    pub fn runs_per_row(&self) -> usize {
+        self.scenarios
+            .iter()
+            .map(|&c| {
+                if c == DisturbanceKind::Nominal {
+                    1
+                } else {
+                    self.seeds.len()
+                }
+            })
+            .sum()
+    }
+}

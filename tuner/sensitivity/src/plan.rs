@@ -1,0 +1,208 @@
+//! The plan of a job (design §12): its design rows, seed and job hash, stored as JSON
+//! (plan.json) so that shards on other machines evaluate the same rows.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use crate::error::{Result, SensitivityError};
+use crate::factor::Factor;
+use crate::job::Job;
+use crate::methods::{Design, Method};
+use crate::model::ModelEvaluator;
+use crate::stats::Bootstrap;
+use crate::target::Target;
+
+/// Version of the plan file format; a plan of another version is refused.
+pub const PLAN_FORMAT: u32 = 1;
+
+/// A design ready to evaluate: every row is one model evaluation (factor values in factor
+/// order). Stored as JSON; `method` and the method's sizes sit at the top level.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    /// Plan file format version ([`PLAN_FORMAT`]).
+    pub format: u32,
+    /// Method and its sizes (`"method": "sobol", "samples": N`, …).
+    #[serde(flatten)]
+    pub design: Design,
+    /// The factors, in row order.
+    pub factors: Vec<Factor>,
+    /// Output names, in the order the evaluating closure returns them.
+    pub outputs: Vec<String>,
+    /// Seed of the design and of the bootstrap.
+    pub seed: u64,
+    /// Bootstrap settings for the analysis.
+    pub bootstrap: Bootstrap,
+    /// What is evaluated (a built-in function or the model specs).
+    pub target: Target,
+    /// SHA-256 (hex) of everything that fixes the rows and their outputs (format, design, seed,
+    /// factors, outputs, target; not the bootstrap). Shard files carry it to be matched.
+    pub job_hash: String,
+    /// The design rows: factor values, one vector of length `factors.len()` per evaluation.
+    pub rows: Vec<Vec<f64>>,
+}
+
+/// Makes the design of a job: the rows to evaluate, with seed and job hash. For the model
+/// target every row is checked to give a valid scenario first ([`crate::model`]; the error
+/// names the row and key).
+pub fn plan(job: &Job) -> Result<Plan> {
+    let r = job.resolve()?;
+    let rows = r.design.rows(&r.factors, r.seed);
+    if let Target::Model(m) = &r.target {
+        ModelEvaluator::new(m, &r.factors, &r.outputs)?.check_rows(&rows)?;
+    }
+    let job_hash = job_hash(&r.design, r.seed, &r.factors, &r.outputs, &r.target);
+    Ok(Plan {
+        format: PLAN_FORMAT,
+        design: r.design,
+        factors: r.factors,
+        outputs: r.outputs,
+        seed: r.seed,
+        bootstrap: r.bootstrap,
+        target: r.target,
+        job_hash,
+        rows,
+    })
+}
+
+impl Plan {
+    /// The method.
+    pub fn method(&self) -> Method {
+        self.design.method()
+    }
+
+    /// Number of evaluations (rows).
+    pub fn evaluations(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// The job hash computed from this plan's settings.
+    pub fn compute_hash(&self) -> String {
+        job_hash(
+            &self.design,
+            self.seed,
+            &self.factors,
+            &self.outputs,
+            &self.target,
+        )
+    }
+
+    /// Checks that the plan is consistent: format, hash, row count and row lengths.
+    pub fn check(&self) -> Result<()> {
+        if self.format != PLAN_FORMAT {
+            return Err(SensitivityError::Plan(format!(
+                "format {} (this build reads {PLAN_FORMAT})",
+                self.format
+            )));
+        }
+        let hash = self.compute_hash();
+        if hash != self.job_hash {
+            return Err(SensitivityError::Plan(format!(
+                "job_hash {} does not match the plan's settings (which hash to {hash}); the plan was edited",
+                self.job_hash
+            )));
+        }
+        let d = self.factors.len();
+        let expected = self.design.row_count(d);
+        if self.rows.len() != expected {
+            return Err(SensitivityError::Plan(format!(
+                "{} rows, the design has {expected}",
+                self.rows.len()
+            )));
+        }
+        if let Some((i, r)) = self.rows.iter().enumerate().find(|(_, r)| r.len() != d) {
+            return Err(SensitivityError::Plan(format!(
+                "row {i} has {} values, there are {d} factors",
+                r.len()
+            )));
+        }
+        Ok(())
+    }
+
+    /// The plan as JSON: settings pretty-printed, then one design row per line (floats in
+    /// shortest round-trip form, read back bit-identical).
+    pub fn to_json(&self) -> String {
+        let head = Plan {
+            format: self.format,
+            design: self.design.clone(),
+            factors: self.factors.clone(),
+            outputs: self.outputs.clone(),
+            seed: self.seed,
+            bootstrap: self.bootstrap,
+            target: self.target.clone(),
+            job_hash: self.job_hash.clone(),
+            rows: Vec::new(),
+        };
+        let head = serde_json::to_string_pretty(&head).unwrap_or_default();
+        let Some(cut) = head.rfind("\"rows\": []") else {
+            return head;
+        };
+        let mut text = head[..cut].to_string();
+        text.push_str("\"rows\": [");
+        for (i, row) in self.rows.iter().enumerate() {
+            text.push_str(if i == 0 { "\n    " } else { ",\n    " });
+            text.push_str(&serde_json::to_string(row).unwrap_or_default());
+        }
+        text.push_str(if self.rows.is_empty() {
+            "]\n}"
+        } else {
+            "\n  ]\n}"
+        });
+        text
+    }
+
+    /// Parses and checks a plan from JSON text.
+    pub fn from_json(text: &str) -> Result<Plan> {
+        let plan: Plan =
+            serde_json::from_str(text).map_err(|e| SensitivityError::Plan(e.to_string()))?;
+        plan.check()?;
+        Ok(plan)
+    }
+
+    /// Writes the plan as JSON.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        std::fs::write(path, self.to_json() + "\n").map_err(|e| SensitivityError::io(path, e))
+    }
+
+    /// Reads and checks a plan file.
+    pub fn load(path: &Path) -> Result<Plan> {
+        let text = std::fs::read_to_string(path).map_err(|e| SensitivityError::io(path, e))?;
+        Plan::from_json(&text).map_err(|e| match e {
+            SensitivityError::Plan(m) => SensitivityError::format(path, m),
+            other => other,
+        })
+    }
+}
+
+/// SHA-256 (hex) of the settings that fix the rows and outputs.
+fn job_hash(
+    design: &Design,
+    seed: u64,
+    factors: &[Factor],
+    outputs: &[String],
+    target: &Target,
+) -> String {
+    #[derive(Serialize)]
+    struct Hashed<'a> {
+        format: u32,
+        design: &'a Design,
+        seed: u64,
+        factors: &'a [Factor],
+        outputs: &'a [String],
+        target: &'a Target,
+    }
+    let text = serde_json::to_string(&Hashed {
+        format: PLAN_FORMAT,
+        design,
+        seed,
+        factors,
+        outputs,
+        target,
+    })
+    .unwrap_or_default();
+    Sha256::digest(text.as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
