@@ -1,5 +1,5 @@
-//! The quadcopter formation as a sensitivity target (SPEC §12): a design row becomes a scenario
-//! patch, every run of the row is simulated, and the formation RMSEs become the job's outputs.
+//! The quadcopter formation as a sensitivity target (SPEC §12): a design row sets scenario
+//! fields, every run of the row is simulated, and the formation RMSEs become the job's outputs.
 //!
 //! For a design row x (one value per job factor):
 //! 1. Every run starts from the preset (SPEC §13), then `target.model.set`, then the run's
@@ -7,20 +7,20 @@
 //!    `target.model.scenarios`, the nominal case once (with the first seed; it has no
 //!    randomness), every noisy case once per seed. All rows run the same seeds (common random
 //!    numbers), so output differences come from the factors.
-//! 2. Each `[[target.model.factors]]` spec writes its factor's value x_f to its keys
+//! 2. Each `[[target.model.factors]]` spec writes its factor's value x_f to its fields
 //!    ([`ModelFactor::keys`]): `fuzzy.<ch>.{e_mf,de_mf}.{shift,width,overlap}` for the MF
 //!    parameters (both inputs unless the spec's `inputs` says otherwise: the paper uses one set
 //!    of input terms, so a shape factor moves the e and ė terms together), `fuzzy.<ch>.<bound>`
-//!    for gain bounds and normalisation ranges. The keys of a row are applied as one patch and
-//!    validated once, so the result does not depend on their order (kp_min may move above the
-//!    preset's kp_max when kp_max moves too).
+//!    for gain bounds and normalisation ranges. A row's fields are all written, then the
+//!    scenario is validated once, so the result does not depend on their order (kp_min may
+//!    move above the preset's kp_max when kp_max moves too).
 //! 3. A run's formation RMSE is the mean over x, y, z of `metrics.aggregate.rmse` (m); a case's
 //!    value is the mean over its runs; `rmse.mean` is the mean over the cases.
 //!
-//! Invalid combinations: a row whose patch fails validation (an overlap with (1 − o)/2 ≥ w,
+//! Invalid combinations: a row whose scenario fails validation (an overlap with (1 − o)/2 ≥ w,
 //! kp_min > kp_max, α_max beyond the stability bound, …) is an error naming the row, its factor
-//! values and the key ([`SensitivityError::Row`]). [`crate::plan::plan`] checks every row before a
-//! plan exists, so a job whose ranges hold invalid points fails at once and nothing is
+//! values and the key ([`SensitivityError::Row`]). [`crate::plan::plan`] checks every row before
+//! a plan exists, so a job whose ranges hold invalid points fails at once and nothing is
 //! simulated: narrow the ranges. Diverged runs (a non-finite state, or a vehicle beyond 10 km:
 //! [`SimError`]) and non-finite metrics count as a formation RMSE of [`DIVERGED_RMSE`], a finite
 //! penalty (the analysis stays defined and such factors rank high), and are counted
@@ -34,15 +34,15 @@ use std::sync::Mutex;
 
 use quadform_model::disturbance::DisturbanceKind;
 use quadform_model::metrics::Metrics;
-use quadform_model::{ConfigError, Named, Preset, Scenario, SimError, Simulation};
+use quadform_model::{
+    keypath, Channel, ConfigError, Named, Preset, Scenario, SimError, Simulation,
+};
 use rayon::prelude::*;
 
 use crate::error::{Result, SensitivityError};
 use crate::factor::Factor;
 pub use builtin::{default_job, default_job_toml};
 pub use target::{case_output, MfInput, ModelFactor, ModelParameter, ModelTarget, MEAN_OUTPUT};
-
-type Table = toml::map::Map<String, toml::Value>;
 
 /// Formation RMSE (m) given to a run that diverged or gave non-finite metrics: about 200 times
 /// the paper system's typical value (≈ 0.5 m), finite so that the analysis stays defined.
@@ -56,13 +56,23 @@ struct Run {
     base: Scenario,
 }
 
+/// One scenario field a factor writes.
+#[derive(Debug, Clone, Copy)]
+struct Setting {
+    /// Index of the job factor whose value is written.
+    factor: usize,
+    parameter: ModelParameter,
+    channel: Channel,
+    input: MfInput,
+}
+
 /// Evaluates design rows of a model target: factor values → one value per job output.
 #[derive(Debug)]
 pub struct ModelEvaluator {
     runs: Vec<Run>,
     cases: Vec<DisturbanceKind>,
-    /// (factor index, key path) for every key a spec sets, in spec order.
-    keys: Vec<(usize, Vec<String>)>,
+    /// Every field a spec sets, in spec order.
+    settings: Vec<Setting>,
     /// Per output: `None` = mean over the cases, `Some(c)` = case c.
     outputs: Vec<Option<usize>>,
     factor_names: Vec<String>,
@@ -73,29 +83,18 @@ pub struct ModelEvaluator {
 
 impl ModelEvaluator {
     /// Builds the evaluator of a model target: resolves the preset, `set`, cases and seeds into
-    /// base scenarios (validated), and the specs into scenario keys. Errors name the field.
+    /// base scenarios (validated), and the specs into scenario fields. Errors name the field.
     pub fn new(target: &ModelTarget, factors: &[Factor], outputs: &[String]) -> Result<Self> {
-        let preset = match target.preset.as_str() {
-            "paper" => Preset::Paper,
-            "tuned" => Preset::Tuned,
-            other => {
-                return Err(ConfigError::new(
-                    "target.model.preset",
-                    other,
-                    "must be \"paper\" or \"tuned\"",
-                )
-                .into())
-            }
-        };
+        let preset = Preset::from_name(&target.preset).ok_or_else(|| {
+            ConfigError::new(
+                "target.model.preset",
+                &target.preset,
+                "must be \"paper\" or \"tuned\"",
+            )
+        })?;
         let preset = preset.scenario().map_err(|e| e.within("target.model"))?;
-        let mut set = Table::new();
-        for (key, value) in &target.set {
-            let path: Vec<String> = key.split('.').map(|p| p.trim().to_string()).collect();
-            insert_path(&mut set, &path, value.clone())
-                .map_err(|e| e.within("target.model.set"))?;
-        }
-        let with_set =
-            Scenario::from_table_over(&preset, set).map_err(|e| e.within("target.model.set"))?;
+        let with_set = Scenario::from_table_over(&preset, fixed_keys(target)?)
+            .map_err(|e| e.within("target.model.set"))?;
         let mut runs = Vec::new();
         for (case, &kind) in target.scenarios.iter().enumerate() {
             let seeds = if kind == DisturbanceKind::Nominal {
@@ -104,20 +103,18 @@ impl ModelEvaluator {
                 &target.seeds[..]
             };
             for &seed in seeds {
-                let mut patch = Table::new();
-                patch.insert("duration".into(), toml::Value::Float(target.duration));
-                patch.insert("seed".into(), toml::Value::Integer(seed_value(seed)?));
-                let mut dist = Table::new();
-                dist.insert("kind".into(), toml::Value::String(kind.name().into()));
-                patch.insert("disturbance".into(), toml::Value::Table(dist));
-                let base = Scenario::from_table_over(&with_set, patch)
-                    .map_err(|e| e.within("target.model"))?;
+                check_seed(seed)?;
+                let mut base = with_set.clone();
+                base.duration = target.duration;
+                base.seed = seed;
+                base.disturbance.kind = kind;
+                base.validate().map_err(|e| e.within("target.model"))?;
                 runs.push(Run { case, base });
             }
         }
-        let mut keys = Vec::new();
+        let mut settings = Vec::new();
         for spec in &target.factors {
-            let Some(index) = factors.iter().position(|f| f.name == spec.factor) else {
+            let Some(factor) = factors.iter().position(|f| f.name == spec.factor) else {
                 return Err(ConfigError::new(
                     "target.model.factors",
                     &spec.factor,
@@ -125,9 +122,12 @@ impl ModelEvaluator {
                 )
                 .into());
             };
-            for key in spec.keys() {
-                keys.push((index, key.split('.').map(str::to_string).collect()));
-            }
+            settings.extend(spec.targets().into_iter().map(|(channel, input)| Setting {
+                factor,
+                parameter: spec.parameter,
+                channel,
+                input,
+            }));
         }
         let mut outs = Vec::with_capacity(outputs.len());
         for (i, name) in outputs.iter().enumerate() {
@@ -151,7 +151,7 @@ impl ModelEvaluator {
         Ok(ModelEvaluator {
             runs,
             cases: target.scenarios.clone(),
-            keys,
+            settings,
             outputs: outs,
             factor_names: factors.iter().map(|f| f.name.clone()).collect(),
             diverged: AtomicUsize::new(0),
@@ -170,11 +170,11 @@ impl ModelEvaluator {
         &self.cases
     }
 
-    /// The scenario patch of a row: every spec key set to its factor's value.
-    pub fn patch(&self, row: &[f64]) -> std::result::Result<Table, ConfigError> {
-        let mut t = Table::new();
-        for (index, path) in &self.keys {
-            let v = row.get(*index).copied().ok_or_else(|| {
+    /// `base` with every factor field of the row written and the result validated.
+    fn apply(&self, base: &Scenario, row: &[f64]) -> std::result::Result<Scenario, ConfigError> {
+        let mut s = base.clone();
+        for set in &self.settings {
+            let value = row.get(set.factor).copied().ok_or_else(|| {
                 ConfigError::new(
                     "row",
                     format!("{} values", row.len()),
@@ -184,26 +184,22 @@ impl ModelEvaluator {
                     ),
                 )
             })?;
-            insert_path(&mut t, path, toml::Value::Float(v))?;
+            set.parameter.set(&mut s, set.channel, set.input, value);
         }
-        Ok(t)
+        s.validate()?;
+        Ok(s)
     }
 
     /// The scenarios of every run of a row, in run order (cases in job order, seeds within).
     pub fn scenarios(&self, row: &[f64]) -> std::result::Result<Vec<Scenario>, ConfigError> {
-        let patch = self.patch(row)?;
-        self.runs
-            .iter()
-            .map(|r| Scenario::from_table_over(&r.base, patch.clone()))
-            .collect()
+        self.runs.iter().map(|r| self.apply(&r.base, row)).collect()
     }
 
     /// Checks that a row gives a valid scenario (the factors do not interact with the case or
     /// seed, so the first run's base stands for all).
     pub fn validate(&self, row: &[f64]) -> std::result::Result<(), ConfigError> {
-        let patch = self.patch(row)?;
         match self.runs.first() {
-            Some(r) => Scenario::from_table_over(&r.base, patch).map(|_| ()),
+            Some(r) => self.apply(&r.base, row).map(|_| ()),
             None => Ok(()),
         }
     }
@@ -236,7 +232,7 @@ impl ModelEvaluator {
     }
 
     /// Simulates every run of a row (in parallel) and reduces the formation RMSEs to the
-    /// outputs. Errors only when the row's patch is invalid.
+    /// outputs. Errors only when the row's scenario is invalid.
     pub fn eval_row(&self, row: &[f64]) -> std::result::Result<Vec<f64>, ConfigError> {
         let scenarios = self.scenarios(row)?;
         let rmse: Vec<f64> = scenarios
@@ -286,7 +282,7 @@ impl ModelEvaluator {
         self.diverged.load(Ordering::Relaxed)
     }
 
-    /// Rows so far whose patch was invalid, and the first such message.
+    /// Rows so far whose scenario was invalid, and the first such message.
     pub fn failures(&self) -> (usize, Option<String>) {
         let first = self.first_failure.lock().ok().and_then(|f| f.clone());
         (self.failed.load(Ordering::Relaxed), first)
@@ -302,35 +298,41 @@ pub fn formation_rmse(result: &std::result::Result<Metrics, SimError>) -> Option
     }
 }
 
-fn seed_value(seed: u64) -> std::result::Result<i64, ConfigError> {
-    i64::try_from(seed).map_err(|_| {
-        ConfigError::new(
+/// `target.model.set` as one scenario patch: each dotted key (segments trimmed) written with
+/// [`keypath`]; a key that goes through another key's value is refused.
+fn fixed_keys(target: &ModelTarget) -> std::result::Result<toml::Table, ConfigError> {
+    let mut set = toml::Table::new();
+    for (key, value) in &target.set {
+        let key: String = key.split('.').map(str::trim).collect::<Vec<_>>().join(".");
+        let written = keypath::set_with(&mut set, &key, value.clone(), |_, v| Ok(v), |e| e);
+        if written.is_err() {
+            // ModelTarget::check refuses indices and empty segments, so only a segment that is
+            // a value, not a table, can stop the key.
+            let through = key
+                .match_indices('.')
+                .map(|(i, _)| &key[..i])
+                .find(|p| keypath::get(&set, p).is_some_and(|v| !v.is_table()))
+                .and_then(|p| p.rsplit('.').next())
+                .unwrap_or_default();
+            return Err(ConfigError::new(
+                key.as_str(),
+                "",
+                format!("`{through}` is a value, not a table"),
+            )
+            .within("target.model.set"));
+        }
+    }
+    Ok(set)
+}
+
+/// Seeds go into the scenario's TOML form, whose integers are i64.
+fn check_seed(seed: u64) -> std::result::Result<(), ConfigError> {
+    if i64::try_from(seed).is_err() {
+        return Err(ConfigError::new(
             "target.model.seeds",
             seed,
             format!("must be at most {}", i64::MAX),
-        )
-    })
-}
-
-/// Inserts `value` at the dotted `path`, creating tables; refuses to go through a non-table.
-fn insert_path(
-    t: &mut Table,
-    path: &[String],
-    value: toml::Value,
-) -> std::result::Result<(), ConfigError> {
-    let key = path.join(".");
-    let Some((last, parents)) = path.split_last() else {
-        return Err(ConfigError::new("", "", "an empty key"));
-    };
-    let mut table = t;
-    for p in parents {
-        let entry = table
-            .entry(p.clone())
-            .or_insert_with(|| toml::Value::Table(Table::new()));
-        table = entry.as_table_mut().ok_or_else(|| {
-            ConfigError::new(key.as_str(), "", format!("`{p}` is a value, not a table"))
-        })?;
+        ));
     }
-    table.insert(last.clone(), value);
     Ok(())
 }

@@ -3,9 +3,11 @@
 
 use std::collections::{BTreeMap, HashSet};
 
+use quadform_model::control::FuzzyConfig;
 use quadform_model::disturbance::DisturbanceKind;
 use quadform_model::error::ConfigError;
-use quadform_model::{Channel, Named};
+use quadform_model::fuzzy::terms::InputMf;
+use quadform_model::{Channel, Named, Scenario};
 use serde::{Deserialize, Serialize};
 
 use crate::factor::Factor;
@@ -118,6 +120,14 @@ impl MfInput {
             MfInput::De => "de_mf",
         }
     }
+
+    /// This input's membership functions in a channel's fuzzy settings.
+    pub fn mf(self, fuzzy: &mut FuzzyConfig) -> &mut InputMf {
+        match self {
+            MfInput::E => &mut fuzzy.e_mf,
+            MfInput::De => &mut fuzzy.de_mf,
+        }
+    }
 }
 
 /// Model parameters open to sensitivity study (SPEC §3.1 MF shape; optionally §3 gain bounds
@@ -186,11 +196,31 @@ impl ModelParameter {
             format!("fuzzy.{ch}.{}", self.leaf())
         }
     }
+
+    /// Writes `value` into the field [`Self::key`] names, without validating.
+    pub fn set(self, scenario: &mut Scenario, ch: Channel, input: MfInput, value: f64) {
+        let fuzzy = scenario.fuzzy.get_mut(ch);
+        let field = match self {
+            ModelParameter::CenterShift => &mut input.mf(fuzzy).shift,
+            ModelParameter::WidthScale => &mut input.mf(fuzzy).width,
+            ModelParameter::OverlapRatio => &mut input.mf(fuzzy).overlap,
+            ModelParameter::KpMin => &mut fuzzy.kp_min,
+            ModelParameter::KpMax => &mut fuzzy.kp_max,
+            ModelParameter::KdMin => &mut fuzzy.kd_min,
+            ModelParameter::KdMax => &mut fuzzy.kd_max,
+            ModelParameter::AlphaMin => &mut fuzzy.alpha_min,
+            ModelParameter::AlphaMax => &mut fuzzy.alpha_max,
+            ModelParameter::EMax => &mut fuzzy.e_max,
+            ModelParameter::DeMax => &mut fuzzy.de_max,
+        };
+        *field = value;
+    }
 }
 
 impl ModelFactor {
-    /// The dotted scenario keys this spec sets, channel-major (`e` before `de`).
-    pub fn keys(&self) -> Vec<String> {
+    /// The (channel, input) pairs this spec sets, channel-major (`e` before `de`); the input
+    /// is `e` for parameters that are not per input.
+    pub fn targets(&self) -> Vec<(Channel, MfInput)> {
         let inputs: &[MfInput] = match (&self.inputs, self.parameter.is_mf()) {
             (Some(v), true) => v,
             (_, true) => &[MfInput::E, MfInput::De],
@@ -198,7 +228,15 @@ impl ModelFactor {
         };
         self.channels
             .iter()
-            .flat_map(|&ch| inputs.iter().map(move |&i| self.parameter.key(ch, i)))
+            .flat_map(|&ch| inputs.iter().map(move |&i| (ch, i)))
+            .collect()
+    }
+
+    /// The dotted scenario keys this spec sets, in [`Self::targets`] order.
+    pub fn keys(&self) -> Vec<String> {
+        self.targets()
+            .into_iter()
+            .map(|(ch, i)| self.parameter.key(ch, i))
             .collect()
     }
 }
