@@ -1,8 +1,14 @@
 //! The command line, as clap sees it. Raw arguments become a validated plan in `commands`.
 
+use std::ffi::OsStr;
+use std::marker::PhantomData;
 use std::path::PathBuf;
 
+use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+use clap::error::ErrorKind;
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use quadform_model::Named;
+use quadform_sensitivity::{Method, TestFunction};
 
 /// quadform: leader–follower quadcopter formations under a Mamdani fuzzy PID controller.
 #[derive(Debug, Parser)]
@@ -278,11 +284,11 @@ pub struct SensitivityJobArgs {
     #[arg(value_name = "JOB.toml")]
     pub job_file: Option<PathBuf>,
     /// Method (overrides the job's; the built-in job has settings for each).
-    #[arg(long, value_enum)]
-    pub method: Option<SensitivityMethod>,
+    #[arg(long, value_parser = named::<Method>())]
+    pub method: Option<Method>,
     /// Analyse a built-in test function instead of the model.
-    #[arg(long, value_enum, conflicts_with = "job_file")]
-    pub function: Option<FunctionName>,
+    #[arg(long, value_parser = named::<TestFunction>(), conflicts_with = "job_file")]
+    pub function: Option<TestFunction>,
     /// Design size: sobol the Saltelli base size N (evaluations N (D + 2)), morris the number
     /// of trajectories r, oat the levels per factor.
     #[arg(long)]
@@ -293,22 +299,46 @@ pub struct SensitivityJobArgs {
     pub seed: Option<u64>,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum SensitivityMethod {
-    /// One-at-a-time sweeps around a point.
-    Oat,
-    /// Morris elementary effects (screening).
-    Morris,
-    /// Sobol first-order and total indices (Saltelli design).
-    Sobol,
+/// A value parser for a library's named choice: the possible values and their help come from
+/// [`Named::CHOICES`]; a name may also be written with `-` for `_` (`sobol-g`).
+fn named<T: Named + Send + Sync>() -> NamedParser<T> {
+    NamedParser(PhantomData)
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum FunctionName {
-    /// Ishigami-Homma (a = 7, b = 0.1), 3 factors.
-    Ishigami,
-    /// Sobol' G-function, 8 factors.
-    SobolG,
+#[derive(Clone)]
+struct NamedParser<T>(PhantomData<fn() -> T>);
+
+impl<T: Named + Send + Sync> TypedValueParser for NamedParser<T> {
+    type Value = T;
+
+    fn parse_ref(
+        &self,
+        cmd: &clap::Command,
+        arg: Option<&clap::Arg>,
+        value: &OsStr,
+    ) -> Result<T, clap::Error> {
+        let found = value
+            .to_str()
+            .and_then(|s| T::from_name(s).or_else(|| T::from_name(&s.replace('-', "_"))));
+        if let Some(v) = found {
+            return Ok(v);
+        }
+        // Not a name: clap words the error (the value, the flag, the possible values).
+        PossibleValuesParser::new(T::CHOICES.iter().map(|c| c.name))
+            .parse_ref(cmd, arg, value)
+            .and_then(|name| {
+                T::parse_name(&name)
+                    .map_err(|e| clap::Error::raw(ErrorKind::InvalidValue, e).with_cmd(cmd))
+            })
+    }
+
+    fn possible_values(&self) -> Option<Box<dyn Iterator<Item = PossibleValue> + '_>> {
+        Some(Box::new(
+            T::CHOICES
+                .iter()
+                .map(|c| PossibleValue::new(c.name).help(c.help)),
+        ))
+    }
 }
 
 #[derive(Debug, Subcommand)]

@@ -160,6 +160,44 @@ fn morris_json_has_the_issue_keys_and_ranks_the_g_function() {
     assert!(dir.join("morris.png").exists());
 }
 
+#[test]
+fn method_and_function_values_are_the_library_names_with_their_help() {
+    // clap pads the names into a column; compare with single spaces.
+    let help = ok(&["sensitivity", "--help"])
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ");
+    for line in [
+        "oat: One-at-a-time sweeps around a point",
+        "morris: Morris elementary effects (screening)",
+        "sobol: Sobol first-order and total indices (Saltelli design)",
+        "ishigami: Ishigami-Homma (a = 7, b = 0.1), 3 factors",
+        "sobol_g: Sobol' G-function, 8 factors",
+    ] {
+        assert!(help.contains(line), "--help lacks {line:?}: {help}");
+    }
+    // The job file's name and the hyphenated spelling name the same function.
+    let dir = scratch("names");
+    let report = |function: &str| {
+        ok(&[
+            "sensitivity",
+            "--function",
+            function,
+            "--method",
+            "oat",
+            "--json",
+            "--out",
+            p(&dir),
+        ])
+    };
+    assert_eq!(report("sobol_g"), report("sobol-g"));
+    let err = fails(&["sensitivity", "--method", "sobel"], 2);
+    assert!(
+        err.contains("sobel") && err.contains("oat, morris, sobol"),
+        "{err}"
+    );
+}
+
 const SHARD_JOB: &str = "method = \"sobol\"\nsamples = 256\nseed = 3\nbootstrap = 200\n[target]\nfunction = \"ishigami\"\n";
 
 /// A small model job (two factors, 1 s runs) so the sharded path runs real simulations.

@@ -13,12 +13,10 @@ use indicatif::{ProgressBar, ProgressStyle};
 use quadform_model::Named;
 use quadform_sensitivity::{
     analyze, analyze_files, plan, write_job, write_reports, Evaluator, Job, JobRequest, JobSource,
-    Method, Plan, Progress, SensitivityError, Shard, TestFunction, DIVERGED_RMSE,
+    Plan, Progress, SensitivityError, Shard, DIVERGED_RMSE,
 };
 
-use crate::cli::{
-    FunctionName, SensitivityArgs, SensitivityCommand, SensitivityJobArgs, SensitivityMethod,
-};
+use crate::cli::{SensitivityArgs, SensitivityCommand, SensitivityJobArgs};
 use crate::error::{CliError, CliResult};
 
 pub fn run(args: &SensitivityArgs) -> CliResult<()> {
@@ -53,32 +51,17 @@ fn cli_error(e: SensitivityError) -> CliError {
     }
 }
 
-fn method_of(m: SensitivityMethod) -> Method {
-    match m {
-        SensitivityMethod::Oat => Method::Oat,
-        SensitivityMethod::Morris => Method::Morris,
-        SensitivityMethod::Sobol => Method::Sobol,
-    }
-}
-
-fn function_of(f: FunctionName) -> TestFunction {
-    match f {
-        FunctionName::Ishigami => TestFunction::Ishigami,
-        FunctionName::SobolG => TestFunction::SobolG,
-    }
-}
-
 /// The job of a command line: the file, a built-in function's job, or the built-in model job;
 /// then `--method`, `--samples` (the method's design size) and `--seed`. Checked.
 pub fn job_from_args(a: &SensitivityJobArgs) -> CliResult<Job> {
     let source = match (&a.job_file, a.function) {
         (Some(path), _) => JobSource::File(path.clone()),
-        (None, Some(f)) => JobSource::Function(function_of(f)),
+        (None, Some(f)) => JobSource::Function(f),
         (None, None) => JobSource::Builtin,
     };
     let request = JobRequest {
         source,
-        method: a.method.map(method_of),
+        method: a.method,
         design_size: a.samples,
         seed: a.seed,
     };
