@@ -3,12 +3,13 @@
 use std::path::PathBuf;
 
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use clap::{Args, Parser, Subcommand};
 use quadform_model::control::ControllerKind;
 use quadform_model::disturbance::DisturbanceKind;
 use quadform_model::fuzzy::FisFormat;
 use quadform_model::reference::ReferenceKind;
 use quadform_model::{Channel, Named, Preset};
+use quadform_sensitivity::{Method, TestFunction};
 
 use crate::study::Levels;
 
@@ -21,7 +22,15 @@ where
     let values = T::CHOICES
         .iter()
         .filter(|c| !skip.contains(&c.value))
-        .map(|c| PossibleValue::new(c.name).help(c.help));
+        .map(|c| {
+            // `sobol_g` may also be written `sobol-g`.
+            let v = PossibleValue::new(c.name).help(c.help);
+            if c.name.contains('_') {
+                v.alias(c.name.replace('_', "-"))
+            } else {
+                v
+            }
+        });
     PossibleValuesParser::new(values).try_map(|s: String| T::parse_name(&s))
 }
 
@@ -224,11 +233,11 @@ pub struct SensitivityJobArgs {
     #[arg(value_name = "JOB.toml")]
     pub job_file: Option<PathBuf>,
     /// Method (overrides the job's; the built-in job has settings for each).
-    #[arg(long, value_enum)]
-    pub method: Option<SensitivityMethod>,
+    #[arg(long, value_parser = choice::<Method>())]
+    pub method: Option<Method>,
     /// Analyse a built-in test function instead of the model.
-    #[arg(long, value_enum, conflicts_with = "job_file")]
-    pub function: Option<FunctionName>,
+    #[arg(long, value_parser = choice::<TestFunction>(), conflicts_with = "job_file")]
+    pub function: Option<TestFunction>,
     /// Design size: sobol the Saltelli base size N (evaluations N (D + 2)), morris the number
     /// of trajectories r, oat the levels per factor.
     #[arg(long)]
@@ -237,24 +246,6 @@ pub struct SensitivityJobArgs {
     /// target.model.seeds).
     #[arg(long)]
     pub seed: Option<u64>,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum SensitivityMethod {
-    /// One-at-a-time sweeps around a point.
-    Oat,
-    /// Morris elementary effects (screening).
-    Morris,
-    /// Sobol first-order and total indices (Saltelli design).
-    Sobol,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum FunctionName {
-    /// Ishigami-Homma (a = 7, b = 0.1), 3 factors.
-    Ishigami,
-    /// Sobol' G-function, 8 factors.
-    SobolG,
 }
 
 #[derive(Debug, Subcommand)]
