@@ -31,7 +31,9 @@ where
                 v
             }
         });
-    PossibleValuesParser::new(values).try_map(|s: String| T::parse_name(&s))
+    PossibleValuesParser::new(values).try_map(|s: String| {
+        T::parse_name(&s).or_else(|e| T::from_name(&s.replace('-', "_")).ok_or(e))
+    })
 }
 
 /// A value parser for every value of a named choice.
