@@ -5,9 +5,9 @@ use std::path::Path;
 use quadform_model::scenario::commented_toml;
 use quadform_model::{Named, Preset};
 
+use crate::cli::exit::CliResult;
 use crate::cli::ConfigCommand;
-use crate::error::CliResult;
-use crate::setup;
+use quadform_tuner::setup;
 
 pub fn run(cmd: &ConfigCommand) -> CliResult<()> {
     match cmd {

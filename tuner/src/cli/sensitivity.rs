@@ -16,8 +16,8 @@ use quadform_sensitivity::{
     Plan, Progress, SensitivityError, Shard, DIVERGED_RMSE,
 };
 
+use crate::cli::exit::{CliError, CliResult};
 use crate::cli::{SensitivityArgs, SensitivityCommand, SensitivityJobArgs};
-use crate::error::{CliError, CliResult};
 
 pub fn run(args: &SensitivityArgs) -> CliResult<()> {
     match &args.command {

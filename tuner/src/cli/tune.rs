@@ -6,8 +6,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context;
 
+use crate::cli::exit::{CliError, CliResult};
 use crate::cli::TuneArgs;
-use crate::error::{CliError, CliResult};
 use quadform_tune::error::{LibraryProblem, Refusal, TuneError};
 use quadform_tune::job::Job;
 use quadform_tune::job_file::DEFAULT_JOB;

@@ -1,4 +1,15 @@
-//! The command line, as clap sees it. Raw arguments become a validated plan in `commands`.
+//! The command line: clap's definitions (this file), one file per command turning flags into
+//! the libraries' typed arguments, and [`exit`] for errors, exit codes and standard output.
+//! Nothing outside this module knows a flag.
+
+pub mod calibrate;
+pub mod config;
+pub mod exit;
+pub mod fis;
+pub mod paper;
+pub mod sensitivity;
+pub mod simulate;
+pub mod tune;
 
 use std::path::PathBuf;
 
@@ -11,7 +22,7 @@ use quadform_model::reference::ReferenceKind;
 use quadform_model::{Channel, Named, Preset};
 use quadform_sensitivity::{Method, TestFunction};
 
-use crate::study::Levels;
+use quadform_tuner::study::Levels;
 
 /// A value parser for a named choice of the libraries (its names and help from the owner's
 /// table), leaving out `skip`.
@@ -330,4 +341,17 @@ pub struct TuneArgs {
     /// Print the job as TOML and exit (the commented built-in job when nothing overrides it).
     #[arg(long)]
     pub print_job: bool,
+}
+
+/// Runs the parsed command.
+pub fn run(cli: &Cli) -> exit::CliResult<()> {
+    match &cli.command {
+        Command::Simulate(a) => simulate::run(a),
+        Command::Config(c) => config::run(c),
+        Command::Fis(f) => fis::run(f),
+        Command::Calibrate(a) => calibrate::run(a),
+        Command::Paper(a) => paper::run(a),
+        Command::Sensitivity(a) => sensitivity::run(a),
+        Command::Tune(a) => tune::run(a),
+    }
 }

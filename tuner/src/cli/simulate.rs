@@ -4,10 +4,10 @@ use anyhow::Context;
 use quadform_model::{Named, Preset, Simulation};
 use serde_json::json;
 
+use crate::cli::exit::{CliError, CliResult};
 use crate::cli::SimulateArgs;
-use crate::error::{CliError, CliResult};
-use crate::setup::{self, Overrides};
-use crate::trace;
+use quadform_tuner::setup::{self, Overrides};
+use quadform_tuner::trace;
 
 /// Splits `--set KEY=VALUE` arguments into (key, value) pairs.
 pub fn settings(sets: &[String]) -> CliResult<Vec<(String, String)>> {
@@ -55,12 +55,12 @@ pub fn run(args: &SimulateArgs) -> CliResult<()> {
         }
         Some(p) => {
             let mut metrics = None;
-            quadform_output::write_with(p, |w| -> crate::error::Result<()> {
+            quadform_output::write_with(p, |w| -> quadform_tuner::error::Result<()> {
                 metrics = Some(trace::run_with_trace(&mut sim, every, Some(w))?);
                 Ok(())
             })
             .map_err(|e| match e {
-                crate::error::Error::Write { cause, .. } => {
+                quadform_tuner::error::Error::Write { cause, .. } => {
                     CliError::Runtime(anyhow::anyhow!("writing {}: {cause}", p.display()))
                 }
                 other => other.into(),

@@ -11,9 +11,9 @@ use quadform_model::Channel;
 use quadform_model::fuzzy::FisFormat;
 use quadform_model::Preset;
 
+use crate::cli::exit::{CliError, CliResult};
 use crate::cli::FisCommand;
-use crate::error::{CliError, CliResult};
-use crate::setup;
+use quadform_tuner::setup;
 
 pub fn run(cmd: &FisCommand) -> CliResult<()> {
     match cmd {
@@ -164,7 +164,7 @@ fn write_out(out: Option<&PathBuf>, bytes: &[u8]) -> CliResult<()> {
         Some(p) => {
             quadform_output::write(p, bytes).with_context(|| format!("writing {}", p.display()))?
         }
-        None => crate::commands::emit(format_args!("{}", String::from_utf8_lossy(bytes)))?,
+        None => crate::cli::exit::emit(format_args!("{}", String::from_utf8_lossy(bytes)))?,
     }
     Ok(())
 }

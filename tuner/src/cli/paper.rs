@@ -3,9 +3,9 @@
 use anyhow::Context;
 use quadform_model::Preset;
 
+use crate::cli::exit::CliResult;
 use crate::cli::PaperArgs;
-use crate::error::CliResult;
-use crate::study::{self, StudyOptions};
+use quadform_tuner::study::{self, StudyOptions};
 
 pub fn run(args: &PaperArgs) -> CliResult<()> {
     let opts = StudyOptions {

@@ -3,9 +3,9 @@
 
 use quadform_model::{Named, Preset};
 
+use crate::cli::exit::CliResult;
 use crate::cli::CalibrateArgs;
-use crate::error::CliResult;
-use crate::study::calibrate::{calibrate, paper_targets, Search};
+use quadform_tuner::study::calibrate::{calibrate, paper_targets, Search};
 
 pub fn run(args: &CalibrateArgs) -> CliResult<()> {
     let base = Preset::Paper.scenario()?;
