@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::Vector3;
 use quadform_model::docs::describe;
 use quadform_model::formation::Shape;
+use quadform_model::keypath::{self, PathError};
 use quadform_model::signals::{SignalId, SignalTable};
 use quadform_model::sim::{Simulation, Snapshot};
 use quadform_model::Scenario;
@@ -21,8 +22,7 @@ use quadform_model::Scenario;
 use crate::package::{self, FmuContents};
 use crate::plant_fmu::Diverged;
 use crate::variables::{
-    toml_lookup, Access, Causality, Initial, ModelInfo, Table, Value, VarType, Variability,
-    Variable,
+    Access, Causality, Initial, ModelInfo, Table, Value, VarType, Variability, Variable,
 };
 
 /// Model identifier and model name.
@@ -155,7 +155,7 @@ pub fn table(n: usize, start: &Scenario) -> Result<Table, String> {
             ),
             _ => None,
         };
-        let sv = toml_lookup(&start_tree, &key).unwrap_or(&v);
+        let sv = keypath::get(&start_tree, &key).unwrap_or(&v);
         let start_value = Value::from_toml(ty, sv)
             .ok_or_else(|| format!("start.toml: {key} = {sv} is not a {}", ty.xml_name()))?;
         let description = doc.map(|d| d.text).unwrap_or("").to_string();
@@ -250,45 +250,34 @@ pub fn for_guid(guid: &str, start: Option<&str>) -> Result<Option<(Table, String
     }
 }
 
-/// Deep merge of TOML tables: tables merge key by key, anything else replaces.
-fn merge(base: &mut toml::Table, over: toml::Table) {
-    for (k, v) in over {
-        match (base.get_mut(&k), v) {
-            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
-            (_, v) => {
-                base.insert(k, v);
-            }
-        }
-    }
+/// Writes `value` at a dotted key of a full configuration tree (the path must exist), saying
+/// which part is missing when it does not.
+fn write_path(tree: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
+    keypath::replace(tree, key, value).map_err(|e| match e {
+        PathError::Syntax => format!("bad key {key}"),
+        PathError::Index { .. } => format!("{key}: no such element"),
+        PathError::Missing => missing_part(tree, key),
+    })
 }
 
-/// Writes `value` at a dotted key with optional `[i]` (the path exists in a full tree).
-fn write_path(tree: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
-    let segs: Vec<&str> = key.split('.').collect();
-    let mut t = tree;
-    for (n, seg) in segs.iter().enumerate() {
-        let (name, idx) =
-            crate::variables::split_index(seg).ok_or_else(|| format!("bad key {key}"))?;
-        let last = n + 1 == segs.len();
-        let slot = t
-            .get_mut(name)
-            .ok_or_else(|| format!("{key}: not in the configuration"))?;
-        let slot = match idx {
-            Some(i) => slot
-                .as_array_mut()
-                .and_then(|a| a.get_mut(i))
-                .ok_or_else(|| format!("{key}: no such element"))?,
-            None => slot,
-        };
-        if last {
-            *slot = value;
-            return Ok(());
+/// Why `key` does not resolve in `tree`: the first segment whose name is absent, whose index
+/// is not an element, or which is not a table where the key goes on (design §16).
+fn missing_part(tree: &toml::Table, key: &str) -> String {
+    let parts: Vec<&str> = key.split('.').collect();
+    for n in 0..parts.len() {
+        let path = parts[..=n].join(".");
+        let named = keypath::join(&parts[..n].join("."), keypath::without_index(parts[n]));
+        if keypath::get(tree, &named).is_none() {
+            return format!("{key}: not in the configuration");
         }
-        t = slot
-            .as_table_mut()
-            .ok_or_else(|| format!("{key}: not a table"))?;
+        let Some(v) = keypath::get(tree, &path) else {
+            return format!("{key}: no such element");
+        };
+        if n + 1 < parts.len() && !v.is_table() {
+            return format!("{key}: not a table");
+        }
     }
-    Ok(())
+    format!("{key}: not in the configuration")
 }
 
 /// The scenario an instance runs: start.toml (base) < `config` < explicitly set parameters.
@@ -304,7 +293,7 @@ pub fn scenario_from(
     if !config.trim().is_empty() {
         let over: toml::Table = toml::from_str(config)
             .map_err(|e| format!("config = {}: must be valid TOML", e.message().trim()))?;
-        merge(&mut tree, over);
+        keypath::merge(&mut tree, over);
     }
     for (i, v) in table.vars.iter().enumerate() {
         if v.access == Access::Parameter
@@ -546,6 +535,20 @@ mod tests {
         assert!(for_guid("{nope}", Some("[initial]\nz = 1.0"))
             .unwrap()
             .is_none());
+    }
+
+    #[test]
+    fn write_path_says_which_part_is_missing() {
+        let mut t: toml::Table = toml::from_str("a = 1\n[b]\nc = [1.0, 2.0]\n").unwrap();
+        write_path(&mut t, "b.c[1]", toml::Value::Float(5.0)).unwrap();
+        assert_eq!(keypath::get(&t, "b.c[1]"), Some(&toml::Value::Float(5.0)));
+        let mut err = |key: &str| write_path(&mut t, key, toml::Value::Integer(0)).unwrap_err();
+        assert_eq!(err("x.y"), "x.y: not in the configuration");
+        assert_eq!(err("b.z"), "b.z: not in the configuration");
+        assert_eq!(err("b.c[2]"), "b.c[2]: no such element");
+        assert_eq!(err("a[0]"), "a[0]: no such element");
+        assert_eq!(err("a.z"), "a.z: not a table");
+        assert_eq!(err("b.c[x]"), "bad key b.c[x]");
     }
 
     #[test]

@@ -15,7 +15,9 @@ use quadform_model::plant::{Plant, PlantInput, PlantModel, PlantState};
 use quadform_model::PlantParams;
 use serde::{Deserialize, Serialize};
 
-use crate::variables::{toml_lookup, ModelInfo, Table, Value, VarType, Variability, Variable};
+use quadform_model::keypath::{self, Leaves};
+
+use crate::variables::{ModelInfo, Table, Value, VarType, Variability, Variable};
 
 /// Model identifier and model name.
 pub const NAME: &str = "QuadPlant";
@@ -221,7 +223,7 @@ pub fn default_table() -> Table {
 pub fn table_with_start(start: Option<&toml::Table>) -> Result<Table, String> {
     let mut t = default_table();
     let Some(doc) = start else { return Ok(t) };
-    for key in flatten_keys(doc) {
+    for (key, _) in keypath::flatten(doc, Leaves::All) {
         let Some(i) = t.position(&key) else {
             return Err(format!("start.toml: unknown key {key}"));
         };
@@ -234,7 +236,7 @@ pub fn table_with_start(start: Option<&toml::Table>) -> Result<Table, String> {
         if v.start.is_none() {
             continue;
         }
-        if let Some(tv) = toml_lookup(doc, &v.name) {
+        if let Some(tv) = keypath::get(doc, &v.name) {
             let val = Value::from_toml(v.ty, tv).ok_or_else(|| {
                 format!("start.toml: {} = {tv} is not a {}", v.name, v.ty.xml_name())
             })?;
@@ -255,57 +257,24 @@ pub fn table_with_start(start: Option<&toml::Table>) -> Result<Table, String> {
     Ok(t)
 }
 
-/// Every leaf key of a TOML document in dotted form (arrays as `key[i]`, 0-based).
-pub fn flatten_keys(doc: &toml::Table) -> Vec<String> {
-    fn walk(prefix: &str, v: &toml::Value, out: &mut Vec<String>) {
-        match v {
-            toml::Value::Table(t) => {
-                for (k, v) in t {
-                    let key = if prefix.is_empty() {
-                        k.clone()
-                    } else {
-                        format!("{prefix}.{k}")
-                    };
-                    walk(&key, v, out);
-                }
-            }
-            toml::Value::Array(a) => {
-                for (i, v) in a.iter().enumerate() {
-                    walk(&format!("{prefix}[{i}]"), v, out);
-                }
-            }
-            _ => out.push(prefix.to_string()),
-        }
-    }
-    let mut out = Vec::new();
-    for (k, v) in doc {
-        walk(k, v, &mut out);
-    }
-    out
-}
-
 /// start.toml text for a table's parameter start values (inputs are left to their hover
 /// default).
-pub fn start_toml(table: &Table) -> String {
+pub fn start_toml(table: &Table) -> Result<String, String> {
     let mut root = toml::Table::new();
     for v in &table.vars[..pos::INPUTS] {
         let Some(s) = &v.start else { continue };
-        let mut segs: Vec<&str> = v.name.split('.').collect();
-        let last = segs.pop().unwrap_or_default();
-        let mut t = &mut root;
-        for s in segs {
-            t = t
-                .entry(s.to_string())
-                .or_insert_with(|| toml::Value::Table(toml::Table::new()))
-                .as_table_mut()
-                .expect("tables only");
-        }
-        t.insert(last.to_string(), s.to_toml());
+        keypath::set_with(
+            &mut root,
+            &v.name,
+            s.to_toml(),
+            |_, new| Ok(new),
+            |e| format!("start.toml: {}: {e:?}", v.name),
+        )?;
     }
-    format!(
-        "# QuadPlant start values (SPEC §10): read at fmi2Instantiate; keys are the FMU's\n# parameter names. The motor inputs start at hover unless motor.w1..w4 are given.\n{}",
-        toml::to_string(&root).unwrap_or_default()
-    )
+    let text = toml::to_string(&root).map_err(|e| format!("start.toml: {e}"))?;
+    Ok(format!(
+        "# QuadPlant start values (SPEC §10): read at fmi2Instantiate; keys are the FMU's\n# parameter names. The motor inputs start at hover unless motor.w1..w4 are given.\n{text}"
+    ))
 }
 
 /// The plant parameters (physical ones and the equations) from the value vector, validated.
@@ -632,7 +601,7 @@ mod tests {
     #[test]
     fn start_toml_round_trips_and_moves_hover() {
         let t = default_table();
-        let text = start_toml(&t);
+        let text = start_toml(&t).unwrap();
         let doc: toml::Table = toml::from_str(&text).unwrap();
         let t2 = table_with_start(Some(&doc)).unwrap();
         for (a, b) in t.vars.iter().zip(&t2.vars) {

@@ -577,36 +577,6 @@ impl Table {
     }
 }
 
-/// Looks up a dotted key (`a.b.c`, a segment may carry `[i]`, 0-based as in the scenario keys)
-/// in a TOML table.
-pub fn toml_lookup<'a>(root: &'a toml::Table, key: &str) -> Option<&'a toml::Value> {
-    let mut segs = key.split('.').peekable();
-    let mut table = root;
-    while let Some(seg) = segs.next() {
-        let (name, index) = split_index(seg)?;
-        let mut v = table.get(name)?;
-        if let Some(i) = index {
-            v = v.as_array()?.get(i)?;
-        }
-        if segs.peek().is_none() {
-            return Some(v);
-        }
-        table = v.as_table()?;
-    }
-    None
-}
-
-/// `name[3]` → (`name`, Some(3)); `name` → (`name`, None).
-pub fn split_index(seg: &str) -> Option<(&str, Option<usize>)> {
-    match seg.find('[') {
-        None => Some((seg, None)),
-        Some(p) => {
-            let rest = seg[p + 1..].strip_suffix(']')?;
-            Some((&seg[..p], Some(rest.parse().ok()?)))
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -637,15 +607,6 @@ mod tests {
         let g = tiny("a", 1.0).guid();
         assert_eq!(g.len(), 38);
         assert!(g.starts_with('{') && g.ends_with('}'));
-    }
-
-    #[test]
-    fn toml_paths_with_indices() {
-        let t: toml::Table = toml::from_str("[a.b]\nc = [1.0, 2.5]\nd = true").unwrap();
-        assert_eq!(toml_lookup(&t, "a.b.c[1]"), Some(&toml::Value::Float(2.5)));
-        assert_eq!(toml_lookup(&t, "a.b.d"), Some(&toml::Value::Boolean(true)));
-        assert_eq!(toml_lookup(&t, "a.b.c[2]"), None);
-        assert_eq!(toml_lookup(&t, "a.x"), None);
     }
 
     #[test]

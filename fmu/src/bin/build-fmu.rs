@@ -106,7 +106,7 @@ fn run(p: &Plan) -> Result<(), String> {
     let table = plant_fmu::default_table();
     let plant = FmuContents {
         table: &table,
-        start_toml: plant_fmu::start_toml(&table),
+        start_toml: plant_fmu::start_toml(&table)?,
         library: &p.library,
         reference_csv: package::plant_reference(&table).map_err(|e| e.to_string())?,
         doc_notes: package::plant_notes(),
