@@ -8,7 +8,7 @@ use std::ffi::{c_char, c_int, c_void, CString};
 use criterion::{criterion_group, criterion_main, Criterion};
 use quadform_fmu::ffi::{Fmi2CallbackFunctions, Fmi2Component, Fmi2Status};
 use quadform_fmu::fmi2::*;
-use quadform_fmu::variables::{Causality, Table};
+use quadform_fmu::variables::{Causality, VariableTable};
 use quadform_fmu::{formation_fmu, plant_fmu};
 use quadform_model::{Scenario, Simulation};
 
@@ -22,7 +22,7 @@ unsafe extern "C" fn quiet_logger(
 ) {
 }
 
-fn instantiate(table: &Table) -> Fmi2Component {
+fn instantiate(table: &VariableTable) -> Fmi2Component {
     let guid = CString::new(table.guid()).unwrap();
     let name = CString::new("bench").unwrap();
     // SAFETY: the logger ignores its arguments, so the fixed signature is harmless.
@@ -63,7 +63,7 @@ fn instantiate(table: &Table) -> Fmi2Component {
     }
 }
 
-fn outputs(table: &Table) -> Vec<u32> {
+fn outputs(table: &VariableTable) -> Vec<u32> {
     (0..table.vars.len() as u32)
         .filter(|&i| table.vars[i as usize].causality == Causality::Output)
         .collect()

@@ -1,6 +1,6 @@
 //! The exported FMI 2.0 functions: thin `extern "C"` shims. Every entry point checks its
 //! pointers, runs inside `catch_unwind` (no panic crosses the FFI) and delegates to
-//! [`Instance`].
+//! [`ModelInstance`].
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
 use std::any::Any;
@@ -8,7 +8,7 @@ use std::ffi::{c_char, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use crate::ffi::*;
-use crate::instance::{mask, Instance, MeVector, StatusAnswer};
+use crate::instance::{mask, MeVector, ModelInstance, StatusAnswer};
 use crate::state::{self, StateBox, LIVE_MAGIC};
 
 /// Magic of a live instance handle.
@@ -18,7 +18,7 @@ const INSTANCE_MAGIC: u64 = 0x5146_4d55_494e_5354;
 #[repr(C)]
 struct Handle {
     magic: u64,
-    inst: Instance,
+    inst: ModelInstance,
 }
 
 fn panic_text(p: &(dyn Any + Send)) -> String {
@@ -36,7 +36,7 @@ fn panic_text(p: &(dyn Any + Send)) -> String {
 unsafe fn with(
     c: Fmi2Component,
     func: &str,
-    f: impl FnOnce(&mut Instance) -> Fmi2Status,
+    f: impl FnOnce(&mut ModelInstance) -> Fmi2Status,
 ) -> Fmi2Status {
     if c.is_null() {
         return Fmi2Status::Error;
@@ -45,7 +45,7 @@ unsafe fn with(
     if (*h).magic != INSTANCE_MAGIC {
         return Fmi2Status::Error;
     }
-    let inst: *mut Instance = &mut (*h).inst;
+    let inst: *mut ModelInstance = &mut (*h).inst;
     match catch_unwind(AssertUnwindSafe(|| f(&mut *inst))) {
         Ok(s) => s,
         Err(p) => {
@@ -79,7 +79,7 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     }
 }
 
-fn null_arg(inst: &mut Instance, func: &str) -> Fmi2Status {
+fn null_arg(inst: &mut ModelInstance, func: &str) -> Fmi2Status {
     inst.fail(func, "NULL array argument with a nonzero size")
 }
 
@@ -106,7 +106,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
     logging_on: Fmi2Boolean,
 ) -> Fmi2Component {
     let r = catch_unwind(|| {
-        Instance::instantiate(
+        ModelInstance::instantiate(
             instance_name,
             fmu_type,
             guid,

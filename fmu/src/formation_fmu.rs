@@ -22,7 +22,8 @@ use quadform_model::Scenario;
 use crate::package::{self, FmuContents};
 use crate::plant_fmu::Diverged;
 use crate::variables::{
-    Access, Causality, Initial, ModelInfo, Table, Value, VarType, Variability, Variable,
+    Access, Causality, Initial, ModelInfo, ScalarValue, ScalarVariable, VarType, Variability,
+    VariableTable,
 };
 
 /// Model identifier and model name.
@@ -134,12 +135,12 @@ fn fmi_type(v: &toml::Value) -> Option<VarType> {
 }
 
 /// The QuadFormation table for `n` vehicles with start values from `start`.
-pub fn table(n: usize, start: &Scenario) -> Result<Table, String> {
+pub fn table(n: usize, start: &Scenario) -> Result<VariableTable, String> {
     let canon = canonical_scenario(n);
     let start_tree = start.to_table();
     let mut vars = Vec::new();
     vars.push(
-        Variable::parameter("config", Value::String(String::new()), Variability::Fixed).with_description(
+        ScalarVariable::parameter("config", ScalarValue::String(String::new()), Variability::Fixed).with_description(
             "TOML merged over resources/start.toml before the scalar parameters: for settings that are not scalar (reference.waypoints, formation.offsets, rule tables, ctrl.channel overrides)",
         ),
     );
@@ -156,21 +157,25 @@ pub fn table(n: usize, start: &Scenario) -> Result<Table, String> {
             _ => None,
         };
         let sv = keypath::get(&start_tree, &key).unwrap_or(&v);
-        let start_value = Value::from_toml(ty, sv)
+        let start_value = ScalarValue::from_toml(ty, sv)
             .ok_or_else(|| format!("start.toml: {key} = {sv} is not a {}", ty.xml_name()))?;
         let description = doc.map(|d| d.text).unwrap_or("").to_string();
         if key == "formation.vehicles" {
-            let mut var = Variable::parameter(key, Value::Integer(n as i32), Variability::Constant)
-                .with_description(format!(
-                    "{description} (fixed when the FMU is built: build-fmu --vehicles N)"
-                ));
+            let mut var = ScalarVariable::parameter(
+                key,
+                ScalarValue::Integer(n as i32),
+                Variability::Constant,
+            )
+            .with_description(format!(
+                "{description} (fixed when the FMU is built: build-fmu --vehicles N)"
+            ));
             var.causality = Causality::Local;
             var.initial = Some(Initial::Exact);
             vars.push(var);
             continue;
         }
         vars.push(
-            Variable::parameter(key, start_value, Variability::Fixed)
+            ScalarVariable::parameter(key, start_value, Variability::Fixed)
                 .with_unit(unit)
                 .with_description(description),
         );
@@ -179,7 +184,7 @@ pub fn table(n: usize, start: &Scenario) -> Result<Table, String> {
     for (i, (name, unit, desc)) in INPUTS.iter().enumerate() {
         let s = if i < 4 { step[i] } else { 0.0 };
         vars.push(
-            Variable::input(*name, s, i as u32)
+            ScalarVariable::input(*name, s, i as u32)
                 .with_unit(Some(unit))
                 .with_description(*desc),
         );
@@ -187,7 +192,7 @@ pub fn table(n: usize, start: &Scenario) -> Result<Table, String> {
     for (k, name) in SignalTable::new(n).names().iter().enumerate() {
         let (unit, desc) = signal_doc(name);
         vars.push(
-            Variable::output(
+            ScalarVariable::output(
                 name.clone(),
                 VarType::Real,
                 Variability::Continuous,
@@ -197,7 +202,7 @@ pub fn table(n: usize, start: &Scenario) -> Result<Table, String> {
             .with_description(desc),
         );
     }
-    let t = Table {
+    let t = VariableTable {
         info: ModelInfo {
             name: NAME,
             description: format!(
@@ -219,7 +224,10 @@ pub fn table(n: usize, start: &Scenario) -> Result<Table, String> {
 /// For a GUID: the QuadFormation table it names (start values from start.toml or, when it is
 /// absent, the compiled defaults for the vehicle count the GUID names) and the base
 /// configuration text; `None` when it is not one of this library's formations.
-pub fn for_guid(guid: &str, start: Option<&str>) -> Result<Option<(Table, String)>, String> {
+pub fn for_guid(
+    guid: &str,
+    start: Option<&str>,
+) -> Result<Option<(VariableTable, String)>, String> {
     let scan = || -> Result<Option<usize>, String> {
         for n in 1..=crate::MAX_VEHICLES {
             if table(n, &canonical_scenario(n))?.guid() == guid {
@@ -282,14 +290,17 @@ fn missing_part(tree: &toml::Table, key: &str) -> String {
 
 /// The scenario an instance runs: start.toml (base) < `config` < explicitly set parameters.
 pub fn scenario_from(
-    table: &Table,
-    values: &[Value],
+    table: &VariableTable,
+    values: &[ScalarValue],
     set_by_importer: &[bool],
     base: &str,
 ) -> Result<Scenario, String> {
     let base_scenario = Scenario::from_toml_str(base).map_err(|e| format!("start.toml: {e}"))?;
     let mut tree = base_scenario.to_table();
-    let config = values.first().and_then(Value::as_str).unwrap_or_default();
+    let config = values
+        .first()
+        .and_then(ScalarValue::as_str)
+        .unwrap_or_default();
     if !config.trim().is_empty() {
         let over: toml::Table = toml::from_str(config)
             .map_err(|e| format!("config = {}: must be valid TOML", e.message().trim()))?;
@@ -310,7 +321,7 @@ pub fn scenario_from(
         .iter()
         .find(|v| v.name == "formation.vehicles")
         .and_then(|v| match v.start {
-            Some(Value::Integer(n)) => Some(n as usize),
+            Some(ScalarValue::Integer(n)) => Some(n as usize),
             _ => None,
         })
         .unwrap_or(3);
@@ -324,7 +335,7 @@ pub fn scenario_from(
 }
 
 /// The live closed loop of one instance.
-pub struct FormationRuntime {
+pub struct QuadFormation {
     pub sim: Simulation,
     ids: Vec<SignalId>,
     /// Importer time at which the scenario's t = 0 is, s.
@@ -332,11 +343,11 @@ pub struct FormationRuntime {
     inputs: [f64; 7],
 }
 
-impl FormationRuntime {
+impl QuadFormation {
     /// Builds the scenario and the Simulation (validating everything).
     pub fn build(
-        table: &Table,
-        values: &[Value],
+        table: &VariableTable,
+        values: &[ScalarValue],
         set_by_importer: &[bool],
         start_time: f64,
         base: &str,
@@ -560,6 +571,6 @@ mod tests {
         let b = table(3, &s).unwrap();
         assert_eq!(a.guid(), b.guid());
         let seed = b.position("seed").unwrap();
-        assert_eq!(b.vars[seed].start, Some(Value::Integer(9)));
+        assert_eq!(b.vars[seed].start, Some(ScalarValue::Integer(9)));
     }
 }

@@ -9,9 +9,11 @@ use serde::{Deserialize, Serialize};
 
 use crate::ffi::*;
 use crate::logging::*;
-use crate::plant_fmu::{self, PlantRuntime};
+use crate::plant_fmu::{self, QuadPlant};
 use crate::runtime::{self, Runtime, RuntimeSnapshot};
-use crate::variables::{log_category, Access, Causality, Table, Value, VarType, Variability};
+use crate::variables::{
+    log_category, Access, Causality, ScalarValue, VarType, Variability, VariableTable,
+};
 
 /// Which interface the importer instantiated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -128,10 +130,10 @@ fn phase_list(m: u16) -> String {
 
 /// Everything an FMUstate holds: the complete mutable state of an instance.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct InstanceState {
+pub struct SavedInstance {
     pub model: ModelId,
     pub phase: Phase,
-    pub values: Vec<Value>,
+    pub values: Vec<ScalarValue>,
     pub set_by_importer: Vec<bool>,
     pub start_time: f64,
     pub stop_time: Option<f64>,
@@ -145,15 +147,15 @@ pub struct InstanceState {
 pub type Check = Result<(), Fmi2Status>;
 
 /// One FMU instance.
-pub struct Instance {
+pub struct ModelInstance {
     pub logger: Logger,
     pub interface: Interface,
     pub model: ModelId,
-    pub table: Table,
+    pub table: VariableTable,
     pub guid: String,
     pub phase: Phase,
-    start_values: Vec<Value>,
-    values: Vec<Value>,
+    start_values: Vec<ScalarValue>,
+    values: Vec<ScalarValue>,
     set_by_importer: Vec<bool>,
     start_time: f64,
     stop_time: Option<f64>,
@@ -210,7 +212,7 @@ pub fn read_start(dir: Option<&Path>) -> Result<Option<String>, String> {
     }
 }
 
-impl Instance {
+impl ModelInstance {
     /// fmi2Instantiate: checks the GUID, callbacks and interface, reads start.toml.
     ///
     /// # Safety
@@ -222,7 +224,7 @@ impl Instance {
         resource_location: Fmi2String,
         functions: *const Fmi2CallbackFunctions,
         logging_on: Fmi2Boolean,
-    ) -> Option<Box<Instance>> {
+    ) -> Option<Box<ModelInstance>> {
         if functions.is_null() {
             return None;
         }
@@ -328,7 +330,7 @@ impl Instance {
         let guid = table.guid();
         let start_values = table.start_values();
         let n = start_values.len();
-        let inst = Instance {
+        let inst = ModelInstance {
             logger,
             interface,
             model,
@@ -630,7 +632,7 @@ impl Instance {
 
     // ---- getters ---------------------------------------------------------------------------
 
-    fn get_value(&mut self, func: &str, i: usize) -> Result<Value, Fmi2Status> {
+    fn get_value(&mut self, func: &str, i: usize) -> Result<ScalarValue, Fmi2Status> {
         let access = self.table.vars[i].access;
         match access {
             Access::Parameter | Access::Input(_) => Ok(self.values[i].clone()),
@@ -677,7 +679,7 @@ impl Instance {
                 Err(s) => return s,
             };
             match self.get_value(F, i) {
-                Ok(Value::Integer(v)) => out[k] = v,
+                Ok(ScalarValue::Integer(v)) => out[k] = v,
                 Ok(_) => out[k] = 0,
                 Err(s) => return s,
             }
@@ -701,7 +703,7 @@ impl Instance {
                 Err(s) => return s,
             };
             match self.get_value(F, i) {
-                Ok(Value::Boolean(v)) => out[k] = Fmi2Boolean::from(v),
+                Ok(ScalarValue::Boolean(v)) => out[k] = Fmi2Boolean::from(v),
                 Ok(_) => out[k] = FMI2_FALSE,
                 Err(s) => return s,
             }
@@ -722,7 +724,7 @@ impl Instance {
                 Err(s) => return s,
             };
             match self.get_value(F, i) {
-                Ok(Value::String(v)) => self.strings.push(c_text(&v)),
+                Ok(ScalarValue::String(v)) => self.strings.push(c_text(&v)),
                 Ok(_) => self.strings.push(CString::default()),
                 Err(s) => return s,
             }
@@ -737,7 +739,7 @@ impl Instance {
 
     /// Common part of every setter: state machine, which variables may be set now, storage,
     /// tunable validation and forwarding inputs to the model.
-    fn set_value(&mut self, func: &str, vr: Fmi2ValueReference, value: Value) -> Check {
+    fn set_value(&mut self, func: &str, vr: Fmi2ValueReference, value: ScalarValue) -> Check {
         let i = self.var_index(func, vr, value.var_type())?;
         let v = &self.table.vars[i];
         let ok = match self.phase {
@@ -761,7 +763,7 @@ impl Instance {
             );
             return Err(self.fail(func, &msg));
         }
-        if let Value::Real(x) = value {
+        if let ScalarValue::Real(x) = value {
             if v.causality == Causality::Input && !x.is_finite() {
                 let msg = format!("{} = {x}: an input must be finite", v.name);
                 return Err(self.fail(func, &msg));
@@ -807,7 +809,7 @@ impl Instance {
         mask: u16,
         vrs: &[Fmi2ValueReference],
         vals: &[T],
-        value: impl Fn(T) -> Value,
+        value: impl Fn(T) -> ScalarValue,
     ) -> Fmi2Status {
         if let Err(s) = self.allowed(function, mask) {
             return s;
@@ -822,18 +824,24 @@ impl Instance {
 
     /// fmi2SetReal.
     pub fn set_real(&mut self, vrs: &[Fmi2ValueReference], vals: &[f64]) -> Fmi2Status {
-        self.set_all("fmi2SetReal", mask::SET_REAL, vrs, vals, Value::Real)
+        self.set_all("fmi2SetReal", mask::SET_REAL, vrs, vals, ScalarValue::Real)
     }
 
     /// fmi2SetInteger.
     pub fn set_integer(&mut self, vrs: &[Fmi2ValueReference], vals: &[i32]) -> Fmi2Status {
-        self.set_all("fmi2SetInteger", mask::SET_OTHER, vrs, vals, Value::Integer)
+        self.set_all(
+            "fmi2SetInteger",
+            mask::SET_OTHER,
+            vrs,
+            vals,
+            ScalarValue::Integer,
+        )
     }
 
     /// fmi2SetBoolean.
     pub fn set_boolean(&mut self, vrs: &[Fmi2ValueReference], vals: &[Fmi2Boolean]) -> Fmi2Status {
         self.set_all("fmi2SetBoolean", mask::SET_OTHER, vrs, vals, |v| {
-            Value::Boolean(v != FMI2_FALSE)
+            ScalarValue::Boolean(v != FMI2_FALSE)
         })
     }
 
@@ -851,7 +859,7 @@ impl Instance {
             let Some(v) = v else {
                 return self.fail(F, &format!("value for vr {vr} is NULL or not UTF-8"));
             };
-            if let Err(s) = self.set_value(F, *vr, Value::String(v.clone())) {
+            if let Err(s) = self.set_value(F, *vr, ScalarValue::String(v.clone())) {
                 return s;
             }
         }
@@ -861,8 +869,8 @@ impl Instance {
     // ---- FMU state ---------------------------------------------------------------------------
 
     /// Copies the complete instance state.
-    pub fn save(&self) -> InstanceState {
-        InstanceState {
+    pub fn save(&self) -> SavedInstance {
+        SavedInstance {
             model: self.model,
             phase: self.phase,
             values: self.values.clone(),
@@ -877,7 +885,7 @@ impl Instance {
     }
 
     /// Restores a saved state after checking it belongs to this model and table.
-    pub fn restore(&mut self, func: &str, s: &InstanceState) -> Fmi2Status {
+    pub fn restore(&mut self, func: &str, s: &SavedInstance) -> Fmi2Status {
         if s.model != self.model
             || s.values.len() != self.table.vars.len()
             || s.set_by_importer.len() != self.table.vars.len()
@@ -1027,7 +1035,7 @@ impl Instance {
 
     // ---- Model Exchange ------------------------------------------------------------------------
 
-    fn plant_me(&mut self, func: &str, m: u16) -> Result<&mut PlantRuntime, Fmi2Status> {
+    fn plant_me(&mut self, func: &str, m: u16) -> Result<&mut QuadPlant, Fmi2Status> {
         self.require_me(func)?;
         self.allowed(func, m)?;
         let rt = self.built(func)?;

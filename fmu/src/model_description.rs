@@ -1,9 +1,10 @@
-//! Renders modelDescription.xml from a variable [`Table`].
+//! Renders modelDescription.xml from a [`VariableTable`].
 
 use std::fmt::Write;
 
 use crate::variables::{
-    format_real, unit, Causality, Initial, Table, Value, VarType, LOG_CATEGORIES, UNITS,
+    format_real, unit, Causality, Initial, ScalarValue, VarType, VariableTable, LOG_CATEGORIES,
+    UNITS,
 };
 
 /// XML attribute escaping.
@@ -25,15 +26,15 @@ pub fn escape(s: &str) -> String {
     out
 }
 
-fn start_text(v: &Value) -> String {
+fn start_text(v: &ScalarValue) -> String {
     match v {
-        Value::Real(x) => format_real(*x),
+        ScalarValue::Real(x) => format_real(*x),
         other => other.to_text(),
     }
 }
 
 /// The complete modelDescription.xml of `table`.
-pub fn render(table: &Table) -> String {
+pub fn render(table: &VariableTable) -> String {
     let info = &table.info;
     let guid = table.guid();
     let version = env!("CARGO_PKG_VERSION");

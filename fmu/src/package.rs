@@ -7,8 +7,8 @@ use std::path::Path;
 use zip::write::SimpleFileOptions;
 
 use crate::model_description::{escape, render};
-use crate::plant_fmu::{self, PlantRuntime};
-use crate::variables::{Access, Causality, Table};
+use crate::plant_fmu::{self, QuadPlant};
+use crate::variables::{Access, Causality, VariableTable};
 
 /// Errors while packaging.
 #[derive(Debug, thiserror::Error)]
@@ -34,7 +34,7 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> PackageError + '_ {
 
 /// Everything that goes into one FMU.
 pub struct FmuContents<'a> {
-    pub table: &'a Table,
+    pub table: &'a VariableTable,
     pub start_toml: String,
     /// The shared library (the one cdylib).
     pub library: &'a Path,
@@ -142,10 +142,10 @@ pub fn csv_real(v: f64) -> String {
 
 /// QuadPlant's default experiment through the Rust API (CS semantics: the outputs at every
 /// communication point), as CSV with a `time` column and every output.
-pub fn plant_reference(table: &Table) -> Result<String, PackageError> {
+pub fn plant_reference(table: &VariableTable) -> Result<String, PackageError> {
     let values = table.start_values();
     let info = &table.info;
-    let mut rt = PlantRuntime::build(&values, info.default_start).map_err(PackageError::Model)?;
+    let mut rt = QuadPlant::build(&values, info.default_start).map_err(PackageError::Model)?;
     let outputs: Vec<(String, u32)> = table
         .vars
         .iter()

@@ -17,7 +17,9 @@ use serde::{Deserialize, Serialize};
 
 use quadform_model::keypath::{self, Leaves};
 
-use crate::variables::{ModelInfo, Table, Value, VarType, Variability, Variable};
+use crate::variables::{
+    ModelInfo, ScalarValue, ScalarVariable, VarType, Variability, VariableTable,
+};
 
 /// Model identifier and model name.
 pub const NAME: &str = "QuadPlant";
@@ -123,16 +125,16 @@ pub mod pos {
 }
 
 /// The QuadPlant table with compiled defaults.
-pub fn default_table() -> Table {
+pub fn default_table() -> VariableTable {
     let p = PlantParams::default();
     let mut vars = Vec::with_capacity(pos::COUNT);
     let mut pp = p.clone();
     for (i, (name, unit, desc)) in PHYSICAL.iter().enumerate() {
         let v = *physical_field(&mut pp, i);
         vars.push(
-            Variable::parameter(
+            ScalarVariable::parameter(
                 format!("plant.{name}"),
-                Value::Real(v),
+                ScalarValue::Real(v),
                 Variability::Tunable,
             )
             .with_unit(Some(unit))
@@ -140,32 +142,32 @@ pub fn default_table() -> Table {
         );
     }
     vars.push(
-        Variable::parameter(
+        ScalarVariable::parameter(
             "plant.model",
-            Value::String("paper".into()),
+            ScalarValue::String("paper".into()),
             Variability::Fixed,
         )
         .with_description("Equations of motion: paper (Eq. 2 as printed) or full (Newton-Euler)"),
     );
     vars.push(
-        Variable::parameter(
+        ScalarVariable::parameter(
             "plant.ground_contact",
-            Value::Boolean(false),
+            ScalarValue::Boolean(false),
             Variability::Fixed,
         )
         .with_description("Ground contact at z = 0 (touch-down and lift-off, SPEC 15)"),
     );
     vars.push(
-        Variable::parameter("sim.dt", Value::Real(1e-3), Variability::Fixed)
+        ScalarVariable::parameter("sim.dt", ScalarValue::Real(1e-3), Variability::Fixed)
             .with_unit(Some("s"))
             .with_description("Internal fixed RK4 step of Co-Simulation"),
     );
     for (name, unit, desc) in STATES.iter() {
         let start = if *name == "z" { 1.0 } else { 0.0 };
         vars.push(
-            Variable::parameter(
+            ScalarVariable::parameter(
                 format!("initial.{name}"),
-                Value::Real(start),
+                ScalarValue::Real(start),
                 Variability::Fixed,
             )
             .with_unit(Some(unit))
@@ -176,20 +178,20 @@ pub fn default_table() -> Table {
     for (i, (name, unit, desc)) in INPUTS.iter().enumerate() {
         let start = if i < 4 { hover } else { 0.0 };
         vars.push(
-            Variable::input(*name, start, i as u32)
+            ScalarVariable::input(*name, start, i as u32)
                 .with_unit(Some(unit))
                 .with_description(*desc),
         );
     }
     for (i, (name, unit, desc)) in STATES.iter().enumerate() {
         vars.push(
-            Variable::output(*name, VarType::Real, Variability::Continuous, i as u32)
+            ScalarVariable::output(*name, VarType::Real, Variability::Continuous, i as u32)
                 .with_unit(Some(unit))
                 .with_description(*desc),
         );
     }
     for (i, (name, _, _)) in STATES.iter().enumerate() {
-        let mut v = Variable::output(
+        let mut v = ScalarVariable::output(
             format!("der({name})"),
             VarType::Real,
             Variability::Continuous,
@@ -202,7 +204,7 @@ pub fn default_table() -> Table {
         vars.push(v);
     }
     debug_assert_eq!(vars.len(), pos::COUNT);
-    Table {
+    VariableTable {
         info: ModelInfo {
             name: NAME,
             description: "One quadcopter's 6-DOF plant (quadform SPEC 2): motor speeds and wind in, 12 states out; Co-Simulation (fixed-step RK4) and Model Exchange".into(),
@@ -220,7 +222,7 @@ pub fn default_table() -> Table {
 /// The table with start values taken from a start.toml (keys = parameter and input names).
 /// Unknown keys and values of the wrong type are errors. Motor inputs not given start at the
 /// hover speed of the resulting parameters.
-pub fn table_with_start(start: Option<&toml::Table>) -> Result<Table, String> {
+pub fn table_with_start(start: Option<&toml::Table>) -> Result<VariableTable, String> {
     let mut t = default_table();
     let Some(doc) = start else { return Ok(t) };
     for (key, _) in keypath::flatten(doc, Leaves::All) {
@@ -237,7 +239,7 @@ pub fn table_with_start(start: Option<&toml::Table>) -> Result<Table, String> {
             continue;
         }
         if let Some(tv) = keypath::get(doc, &v.name) {
-            let val = Value::from_toml(v.ty, tv).ok_or_else(|| {
+            let val = ScalarValue::from_toml(v.ty, tv).ok_or_else(|| {
                 format!("start.toml: {} = {tv} is not a {}", v.name, v.ty.xml_name())
             })?;
             if (pos::INPUTS..pos::INPUTS + 4).contains(&i) {
@@ -251,7 +253,7 @@ pub fn table_with_start(start: Option<&toml::Table>) -> Result<Table, String> {
         let params = params_from(&values).map_err(|e| format!("start.toml: {e}"))?;
         let hover = params.hover_speed();
         for v in &mut t.vars[pos::INPUTS..pos::INPUTS + 4] {
-            v.start = Some(Value::Real(hover));
+            v.start = Some(ScalarValue::Real(hover));
         }
     }
     Ok(t)
@@ -259,7 +261,7 @@ pub fn table_with_start(start: Option<&toml::Table>) -> Result<Table, String> {
 
 /// start.toml text for a table's parameter start values (inputs are left to their hover
 /// default).
-pub fn start_toml(table: &Table) -> Result<String, String> {
+pub fn start_toml(table: &VariableTable) -> Result<String, String> {
     let mut root = toml::Table::new();
     for v in &table.vars[..pos::INPUTS] {
         let Some(s) = &v.start else { continue };
@@ -278,7 +280,7 @@ pub fn start_toml(table: &Table) -> Result<String, String> {
 }
 
 /// The plant parameters (physical ones and the equations) from the value vector, validated.
-pub fn params_from(values: &[Value]) -> Result<PlantParams, String> {
+pub fn params_from(values: &[ScalarValue]) -> Result<PlantParams, String> {
     let mut p = PlantParams::default();
     for i in 0..PHYSICAL.len() {
         *physical_field(&mut p, i) = values[pos::PHYSICAL + i].as_real().unwrap_or(f64::NAN);
@@ -300,7 +302,7 @@ pub fn params_from(values: &[Value]) -> Result<PlantParams, String> {
 
 /// The live plant of one QuadPlant instance.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct PlantRuntime {
+pub struct QuadPlant {
     pub plant: Plant,
     /// Rigid-body state; `motors` holds the clamped command.
     pub state: PlantState,
@@ -328,9 +330,9 @@ pub struct Diverged {
     pub message: String,
 }
 
-impl PlantRuntime {
+impl QuadPlant {
     /// Builds the plant from the value vector (validating every parameter).
-    pub fn build(values: &[Value], start_time: f64) -> Result<Self, String> {
+    pub fn build(values: &[ScalarValue], start_time: f64) -> Result<Self, String> {
         let params = params_from(values)?;
         let ground_contact = values[pos::GROUND].as_bool().unwrap_or(false);
         let dt = values[pos::DT].as_real().unwrap_or(f64::NAN);
@@ -592,10 +594,10 @@ mod tests {
         t.check().unwrap();
         assert_eq!(t.vars.len(), pos::COUNT);
         assert_eq!(t.vars[pos::STATES + 2].name, "z");
-        assert_eq!(t.vars[pos::INITIAL + 2].start, Some(Value::Real(1.0)));
+        assert_eq!(t.vars[pos::INITIAL + 2].start, Some(ScalarValue::Real(1.0)));
         assert_eq!(t.states().len(), 12);
         let hover = PlantParams::default().hover_speed();
-        assert_eq!(t.vars[pos::INPUTS].start, Some(Value::Real(hover)));
+        assert_eq!(t.vars[pos::INPUTS].start, Some(ScalarValue::Real(hover)));
     }
 
     #[test]
@@ -637,7 +639,7 @@ mod tests {
     #[test]
     fn hover_holds_position() {
         let t = default_table();
-        let mut rt = PlantRuntime::build(&t.start_values(), 0.0).unwrap();
+        let mut rt = QuadPlant::build(&t.start_values(), 0.0).unwrap();
         rt.step_to(1.0).unwrap();
         let x = rt.continuous_states();
         assert!((x[2] - 1.0).abs() < 1e-9, "z = {}", x[2]);
@@ -648,8 +650,8 @@ mod tests {
     fn off_grid_target_takes_a_short_step_then_realigns() {
         let t = default_table();
         let mut values = t.start_values();
-        values[pos::INPUTS] = Value::Real(700.0);
-        let mut a = PlantRuntime::build(&values, 0.0).unwrap();
+        values[pos::INPUTS] = ScalarValue::Real(700.0);
+        let mut a = QuadPlant::build(&values, 0.0).unwrap();
         let mut b = a.clone();
         a.step_to(0.0105).unwrap();
         assert_eq!((a.steps, a.frac > 0.0), (10, true));
@@ -666,11 +668,11 @@ mod tests {
     fn free_fall_lands_and_lifts_off() {
         let t = default_table();
         let mut values = t.start_values();
-        values[pos::GROUND] = Value::Boolean(true);
+        values[pos::GROUND] = ScalarValue::Boolean(true);
         for i in 0..4 {
-            values[pos::INPUTS + i] = Value::Real(100.0);
+            values[pos::INPUTS + i] = ScalarValue::Real(100.0);
         }
-        let mut rt = PlantRuntime::build(&values, 0.0).unwrap();
+        let mut rt = QuadPlant::build(&values, 0.0).unwrap();
         rt.step_to(2.0).unwrap();
         assert!(rt.grounded);
         assert_eq!(rt.continuous_states()[2], 0.0);

@@ -3,21 +3,21 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::formation_fmu::{self, FormationRuntime};
+use crate::formation_fmu::{self, QuadFormation};
 use crate::instance::{Interface, ModelId};
-use crate::plant_fmu::{self, Diverged, PlantRuntime};
-use crate::variables::{Table, Value, VarType};
+use crate::plant_fmu::{self, Diverged, QuadPlant};
+use crate::variables::{ScalarValue, VarType, VariableTable};
 
 /// The model of one instance.
 pub enum Runtime {
-    Plant(Box<PlantRuntime>),
-    Formation(Box<FormationRuntime>),
+    Plant(Box<QuadPlant>),
+    Formation(Box<QuadFormation>),
 }
 
 /// What an FMUstate holds of the model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum RuntimeSnapshot {
-    Plant(Box<PlantRuntime>),
+    Plant(Box<QuadPlant>),
     Formation(Box<quadform_model::sim::Snapshot>),
 }
 
@@ -26,7 +26,7 @@ pub enum RuntimeSnapshot {
 pub fn formation_for_guid(
     guid: &str,
     start: Option<&str>,
-) -> Result<Option<(Table, String)>, String> {
+) -> Result<Option<(VariableTable, String)>, String> {
     formation_fmu::for_guid(guid, start)
 }
 
@@ -34,17 +34,17 @@ impl Runtime {
     /// Builds the model from the parameter values, validating them.
     pub fn build(
         model: ModelId,
-        table: &Table,
-        values: &[Value],
+        table: &VariableTable,
+        values: &[ScalarValue],
         set_by_importer: &[bool],
         start_time: f64,
         base: Option<&str>,
     ) -> Result<Runtime, String> {
         match model {
-            ModelId::Plant => Ok(Runtime::Plant(Box::new(PlantRuntime::build(
+            ModelId::Plant => Ok(Runtime::Plant(Box::new(QuadPlant::build(
                 values, start_time,
             )?))),
-            ModelId::Formation => Ok(Runtime::Formation(Box::new(FormationRuntime::build(
+            ModelId::Formation => Ok(Runtime::Formation(Box::new(QuadFormation::build(
                 table,
                 values,
                 set_by_importer,
@@ -58,8 +58,8 @@ impl Runtime {
     #[allow(clippy::too_many_arguments)]
     pub fn restore(
         model: ModelId,
-        table: &Table,
-        values: &[Value],
+        table: &VariableTable,
+        values: &[ScalarValue],
         set_by_importer: &[bool],
         start_time: f64,
         base: Option<&str>,
@@ -120,17 +120,17 @@ impl Runtime {
     }
 
     /// A model-computed value of type `ty` (both models compute reals only).
-    pub fn get(&self, id: u32, ty: VarType) -> Value {
+    pub fn get(&self, id: u32, ty: VarType) -> ScalarValue {
         match ty {
-            VarType::Real => Value::Real(self.get_real(id)),
-            VarType::Integer => Value::Integer(0),
-            VarType::Boolean => Value::Boolean(false),
-            VarType::String => Value::String(String::new()),
+            VarType::Real => ScalarValue::Real(self.get_real(id)),
+            VarType::Integer => ScalarValue::Integer(0),
+            VarType::Boolean => ScalarValue::Boolean(false),
+            VarType::String => ScalarValue::String(String::new()),
         }
     }
 
     /// Forwards an input.
-    pub fn set_input(&mut self, id: u32, v: &Value) {
+    pub fn set_input(&mut self, id: u32, v: &ScalarValue) {
         let x = v.as_real().unwrap_or(0.0);
         match self {
             Runtime::Plant(p) => p.set_input(id as usize, x),
@@ -139,7 +139,7 @@ impl Runtime {
     }
 
     /// Re-applies tunable parameters after validating them; on error nothing changes.
-    pub fn apply_tunables(&mut self, values: &[Value]) -> Result<(), String> {
+    pub fn apply_tunables(&mut self, values: &[ScalarValue]) -> Result<(), String> {
         match self {
             Runtime::Plant(p) => {
                 let params = plant_fmu::params_from(values)?;
@@ -159,7 +159,7 @@ impl Runtime {
     }
 }
 
-fn check_plant(p: &PlantRuntime) -> Result<(), String> {
+fn check_plant(p: &QuadPlant) -> Result<(), String> {
     if !(p.dt.is_finite() && p.dt > 0.0) || p.plant.params.validate().is_err() {
         return Err("corrupt plant state".into());
     }

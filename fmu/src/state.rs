@@ -12,7 +12,7 @@
 
 use sha2::{Digest, Sha256};
 
-use crate::instance::InstanceState;
+use crate::instance::SavedInstance;
 
 /// Magic value at the start of every live FMUstate allocation.
 pub const LIVE_MAGIC: u64 = 0x5146_4d55_5354_4154;
@@ -26,7 +26,7 @@ const HEADER: usize = 8 + 4 + GUID_LEN + 8 + 8;
 #[repr(C)]
 pub struct StateBox {
     pub magic: u64,
-    pub state: InstanceState,
+    pub state: SavedInstance,
 }
 
 /// Errors decoding a serialised state.
@@ -62,7 +62,7 @@ fn checksum(payload: &[u8]) -> [u8; 8] {
 }
 
 /// Serialises `state` for the FMU with `guid`.
-pub fn serialize(state: &InstanceState, guid: &str) -> Result<Vec<u8>, StateError> {
+pub fn serialize(state: &SavedInstance, guid: &str) -> Result<Vec<u8>, StateError> {
     let payload = postcard::to_allocvec(state).map_err(|e| StateError::Encode(e.to_string()))?;
     let mut out = Vec::with_capacity(HEADER + payload.len());
     out.extend_from_slice(FILE_MAGIC);
@@ -78,7 +78,7 @@ pub fn serialize(state: &InstanceState, guid: &str) -> Result<Vec<u8>, StateErro
 }
 
 /// Decodes bytes written by [`serialize`] for the FMU with `guid`.
-pub fn deserialize(bytes: &[u8], guid: &str) -> Result<InstanceState, StateError> {
+pub fn deserialize(bytes: &[u8], guid: &str) -> Result<SavedInstance, StateError> {
     if bytes.len() < HEADER {
         return Err(StateError::TooShort(bytes.len()));
     }
@@ -109,7 +109,7 @@ pub fn deserialize(bytes: &[u8], guid: &str) -> Result<InstanceState, StateError
     if bytes[58..66] != checksum(payload) {
         return Err(StateError::Checksum);
     }
-    let (state, rest): (InstanceState, &[u8]) =
+    let (state, rest): (SavedInstance, &[u8]) =
         postcard::take_from_bytes(payload).map_err(|e| StateError::Decode(e.to_string()))?;
     if !rest.is_empty() {
         return Err(StateError::Decode(format!("{} trailing bytes", rest.len())));

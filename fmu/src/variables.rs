@@ -93,20 +93,20 @@ impl Initial {
 
 /// A variable's value.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub enum Value {
+pub enum ScalarValue {
     Real(f64),
     Integer(i32),
     Boolean(bool),
     String(String),
 }
 
-impl Value {
+impl ScalarValue {
     pub fn var_type(&self) -> VarType {
         match self {
-            Value::Real(_) => VarType::Real,
-            Value::Integer(_) => VarType::Integer,
-            Value::Boolean(_) => VarType::Boolean,
-            Value::String(_) => VarType::String,
+            ScalarValue::Real(_) => VarType::Real,
+            ScalarValue::Integer(_) => VarType::Integer,
+            ScalarValue::Boolean(_) => VarType::Boolean,
+            ScalarValue::String(_) => VarType::String,
         }
     }
 
@@ -114,44 +114,44 @@ impl Value {
     /// round-trip form.
     pub fn to_text(&self) -> String {
         match self {
-            Value::Real(v) => format_real(*v),
-            Value::Integer(v) => v.to_string(),
-            Value::Boolean(v) => v.to_string(),
-            Value::String(s) => s.clone(),
+            ScalarValue::Real(v) => format_real(*v),
+            ScalarValue::Integer(v) => v.to_string(),
+            ScalarValue::Boolean(v) => v.to_string(),
+            ScalarValue::String(s) => s.clone(),
         }
     }
 
     pub fn as_real(&self) -> Option<f64> {
         match self {
-            Value::Real(v) => Some(*v),
+            ScalarValue::Real(v) => Some(*v),
             _ => None,
         }
     }
 
     pub fn as_bool(&self) -> Option<bool> {
         match self {
-            Value::Boolean(v) => Some(*v),
+            ScalarValue::Boolean(v) => Some(*v),
             _ => None,
         }
     }
 
     pub fn as_str(&self) -> Option<&str> {
         match self {
-            Value::String(v) => Some(v),
+            ScalarValue::String(v) => Some(v),
             _ => None,
         }
     }
 
     /// Converts a TOML value to this type (`Real` also accepts integers).
-    pub fn from_toml(ty: VarType, v: &toml::Value) -> Option<Value> {
+    pub fn from_toml(ty: VarType, v: &toml::Value) -> Option<ScalarValue> {
         match (ty, v) {
-            (VarType::Real, toml::Value::Float(f)) => Some(Value::Real(*f)),
-            (VarType::Real, toml::Value::Integer(i)) => Some(Value::Real(*i as f64)),
+            (VarType::Real, toml::Value::Float(f)) => Some(ScalarValue::Real(*f)),
+            (VarType::Real, toml::Value::Integer(i)) => Some(ScalarValue::Real(*i as f64)),
             (VarType::Integer, toml::Value::Integer(i)) => {
-                i32::try_from(*i).ok().map(Value::Integer)
+                i32::try_from(*i).ok().map(ScalarValue::Integer)
             }
-            (VarType::Boolean, toml::Value::Boolean(b)) => Some(Value::Boolean(*b)),
-            (VarType::String, toml::Value::String(s)) => Some(Value::String(s.clone())),
+            (VarType::Boolean, toml::Value::Boolean(b)) => Some(ScalarValue::Boolean(*b)),
+            (VarType::String, toml::Value::String(s)) => Some(ScalarValue::String(s.clone())),
             _ => None,
         }
     }
@@ -159,10 +159,10 @@ impl Value {
     /// The TOML form of this value.
     pub fn to_toml(&self) -> toml::Value {
         match self {
-            Value::Real(v) => toml::Value::Float(*v),
-            Value::Integer(v) => toml::Value::Integer(i64::from(*v)),
-            Value::Boolean(v) => toml::Value::Boolean(*v),
-            Value::String(v) => toml::Value::String(v.clone()),
+            ScalarValue::Real(v) => toml::Value::Float(*v),
+            ScalarValue::Integer(v) => toml::Value::Integer(i64::from(*v)),
+            ScalarValue::Boolean(v) => toml::Value::Boolean(*v),
+            ScalarValue::String(v) => toml::Value::String(v.clone()),
         }
     }
 }
@@ -347,7 +347,7 @@ pub fn unit(name: &str) -> Option<&'static Unit> {
 
 /// One scalar variable.
 #[derive(Debug, Clone)]
-pub struct Variable {
+pub struct ScalarVariable {
     /// Structured name, e.g. `uav1.x` or `fuzzy.x.kp_min`.
     pub name: String,
     pub ty: VarType,
@@ -355,7 +355,7 @@ pub struct Variable {
     pub variability: Variability,
     pub initial: Option<Initial>,
     /// Start value (required for parameters and inputs; none for calculated ones).
-    pub start: Option<Value>,
+    pub start: Option<ScalarValue>,
     /// Unit name (one of [`UNITS`]); reals only.
     pub unit: Option<&'static str>,
     pub description: String,
@@ -364,9 +364,13 @@ pub struct Variable {
     pub access: Access,
 }
 
-impl Variable {
+impl ScalarVariable {
     /// A parameter (initial = exact).
-    pub fn parameter(name: impl Into<String>, start: Value, variability: Variability) -> Self {
+    pub fn parameter(
+        name: impl Into<String>,
+        start: ScalarValue,
+        variability: Variability,
+    ) -> Self {
         Self {
             name: name.into(),
             ty: start.var_type(),
@@ -389,7 +393,7 @@ impl Variable {
             causality: Causality::Input,
             variability: Variability::Continuous,
             initial: None,
-            start: Some(Value::Real(start)),
+            start: Some(ScalarValue::Real(start)),
             unit: None,
             description: String::new(),
             derivative_of: None,
@@ -449,9 +453,9 @@ pub struct ModelInfo {
 
 /// An FMU's variable table.
 #[derive(Debug, Clone)]
-pub struct Table {
+pub struct VariableTable {
     pub info: ModelInfo,
-    pub vars: Vec<Variable>,
+    pub vars: Vec<ScalarVariable>,
 }
 
 /// Log categories declared in the XML; `fmi2SetDebugLogging` accepts exactly these.
@@ -477,7 +481,7 @@ pub fn log_category(name: &str) -> Option<usize> {
     LOG_CATEGORIES.iter().position(|(n, _)| *n == name)
 }
 
-impl Table {
+impl VariableTable {
     /// Variables whose state derivatives are in the table, in Derivatives order: (state position,
     /// derivative position).
     pub fn states(&self) -> Vec<(usize, usize)> {
@@ -561,16 +565,16 @@ impl Table {
 
     /// Start values of the settable variables as a vector parallel to `vars` (outputs get a
     /// placeholder of their type that is never read).
-    pub fn start_values(&self) -> Vec<Value> {
+    pub fn start_values(&self) -> Vec<ScalarValue> {
         self.vars
             .iter()
             .map(|v| match &v.start {
                 Some(s) => s.clone(),
                 None => match v.ty {
-                    VarType::Real => Value::Real(0.0),
-                    VarType::Integer => Value::Integer(0),
-                    VarType::Boolean => Value::Boolean(false),
-                    VarType::String => Value::String(String::new()),
+                    VarType::Real => ScalarValue::Real(0.0),
+                    VarType::Integer => ScalarValue::Integer(0),
+                    VarType::Boolean => ScalarValue::Boolean(false),
+                    VarType::String => ScalarValue::String(String::new()),
                 },
             })
             .collect()
@@ -581,8 +585,8 @@ impl Table {
 mod tests {
     use super::*;
 
-    fn tiny(name: &str, start: f64) -> Table {
-        Table {
+    fn tiny(name: &str, start: f64) -> VariableTable {
+        VariableTable {
             info: ModelInfo {
                 name: "T",
                 description: String::new(),
@@ -594,8 +598,8 @@ mod tests {
                 default_tolerance: None,
             },
             vars: vec![
-                Variable::parameter(name, Value::Real(start), Variability::Fixed),
-                Variable::output("y", VarType::Real, Variability::Continuous, 0),
+                ScalarVariable::parameter(name, ScalarValue::Real(start), Variability::Fixed),
+                ScalarVariable::output("y", VarType::Real, Variability::Continuous, 0),
             ],
         }
     }

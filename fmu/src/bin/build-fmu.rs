@@ -12,7 +12,7 @@ use std::process::ExitCode;
 use quadform_fmu::package::{self, FmuContents};
 use quadform_fmu::plant_fmu;
 
-struct Plan {
+struct BuildPlan {
     out: PathBuf,
     vehicles: usize,
     library: PathBuf,
@@ -22,7 +22,7 @@ fn usage() -> &'static str {
     "usage: build-fmu [--out DIR] [--vehicles N] [--library PATH]\n  writes QuadFormation.fmu and QuadPlant.fmu (default DIR: target/fmu)"
 }
 
-fn plan() -> Result<Plan, String> {
+fn plan() -> Result<BuildPlan, String> {
     let exe = std::env::current_exe().map_err(|e| format!("cannot locate build-fmu: {e}"))?;
     let exe_dir = exe.parent().map(PathBuf::from).unwrap_or_default();
     let mut out = None;
@@ -64,7 +64,7 @@ fn plan() -> Result<Plan, String> {
             library.display()
         ));
     }
-    Ok(Plan {
+    Ok(BuildPlan {
         out,
         vehicles,
         library,
@@ -102,7 +102,7 @@ fn build_library(cargo: &std::ffi::OsStr, exe_dir: &std::path::Path) -> Result<(
     Ok(())
 }
 
-fn run(p: &Plan) -> Result<(), String> {
+fn run(p: &BuildPlan) -> Result<(), String> {
     let table = plant_fmu::default_table();
     let plant = FmuContents {
         table: &table,
