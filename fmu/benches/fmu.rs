@@ -8,8 +8,8 @@ use std::ffi::{c_char, c_int, c_void, CString};
 use criterion::{criterion_group, criterion_main, Criterion};
 use quadform_fmu::ffi::{Fmi2CallbackFunctions, Fmi2Component, Fmi2Status};
 use quadform_fmu::fmi2::*;
+use quadform_fmu::models::{formation, plant};
 use quadform_fmu::variables::{Causality, VariableTable};
-use quadform_fmu::{formation_fmu, plant_fmu};
 use quadform_model::{Scenario, Simulation};
 
 unsafe extern "C" fn quiet_logger(
@@ -74,9 +74,9 @@ fn bench(c: &mut Criterion) {
     for (label, table) in [
         (
             "QuadFormation_default",
-            formation_fmu::table(3, &Scenario::default()).unwrap(),
+            formation::table(3, &Scenario::default()).unwrap(),
         ),
-        ("QuadPlant_cs", plant_fmu::default_table()),
+        ("QuadPlant_cs", plant::default_table()),
     ] {
         let comp = instantiate(&table);
         let vrs = outputs(&table);
@@ -98,7 +98,7 @@ fn bench(c: &mut Criterion) {
         unsafe { fmi2FreeInstance(comp) };
     }
     // The FMU's own start values (the default preset), so the two rows compare like for like.
-    let mut sim = Simulation::new(&quadform_fmu::formation_fmu::canonical_scenario(3)).unwrap();
+    let mut sim = Simulation::new(&formation::canonical_scenario(3)).unwrap();
     let mut n: u64 = 0;
     g.bench_function("Simulation_step_to_baseline", |b| {
         b.iter(|| {

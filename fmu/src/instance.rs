@@ -9,25 +9,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::ffi::*;
 use crate::logging::*;
-use crate::plant_fmu::{self, QuadPlant};
-use crate::runtime::{self, Runtime, RuntimeSnapshot};
-use crate::variables::{
-    log_category, Access, Causality, ScalarValue, VarType, Variability, VariableTable,
-};
-
-/// Which interface the importer instantiated.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Interface {
-    ModelExchange,
-    CoSimulation,
-}
-
-/// Which model this instance runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum ModelId {
-    Plant,
-    Formation,
-}
+use crate::registry::{self, ModelId};
+use crate::runtime::{FmuModel, Interface, ModelSnapshot, Parameters, Unsupported};
+use crate::variables::{Access, Causality, ScalarValue, VarType, Variability, VariableTable};
 
 /// States of the FMI 2.0 state machines (ME and CS together; CS steps are synchronous, so
 /// stepInProgress and stepCanceled never occur).
@@ -128,8 +112,8 @@ fn phase_list(m: u16) -> String {
         .join(", ")
 }
 
-/// Everything an FMUstate holds: the complete mutable state of an instance.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// Everything an FMUstate holds: the complete mutable state of an instance (design §10.4).
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SavedInstance {
     pub model: ModelId,
     pub phase: Phase,
@@ -140,7 +124,17 @@ pub struct SavedInstance {
     pub terminated: bool,
     pub last_successful_time: f64,
     pub dirty: bool,
-    pub runtime: Option<RuntimeSnapshot>,
+    /// The live model's state, none before the model was first built. `state.rs` encodes it
+    /// after the fields above, as the model's own data.
+    #[serde(skip)]
+    pub model_state: Option<SavedModel>,
+}
+
+/// A model's snapshot and the model it belongs to.
+#[derive(Debug, Clone)]
+pub struct SavedModel {
+    pub model: ModelId,
+    pub snapshot: Box<dyn ModelSnapshot>,
 }
 
 /// Result of an internal check: `Err` carries the status to return.
@@ -159,14 +153,15 @@ pub struct ModelInstance {
     set_by_importer: Vec<bool>,
     start_time: f64,
     stop_time: Option<f64>,
-    runtime: Option<Runtime>,
-    /// Parameters changed since the runtime was built.
+    /// The model built from the parameter values (none before initialisation).
+    live: Option<Box<dyn FmuModel>>,
+    /// Parameters changed since the model was built.
     dirty: bool,
     terminated: bool,
     last_successful_time: f64,
     /// Keeps the strings handed out by fmi2GetString alive until the next call.
     strings: Vec<CString>,
-    /// Base configuration of QuadFormation (start.toml text or the defaults).
+    /// Configuration text the model keeps (QuadFormation: start.toml or the defaults).
     base_config: Option<String>,
 }
 
@@ -296,36 +291,17 @@ impl ModelInstance {
             Ok(s) => s,
             Err(e) => return fail(&e),
         };
-        let (model, table, base_config) = if guid == plant_fmu::default_table().guid() {
-            let doc = match start
-                .as_deref()
-                .map(toml::from_str::<toml::Table>)
-                .transpose()
-            {
-                Ok(d) => d,
-                Err(e) => return fail(&format!("start.toml: {e}")),
-            };
-            match plant_fmu::table_with_start(doc.as_ref()) {
-                Ok(t) => (ModelId::Plant, t, None),
-                Err(e) => return fail(&e),
-            }
-        } else {
-            match runtime::formation_for_guid(guid, start.as_deref()) {
-                Ok(Some((t, base))) => (ModelId::Formation, t, Some(base)),
-                Ok(None) => {
-                    return fail(&format!(
-                        "fmuGUID {guid} matches neither QuadPlant ({}) nor QuadFormation as built by this library (version {})",
-                        plant_fmu::default_table().guid(),
-                        env!("CARGO_PKG_VERSION")
-                    ))
-                }
-                Err(e) => return fail(&e),
-            }
+        let (model, found) = match registry::find(guid, start.as_deref()) {
+            Ok(Some(m)) => m,
+            Ok(None) => return fail(&registry::unknown_guid(guid)),
+            Err(e) => return fail(&e),
         };
-        if model == ModelId::Formation && interface == Interface::ModelExchange {
-            return fail(
-                "QuadFormation is a Co-Simulation FMU: it has no Model Exchange interface",
-            );
+        let (table, base_config) = (found.table, found.base_config);
+        if !table.info.model_exchange && interface == Interface::ModelExchange {
+            return fail(&format!(
+                "{} is a Co-Simulation FMU: it has no Model Exchange interface",
+                table.info.name
+            ));
         }
         let guid = table.guid();
         let start_values = table.start_values();
@@ -341,7 +317,7 @@ impl ModelInstance {
             set_by_importer: vec![false; n],
             start_time: 0.0,
             stop_time: None,
-            runtime: None,
+            live: None,
             dirty: true,
             terminated: false,
             last_successful_time: 0.0,
@@ -430,42 +406,49 @@ impl ModelInstance {
 
     /// Current model time (importer's clock), s.
     pub fn time(&self) -> f64 {
-        match &self.runtime {
-            Some(rt) => rt.time(self.interface),
+        match &self.live {
+            Some(m) => m.time(self.interface),
             None => self.start_time,
         }
     }
 
-    /// Builds the runtime from the parameter values if needed; the error is the model's.
-    fn ensure_built(&mut self) -> Result<&mut Runtime, String> {
-        if self.runtime.is_none() || self.dirty {
-            let rt = Runtime::build(
-                self.model,
-                &self.table,
-                &self.values,
-                &self.set_by_importer,
-                self.start_time,
-                self.base_config.as_deref(),
-            )?;
-            self.runtime = Some(rt);
-            self.dirty = false;
+    /// What the model is built from: the current values and experiment.
+    fn parameters(&self) -> Parameters<'_> {
+        Parameters {
+            table: &self.table,
+            values: &self.values,
+            set_by_importer: &self.set_by_importer,
+            start_time: self.start_time,
+            base_config: self.base_config.as_deref(),
         }
-        Ok(self.runtime.as_mut().expect("built above"))
     }
 
-    fn built(&mut self, func: &str) -> Result<&mut Runtime, Fmi2Status> {
+    /// Builds the model from the parameter values if they changed; the error is the model's.
+    /// On error the model built before (if any) stays.
+    fn ensure_built(&mut self) -> Result<(), String> {
+        if self.live.is_none() || self.dirty {
+            let model = (self.model.entry().build)(&self.parameters())?;
+            self.live = Some(model);
+            self.dirty = false;
+        }
+        Ok(())
+    }
+
+    /// The live model for a call that reads or drives it: built first in initialization mode,
+    /// refused when it never was.
+    fn built(&mut self, func: &str) -> Result<&mut (dyn FmuModel + 'static), Fmi2Status> {
         if self.phase == Phase::InitializationMode {
             if let Err(e) = self.ensure_built() {
                 return Err(self.fail(func, &format!("invalid parameter: {e}")));
             }
         }
-        if self.runtime.is_none() {
+        if self.live.is_none() {
             return Err(self.refuse(
                 func,
                 "no model values: the model was never initialised successfully",
             ));
         }
-        Ok(self.runtime.as_mut().expect("checked"))
+        self.live.as_deref_mut().ok_or(Fmi2Status::Error)
     }
 
     fn var_index(
@@ -513,10 +496,7 @@ impl ModelInstance {
             match log_category(c) {
                 Some(i) => self.logger.set(Some(i), on),
                 None => {
-                    let known: Vec<&str> = crate::variables::LOG_CATEGORIES
-                        .iter()
-                        .map(|c| c.0)
-                        .collect();
+                    let known: Vec<&str> = LOG_CATEGORIES.iter().map(|c| c.0).collect();
                     return self.fail(
                         F,
                         &format!(
@@ -622,7 +602,7 @@ impl ModelInstance {
         self.set_by_importer.iter_mut().for_each(|b| *b = false);
         self.start_time = 0.0;
         self.stop_time = None;
-        self.runtime = None;
+        self.live = None;
         self.dirty = true;
         self.terminated = false;
         self.last_successful_time = 0.0;
@@ -638,8 +618,14 @@ impl ModelInstance {
             Access::Parameter | Access::Input(_) => Ok(self.values[i].clone()),
             Access::Model(id) => {
                 let ty = self.table.vars[i].ty;
-                let rt = self.built(func)?;
-                Ok(rt.get(id, ty))
+                let m = self.built(func)?;
+                let value = match ty {
+                    VarType::Real => Ok(ScalarValue::Real(m.get_real(id))),
+                    VarType::Integer => m.get_integer(id).map(ScalarValue::Integer),
+                    VarType::Boolean => m.get_boolean(id).map(ScalarValue::Boolean),
+                    VarType::String => m.get_string(id).map(ScalarValue::String),
+                };
+                value.map_err(|u| self.unsupported(func, u))
             }
         }
     }
@@ -658,7 +644,7 @@ impl ModelInstance {
             // Fast path without cloning for model quantities.
             out[k] = match self.table.vars[i].access {
                 Access::Model(id) => match self.built(F) {
-                    Ok(rt) => rt.get_real(id),
+                    Ok(m) => m.get_real(id),
                     Err(s) => return s,
                 },
                 _ => self.values[i].as_real().unwrap_or(f64::NAN),
@@ -776,16 +762,19 @@ impl ModelInstance {
         let initialised = !matches!(self.phase, Phase::Instantiated | Phase::InitializationMode);
         match access {
             Access::Input(id) => {
-                if let Some(rt) = self.runtime.as_mut() {
-                    rt.set_input(id, &self.values[i]);
+                if let Some(m) = self.live.as_deref_mut() {
+                    if let Err(u) = set_input(m, id, &self.values[i]) {
+                        self.values[i] = old;
+                        return Err(self.fail(func, &format!("not supported: {u}")));
+                    }
                 }
             }
             Access::Parameter if causality == Causality::Parameter => {
                 if initialised {
                     // A tunable, changed while running: validate and apply now.
                     let values = &self.values;
-                    let res = match self.runtime.as_mut() {
-                        Some(rt) => rt.apply_tunables(values),
+                    let res = match self.live.as_deref_mut() {
+                        Some(m) => m.set_tunables(values),
                         None => Ok(()),
                     };
                     if let Err(e) = res {
@@ -880,7 +869,10 @@ impl ModelInstance {
             terminated: self.terminated,
             last_successful_time: self.last_successful_time,
             dirty: self.dirty,
-            runtime: self.runtime.as_ref().map(Runtime::snapshot),
+            model_state: self.live.as_ref().map(|m| SavedModel {
+                model: self.model,
+                snapshot: m.snapshot(),
+            }),
         }
     }
 
@@ -909,15 +901,15 @@ impl ModelInstance {
             );
         }
         // Same parameters as the live model: restore in place (no rebuild).
-        let same = self.runtime.is_some()
+        let same = self.live.is_some()
             && !self.dirty
             && !s.dirty
             && self.values == s.values
             && self.set_by_importer == s.set_by_importer
             && self.start_time == s.start_time;
         if same {
-            if let (Some(rt), Some(snap)) = (self.runtime.as_mut(), s.runtime.as_ref()) {
-                if let Err(e) = rt.restore_in_place(snap) {
+            if let (Some(m), Some(saved)) = (self.live.as_deref_mut(), s.model_state.as_ref()) {
+                if let Err(e) = m.restore(&*saved.snapshot) {
                     return self.fail(func, &format!("the FMU state cannot be restored: {e}"));
                 }
                 self.phase = s.phase;
@@ -927,22 +919,23 @@ impl ModelInstance {
                 return Fmi2Status::Ok;
             }
         }
-        let runtime = match &s.runtime {
+        let live = match &s.model_state {
             None => None,
-            Some(snap) => match Runtime::restore(
-                self.model,
-                &self.table,
-                &s.values,
-                &s.set_by_importer,
-                s.start_time,
-                self.base_config.as_deref(),
-                snap,
-            ) {
-                Ok(rt) => Some(rt),
-                Err(e) => {
-                    return self.fail(func, &format!("the FMU state cannot be restored: {e}"))
+            Some(saved) => {
+                let p = Parameters {
+                    table: &self.table,
+                    values: &s.values,
+                    set_by_importer: &s.set_by_importer,
+                    start_time: s.start_time,
+                    base_config: self.base_config.as_deref(),
+                };
+                match (self.model.entry().restore)(&p, &*saved.snapshot) {
+                    Ok(m) => Some(m),
+                    Err(e) => {
+                        return self.fail(func, &format!("the FMU state cannot be restored: {e}"))
+                    }
                 }
-            },
+            }
         };
         self.phase = s.phase;
         self.values = s.values.clone();
@@ -952,7 +945,7 @@ impl ModelInstance {
         self.terminated = s.terminated;
         self.last_successful_time = s.last_successful_time;
         self.dirty = s.dirty;
-        self.runtime = runtime;
+        self.live = live;
         Fmi2Status::Ok
     }
 
@@ -989,12 +982,12 @@ impl ModelInstance {
                 );
             }
         }
-        let Some(rt) = self.runtime.as_mut() else {
+        let Some(m) = self.live.as_deref_mut() else {
             return self.fail(F, "no model: not initialised");
         };
-        match rt.step_to(target) {
+        match m.step_to(target) {
             Ok(()) => {
-                self.last_successful_time = rt.time(self.interface);
+                self.last_successful_time = m.time(self.interface);
                 Fmi2Status::Ok
             }
             Err(d) => {
@@ -1035,15 +1028,20 @@ impl ModelInstance {
 
     // ---- Model Exchange ------------------------------------------------------------------------
 
-    fn plant_me(&mut self, func: &str, m: u16) -> Result<&mut QuadPlant, Fmi2Status> {
+    /// The live model for a Model Exchange call allowed in `m`.
+    fn me_model(
+        &mut self,
+        func: &str,
+        m: u16,
+    ) -> Result<&mut (dyn FmuModel + 'static), Fmi2Status> {
         self.require_me(func)?;
         self.allowed(func, m)?;
-        let rt = self.built(func)?;
-        match rt {
-            Runtime::Plant(p) => Ok(p),
-            #[allow(unreachable_patterns)]
-            _ => Err(Fmi2Status::Error),
-        }
+        self.built(func)
+    }
+
+    /// A hook the model lacks: refused, saying what (design §10.1).
+    fn unsupported(&self, func: &str, u: Unsupported) -> Fmi2Status {
+        self.refuse(func, &format!("not supported: {u}"))
     }
 
     /// fmi2EnterEventMode.
@@ -1063,11 +1061,17 @@ impl ModelInstance {
     /// fmi2NewDiscreteStates.
     pub fn new_discrete_states(&mut self, info: &mut Fmi2EventInfo) -> Fmi2Status {
         const F: &str = "fmi2NewDiscreteStates";
-        let ev = match self.plant_me(F, mask::NEW_DISCRETE) {
-            Ok(p) => p.handle_event().map(|e| (e, p.me_time)),
+        let event = match self.me_model(F, mask::NEW_DISCRETE) {
+            Ok(m) => m
+                .handle_event()
+                .map(|e| e.map(|what| (what, m.time(Interface::ModelExchange)))),
             Err(s) => return s,
         };
-        if let Some((what, t)) = ev {
+        let event = match event {
+            Ok(e) => e,
+            Err(u) => return self.unsupported(F, u),
+        };
+        if let Some((what, t)) = event {
             self.logger.log(
                 Fmi2Status::Ok,
                 CAT_EVENTS,
@@ -1078,7 +1082,7 @@ impl ModelInstance {
             new_discrete_states_needed: FMI2_FALSE,
             terminate_simulation: FMI2_FALSE,
             nominals_of_continuous_states_changed: FMI2_FALSE,
-            values_of_continuous_states_changed: Fmi2Boolean::from(ev.is_some()),
+            values_of_continuous_states_changed: Fmi2Boolean::from(event.is_some()),
             next_event_time_defined: FMI2_FALSE,
             next_event_time: 0.0,
         };
@@ -1099,7 +1103,7 @@ impl ModelInstance {
         Fmi2Status::Ok
     }
 
-    /// fmi2CompletedIntegratorStep: never asks for an event (z crossings are indicated).
+    /// fmi2CompletedIntegratorStep: never asks for an event (crossings are indicated).
     pub fn completed_integrator_step(&mut self) -> Result<(bool, bool), Fmi2Status> {
         const F: &str = "fmi2CompletedIntegratorStep";
         self.require_me(F)?;
@@ -1113,53 +1117,77 @@ impl ModelInstance {
         if !t.is_finite() {
             return self.fail(F, &format!("time = {t}: must be finite"));
         }
-        match self.plant_me(F, mask::SET_TIME) {
-            Ok(p) => {
-                p.me_time = t;
-                Fmi2Status::Ok
-            }
-            Err(s) => s,
+        let done = match self.me_model(F, mask::SET_TIME) {
+            Ok(m) => m.set_time(t),
+            Err(s) => return s,
+        };
+        match done {
+            Ok(()) => Fmi2Status::Ok,
+            Err(u) => self.unsupported(F, u),
+        }
+    }
+
+    /// The number of continuous states the table declares.
+    fn state_count(&self) -> usize {
+        self.table.states().len()
+    }
+
+    /// A model without Model Exchange refuses ME functions before looking at their arguments.
+    fn require_me_model(&self, func: &str) -> Check {
+        if self.table.info.model_exchange {
+            Ok(())
+        } else {
+            self.require_me(func)
         }
     }
 
     /// fmi2SetContinuousStates.
     pub fn set_continuous_states(&mut self, x: &[f64]) -> Fmi2Status {
         const F: &str = "fmi2SetContinuousStates";
-        if x.len() != 12 {
+        if let Err(s) = self.require_me_model(F) {
+            return s;
+        }
+        let nx = self.state_count();
+        if x.len() != nx {
+            let name = self.table.info.name;
             return self.fail(
                 F,
-                &format!("nx = {}: QuadPlant has 12 continuous states", x.len()),
+                &format!("nx = {}: {name} has {nx} continuous states", x.len()),
             );
         }
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {
             return self.fail(F, &format!("x[{i}] = {}: states must be finite", x[i]));
         }
-        match self.plant_me(F, mask::SET_STATES) {
-            Ok(p) => {
-                let mut a = [0.0; 12];
-                a.copy_from_slice(x);
-                p.set_continuous_states(&a);
-                Fmi2Status::Ok
-            }
-            Err(s) => s,
+        let done = match self.me_model(F, mask::SET_STATES) {
+            Ok(m) => m.set_continuous_states(x),
+            Err(s) => return s,
+        };
+        match done {
+            Ok(()) => Fmi2Status::Ok,
+            Err(u) => self.unsupported(F, u),
         }
     }
 
     /// fmi2GetDerivatives / GetContinuousStates / GetNominalsOfContinuousStates /
-    /// GetEventIndicators, by `what`.
+    /// GetEventIndicators, by `what`; `out` must have the length the table declares.
     pub fn get_vector(&mut self, what: MeVector, out: &mut [f64]) -> Fmi2Status {
+        let nx = self.state_count();
         let (f, m, n) = match what {
-            MeVector::Derivatives => ("fmi2GetDerivatives", mask::GET_ME, 12),
-            MeVector::States => ("fmi2GetContinuousStates", mask::GET_ME, 12),
-            MeVector::Nominals => ("fmi2GetNominalsOfContinuousStates", mask::NOMINALS, 12),
+            MeVector::Derivatives => ("fmi2GetDerivatives", mask::GET_ME, nx),
+            MeVector::States => ("fmi2GetContinuousStates", mask::GET_ME, nx),
+            MeVector::Nominals => ("fmi2GetNominalsOfContinuousStates", mask::NOMINALS, nx),
             MeVector::EventIndicators => (
                 "fmi2GetEventIndicators",
                 mask::GET_ME,
-                plant_fmu::EVENT_INDICATORS,
+                self.table.info.number_of_event_indicators,
             ),
         };
+        if let Err(s) = self.require_me_model(f) {
+            return s;
+        }
         if out.len() != n {
-            return self.fail(f, &format!("size {} given, QuadPlant has {n}", out.len()));
+            let name = self.table.info.name;
+            return self.fail(f, &format!("size {} given, {name} has {n}", out.len()));
         }
         if what == MeVector::Nominals {
             if let Err(s) = self.require_me(f).and_then(|_| self.allowed(f, m)) {
@@ -1168,17 +1196,28 @@ impl ModelInstance {
             out.iter_mut().for_each(|v| *v = 1.0);
             return Fmi2Status::Ok;
         }
-        match self.plant_me(f, m) {
-            Ok(p) => {
-                match what {
-                    MeVector::Derivatives => out.copy_from_slice(&p.derivatives()),
-                    MeVector::States => out.copy_from_slice(&p.continuous_states()),
-                    _ => out[0] = p.event_indicator(),
-                }
-                Fmi2Status::Ok
-            }
-            Err(s) => s,
+        let done = match self.me_model(f, m) {
+            Ok(model) => match what {
+                MeVector::Derivatives => model.derivatives(out),
+                MeVector::States => model.continuous_states(out),
+                _ => model.event_indicators(out),
+            },
+            Err(s) => return s,
+        };
+        match done {
+            Ok(()) => Fmi2Status::Ok,
+            Err(u) => self.unsupported(f, u),
         }
+    }
+}
+
+/// Sets an input of the value's type.
+fn set_input(m: &mut dyn FmuModel, id: u32, v: &ScalarValue) -> Result<(), Unsupported> {
+    match v {
+        ScalarValue::Real(x) => m.set_real_input(id, *x),
+        ScalarValue::Integer(x) => m.set_integer_input(id, *x),
+        ScalarValue::Boolean(x) => m.set_boolean_input(id, *x),
+        ScalarValue::String(x) => m.set_string_input(id, x),
     }
 }
 

@@ -4,23 +4,22 @@
 //! - `QuadFormation` (Co-Simulation): the closed-loop formation `Simulation`;
 //! - `QuadPlant` (Co-Simulation and Model Exchange): one vehicle's plant.
 //!
-//! Layout: [`variables`] (the one table per FMU), [`model_description`] (XML from the table),
-//! [`instance`] (the state machine), [`fmi2`] (the `extern "C"` shims, `catch_unwind` at every
-//! entry), [`state`] (FMU state serialisation), [`package`] (writing the .fmu archives).
+//! Layout (design §10): [`runtime`] (the model interface the FMI layer calls), [`registry`]
+//! (the one table of models), [`models`] (one directory per FMU model), [`variables`] (the
+//! variable table of a model), [`model_description`] (XML from the table), [`instance`] (the
+//! FMI state machine), [`fmi2`] (the `extern "C"` shims, `catch_unwind` at every entry),
+//! [`state`] (FMU state serialisation), [`package`] (writing the .fmu archives).
 //! No threads, no thread-locals, no global mutable state: instances are independent and the
 //! library may be unloaded right after the last fmi2FreeInstance.
 
 pub mod ffi;
 pub mod fmi2;
-pub mod formation_fmu;
 pub mod instance;
 pub mod logging;
 pub mod model_description;
+pub mod models;
 pub mod package;
-pub mod plant_fmu;
+pub mod registry;
 pub mod runtime;
 pub mod state;
 pub mod variables;
-
-/// Largest formation `build-fmu --vehicles` accepts.
-pub const MAX_VEHICLES: usize = 32;

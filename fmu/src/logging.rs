@@ -4,7 +4,29 @@
 use std::ffi::{c_int, CString};
 
 use crate::ffi::{Fmi2CallbackLogger, Fmi2ComponentEnvironment, Fmi2Status};
-use crate::variables::LOG_CATEGORIES;
+
+/// Log categories declared in the XML; `fmi2SetDebugLogging` accepts exactly these.
+pub const LOG_CATEGORIES: &[(&str, &str)] = &[
+    (
+        "logStatusError",
+        "Errors: always reported, whatever the logging settings",
+    ),
+    (
+        "logStatusDiscard",
+        "A step was discarded (the simulation diverged)",
+    ),
+    ("logStatusWarning", "Warnings"),
+    (
+        "logEvents",
+        "Mode changes and events: initialisation, touch-down, lift-off, termination",
+    ),
+    ("logCalls", "Every FMI function call with its arguments"),
+];
+
+/// Index of a category in [`LOG_CATEGORIES`].
+pub fn log_category(name: &str) -> Option<usize> {
+    LOG_CATEGORIES.iter().position(|(n, _)| *n == name)
+}
 
 /// Category positions in [`LOG_CATEGORIES`].
 pub const CAT_ERROR: usize = 0;

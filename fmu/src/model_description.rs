@@ -2,9 +2,9 @@
 
 use std::fmt::Write;
 
+use crate::logging::LOG_CATEGORIES;
 use crate::variables::{
-    format_real, unit, Causality, Initial, ScalarValue, VarType, VariableTable, LOG_CATEGORIES,
-    UNITS,
+    format_real, unit, Causality, Initial, ScalarValue, VarType, VariableTable, UNITS,
 };
 
 /// XML attribute escaping.

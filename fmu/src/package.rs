@@ -1,5 +1,6 @@
 //! Writes .fmu archives: modelDescription.xml, binaries/linux64/<id>.so, resources/start.toml,
 //! documentation/index.html and extra/ with a reference result of the default experiment.
+//! Knows no model: each model's `package` (models/) fills the [`FmuContents`].
 
 use std::io::Write;
 use std::path::Path;
@@ -7,8 +8,7 @@ use std::path::Path;
 use zip::write::SimpleFileOptions;
 
 use crate::model_description::{escape, render};
-use crate::plant_fmu::{self, QuadPlant};
-use crate::variables::{Access, Causality, VariableTable};
+use crate::variables::{format_real, VariableTable};
 
 /// Errors while packaging.
 #[derive(Debug, thiserror::Error)]
@@ -137,50 +137,5 @@ defaults apply when it is absent). The reference result of the default experimen
 
 /// Shortest round-trip CSV number (`1.0`, `0.468`, `1e-20`).
 pub fn csv_real(v: f64) -> String {
-    crate::variables::format_real(v)
-}
-
-/// QuadPlant's default experiment through the Rust API (CS semantics: the outputs at every
-/// communication point), as CSV with a `time` column and every output.
-pub fn plant_reference(table: &VariableTable) -> Result<String, PackageError> {
-    let values = table.start_values();
-    let info = &table.info;
-    let mut rt = QuadPlant::build(&values, info.default_start).map_err(PackageError::Model)?;
-    let outputs: Vec<(String, u32)> = table
-        .vars
-        .iter()
-        .filter(|v| v.causality == Causality::Output)
-        .filter_map(|v| match v.access {
-            Access::Model(id) => Some((v.name.clone(), id)),
-            _ => None,
-        })
-        .collect();
-    let mut csv = String::from("time");
-    for (n, _) in &outputs {
-        csv.push(',');
-        csv.push_str(n);
-    }
-    csv.push('\n');
-    let n = ((info.default_stop - info.default_start) / info.default_step).round() as u64;
-    for k in 0..=n {
-        let t = info.default_start + k as f64 * info.default_step;
-        if k > 0 {
-            rt.step_to(t).map_err(|d| PackageError::Model(d.message))?;
-        }
-        csv.push_str(&csv_real(t));
-        for (_, id) in &outputs {
-            csv.push(',');
-            csv.push_str(&csv_real(rt.get_real(*id)));
-        }
-        csv.push('\n');
-    }
-    Ok(csv)
-}
-
-/// Notes on the QuadPlant documentation page.
-pub fn plant_notes() -> String {
-    format!(
-        "<h2>Use</h2><p>Inputs <code>motor.w1..w4</code> (rad/s; start at hover, clamped to [w_min, w_max]) and <code>wind.*</code>; outputs the 12 states. Co-Simulation integrates with classical RK4 at the fixed step <code>sim.dt</code> (any communication step; an off-grid point gets one shortened step). Model Exchange exposes the {n} continuous states for a variable-step solver. Ground contact (<code>plant.ground_contact</code>, off by default) makes z an event indicator (k&#931;&#969;&#178; &#8722; m g while grounded).</p>",
-        n = plant_fmu::STATES.len()
-    )
+    format_real(v)
 }

@@ -1,167 +1,322 @@
-//! The live model behind an instance: QuadPlant or QuadFormation, with one interface for the
-//! FMI layer.
+//! The model interface of the FMI layer (design §10): what the instance state machine and the
+//! `extern "C"` shims ask of a model. Each FMU model implements [`FmuModel`] in a file of its
+//! own under `models/` and describes itself with one [`ModelEntry`]; the registry
+//! (`registry.rs`) lists the entries. The shared FMI code knows no model by name.
+//!
+//! Values are addressed by the numbers of the variable table's [`Access`]: an input's
+//! `Access::Input(id)`, a computed variable's `Access::Model(id)`. Parameters stay in the
+//! instance's value vector and reach the model through [`Parameters`] when it is built.
+//! Every hook a model may lack has a default that refuses with [`Unsupported`], so a
+//! Co-Simulation model implements none of the Model Exchange ones.
+//!
+//! [`Access`]: crate::variables::Access
 
+use std::any::Any;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
-use crate::formation_fmu::{self, QuadFormation};
-use crate::instance::{Interface, ModelId};
-use crate::plant_fmu::{self, Diverged, QuadPlant};
 use crate::variables::{ScalarValue, VarType, VariableTable};
 
-/// The model of one instance.
-pub enum Runtime {
-    Plant(Box<QuadPlant>),
-    Formation(Box<QuadFormation>),
+/// Which interface the importer instantiated (`fmuType` of fmi2Instantiate).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Interface {
+    ModelExchange,
+    CoSimulation,
 }
 
-/// What an FMUstate holds of the model.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub enum RuntimeSnapshot {
-    Plant(Box<QuadPlant>),
-    Formation(Box<quadform_model::sim::Snapshot>),
+/// What a model is built from: its table, the parameter and input values and the experiment.
+pub struct Parameters<'a> {
+    pub table: &'a VariableTable,
+    /// One value per table variable, in table order (placeholders for computed ones).
+    pub values: &'a [ScalarValue],
+    /// Which of `values` the importer set (the others are start values).
+    pub set_by_importer: &'a [bool],
+    /// Importer time at which the model's t = 0 lies, s.
+    pub start_time: f64,
+    /// The configuration text [`ModelEntry::find`] returned, if the model keeps one.
+    pub base_config: Option<&'a str>,
 }
 
-/// For a GUID that is not QuadPlant's: the QuadFormation table it names (with start values
-/// from start.toml) and the base configuration text, or `None` if no formation matches.
-pub fn formation_for_guid(
-    guid: &str,
-    start: Option<&str>,
-) -> Result<Option<(VariableTable, String)>, String> {
-    formation_fmu::for_guid(guid, start)
+/// Why a communication step failed (the step returns fmi2Discard, design §10.1).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Diverged {
+    /// Importer time of the last finite state, s.
+    pub last_good_time: f64,
+    pub message: String,
 }
 
-impl Runtime {
-    /// Builds the model from the parameter values, validating them.
-    pub fn build(
-        model: ModelId,
-        table: &VariableTable,
-        values: &[ScalarValue],
-        set_by_importer: &[bool],
-        start_time: f64,
-        base: Option<&str>,
-    ) -> Result<Runtime, String> {
-        match model {
-            ModelId::Plant => Ok(Runtime::Plant(Box::new(QuadPlant::build(
-                values, start_time,
-            )?))),
-            ModelId::Formation => Ok(Runtime::Formation(Box::new(QuadFormation::build(
-                table,
-                values,
-                set_by_importer,
-                start_time,
-                base.unwrap_or(""),
-            )?))),
-        }
-    }
+/// A hook the model does not implement.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Unsupported {
+    /// Continuous states, derivatives, event indicators, event handling, fmi2SetTime.
+    ModelExchange,
+    /// Parameters that change while the model runs.
+    Tunables,
+    /// An input of this type.
+    Input(VarType),
+    /// A computed variable of this type.
+    Output(VarType),
+}
 
-    /// Rebuilds the model from parameter values and a snapshot.
-    #[allow(clippy::too_many_arguments)]
-    pub fn restore(
-        model: ModelId,
-        table: &VariableTable,
-        values: &[ScalarValue],
-        set_by_importer: &[bool],
-        start_time: f64,
-        base: Option<&str>,
-        snap: &RuntimeSnapshot,
-    ) -> Result<Runtime, String> {
-        match (model, snap) {
-            (ModelId::Plant, RuntimeSnapshot::Plant(p)) => {
-                check_plant(p)?;
-                Ok(Runtime::Plant(p.clone()))
-            }
-            (ModelId::Formation, RuntimeSnapshot::Formation(_)) => {
-                let mut rt = Self::build(model, table, values, set_by_importer, start_time, base)?;
-                rt.restore_in_place(snap)?;
-                Ok(rt)
-            }
-            _ => Err("the state belongs to another model".into()),
-        }
-    }
-
-    /// Restores a snapshot onto a runtime built from the same parameters.
-    pub fn restore_in_place(&mut self, snap: &RuntimeSnapshot) -> Result<(), String> {
-        match (self, snap) {
-            (Runtime::Plant(p), RuntimeSnapshot::Plant(s)) => {
-                check_plant(s)?;
-                **p = (**s).clone();
-                Ok(())
-            }
-            (Runtime::Formation(f), RuntimeSnapshot::Formation(s)) => f.restore(s),
-            _ => Err("the state belongs to another model".into()),
-        }
-    }
-
-    pub fn snapshot(&self) -> RuntimeSnapshot {
+impl fmt::Display for Unsupported {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Runtime::Plant(p) => RuntimeSnapshot::Plant(p.clone()),
-            Runtime::Formation(f) => RuntimeSnapshot::Formation(Box::new(f.snapshot())),
-        }
-    }
-
-    /// Model time on the importer's clock, s.
-    pub fn time(&self, interface: Interface) -> f64 {
-        match self {
-            Runtime::Plant(p) => match interface {
-                Interface::CoSimulation => p.cs_time(),
-                Interface::ModelExchange => p.me_time,
-            },
-            Runtime::Formation(f) => f.time(),
-        }
-    }
-
-    /// A model-computed real.
-    #[inline]
-    pub fn get_real(&self, id: u32) -> f64 {
-        match self {
-            Runtime::Plant(p) => p.get_real(id),
-            Runtime::Formation(f) => f.get_real(id),
-        }
-    }
-
-    /// A model-computed value of type `ty` (both models compute reals only).
-    pub fn get(&self, id: u32, ty: VarType) -> ScalarValue {
-        match ty {
-            VarType::Real => ScalarValue::Real(self.get_real(id)),
-            VarType::Integer => ScalarValue::Integer(0),
-            VarType::Boolean => ScalarValue::Boolean(false),
-            VarType::String => ScalarValue::String(String::new()),
-        }
-    }
-
-    /// Forwards an input.
-    pub fn set_input(&mut self, id: u32, v: &ScalarValue) {
-        let x = v.as_real().unwrap_or(0.0);
-        match self {
-            Runtime::Plant(p) => p.set_input(id as usize, x),
-            Runtime::Formation(f) => f.set_input(id as usize, x),
-        }
-    }
-
-    /// Re-applies tunable parameters after validating them; on error nothing changes.
-    pub fn apply_tunables(&mut self, values: &[ScalarValue]) -> Result<(), String> {
-        match self {
-            Runtime::Plant(p) => {
-                let params = plant_fmu::params_from(values)?;
-                p.set_params(params);
-                Ok(())
-            }
-            Runtime::Formation(_) => Err("QuadFormation has no tunable parameters".into()),
-        }
-    }
-
-    /// CS: advances to `target`.
-    pub fn step_to(&mut self, target: f64) -> Result<(), Diverged> {
-        match self {
-            Runtime::Plant(p) => p.step_to(target),
-            Runtime::Formation(f) => f.step_to(target),
+            Unsupported::ModelExchange => write!(f, "the model has no Model Exchange interface"),
+            Unsupported::Tunables => write!(f, "the model has no tunable parameters"),
+            Unsupported::Input(t) => write!(f, "the model takes no {} inputs", t.xml_name()),
+            Unsupported::Output(t) => write!(f, "the model computes no {} values", t.xml_name()),
         }
     }
 }
 
-fn check_plant(p: &QuadPlant) -> Result<(), String> {
-    if !(p.dt.is_finite() && p.dt > 0.0) || p.plant.params.validate().is_err() {
-        return Err("corrupt plant state".into());
+/// The live model of one instance.
+///
+/// Time is the importer's clock: a model built with `start_time` t0 is at t0 until stepped.
+/// Slices handed to the Model Exchange hooks have the lengths the table declares
+/// (`VariableTable::states`, `ModelInfo::number_of_event_indicators`); the instance checks
+/// them, and that values are finite, before calling.
+pub trait FmuModel {
+    /// Current model time on the importer's clock, s.
+    fn time(&self, interface: Interface) -> f64;
+
+    /// Co-Simulation: advances to importer time `target` (> the current time), s.
+    fn step_to(&mut self, target: f64) -> Result<(), Diverged>;
+
+    /// The real computed under `Access::Model(id)`.
+    fn get_real(&self, id: u32) -> f64;
+
+    /// The integer computed under `Access::Model(id)`.
+    fn get_integer(&self, _id: u32) -> Result<i32, Unsupported> {
+        Err(Unsupported::Output(VarType::Integer))
     }
-    Ok(())
+
+    /// The boolean computed under `Access::Model(id)`.
+    fn get_boolean(&self, _id: u32) -> Result<bool, Unsupported> {
+        Err(Unsupported::Output(VarType::Boolean))
+    }
+
+    /// The string computed under `Access::Model(id)`.
+    fn get_string(&self, _id: u32) -> Result<String, Unsupported> {
+        Err(Unsupported::Output(VarType::String))
+    }
+
+    /// Sets the real input `Access::Input(id)` (already checked finite).
+    fn set_real_input(&mut self, _id: u32, _value: f64) -> Result<(), Unsupported> {
+        Err(Unsupported::Input(VarType::Real))
+    }
+
+    /// Sets the integer input `Access::Input(id)`.
+    fn set_integer_input(&mut self, _id: u32, _value: i32) -> Result<(), Unsupported> {
+        Err(Unsupported::Input(VarType::Integer))
+    }
+
+    /// Sets the boolean input `Access::Input(id)`.
+    fn set_boolean_input(&mut self, _id: u32, _value: bool) -> Result<(), Unsupported> {
+        Err(Unsupported::Input(VarType::Boolean))
+    }
+
+    /// Sets the string input `Access::Input(id)`.
+    fn set_string_input(&mut self, _id: u32, _value: &str) -> Result<(), Unsupported> {
+        Err(Unsupported::Input(VarType::String))
+    }
+
+    /// Re-applies the tunable parameters of `values` (one per table variable) after
+    /// validating them; on error nothing changes and the message names the parameter.
+    fn set_tunables(&mut self, _values: &[ScalarValue]) -> Result<(), String> {
+        Err(Unsupported::Tunables.to_string())
+    }
+
+    /// The complete dynamic state, for an FMUstate (design §10.4).
+    fn snapshot(&self) -> Box<dyn ModelSnapshot>;
+
+    /// Restores a snapshot of a model built from the same parameters.
+    fn restore(&mut self, snapshot: &dyn ModelSnapshot) -> Result<(), String>;
+
+    /// Model Exchange: sets the time, s.
+    fn set_time(&mut self, _time: f64) -> Result<(), Unsupported> {
+        Err(Unsupported::ModelExchange)
+    }
+
+    /// Model Exchange: the continuous states in Derivatives order.
+    fn continuous_states(&self, _x: &mut [f64]) -> Result<(), Unsupported> {
+        Err(Unsupported::ModelExchange)
+    }
+
+    /// Model Exchange: sets the continuous states.
+    fn set_continuous_states(&mut self, _x: &[f64]) -> Result<(), Unsupported> {
+        Err(Unsupported::ModelExchange)
+    }
+
+    /// Model Exchange: the time derivatives of the continuous states.
+    fn derivatives(&self, _dx: &mut [f64]) -> Result<(), Unsupported> {
+        Err(Unsupported::ModelExchange)
+    }
+
+    /// Model Exchange: the event indicators.
+    fn event_indicators(&self, _z: &mut [f64]) -> Result<(), Unsupported> {
+        Err(Unsupported::ModelExchange)
+    }
+
+    /// Model Exchange, in event mode: applies what the state calls for and names it
+    /// (`Some("touch-down")`), or `None` when nothing changed.
+    fn handle_event(&mut self) -> Result<Option<&'static str>, Unsupported> {
+        Err(Unsupported::ModelExchange)
+    }
+}
+
+/// A model's saved dynamic state: cloned by fmi2GetFMUstate, postcard-encoded when serialised.
+/// Implemented for every `Clone + Serialize` type.
+pub trait ModelSnapshot: Any + fmt::Debug {
+    fn clone_box(&self) -> Box<dyn ModelSnapshot>;
+    /// Appends the postcard encoding to `out`.
+    fn encode(&self, out: Vec<u8>) -> Result<Vec<u8>, postcard::Error>;
+    fn as_any(&self) -> &dyn Any;
+}
+
+impl<T: Any + fmt::Debug + Clone + Serialize> ModelSnapshot for T {
+    fn clone_box(&self) -> Box<dyn ModelSnapshot> {
+        Box::new(self.clone())
+    }
+
+    fn encode(&self, out: Vec<u8>) -> Result<Vec<u8>, postcard::Error> {
+        postcard::to_extend(self, out)
+    }
+
+    fn as_any(&self) -> &dyn Any {
+        self
+    }
+}
+
+impl Clone for Box<dyn ModelSnapshot> {
+    fn clone(&self) -> Self {
+        (**self).clone_box()
+    }
+}
+
+/// The snapshot as the model's own type, or the error for a state of another model.
+pub fn snapshot_as<T: Any>(snapshot: &dyn ModelSnapshot) -> Result<&T, String> {
+    snapshot
+        .as_any()
+        .downcast_ref()
+        .ok_or_else(|| "the state belongs to another model".to_string())
+}
+
+/// Decodes a snapshot of type `T` from the front of `bytes`; returns the rest.
+pub fn decode_snapshot<T: ModelSnapshot + DeserializeOwned>(bytes: &[u8]) -> Decoded<'_> {
+    let (snapshot, rest) = postcard::take_from_bytes::<T>(bytes)?;
+    Ok((Box::new(snapshot), rest))
+}
+
+/// A model built by [`ModelEntry::build`] or [`ModelEntry::restore`], or the model's message.
+pub type Built = Result<Box<dyn FmuModel>, String>;
+
+/// A decoded snapshot and the bytes after it.
+pub type Decoded<'a> = Result<(Box<dyn ModelSnapshot>, &'a [u8]), postcard::Error>;
+
+/// What [`ModelEntry::find`] returns for a GUID of the model.
+pub struct Found {
+    /// The variable table, start values from resources/start.toml (or compiled defaults).
+    pub table: VariableTable,
+    /// Configuration text kept for building (QuadFormation: the start scenario).
+    pub base_config: Option<String>,
+}
+
+/// Where [`ModelEntry::package`] writes.
+pub struct PackageTarget<'a> {
+    /// Directory the `<Model>.fmu` goes into (created if needed).
+    pub out: &'a Path,
+    /// The shared library serving every model (the cdylib).
+    pub library: &'a Path,
+    /// Vehicle count of models built per formation size (1 to `MAX_VEHICLES`).
+    pub vehicles: usize,
+}
+
+/// One FMU model as the registry knows it: a row of the model table.
+pub struct ModelEntry {
+    /// modelName and modelIdentifier.
+    pub name: &'static str,
+    /// The model's GUID when one build serves every use (for messages), else `None`.
+    pub fixed_guid: Option<fn() -> String>,
+    /// The table for `guid` with start values from the start.toml text, `Ok(None)` when the
+    /// GUID is not this model's; an error when it is and start.toml is wrong.
+    pub find: fn(guid: &str, start: Option<&str>) -> Result<Option<Found>, String>,
+    /// Builds the model, validating every parameter (the error is the model's message).
+    pub build: fn(&Parameters) -> Built,
+    /// Rebuilds the model from saved parameters and a snapshot (fmi2SetFMUstate).
+    pub restore: fn(&Parameters, &dyn ModelSnapshot) -> Built,
+    /// Decodes a serialised snapshot (usually [`decode_snapshot`]).
+    pub decode_snapshot: fn(&[u8]) -> Decoded<'_>,
+    /// Writes `<out>/<name>.fmu` with the compiled defaults; returns its path.
+    pub package: fn(&PackageTarget) -> Result<PathBuf, String>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A Co-Simulation model with one real output and nothing else: what the defaults give.
+    #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+    struct Clock {
+        t: f64,
+    }
+
+    impl FmuModel for Clock {
+        fn time(&self, _: Interface) -> f64 {
+            self.t
+        }
+        fn step_to(&mut self, target: f64) -> Result<(), Diverged> {
+            self.t = target;
+            Ok(())
+        }
+        fn get_real(&self, _: u32) -> f64 {
+            self.t
+        }
+        fn snapshot(&self) -> Box<dyn ModelSnapshot> {
+            Box::new(self.clone())
+        }
+        fn restore(&mut self, s: &dyn ModelSnapshot) -> Result<(), String> {
+            *self = snapshot_as::<Clock>(s)?.clone();
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn defaults_refuse_and_say_what() {
+        let mut m = Clock { t: 0.0 };
+        let mut x = [0.0; 1];
+        assert_eq!(m.derivatives(&mut x), Err(Unsupported::ModelExchange));
+        assert_eq!(m.handle_event(), Err(Unsupported::ModelExchange));
+        assert_eq!(
+            m.set_real_input(0, 1.0),
+            Err(Unsupported::Input(VarType::Real))
+        );
+        assert_eq!(
+            m.get_integer(0).unwrap_err().to_string(),
+            "the model computes no Integer values"
+        );
+        assert_eq!(
+            m.set_tunables(&[]).unwrap_err(),
+            "the model has no tunable parameters"
+        );
+    }
+
+    #[test]
+    fn snapshots_round_trip_and_refuse_other_models() {
+        let mut m = Clock { t: 1.5 };
+        let s = m.snapshot();
+        let bytes = s.encode(Vec::new()).unwrap();
+        let (back, rest) = decode_snapshot::<Clock>(&bytes).unwrap();
+        assert!(rest.is_empty());
+        m.step_to(3.0).unwrap();
+        m.restore(&*back).unwrap();
+        assert_eq!(m.t, 1.5);
+        let other: Box<dyn ModelSnapshot> = Box::new(7u32);
+        assert_eq!(
+            m.restore(&*other).unwrap_err(),
+            "the state belongs to another model"
+        );
+    }
 }

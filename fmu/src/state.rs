@@ -9,10 +9,15 @@
 //! 58..66  first 8 bytes of SHA-256(payload)
 //! 66..    payload: the instance state, postcard-encoded (plain data)
 //! ```
+//!
+//! The payload is the [`SavedInstance`] fields, then `Option<ModelId>` (whose snapshot
+//! follows) and the snapshot in the model's own encoding (design §10.4). It is the postcard
+//! encoding of the instance with the snapshot as an enum over the registered models.
 
 use sha2::{Digest, Sha256};
 
-use crate::instance::SavedInstance;
+use crate::instance::{SavedInstance, SavedModel};
+use crate::registry::ModelId;
 
 /// Magic value at the start of every live FMUstate allocation.
 pub const LIVE_MAGIC: u64 = 0x5146_4d55_5354_4154;
@@ -61,9 +66,32 @@ fn checksum(payload: &[u8]) -> [u8; 8] {
     out
 }
 
+/// The payload: the instance fields, the model of the snapshot (if any), the snapshot.
+fn encode(state: &SavedInstance) -> Result<Vec<u8>, postcard::Error> {
+    let out = postcard::to_allocvec(state)?;
+    let saved = state.model_state.as_ref();
+    let out = postcard::to_extend(&saved.map(|m| m.model), out)?;
+    match saved {
+        Some(m) => m.snapshot.encode(out),
+        None => Ok(out),
+    }
+}
+
+/// Decodes a payload written by [`encode`]; the model's entry decodes its snapshot.
+fn decode(payload: &[u8]) -> Result<(SavedInstance, &[u8]), postcard::Error> {
+    let (mut state, rest): (SavedInstance, &[u8]) = postcard::take_from_bytes(payload)?;
+    let (model, rest): (Option<ModelId>, &[u8]) = postcard::take_from_bytes(rest)?;
+    let Some(model) = model else {
+        return Ok((state, rest));
+    };
+    let (snapshot, rest) = (model.entry().decode_snapshot)(rest)?;
+    state.model_state = Some(SavedModel { model, snapshot });
+    Ok((state, rest))
+}
+
 /// Serialises `state` for the FMU with `guid`.
 pub fn serialize(state: &SavedInstance, guid: &str) -> Result<Vec<u8>, StateError> {
-    let payload = postcard::to_allocvec(state).map_err(|e| StateError::Encode(e.to_string()))?;
+    let payload = encode(state).map_err(|e| StateError::Encode(e.to_string()))?;
     let mut out = Vec::with_capacity(HEADER + payload.len());
     out.extend_from_slice(FILE_MAGIC);
     out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
@@ -109,8 +137,7 @@ pub fn deserialize(bytes: &[u8], guid: &str) -> Result<SavedInstance, StateError
     if bytes[58..66] != checksum(payload) {
         return Err(StateError::Checksum);
     }
-    let (state, rest): (SavedInstance, &[u8]) =
-        postcard::take_from_bytes(payload).map_err(|e| StateError::Decode(e.to_string()))?;
+    let (state, rest) = decode(payload).map_err(|e| StateError::Decode(e.to_string()))?;
     if !rest.is_empty() {
         return Err(StateError::Decode(format!("{} trailing bytes", rest.len())));
     }

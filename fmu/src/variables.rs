@@ -458,29 +458,6 @@ pub struct VariableTable {
     pub vars: Vec<ScalarVariable>,
 }
 
-/// Log categories declared in the XML; `fmi2SetDebugLogging` accepts exactly these.
-pub const LOG_CATEGORIES: &[(&str, &str)] = &[
-    (
-        "logStatusError",
-        "Errors: always reported, whatever the logging settings",
-    ),
-    (
-        "logStatusDiscard",
-        "A step was discarded (the simulation diverged)",
-    ),
-    ("logStatusWarning", "Warnings"),
-    (
-        "logEvents",
-        "Mode changes and events: initialisation, touch-down, lift-off, termination",
-    ),
-    ("logCalls", "Every FMI function call with its arguments"),
-];
-
-/// Index of a category in [`LOG_CATEGORIES`].
-pub fn log_category(name: &str) -> Option<usize> {
-    LOG_CATEGORIES.iter().position(|(n, _)| *n == name)
-}
-
 impl VariableTable {
     /// Variables whose state derivatives are in the table, in Derivatives order: (state position,
     /// derivative position).

@@ -142,6 +142,35 @@ fn model_exchange_state_machine() {
     }
 }
 
+/// QuadFormation has no Model Exchange: its ME functions are refused as such, whatever size
+/// is asked for (they used to be checked against QuadPlant's 12 states first), and the
+/// instance goes on.
+#[test]
+fn co_simulation_fmu_refuses_model_exchange_calls_whatever_the_size() {
+    let fmu = formation();
+    let mut i = fmu
+        .instantiate("cs", Interface::CoSimulation, false)
+        .unwrap();
+    for n in [0, 1, 12] {
+        let mut v = vec![0.0; n];
+        let s = i.get_derivatives(&mut v);
+        assert_illegal(&i, s, "fmi2GetDerivatives");
+        let s = i.get_continuous_states(&mut v);
+        assert_illegal(&i, s, "fmi2GetContinuousStates");
+        let s = i.get_nominals(&mut v);
+        assert_illegal(&i, s, "fmi2GetNominalsOfContinuousStates");
+        let s = i.get_event_indicators(&mut v);
+        assert_illegal(&i, s, "fmi2GetEventIndicators");
+        let s = i.set_continuous_states(&v);
+        assert_illegal(&i, s, "fmi2SetContinuousStates");
+        assert!(last_message(&i).contains("QuadFormation was instantiated for Co-Simulation"));
+    }
+    assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
+    assert_eq!(i.enter_initialization_mode(), Status::Ok);
+    assert_eq!(i.exit_initialization_mode(), Status::Ok);
+    assert_eq!(i.do_step(0.0, 0.01, false), Status::Ok);
+}
+
 #[test]
 fn unsupported_functions_return_error_with_a_reason() {
     let fmu = plant();

@@ -1,5 +1,6 @@
 //! Packages the FMUs: `cargo run --release -p quadform-fmu --bin build-fmu [-- --out DIR]
-//! [--vehicles N]` writes QuadFormation.fmu and QuadPlant.fmu into target/fmu/ (or DIR).
+//! [--vehicles N]` writes one .fmu per registered model (QuadPlant.fmu, QuadFormation.fmu)
+//! into target/fmu/ (or DIR).
 //!
 //! The shared library is the cdylib next to this binary (`libquadform_fmu.so`). `cargo run`
 //! builds only the rlib for a binary, so when started by cargo (the `CARGO` variable is set)
@@ -9,8 +10,9 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use quadform_fmu::package::{self, FmuContents};
-use quadform_fmu::plant_fmu;
+use quadform_fmu::models::formation::MAX_VEHICLES;
+use quadform_fmu::registry::MODELS;
+use quadform_fmu::runtime::PackageTarget;
 
 struct BuildPlan {
     out: PathBuf,
@@ -18,8 +20,12 @@ struct BuildPlan {
     library: PathBuf,
 }
 
-fn usage() -> &'static str {
-    "usage: build-fmu [--out DIR] [--vehicles N] [--library PATH]\n  writes QuadFormation.fmu and QuadPlant.fmu (default DIR: target/fmu)"
+fn usage() -> String {
+    let names: Vec<String> = MODELS.iter().map(|m| format!("{}.fmu", m.name)).collect();
+    format!(
+        "usage: build-fmu [--out DIR] [--vehicles N] [--library PATH]\n  writes {} (default DIR: target/fmu)",
+        names.join(" and ")
+    )
 }
 
 fn plan() -> Result<BuildPlan, String> {
@@ -37,14 +43,14 @@ fn plan() -> Result<BuildPlan, String> {
                 vehicles = v
                     .parse()
                     .ok()
-                    .filter(|n| (1..=quadform_fmu::MAX_VEHICLES).contains(n))
+                    .filter(|n| (1..=MAX_VEHICLES).contains(n))
                     .ok_or(format!(
                         "--vehicles {v}: must be an integer in [1, {}]",
-                        quadform_fmu::MAX_VEHICLES
+                        MAX_VEHICLES
                     ))?;
             }
             "--library" => library = PathBuf::from(args.next().ok_or("--library needs a path")?),
-            "-h" | "--help" => return Err(usage().into()),
+            "-h" | "--help" => return Err(usage()),
             other => return Err(format!("unknown argument {other}\n{}", usage())),
         }
     }
@@ -102,21 +108,17 @@ fn build_library(cargo: &std::ffi::OsStr, exe_dir: &std::path::Path) -> Result<(
     Ok(())
 }
 
+/// Packages every registered model.
 fn run(p: &BuildPlan) -> Result<(), String> {
-    let table = plant_fmu::default_table();
-    let plant = FmuContents {
-        table: &table,
-        start_toml: plant_fmu::start_toml(&table)?,
+    let target = PackageTarget {
+        out: &p.out,
         library: &p.library,
-        reference_csv: package::plant_reference(&table).map_err(|e| e.to_string())?,
-        doc_notes: package::plant_notes(),
+        vehicles: p.vehicles,
     };
-    std::fs::create_dir_all(&p.out).map_err(|e| format!("creating {}: {e}", p.out.display()))?;
-    let path = p.out.join(format!("{}.fmu", table.info.name));
-    package::write_fmu(&plant, &path).map_err(|e| e.to_string())?;
-    println!("wrote {}", path.display());
-    let path = quadform_fmu::formation_fmu::package(p.vehicles, &p.library, &p.out)?;
-    println!("wrote {}", path.display());
+    for model in MODELS {
+        let path = (model.package)(&target)?;
+        println!("wrote {}", path.display());
+    }
     Ok(())
 }
 

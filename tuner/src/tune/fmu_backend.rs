@@ -78,7 +78,7 @@ impl FmuBackend {
         let start = match std::fs::read_to_string(&start_path) {
             Ok(text) => Scenario::from_toml_str(&text)
                 .map_err(|e| what(format!("resources/start.toml: {e}")))?,
-            Err(_) => quadform_fmu::formation_fmu::canonical_scenario(vehicles),
+            Err(_) => quadform_fmu::models::formation::canonical_scenario(vehicles),
         };
         Ok(FmuBackend {
             path: path.to_path_buf(),

@@ -58,7 +58,7 @@ impl FmuTarget {
         if let Some(dir) = self.path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|e| self.fail(e.to_string()))?;
         }
-        quadform_fmu::formation_fmu::package_scenario(s, origin, &self.library, file)
+        quadform_fmu::models::formation::package_scenario(s, origin, &self.library, file)
             .map_err(|m| self.fail(m))?;
         check(file).map_err(|m| self.fail(format!("{m} (library {})", self.library.display())))
     }

@@ -1,0 +1,301 @@
+//! QuadFormation's variable table (design §17): `config`, every scalar setting of the scenario
+//! as a parameter, the reference and wind inputs, every signal as an output; and which table a
+//! GUID names.
+
+use quadform_model::docs::describe;
+use quadform_model::formation::Shape;
+use quadform_model::keypath;
+use quadform_model::signals::SignalTable;
+use quadform_model::Scenario;
+
+use crate::runtime::Found;
+use crate::variables::{
+    Causality, Initial, ModelInfo, ScalarValue, ScalarVariable, VarType, Variability, VariableTable,
+};
+
+/// Largest formation a QuadFormation FMU is built for (`build-fmu --vehicles`).
+pub const MAX_VEHICLES: usize = 32;
+
+/// Model identifier and model name.
+pub const NAME: &str = "QuadFormation";
+
+/// The compiled defaults for `n` vehicles: the default preset (`tuned`, SPEC §13), as a line
+/// when n ≠ 3. Its scalar settings define the parameter list (the structure never depends on
+/// start values).
+pub fn canonical_scenario(n: usize) -> Scenario {
+    let mut s = quadform_model::preset::default_scenario();
+    if n != 3 {
+        s.formation.shape = Shape::Line;
+        s.formation.vehicles = n;
+    }
+    s
+}
+
+/// Inputs: (name, unit, description).
+pub const INPUTS: [(&str, &str, &str); 7] = [
+    (
+        "ref.x",
+        "m",
+        "Leader reference x (used when reference.kind = external)",
+    ),
+    (
+        "ref.y",
+        "m",
+        "Leader reference y (used when reference.kind = external)",
+    ),
+    (
+        "ref.z",
+        "m",
+        "Leader reference z (used when reference.kind = external)",
+    ),
+    (
+        "ref.yaw",
+        "rad",
+        "Leader reference yaw (used when reference.kind = external)",
+    ),
+    (
+        "wind.x",
+        "m/s",
+        "Extra wind x added at every vehicle (world)",
+    ),
+    (
+        "wind.y",
+        "m/s",
+        "Extra wind y added at every vehicle (world)",
+    ),
+    (
+        "wind.z",
+        "m/s",
+        "Extra wind z added at every vehicle (world)",
+    ),
+];
+
+/// Unit and description of an output signal of SPEC §1.
+fn signal_doc(name: &str) -> (Option<&'static str>, String) {
+    let segs: Vec<&str> = name.split('.').collect();
+    let unit_of_state = |s: &str| match s {
+        "x" | "y" | "z" => "m",
+        "roll" | "pitch" | "yaw" => "rad",
+        "vx" | "vy" | "vz" => "m/s",
+        _ => "rad/s",
+    };
+    match segs.as_slice() {
+        ["mse", a] => (
+            Some("m2"),
+            format!("Running formation MSE of {a}: mean over vehicles of (1/t) integral of e^2"),
+        ),
+        ["formation", p] => (
+            Some("m"),
+            format!("Distance error of {p}: |p_i - p_j| - |dP_i - dP_j|"),
+        ),
+        [u, "motor", w] => (
+            Some("rad/s"),
+            format!("{u}: commanded speed of motor {w} (last control update)"),
+        ),
+        [u, "ref", c] => (
+            Some(if *c == "yaw" { "rad" } else { "m" }),
+            format!("{u}: formation target r_i, {c}"),
+        ),
+        [u, "setpoint", c] => (
+            Some(if *c == "yaw" { "rad" } else { "m" }),
+            format!("{u}: setpoint its controller tracked, {c}"),
+        ),
+        [u, "err", c] => (Some("m"), format!("{u}: target minus true position, {c}")),
+        [u, "gain", ch, g] => (
+            Some(match *g {
+                "kp" => "1/s2",
+                "ki" => "1/s3",
+                _ => "1/s",
+            }),
+            format!("{u}: {g} of channel {ch} in effect at the last control update"),
+        ),
+        [u, s] => (Some(unit_of_state(s)), format!("{u}: true state {s}")),
+        _ => (None, String::new()),
+    }
+}
+
+fn fmi_type(v: &toml::Value) -> Option<VarType> {
+    match v {
+        toml::Value::Float(_) => Some(VarType::Real),
+        toml::Value::Integer(_) => Some(VarType::Integer),
+        toml::Value::Boolean(_) => Some(VarType::Boolean),
+        toml::Value::String(_) => Some(VarType::String),
+        _ => None,
+    }
+}
+
+/// The QuadFormation table for `n` vehicles with start values from `start`.
+pub fn table(n: usize, start: &Scenario) -> Result<VariableTable, String> {
+    let canon = canonical_scenario(n);
+    let start_tree = start.to_table();
+    let mut vars = Vec::new();
+    vars.push(
+        ScalarVariable::parameter("config", ScalarValue::String(String::new()), Variability::Fixed).with_description(
+            "TOML merged over resources/start.toml before the scalar parameters: for settings that are not scalar (reference.waypoints, formation.offsets, rule tables, ctrl.channel overrides)",
+        ),
+    );
+    for (key, v) in canon.scalar_settings() {
+        let ty = fmi_type(&v).ok_or_else(|| format!("{key}: not a scalar"))?;
+        let doc = describe(&key);
+        let unit = doc.map(|d| d.unit).filter(|u| !u.is_empty());
+        let unit = match unit {
+            Some(u) if ty == VarType::Real => Some(
+                crate::variables::unit(u)
+                    .map(|u| u.name)
+                    .ok_or_else(|| format!("{key}: unit {u} missing from the FMU's unit table"))?,
+            ),
+            _ => None,
+        };
+        let sv = keypath::get(&start_tree, &key).unwrap_or(&v);
+        let start_value = ScalarValue::from_toml(ty, sv)
+            .ok_or_else(|| format!("start.toml: {key} = {sv} is not a {}", ty.xml_name()))?;
+        let description = doc.map(|d| d.text).unwrap_or("").to_string();
+        if key == "formation.vehicles" {
+            let mut var = ScalarVariable::parameter(
+                key,
+                ScalarValue::Integer(n as i32),
+                Variability::Constant,
+            )
+            .with_description(format!(
+                "{description} (fixed when the FMU is built: build-fmu --vehicles N)"
+            ));
+            var.causality = Causality::Local;
+            var.initial = Some(Initial::Exact);
+            vars.push(var);
+            continue;
+        }
+        vars.push(
+            ScalarVariable::parameter(key, start_value, Variability::Fixed)
+                .with_unit(unit)
+                .with_description(description),
+        );
+    }
+    let step = start.reference.step;
+    for (i, (name, unit, desc)) in INPUTS.iter().enumerate() {
+        let s = if i < 4 { step[i] } else { 0.0 };
+        vars.push(
+            ScalarVariable::input(*name, s, i as u32)
+                .with_unit(Some(unit))
+                .with_description(*desc),
+        );
+    }
+    for (k, name) in SignalTable::new(n).names().iter().enumerate() {
+        let (unit, desc) = signal_doc(name);
+        vars.push(
+            ScalarVariable::output(
+                name.clone(),
+                VarType::Real,
+                Variability::Continuous,
+                k as u32,
+            )
+            .with_unit(unit)
+            .with_description(desc),
+        );
+    }
+    let t = VariableTable {
+        info: ModelInfo {
+            name: NAME,
+            description: format!(
+                "Leader-follower formation of {n} quadcopters under a cascade fuzzy PID controller (quadform): the whole closed loop as Co-Simulation"
+            ),
+            model_exchange: false,
+            number_of_event_indicators: 0,
+            default_start: 0.0,
+            default_stop: start.duration,
+            default_step: 0.01,
+            default_tolerance: None,
+        },
+        vars,
+    };
+    t.check()?;
+    Ok(t)
+}
+
+/// For a GUID: the QuadFormation table it names (start values from start.toml or, when it is
+/// absent, the compiled defaults for the vehicle count the GUID names) and the base
+/// configuration text; `None` when it is not one of this library's formations.
+pub fn for_guid(
+    guid: &str,
+    start: Option<&str>,
+) -> Result<Option<(VariableTable, String)>, String> {
+    let scan = || -> Result<Option<usize>, String> {
+        for n in 1..=MAX_VEHICLES {
+            if table(n, &canonical_scenario(n))?.guid() == guid {
+                return Ok(Some(n));
+            }
+        }
+        Ok(None)
+    };
+    match start {
+        Some(text) => match Scenario::from_toml_str(text) {
+            Ok(scenario) => {
+                let t = table(scenario.formation.count(), &scenario)?;
+                Ok((t.guid() == guid).then(|| (t, text.to_string())))
+            }
+            // Only an error if the GUID is a formation's: then start.toml is at fault.
+            Err(e) => match scan()? {
+                Some(_) => Err(format!("start.toml: {e}")),
+                None => Ok(None),
+            },
+        },
+        None => match scan()? {
+            Some(n) => {
+                let s = canonical_scenario(n);
+                Ok(Some((table(n, &s)?, s.to_toml())))
+            }
+            None => Ok(None),
+        },
+    }
+}
+
+/// The registry's lookup: [`for_guid`] as the table and its base configuration.
+pub fn find(guid: &str, start: Option<&str>) -> Result<Option<Found>, String> {
+    Ok(for_guid(guid, start)?.map(|(table, base)| Found {
+        table,
+        base_config: Some(base),
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn tables_build_for_every_size_and_differ_in_guid() {
+        let mut guids = std::collections::HashSet::new();
+        for n in [1, 2, 3, 5, 12] {
+            let t = table(n, &canonical_scenario(n)).unwrap();
+            assert!(guids.insert(t.guid()));
+            let outputs = t
+                .vars
+                .iter()
+                .filter(|v| v.causality == Causality::Output)
+                .count();
+            assert_eq!(outputs, SignalTable::new(n).len());
+        }
+    }
+
+    #[test]
+    fn guid_found_without_start_toml_for_any_size() {
+        let t = table(5, &canonical_scenario(5)).unwrap();
+        let (found, _) = for_guid(&t.guid(), None).unwrap().unwrap();
+        assert_eq!(found.guid(), t.guid());
+        assert!(for_guid("{nope}", None).unwrap().is_none());
+        // A plant start.toml with a formation GUID is reported; with another GUID ignored.
+        assert!(for_guid(&t.guid(), Some("[initial]\nz = 1.0")).is_err());
+        assert!(for_guid("{nope}", Some("[initial]\nz = 1.0"))
+            .unwrap()
+            .is_none());
+    }
+
+    #[test]
+    fn start_values_do_not_change_the_guid() {
+        let a = table(3, &Scenario::default()).unwrap();
+        let mut s = Scenario::default();
+        s.set("seed", "9").unwrap();
+        s.set("controller", "pid").unwrap();
+        let b = table(3, &s).unwrap();
+        assert_eq!(a.guid(), b.guid());
+        let seed = b.position("seed").unwrap();
+        assert_eq!(b.vars[seed].start, Some(ScalarValue::Integer(9)));
+    }
+}

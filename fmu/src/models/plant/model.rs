@@ -1,0 +1,433 @@
+//! The live QuadPlant (design §10.3): rigid-body state, the CS time grid, ground contact, and
+//! the model interface the FMI layer calls.
+
+use nalgebra::{Vector3, Vector4};
+use quadform_model::plant::{Plant, PlantInput, PlantState};
+use quadform_model::PlantParams;
+use serde::{Deserialize, Serialize};
+
+use super::variables::{params_from, pos, STATES};
+use crate::runtime::{
+    snapshot_as, Built, Diverged, FmuModel, Interface, ModelSnapshot, Parameters, Unsupported,
+};
+use crate::variables::ScalarValue;
+
+/// The live plant of one QuadPlant instance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct QuadPlant {
+    pub plant: Plant,
+    /// Rigid-body state; `motors` holds the clamped command.
+    pub state: PlantState,
+    pub grounded: bool,
+    pub ground_contact: bool,
+    /// CS internal step, s.
+    pub dt: f64,
+    /// Importer time at which the model starts, s.
+    pub start_time: f64,
+    /// CS: whole internal steps taken since the start.
+    pub steps: u64,
+    /// CS: time past the grid point `steps·dt`, s (0 on the grid).
+    pub frac: f64,
+    /// ME: time set by fmi2SetTime, s.
+    pub me_time: f64,
+    /// Inputs ω1..ω4 (rad/s, as given) and wind (m/s).
+    pub inputs: [f64; 7],
+}
+
+impl QuadPlant {
+    /// Builds the plant from the value vector (validating every parameter).
+    pub fn build(values: &[ScalarValue], start_time: f64) -> Result<Self, String> {
+        let params = params_from(values)?;
+        let ground_contact = values[pos::GROUND].as_bool().unwrap_or(false);
+        let dt = values[pos::DT].as_real().unwrap_or(f64::NAN);
+        if !(dt.is_finite() && dt > 0.0 && dt <= 1.0) {
+            return Err(format!("sim.dt = {dt}: must be in (0, 1] s"));
+        }
+        let mut x = [0.0; 12];
+        for (i, xi) in x.iter_mut().enumerate() {
+            let v = values[pos::INITIAL + i].as_real().unwrap_or(f64::NAN);
+            if !v.is_finite() {
+                return Err(format!("initial.{} = {v}: must be finite", STATES[i].0));
+            }
+            *xi = v;
+        }
+        if ground_contact && x[2] < 0.0 {
+            return Err(format!(
+                "initial.z = {}: must be >= 0 m with ground contact on",
+                x[2]
+            ));
+        }
+        let mut inputs = [0.0; 7];
+        for (i, u) in inputs.iter_mut().enumerate() {
+            *u = values[pos::INPUTS + i].as_real().unwrap_or(0.0);
+        }
+        let mut rt = Self {
+            plant: Plant::new(params),
+            state: PlantState::default(),
+            grounded: false,
+            ground_contact,
+            dt,
+            start_time,
+            steps: 0,
+            frac: 0.0,
+            me_time: start_time,
+            inputs,
+        };
+        rt.set_states(&x);
+        rt.state.motors = rt.motor_command();
+        // Starting on the ground (z0 = 0 with contact on) means starting grounded, at rest.
+        if ground_contact && x[2] <= 0.0 {
+            rt.touch_down();
+        }
+        Ok(rt)
+    }
+
+    /// Replaces the physical parameters (tunables), validated by the caller.
+    pub fn set_params(&mut self, p: PlantParams) {
+        self.plant.params = p;
+        self.state.motors = self.motor_command();
+    }
+
+    /// Sets input `id` (0..3 motor speeds, 4..6 wind).
+    pub fn set_input(&mut self, id: usize, v: f64) {
+        if let Some(u) = self.inputs.get_mut(id) {
+            *u = v;
+        }
+        self.state.motors = self.motor_command();
+    }
+
+    /// The motor commands clamped to [w_min, w_max].
+    pub fn motor_command(&self) -> Vector4<f64> {
+        let p = &self.plant.params;
+        Vector4::from_fn(|i, _| self.inputs[i].clamp(p.w_min, p.w_max))
+    }
+
+    fn plant_input(&self) -> PlantInput {
+        PlantInput {
+            motor_command: self.motor_command(),
+            wind: Vector3::new(self.inputs[4], self.inputs[5], self.inputs[6]),
+            force: Vector3::zeros(),
+            torque: Vector3::zeros(),
+            grounded: self.grounded,
+        }
+    }
+
+    /// Current CS time, s.
+    pub fn cs_time(&self) -> f64 {
+        self.start_time + self.steps as f64 * self.dt + self.frac
+    }
+
+    /// The 12 continuous states in table order.
+    pub fn states(&self) -> [f64; 12] {
+        let s = &self.state;
+        [
+            s.position.x,
+            s.position.y,
+            s.position.z,
+            s.euler.x,
+            s.euler.y,
+            s.euler.z,
+            s.velocity.x,
+            s.velocity.y,
+            s.velocity.z,
+            s.euler_rates.x,
+            s.euler_rates.y,
+            s.euler_rates.z,
+        ]
+    }
+
+    /// Sets the 12 continuous states.
+    pub fn set_states(&mut self, x: &[f64; 12]) {
+        self.state.position = Vector3::new(x[0], x[1], x[2]);
+        self.state.euler = Vector3::new(x[3], x[4], x[5]);
+        self.state.velocity = Vector3::new(x[6], x[7], x[8]);
+        self.state.euler_rates = Vector3::new(x[9], x[10], x[11]);
+    }
+
+    /// Time derivatives of the 12 states with the inputs held.
+    pub fn state_derivatives(&self) -> [f64; 12] {
+        let mut s = self.state;
+        s.motors = self.motor_command();
+        let d = self.plant.derivatives(&s, &self.plant_input());
+        [
+            d.position.x,
+            d.position.y,
+            d.position.z,
+            d.euler.x,
+            d.euler.y,
+            d.euler.z,
+            d.velocity.x,
+            d.velocity.y,
+            d.velocity.z,
+            d.euler_rates.x,
+            d.euler_rates.y,
+            d.euler_rates.z,
+        ]
+    }
+
+    fn lift_off_thrust_margin(&self) -> f64 {
+        let p = &self.plant.params;
+        let w = self.motor_command();
+        p.k * w.dot(&w) - p.m * p.g
+    }
+
+    /// The event indicator (see the module docs).
+    pub fn event_indicator(&self) -> f64 {
+        if !self.ground_contact {
+            1.0
+        } else if self.grounded {
+            self.lift_off_thrust_margin()
+        } else {
+            self.state.position.z
+        }
+    }
+
+    fn touch_down(&mut self) {
+        let s = &mut self.state;
+        s.position.z = 0.0;
+        s.velocity = Vector3::zeros();
+        s.euler.x = 0.0;
+        s.euler.y = 0.0;
+        s.euler_rates.x = 0.0;
+        s.euler_rates.y = 0.0;
+        self.grounded = true;
+    }
+
+    /// ME event iteration: applies touch-down or lift-off and names it, `None` when nothing
+    /// changed.
+    pub fn ground_event(&mut self) -> Option<&'static str> {
+        if !self.ground_contact {
+            return None;
+        }
+        if self.grounded {
+            if self.lift_off_thrust_margin() > 0.0 {
+                self.grounded = false;
+                return Some("lift-off");
+            }
+        } else if self.state.position.z < 0.0
+            || (self.state.position.z <= 1e-9 && self.state.velocity.z <= 0.0)
+        {
+            self.touch_down();
+            return Some("touch-down");
+        }
+        None
+    }
+
+    /// One internal RK4 step of length h with ground handling (SPEC §15).
+    fn physics_step(&mut self, h: f64) -> Result<(), String> {
+        if self.ground_contact && self.grounded && self.lift_off_thrust_margin() > 0.0 {
+            self.grounded = false;
+        }
+        let input = self.plant_input();
+        let next = self.plant.rk4_step(&self.state, &input, h);
+        if !next.is_finite() {
+            return Err("the plant state became non-finite".into());
+        }
+        self.state = next;
+        if self.ground_contact && !self.grounded && self.state.position.z < 0.0 {
+            self.touch_down();
+        }
+        Ok(())
+    }
+}
+
+/// The registry's constructor: the plant from the parameter values.
+pub fn build(p: &Parameters) -> Built {
+    Ok(Box::new(QuadPlant::build(p.values, p.start_time)?))
+}
+
+/// The registry's restore: the saved plant itself (it holds its parameters).
+pub fn restore(_: &Parameters, snapshot: &dyn ModelSnapshot) -> Built {
+    let saved = snapshot_as::<QuadPlant>(snapshot)?;
+    check(saved)?;
+    Ok(Box::new(saved.clone()))
+}
+
+/// A saved plant must have a usable step and valid parameters.
+fn check(p: &QuadPlant) -> Result<(), String> {
+    if !(p.dt.is_finite() && p.dt > 0.0) || p.plant.params.validate().is_err() {
+        return Err("corrupt plant state".into());
+    }
+    Ok(())
+}
+
+impl FmuModel for QuadPlant {
+    fn time(&self, interface: Interface) -> f64 {
+        match interface {
+            Interface::CoSimulation => self.cs_time(),
+            Interface::ModelExchange => self.me_time,
+        }
+    }
+
+    /// Advances the CS time grid to `target` (importer time): whole steps of dt, and when the
+    /// target is off the grid one shortened step; the next call realigns (SPEC §2).
+    fn step_to(&mut self, target: f64) -> Result<(), Diverged> {
+        let tau = target - self.start_time;
+        let (n, rest) = grid_split(tau, self.dt);
+        let fail = |rt: &Self, message: String| Diverged {
+            last_good_time: rt.cs_time(),
+            message,
+        };
+        if n == self.steps {
+            // Inside the current cell.
+            let h = rest - self.frac;
+            if h > 0.0 {
+                self.physics_step(h).map_err(|m| fail(self, m))?;
+                self.frac = rest;
+            }
+            return Ok(());
+        }
+        if self.frac > 0.0 {
+            let h = self.dt - self.frac;
+            self.physics_step(h).map_err(|m| fail(self, m))?;
+            self.steps += 1;
+            self.frac = 0.0;
+        }
+        while self.steps < n {
+            self.physics_step(self.dt).map_err(|m| fail(self, m))?;
+            self.steps += 1;
+        }
+        if rest > 0.0 {
+            self.physics_step(rest).map_err(|m| fail(self, m))?;
+            self.frac = rest;
+        }
+        Ok(())
+    }
+
+    /// 0..11 the states, 12..23 their derivatives.
+    fn get_real(&self, id: u32) -> f64 {
+        let id = id as usize;
+        if id < 12 {
+            self.states()[id]
+        } else {
+            self.state_derivatives()[(id - 12).min(11)]
+        }
+    }
+
+    fn set_real_input(&mut self, id: u32, value: f64) -> Result<(), Unsupported> {
+        self.set_input(id as usize, value);
+        Ok(())
+    }
+
+    fn set_tunables(&mut self, values: &[ScalarValue]) -> Result<(), String> {
+        self.set_params(params_from(values)?);
+        Ok(())
+    }
+
+    fn snapshot(&self) -> Box<dyn ModelSnapshot> {
+        Box::new(self.clone())
+    }
+
+    fn restore(&mut self, snapshot: &dyn ModelSnapshot) -> Result<(), String> {
+        let saved = snapshot_as::<QuadPlant>(snapshot)?;
+        check(saved)?;
+        *self = saved.clone();
+        Ok(())
+    }
+
+    fn set_time(&mut self, time: f64) -> Result<(), Unsupported> {
+        self.me_time = time;
+        Ok(())
+    }
+
+    fn continuous_states(&self, x: &mut [f64]) -> Result<(), Unsupported> {
+        x.copy_from_slice(&self.states());
+        Ok(())
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), Unsupported> {
+        let mut a = [0.0; 12];
+        a.copy_from_slice(x);
+        self.set_states(&a);
+        Ok(())
+    }
+
+    fn derivatives(&self, dx: &mut [f64]) -> Result<(), Unsupported> {
+        dx.copy_from_slice(&self.state_derivatives());
+        Ok(())
+    }
+
+    fn event_indicators(&self, z: &mut [f64]) -> Result<(), Unsupported> {
+        z[0] = self.event_indicator();
+        Ok(())
+    }
+
+    fn handle_event(&mut self) -> Result<Option<&'static str>, Unsupported> {
+        Ok(self.ground_event())
+    }
+}
+
+/// Splits a time τ ≥ 0 into whole steps n and a remainder in [0, dt): points within 1e-9·dt
+/// of a grid point are snapped onto it (communication points accumulated in floating point).
+pub fn grid_split(tau: f64, dt: f64) -> (u64, f64) {
+    let q = tau / dt;
+    let r = q.round();
+    if (q - r).abs() <= 1e-9 * r.max(1.0) {
+        return (r.max(0.0) as u64, 0.0);
+    }
+    let n = q.floor().max(0.0);
+    let rest = tau - n * dt;
+    (n as u64, rest.max(0.0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::plant::variables::default_table;
+
+    #[test]
+    fn grid_split_snaps_and_splits() {
+        assert_eq!(grid_split(0.11000000000000001, 1e-3), (110, 0.0));
+        let (n, r) = grid_split(0.0105, 1e-3);
+        assert_eq!(n, 10);
+        assert!((r - 0.0005).abs() < 1e-15);
+        assert_eq!(grid_split(0.0, 1e-3), (0, 0.0));
+    }
+
+    #[test]
+    fn hover_holds_position() {
+        let t = default_table();
+        let mut rt = QuadPlant::build(&t.start_values(), 0.0).unwrap();
+        rt.step_to(1.0).unwrap();
+        let x = rt.states();
+        assert!((x[2] - 1.0).abs() < 1e-9, "z = {}", x[2]);
+        assert_eq!(rt.steps, 1000);
+    }
+
+    #[test]
+    fn off_grid_target_takes_a_short_step_then_realigns() {
+        let t = default_table();
+        let mut values = t.start_values();
+        values[pos::INPUTS] = ScalarValue::Real(700.0);
+        let mut a = QuadPlant::build(&values, 0.0).unwrap();
+        let mut b = a.clone();
+        a.step_to(0.0105).unwrap();
+        assert_eq!((a.steps, a.frac > 0.0), (10, true));
+        a.step_to(0.02).unwrap();
+        assert_eq!((a.steps, a.frac), (20, 0.0));
+        // b goes straight to 0.02 on the grid; the split path differs only in rounding.
+        b.step_to(0.02).unwrap();
+        for (x, y) in a.states().iter().zip(b.states()) {
+            assert!((x - y).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn free_fall_lands_and_lifts_off() {
+        let t = default_table();
+        let mut values = t.start_values();
+        values[pos::GROUND] = ScalarValue::Boolean(true);
+        for i in 0..4 {
+            values[pos::INPUTS + i] = ScalarValue::Real(100.0);
+        }
+        let mut rt = QuadPlant::build(&values, 0.0).unwrap();
+        rt.step_to(2.0).unwrap();
+        assert!(rt.grounded);
+        assert_eq!(rt.states()[2], 0.0);
+        for i in 0..4 {
+            rt.set_input(i, 800.0);
+        }
+        rt.step_to(2.5).unwrap();
+        assert!(!rt.grounded && rt.states()[2] > 0.0);
+    }
+}
