@@ -23,3 +23,8 @@ pub mod registry;
 pub mod runtime;
 pub mod state;
 pub mod variables;
+
+/// The QuadFormation model's former path, still named by tuner/tests/fmu_tune.rs; new code
+/// uses [`models::formation`].
+#[doc(hidden)]
+pub use models::formation as formation_fmu;

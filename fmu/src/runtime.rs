@@ -257,41 +257,61 @@ pub struct ModelEntry {
 mod tests {
     use super::*;
 
-    /// A Co-Simulation model with one real output and nothing else: what the defaults give.
+    /// The shape of a Co-Simulation-only model (a controller, a wind source): a real input, a
+    /// real output, its own state, and none of the optional hooks.
     #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-    struct Clock {
+    struct Lag {
+        /// Time, s; input u and output y (first-order lag, time constant 1 s).
         t: f64,
+        u: f64,
+        y: f64,
     }
 
-    impl FmuModel for Clock {
+    impl FmuModel for Lag {
         fn time(&self, _: Interface) -> f64 {
             self.t
         }
         fn step_to(&mut self, target: f64) -> Result<(), Diverged> {
+            self.y += (self.u - self.y) * (1.0 - (self.t - target).exp());
             self.t = target;
             Ok(())
         }
         fn get_real(&self, _: u32) -> f64 {
-            self.t
+            self.y
+        }
+        fn set_real_input(&mut self, _: u32, value: f64) -> Result<(), Unsupported> {
+            self.u = value;
+            Ok(())
         }
         fn snapshot(&self) -> Box<dyn ModelSnapshot> {
             Box::new(self.clone())
         }
         fn restore(&mut self, s: &dyn ModelSnapshot) -> Result<(), String> {
-            *self = snapshot_as::<Clock>(s)?.clone();
+            *self = snapshot_as::<Lag>(s)?.clone();
             Ok(())
         }
     }
 
+    fn lag() -> Lag {
+        Lag {
+            t: 0.0,
+            u: 0.0,
+            y: 0.0,
+        }
+    }
+
     #[test]
-    fn defaults_refuse_and_say_what() {
-        let mut m = Clock { t: 0.0 };
+    fn a_cs_model_needs_no_optional_hook_and_the_defaults_say_why() {
+        let mut m = lag();
+        m.set_real_input(0, 2.0).unwrap();
+        m.step_to(1.0).unwrap();
+        assert!((m.get_real(0) - 2.0 * (1.0 - (-1f64).exp())).abs() < 1e-15);
         let mut x = [0.0; 1];
         assert_eq!(m.derivatives(&mut x), Err(Unsupported::ModelExchange));
         assert_eq!(m.handle_event(), Err(Unsupported::ModelExchange));
         assert_eq!(
-            m.set_real_input(0, 1.0),
-            Err(Unsupported::Input(VarType::Real))
+            m.set_boolean_input(0, true),
+            Err(Unsupported::Input(VarType::Boolean))
         );
         assert_eq!(
             m.get_integer(0).unwrap_err().to_string(),
@@ -305,14 +325,16 @@ mod tests {
 
     #[test]
     fn snapshots_round_trip_and_refuse_other_models() {
-        let mut m = Clock { t: 1.5 };
-        let s = m.snapshot();
-        let bytes = s.encode(Vec::new()).unwrap();
-        let (back, rest) = decode_snapshot::<Clock>(&bytes).unwrap();
+        let mut m = lag();
+        m.set_real_input(0, 1.0).unwrap();
+        m.step_to(0.5).unwrap();
+        let saved = m.clone();
+        let bytes = m.snapshot().encode(Vec::new()).unwrap();
+        let (back, rest) = decode_snapshot::<Lag>(&bytes).unwrap();
         assert!(rest.is_empty());
         m.step_to(3.0).unwrap();
         m.restore(&*back).unwrap();
-        assert_eq!(m.t, 1.5);
+        assert_eq!(m, saved);
         let other: Box<dyn ModelSnapshot> = Box::new(7u32);
         assert_eq!(
             m.restore(&*other).unwrap_err(),

@@ -16,7 +16,7 @@
 
 use sha2::{Digest, Sha256};
 
-use crate::instance::{SavedInstance, SavedModel};
+use crate::instance::fmu_state::{SavedInstance, SavedModel};
 use crate::registry::ModelId;
 
 /// Magic value at the start of every live FMUstate allocation.

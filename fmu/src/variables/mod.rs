@@ -3,29 +3,17 @@
 //!
 //! A variable's value reference is its position in the table (0-based); its XML index is that
 //! plus one. Model code resolves an [`Access`] to the live quantity.
+//!
+//! Files: this one (the table and its variables), [`value`] (types and values), [`units`] (the
+//! unit table).
 
-use serde::{Deserialize, Serialize};
+pub mod units;
+pub mod value;
+
 use sha2::{Digest, Sha256};
 
-/// FMI base type.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum VarType {
-    Real,
-    Integer,
-    Boolean,
-    String,
-}
-
-impl VarType {
-    pub fn xml_name(self) -> &'static str {
-        match self {
-            VarType::Real => "Real",
-            VarType::Integer => "Integer",
-            VarType::Boolean => "Boolean",
-            VarType::String => "String",
-        }
-    }
-}
+pub use units::{unit, Unit, UNITS};
+pub use value::{format_real, ScalarValue, VarType};
 
 /// FMI 2.0 causality.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -91,87 +79,6 @@ impl Initial {
     }
 }
 
-/// A variable's value.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub enum ScalarValue {
-    Real(f64),
-    Integer(i32),
-    Boolean(bool),
-    String(String),
-}
-
-impl ScalarValue {
-    pub fn var_type(&self) -> VarType {
-        match self {
-            ScalarValue::Real(_) => VarType::Real,
-            ScalarValue::Integer(_) => VarType::Integer,
-            ScalarValue::Boolean(_) => VarType::Boolean,
-            ScalarValue::String(_) => VarType::String,
-        }
-    }
-
-    /// The text form used in XML `start` attributes and for `Scenario::set`: reals in shortest
-    /// round-trip form.
-    pub fn to_text(&self) -> String {
-        match self {
-            ScalarValue::Real(v) => format_real(*v),
-            ScalarValue::Integer(v) => v.to_string(),
-            ScalarValue::Boolean(v) => v.to_string(),
-            ScalarValue::String(s) => s.clone(),
-        }
-    }
-
-    pub fn as_real(&self) -> Option<f64> {
-        match self {
-            ScalarValue::Real(v) => Some(*v),
-            _ => None,
-        }
-    }
-
-    pub fn as_bool(&self) -> Option<bool> {
-        match self {
-            ScalarValue::Boolean(v) => Some(*v),
-            _ => None,
-        }
-    }
-
-    pub fn as_str(&self) -> Option<&str> {
-        match self {
-            ScalarValue::String(v) => Some(v),
-            _ => None,
-        }
-    }
-
-    /// Converts a TOML value to this type (`Real` also accepts integers).
-    pub fn from_toml(ty: VarType, v: &toml::Value) -> Option<ScalarValue> {
-        match (ty, v) {
-            (VarType::Real, toml::Value::Float(f)) => Some(ScalarValue::Real(*f)),
-            (VarType::Real, toml::Value::Integer(i)) => Some(ScalarValue::Real(*i as f64)),
-            (VarType::Integer, toml::Value::Integer(i)) => {
-                i32::try_from(*i).ok().map(ScalarValue::Integer)
-            }
-            (VarType::Boolean, toml::Value::Boolean(b)) => Some(ScalarValue::Boolean(*b)),
-            (VarType::String, toml::Value::String(s)) => Some(ScalarValue::String(s.clone())),
-            _ => None,
-        }
-    }
-
-    /// The TOML form of this value.
-    pub fn to_toml(&self) -> toml::Value {
-        match self {
-            ScalarValue::Real(v) => toml::Value::Float(*v),
-            ScalarValue::Integer(v) => toml::Value::Integer(i64::from(*v)),
-            ScalarValue::Boolean(v) => toml::Value::Boolean(*v),
-            ScalarValue::String(v) => toml::Value::String(v.clone()),
-        }
-    }
-}
-
-/// Shortest round-trip text of a real (`1.0`, `0.468`, `1e-6`), as XML and TOML accept.
-pub fn format_real(v: f64) -> String {
-    format!("{v:?}")
-}
-
 /// How the FMU reaches a variable's value.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Access {
@@ -183,166 +90,6 @@ pub enum Access {
     Input(u32),
     /// Computed by the model; the number identifies the quantity to the model.
     Model(u32),
-}
-
-/// A unit with its SI base-unit exponents (kg, m, s, rad).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Unit {
-    /// Unit name as it appears in the XML, e.g. `m/s2`.
-    pub name: &'static str,
-    /// Exponents of kg, m, s, rad.
-    pub exponents: [i8; 4],
-    /// The declared type (SimpleType) name and quantity using this unit.
-    pub type_name: &'static str,
-    pub quantity: &'static str,
-}
-
-/// Every unit the FMUs use.
-pub const UNITS: &[Unit] = &[
-    Unit {
-        name: "m",
-        exponents: [0, 1, 0, 0],
-        type_name: "Length",
-        quantity: "Length",
-    },
-    Unit {
-        name: "s",
-        exponents: [0, 0, 1, 0],
-        type_name: "Time",
-        quantity: "Time",
-    },
-    Unit {
-        name: "rad",
-        exponents: [0, 0, 0, 1],
-        type_name: "Angle",
-        quantity: "Angle",
-    },
-    // Degrees: rendered with factor π/180 (see model_description).
-    Unit {
-        name: "deg",
-        exponents: [0, 0, 0, 1],
-        type_name: "AngleDegrees",
-        quantity: "Angle",
-    },
-    Unit {
-        name: "m/s",
-        exponents: [0, 1, -1, 0],
-        type_name: "Velocity",
-        quantity: "Velocity",
-    },
-    Unit {
-        name: "m/s2",
-        exponents: [0, 1, -2, 0],
-        type_name: "Acceleration",
-        quantity: "Acceleration",
-    },
-    Unit {
-        name: "rad/s",
-        exponents: [0, 0, -1, 1],
-        type_name: "AngularVelocity",
-        quantity: "AngularVelocity",
-    },
-    Unit {
-        name: "rad/s2",
-        exponents: [0, 0, -2, 1],
-        type_name: "AngularAcceleration",
-        quantity: "AngularAcceleration",
-    },
-    Unit {
-        name: "kg",
-        exponents: [1, 0, 0, 0],
-        type_name: "Mass",
-        quantity: "Mass",
-    },
-    Unit {
-        name: "N",
-        exponents: [1, 1, -2, 0],
-        type_name: "Force",
-        quantity: "Force",
-    },
-    Unit {
-        name: "N.m",
-        exponents: [1, 2, -2, 0],
-        type_name: "Torque",
-        quantity: "Torque",
-    },
-    Unit {
-        name: "kg.m2",
-        exponents: [1, 2, 0, 0],
-        type_name: "Inertia",
-        quantity: "MomentOfInertia",
-    },
-    Unit {
-        name: "N.s2",
-        exponents: [1, 1, 0, 0],
-        type_name: "ThrustCoefficient",
-        quantity: "ThrustCoefficient",
-    },
-    Unit {
-        name: "N.m.s2",
-        exponents: [1, 2, 0, 0],
-        type_name: "DragTorqueCoefficient",
-        quantity: "DragTorqueCoefficient",
-    },
-    Unit {
-        name: "kg/s",
-        exponents: [1, 0, -1, 0],
-        type_name: "LinearDamping",
-        quantity: "LinearDamping",
-    },
-    Unit {
-        name: "N.m.s/rad",
-        exponents: [1, 2, -1, -1],
-        type_name: "RotationalDamping",
-        quantity: "RotationalDamping",
-    },
-    Unit {
-        name: "m.s",
-        exponents: [0, 1, 1, 0],
-        type_name: "LengthTimeIntegral",
-        quantity: "LengthTimeIntegral",
-    },
-    Unit {
-        name: "rad.s",
-        exponents: [0, 0, 1, 1],
-        type_name: "AngleTimeIntegral",
-        quantity: "AngleTimeIntegral",
-    },
-    Unit {
-        name: "m2",
-        exponents: [0, 2, 0, 0],
-        type_name: "SquaredLength",
-        quantity: "SquaredLength",
-    },
-    Unit {
-        name: "Hz",
-        exponents: [0, 0, -1, 0],
-        type_name: "Frequency",
-        quantity: "Frequency",
-    },
-    Unit {
-        name: "1/s",
-        exponents: [0, 0, -1, 0],
-        type_name: "PerSecond",
-        quantity: "DerivativeGain",
-    },
-    Unit {
-        name: "1/s2",
-        exponents: [0, 0, -2, 0],
-        type_name: "PerSecondSquared",
-        quantity: "ProportionalGain",
-    },
-    Unit {
-        name: "1/s3",
-        exponents: [0, 0, -3, 0],
-        type_name: "PerSecondCubed",
-        quantity: "IntegralGain",
-    },
-];
-
-/// Looks a unit up by name.
-pub fn unit(name: &str) -> Option<&'static Unit> {
-    UNITS.iter().find(|u| u.name == name)
 }
 
 /// One scalar variable.
