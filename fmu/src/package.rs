@@ -1,4 +1,4 @@
-//! Writes .fmu archives: modelDescription.xml, binaries/linux64/<id>.so, resources/start.toml,
+//! Writes .fmu archives: modelDescription.xml, `binaries/linux64/<id>.so`, resources/start.toml,
 //! documentation/index.html and extra/ with a reference result of the default experiment.
 //! Knows no model: each model's `package` (models/) fills the [`FmuContents`].
 

@@ -143,3 +143,154 @@ pub fn deserialize(bytes: &[u8], guid: &str) -> Result<SavedInstance, StateError
     }
     Ok(state)
 }
+
+#[cfg(test)]
+mod tests {
+    use serde::Serialize;
+
+    use super::*;
+    use crate::instance::Phase;
+    use crate::models::formation::{self, QuadFormation};
+    use crate::models::plant::{self, QuadPlant};
+    use crate::runtime::{FmuModel, ModelSnapshot};
+    use crate::variables::{ScalarValue, VariableTable};
+
+    /// The payload as the library wrote it before models were registered: the model and its
+    /// snapshot as enums of both models. States written then must still load.
+    #[derive(Serialize)]
+    enum EarlierModel {
+        Plant,
+        Formation,
+    }
+
+    #[derive(Serialize)]
+    enum EarlierSnapshot<'a> {
+        Plant(&'a QuadPlant),
+        Formation(&'a quadform_model::sim::Snapshot),
+    }
+
+    #[derive(Serialize)]
+    struct Earlier<'a> {
+        model: EarlierModel,
+        phase: Phase,
+        values: &'a [ScalarValue],
+        set_by_importer: &'a [bool],
+        start_time: f64,
+        stop_time: Option<f64>,
+        terminated: bool,
+        last_successful_time: f64,
+        dirty: bool,
+        runtime: Option<EarlierSnapshot<'a>>,
+    }
+
+    fn saved(
+        position: u32,
+        table: &VariableTable,
+        snapshot: Option<Box<dyn ModelSnapshot>>,
+    ) -> SavedInstance {
+        let values = table.start_values();
+        let n = values.len();
+        let model = ModelId::at(position).unwrap();
+        SavedInstance {
+            model,
+            phase: Phase::StepComplete,
+            values,
+            set_by_importer: (0..n).map(|i| i % 3 == 0).collect(),
+            start_time: 0.5,
+            stop_time: Some(9.0),
+            terminated: false,
+            last_successful_time: 0.75,
+            dirty: false,
+            model_state: snapshot.map(|snapshot| SavedModel { model, snapshot }),
+        }
+    }
+
+    fn earlier<'a>(
+        s: &'a SavedInstance,
+        model: EarlierModel,
+        runtime: Option<EarlierSnapshot<'a>>,
+    ) -> Vec<u8> {
+        postcard::to_allocvec(&Earlier {
+            model,
+            phase: s.phase,
+            values: &s.values,
+            set_by_importer: &s.set_by_importer,
+            start_time: s.start_time,
+            stop_time: s.stop_time,
+            terminated: s.terminated,
+            last_successful_time: s.last_successful_time,
+            dirty: s.dirty,
+            runtime,
+        })
+        .unwrap()
+    }
+
+    /// Serialises, checks the payload against `expected`, and round-trips.
+    fn check(s: &SavedInstance, expected: &[u8]) {
+        let guid = "{00000000-0000-0000-0000-000000000000}";
+        let bytes = serialize(s, guid).unwrap();
+        assert_eq!(&bytes[HEADER..], expected);
+        let back = deserialize(&bytes, guid).unwrap();
+        assert_eq!(serialize(&back, guid).unwrap(), bytes);
+    }
+
+    #[test]
+    fn payload_is_the_earlier_encoding_byte_for_byte() {
+        let table = plant::default_table();
+        let mut p = QuadPlant::build(&table.start_values(), 0.5).unwrap();
+        p.set_input(0, 700.0);
+        p.step_to(0.75).unwrap();
+        let s = saved(0, &table, Some(p.snapshot()));
+        check(
+            &s,
+            &earlier(&s, EarlierModel::Plant, Some(EarlierSnapshot::Plant(&p))),
+        );
+        let s = saved(0, &table, None);
+        check(&s, &earlier(&s, EarlierModel::Plant, None));
+
+        let scenario = formation::canonical_scenario(2);
+        let table = formation::table(2, &scenario).unwrap();
+        let values = table.start_values();
+        let set = vec![false; values.len()];
+        let mut f = QuadFormation::build(&table, &values, &set, 0.5, &scenario.to_toml()).unwrap();
+        f.step_to(0.75).unwrap();
+        let snap = f.sim.snapshot();
+        let s = saved(1, &table, Some(f.snapshot()));
+        check(
+            &s,
+            &earlier(
+                &s,
+                EarlierModel::Formation,
+                Some(EarlierSnapshot::Formation(&snap)),
+            ),
+        );
+    }
+
+    #[test]
+    fn unknown_models_and_trailing_bytes_are_refused() {
+        let table = plant::default_table();
+        let s = saved(0, &table, None);
+        let guid = "{00000000-0000-0000-0000-000000000000}";
+        let bytes = serialize(&s, guid).unwrap();
+        let mut payload = bytes[HEADER..].to_vec();
+        // The model id is the payload's first byte; the snapshot tag its last.
+        let frame = |payload: &[u8]| {
+            let mut b = bytes[..50].to_vec();
+            b.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+            b.extend_from_slice(&checksum(payload));
+            b.extend_from_slice(payload);
+            b
+        };
+        payload.push(0);
+        assert_eq!(
+            deserialize(&frame(&payload), guid).unwrap_err(),
+            StateError::Decode("1 trailing bytes".into())
+        );
+        payload.pop();
+        payload[0] = crate::registry::MODELS.len() as u8;
+        assert!(matches!(
+            deserialize(&frame(&payload), guid),
+            Err(StateError::Decode(_))
+        ));
+    }
+}

@@ -28,23 +28,32 @@ impl ModelInstance {
         }
     }
 
-    /// fmi2GetReal.
+    /// fmi2GetReal: the hot path of a communication step. The live model is looked up at the
+    /// first computed variable (building it in initialization mode), then read without cloning.
     pub fn get_real(&mut self, vrs: &[Fmi2ValueReference], out: &mut [f64]) -> Fmi2Status {
         const F: &str = "fmi2GetReal";
         if let Err(s) = self.allowed(F, mask::GET) {
             return s;
         }
+        let mut built = false;
         for (k, vr) in vrs.iter().enumerate() {
             let i = match self.var_index(F, *vr, VarType::Real) {
                 Ok(i) => i,
                 Err(s) => return s,
             };
-            // Fast path without cloning for model quantities.
             out[k] = match self.table.vars[i].access {
-                Access::Model(id) => match self.built(F) {
-                    Ok(m) => m.get_real(id),
-                    Err(s) => return s,
-                },
+                Access::Model(id) => {
+                    if !built {
+                        if let Err(s) = self.built(F) {
+                            return s;
+                        }
+                        built = true;
+                    }
+                    match self.live.as_deref() {
+                        Some(m) => m.get_real(id),
+                        None => return Fmi2Status::Error,
+                    }
+                }
                 _ => self.values[i].as_real().unwrap_or(f64::NAN),
             };
         }

@@ -117,23 +117,28 @@ impl QuadPlant {
         self.start_time + self.steps as f64 * self.dt + self.frac
     }
 
+    /// Continuous state `i` in table order: position, Euler angles, velocity, Euler rates.
+    pub fn state(&self, i: usize) -> f64 {
+        let s = &self.state;
+        match i {
+            0 => s.position.x,
+            1 => s.position.y,
+            2 => s.position.z,
+            3 => s.euler.x,
+            4 => s.euler.y,
+            5 => s.euler.z,
+            6 => s.velocity.x,
+            7 => s.velocity.y,
+            8 => s.velocity.z,
+            9 => s.euler_rates.x,
+            10 => s.euler_rates.y,
+            _ => s.euler_rates.z,
+        }
+    }
+
     /// The 12 continuous states in table order.
     pub fn states(&self) -> [f64; 12] {
-        let s = &self.state;
-        [
-            s.position.x,
-            s.position.y,
-            s.position.z,
-            s.euler.x,
-            s.euler.y,
-            s.euler.z,
-            s.velocity.x,
-            s.velocity.y,
-            s.velocity.z,
-            s.euler_rates.x,
-            s.euler_rates.y,
-            s.euler_rates.z,
-        ]
+        std::array::from_fn(|i| self.state(i))
     }
 
     /// Sets the 12 continuous states.
@@ -298,7 +303,7 @@ impl FmuModel for QuadPlant {
     fn get_real(&self, id: u32) -> f64 {
         let id = id as usize;
         if id < 12 {
-            self.states()[id]
+            self.state(id)
         } else {
             self.state_derivatives()[(id - 12).min(11)]
         }

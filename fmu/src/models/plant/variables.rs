@@ -259,7 +259,7 @@ pub fn start_toml(table: &VariableTable) -> Result<String, String> {
             &v.name,
             s.to_toml(),
             |_, new| Ok(new),
-            |e| format!("start.toml: {}: {e:?}", v.name),
+            |_| format!("start.toml: {} is not a dotted key", v.name),
         )?;
     }
     let text = toml::to_string(&root).map_err(|e| format!("start.toml: {e}"))?;
@@ -271,7 +271,7 @@ pub fn start_toml(table: &VariableTable) -> Result<String, String> {
 /// The registry's lookup: QuadPlant's table for its GUID, start values from the start.toml
 /// text; `Ok(None)` for any other GUID.
 pub fn find(guid: &str, start: Option<&str>) -> Result<Option<Found>, String> {
-    if guid != default_table().guid() {
+    if guid != self::guid() {
         return Ok(None);
     }
     let doc = start
