@@ -16,12 +16,12 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 use serde::de::DeserializeOwned;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 use crate::variables::{ScalarValue, VarType, VariableTable};
 
 /// Which interface the importer instantiated (`fmuType` of fmi2Instantiate).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Interface {
     ModelExchange,
     CoSimulation,
@@ -255,6 +255,8 @@ pub struct ModelEntry {
 
 #[cfg(test)]
 mod tests {
+    use serde::Deserialize;
+
     use super::*;
 
     /// The shape of a Co-Simulation-only model (a controller, a wind source): a real input, a

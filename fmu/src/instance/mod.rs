@@ -18,7 +18,9 @@ pub mod values;
 
 use std::ffi::CString;
 
-pub use phase::{mask, phase_list, Phase};
+pub use phase::{mask, Phase};
+
+use phase::phase_list;
 
 use crate::ffi::*;
 use crate::logging::*;
