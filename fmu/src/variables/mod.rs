@@ -3,29 +3,17 @@
 //!
 //! A variable's value reference is its position in the table (0-based); its XML index is that
 //! plus one. Model code resolves an [`Access`] to the live quantity.
+//!
+//! Files: this one (the table and its variables), [`value`] (types and values), [`units`] (the
+//! unit table).
 
-use serde::{Deserialize, Serialize};
+pub mod units;
+pub mod value;
+
 use sha2::{Digest, Sha256};
 
-/// FMI base type.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum VarType {
-    Real,
-    Integer,
-    Boolean,
-    String,
-}
-
-impl VarType {
-    pub fn xml_name(self) -> &'static str {
-        match self {
-            VarType::Real => "Real",
-            VarType::Integer => "Integer",
-            VarType::Boolean => "Boolean",
-            VarType::String => "String",
-        }
-    }
-}
+pub use units::{unit, Unit, UNITS};
+pub use value::{format_real, ScalarValue, VarType};
 
 /// FMI 2.0 causality.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -91,87 +79,6 @@ impl Initial {
     }
 }
 
-/// A variable's value.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub enum Value {
-    Real(f64),
-    Integer(i32),
-    Boolean(bool),
-    String(String),
-}
-
-impl Value {
-    pub fn var_type(&self) -> VarType {
-        match self {
-            Value::Real(_) => VarType::Real,
-            Value::Integer(_) => VarType::Integer,
-            Value::Boolean(_) => VarType::Boolean,
-            Value::String(_) => VarType::String,
-        }
-    }
-
-    /// The text form used in XML `start` attributes and for `Scenario::set`: reals in shortest
-    /// round-trip form.
-    pub fn to_text(&self) -> String {
-        match self {
-            Value::Real(v) => format_real(*v),
-            Value::Integer(v) => v.to_string(),
-            Value::Boolean(v) => v.to_string(),
-            Value::String(s) => s.clone(),
-        }
-    }
-
-    pub fn as_real(&self) -> Option<f64> {
-        match self {
-            Value::Real(v) => Some(*v),
-            _ => None,
-        }
-    }
-
-    pub fn as_bool(&self) -> Option<bool> {
-        match self {
-            Value::Boolean(v) => Some(*v),
-            _ => None,
-        }
-    }
-
-    pub fn as_str(&self) -> Option<&str> {
-        match self {
-            Value::String(v) => Some(v),
-            _ => None,
-        }
-    }
-
-    /// Converts a TOML value to this type (`Real` also accepts integers).
-    pub fn from_toml(ty: VarType, v: &toml::Value) -> Option<Value> {
-        match (ty, v) {
-            (VarType::Real, toml::Value::Float(f)) => Some(Value::Real(*f)),
-            (VarType::Real, toml::Value::Integer(i)) => Some(Value::Real(*i as f64)),
-            (VarType::Integer, toml::Value::Integer(i)) => {
-                i32::try_from(*i).ok().map(Value::Integer)
-            }
-            (VarType::Boolean, toml::Value::Boolean(b)) => Some(Value::Boolean(*b)),
-            (VarType::String, toml::Value::String(s)) => Some(Value::String(s.clone())),
-            _ => None,
-        }
-    }
-
-    /// The TOML form of this value.
-    pub fn to_toml(&self) -> toml::Value {
-        match self {
-            Value::Real(v) => toml::Value::Float(*v),
-            Value::Integer(v) => toml::Value::Integer(i64::from(*v)),
-            Value::Boolean(v) => toml::Value::Boolean(*v),
-            Value::String(v) => toml::Value::String(v.clone()),
-        }
-    }
-}
-
-/// Shortest round-trip text of a real (`1.0`, `0.468`, `1e-6`), as XML and TOML accept.
-pub fn format_real(v: f64) -> String {
-    format!("{v:?}")
-}
-
 /// How the FMU reaches a variable's value.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Access {
@@ -185,169 +92,9 @@ pub enum Access {
     Model(u32),
 }
 
-/// A unit with its SI base-unit exponents (kg, m, s, rad).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Unit {
-    /// Unit name as it appears in the XML, e.g. `m/s2`.
-    pub name: &'static str,
-    /// Exponents of kg, m, s, rad.
-    pub exponents: [i8; 4],
-    /// The declared type (SimpleType) name and quantity using this unit.
-    pub type_name: &'static str,
-    pub quantity: &'static str,
-}
-
-/// Every unit the FMUs use.
-pub const UNITS: &[Unit] = &[
-    Unit {
-        name: "m",
-        exponents: [0, 1, 0, 0],
-        type_name: "Length",
-        quantity: "Length",
-    },
-    Unit {
-        name: "s",
-        exponents: [0, 0, 1, 0],
-        type_name: "Time",
-        quantity: "Time",
-    },
-    Unit {
-        name: "rad",
-        exponents: [0, 0, 0, 1],
-        type_name: "Angle",
-        quantity: "Angle",
-    },
-    // Degrees: rendered with factor π/180 (see model_description).
-    Unit {
-        name: "deg",
-        exponents: [0, 0, 0, 1],
-        type_name: "AngleDegrees",
-        quantity: "Angle",
-    },
-    Unit {
-        name: "m/s",
-        exponents: [0, 1, -1, 0],
-        type_name: "Velocity",
-        quantity: "Velocity",
-    },
-    Unit {
-        name: "m/s2",
-        exponents: [0, 1, -2, 0],
-        type_name: "Acceleration",
-        quantity: "Acceleration",
-    },
-    Unit {
-        name: "rad/s",
-        exponents: [0, 0, -1, 1],
-        type_name: "AngularVelocity",
-        quantity: "AngularVelocity",
-    },
-    Unit {
-        name: "rad/s2",
-        exponents: [0, 0, -2, 1],
-        type_name: "AngularAcceleration",
-        quantity: "AngularAcceleration",
-    },
-    Unit {
-        name: "kg",
-        exponents: [1, 0, 0, 0],
-        type_name: "Mass",
-        quantity: "Mass",
-    },
-    Unit {
-        name: "N",
-        exponents: [1, 1, -2, 0],
-        type_name: "Force",
-        quantity: "Force",
-    },
-    Unit {
-        name: "N.m",
-        exponents: [1, 2, -2, 0],
-        type_name: "Torque",
-        quantity: "Torque",
-    },
-    Unit {
-        name: "kg.m2",
-        exponents: [1, 2, 0, 0],
-        type_name: "Inertia",
-        quantity: "MomentOfInertia",
-    },
-    Unit {
-        name: "N.s2",
-        exponents: [1, 1, 0, 0],
-        type_name: "ThrustCoefficient",
-        quantity: "ThrustCoefficient",
-    },
-    Unit {
-        name: "N.m.s2",
-        exponents: [1, 2, 0, 0],
-        type_name: "DragTorqueCoefficient",
-        quantity: "DragTorqueCoefficient",
-    },
-    Unit {
-        name: "kg/s",
-        exponents: [1, 0, -1, 0],
-        type_name: "LinearDamping",
-        quantity: "LinearDamping",
-    },
-    Unit {
-        name: "N.m.s/rad",
-        exponents: [1, 2, -1, -1],
-        type_name: "RotationalDamping",
-        quantity: "RotationalDamping",
-    },
-    Unit {
-        name: "m.s",
-        exponents: [0, 1, 1, 0],
-        type_name: "LengthTimeIntegral",
-        quantity: "LengthTimeIntegral",
-    },
-    Unit {
-        name: "rad.s",
-        exponents: [0, 0, 1, 1],
-        type_name: "AngleTimeIntegral",
-        quantity: "AngleTimeIntegral",
-    },
-    Unit {
-        name: "m2",
-        exponents: [0, 2, 0, 0],
-        type_name: "SquaredLength",
-        quantity: "SquaredLength",
-    },
-    Unit {
-        name: "Hz",
-        exponents: [0, 0, -1, 0],
-        type_name: "Frequency",
-        quantity: "Frequency",
-    },
-    Unit {
-        name: "1/s",
-        exponents: [0, 0, -1, 0],
-        type_name: "PerSecond",
-        quantity: "DerivativeGain",
-    },
-    Unit {
-        name: "1/s2",
-        exponents: [0, 0, -2, 0],
-        type_name: "PerSecondSquared",
-        quantity: "ProportionalGain",
-    },
-    Unit {
-        name: "1/s3",
-        exponents: [0, 0, -3, 0],
-        type_name: "PerSecondCubed",
-        quantity: "IntegralGain",
-    },
-];
-
-/// Looks a unit up by name.
-pub fn unit(name: &str) -> Option<&'static Unit> {
-    UNITS.iter().find(|u| u.name == name)
-}
-
 /// One scalar variable.
 #[derive(Debug, Clone)]
-pub struct Variable {
+pub struct ScalarVariable {
     /// Structured name, e.g. `uav1.x` or `fuzzy.x.kp_min`.
     pub name: String,
     pub ty: VarType,
@@ -355,7 +102,7 @@ pub struct Variable {
     pub variability: Variability,
     pub initial: Option<Initial>,
     /// Start value (required for parameters and inputs; none for calculated ones).
-    pub start: Option<Value>,
+    pub start: Option<ScalarValue>,
     /// Unit name (one of [`UNITS`]); reals only.
     pub unit: Option<&'static str>,
     pub description: String,
@@ -364,9 +111,13 @@ pub struct Variable {
     pub access: Access,
 }
 
-impl Variable {
+impl ScalarVariable {
     /// A parameter (initial = exact).
-    pub fn parameter(name: impl Into<String>, start: Value, variability: Variability) -> Self {
+    pub fn parameter(
+        name: impl Into<String>,
+        start: ScalarValue,
+        variability: Variability,
+    ) -> Self {
         Self {
             name: name.into(),
             ty: start.var_type(),
@@ -389,7 +140,7 @@ impl Variable {
             causality: Causality::Input,
             variability: Variability::Continuous,
             initial: None,
-            start: Some(Value::Real(start)),
+            start: Some(ScalarValue::Real(start)),
             unit: None,
             description: String::new(),
             derivative_of: None,
@@ -449,35 +200,12 @@ pub struct ModelInfo {
 
 /// An FMU's variable table.
 #[derive(Debug, Clone)]
-pub struct Table {
+pub struct VariableTable {
     pub info: ModelInfo,
-    pub vars: Vec<Variable>,
+    pub vars: Vec<ScalarVariable>,
 }
 
-/// Log categories declared in the XML; `fmi2SetDebugLogging` accepts exactly these.
-pub const LOG_CATEGORIES: &[(&str, &str)] = &[
-    (
-        "logStatusError",
-        "Errors: always reported, whatever the logging settings",
-    ),
-    (
-        "logStatusDiscard",
-        "A step was discarded (the simulation diverged)",
-    ),
-    ("logStatusWarning", "Warnings"),
-    (
-        "logEvents",
-        "Mode changes and events: initialisation, touch-down, lift-off, termination",
-    ),
-    ("logCalls", "Every FMI function call with its arguments"),
-];
-
-/// Index of a category in [`LOG_CATEGORIES`].
-pub fn log_category(name: &str) -> Option<usize> {
-    LOG_CATEGORIES.iter().position(|(n, _)| *n == name)
-}
-
-impl Table {
+impl VariableTable {
     /// Variables whose state derivatives are in the table, in Derivatives order: (state position,
     /// derivative position).
     pub fn states(&self) -> Vec<(usize, usize)> {
@@ -561,49 +289,19 @@ impl Table {
 
     /// Start values of the settable variables as a vector parallel to `vars` (outputs get a
     /// placeholder of their type that is never read).
-    pub fn start_values(&self) -> Vec<Value> {
+    pub fn start_values(&self) -> Vec<ScalarValue> {
         self.vars
             .iter()
             .map(|v| match &v.start {
                 Some(s) => s.clone(),
                 None => match v.ty {
-                    VarType::Real => Value::Real(0.0),
-                    VarType::Integer => Value::Integer(0),
-                    VarType::Boolean => Value::Boolean(false),
-                    VarType::String => Value::String(String::new()),
+                    VarType::Real => ScalarValue::Real(0.0),
+                    VarType::Integer => ScalarValue::Integer(0),
+                    VarType::Boolean => ScalarValue::Boolean(false),
+                    VarType::String => ScalarValue::String(String::new()),
                 },
             })
             .collect()
-    }
-}
-
-/// Looks up a dotted key (`a.b.c`, a segment may carry `[i]`, 0-based as in the scenario keys)
-/// in a TOML table.
-pub fn toml_lookup<'a>(root: &'a toml::Table, key: &str) -> Option<&'a toml::Value> {
-    let mut segs = key.split('.').peekable();
-    let mut table = root;
-    while let Some(seg) = segs.next() {
-        let (name, index) = split_index(seg)?;
-        let mut v = table.get(name)?;
-        if let Some(i) = index {
-            v = v.as_array()?.get(i)?;
-        }
-        if segs.peek().is_none() {
-            return Some(v);
-        }
-        table = v.as_table()?;
-    }
-    None
-}
-
-/// `name[3]` → (`name`, Some(3)); `name` → (`name`, None).
-pub fn split_index(seg: &str) -> Option<(&str, Option<usize>)> {
-    match seg.find('[') {
-        None => Some((seg, None)),
-        Some(p) => {
-            let rest = seg[p + 1..].strip_suffix(']')?;
-            Some((&seg[..p], Some(rest.parse().ok()?)))
-        }
     }
 }
 
@@ -611,8 +309,8 @@ pub fn split_index(seg: &str) -> Option<(&str, Option<usize>)> {
 mod tests {
     use super::*;
 
-    fn tiny(name: &str, start: f64) -> Table {
-        Table {
+    fn tiny(name: &str, start: f64) -> VariableTable {
+        VariableTable {
             info: ModelInfo {
                 name: "T",
                 description: String::new(),
@@ -624,8 +322,8 @@ mod tests {
                 default_tolerance: None,
             },
             vars: vec![
-                Variable::parameter(name, Value::Real(start), Variability::Fixed),
-                Variable::output("y", VarType::Real, Variability::Continuous, 0),
+                ScalarVariable::parameter(name, ScalarValue::Real(start), Variability::Fixed),
+                ScalarVariable::output("y", VarType::Real, Variability::Continuous, 0),
             ],
         }
     }
@@ -637,15 +335,6 @@ mod tests {
         let g = tiny("a", 1.0).guid();
         assert_eq!(g.len(), 38);
         assert!(g.starts_with('{') && g.ends_with('}'));
-    }
-
-    #[test]
-    fn toml_paths_with_indices() {
-        let t: toml::Table = toml::from_str("[a.b]\nc = [1.0, 2.5]\nd = true").unwrap();
-        assert_eq!(toml_lookup(&t, "a.b.c[1]"), Some(&toml::Value::Float(2.5)));
-        assert_eq!(toml_lookup(&t, "a.b.d"), Some(&toml::Value::Boolean(true)));
-        assert_eq!(toml_lookup(&t, "a.b.c[2]"), None);
-        assert_eq!(toml_lookup(&t, "a.x"), None);
     }
 
     #[test]
