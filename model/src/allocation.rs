@@ -78,6 +78,14 @@ pub enum AllocMethod {
     Qp,
 }
 
+/// Allocation settings (`[alloc]`, design §4).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AllocConfig {
+    /// `qp` (default) or `inverse`.
+    pub method: AllocMethod,
+}
+
 /// Result of one allocation.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Allocation {

@@ -1,4 +1,5 @@
-//! The six control channels, named as everywhere else (config keys, CLI, FMU).
+//! The six control channels, named as everywhere else (config keys, CLI, FMU), and one value
+//! per channel ([`PerChannel`]).
 
 use serde::{Deserialize, Serialize};
 
@@ -70,3 +71,51 @@ impl Named for Channel {
 }
 
 crate::named_str!(Channel);
+
+/// One value per control channel (the `pid.<ch>`, `fuzzy.<ch>` tables of design §3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PerChannel<T> {
+    pub x: T,
+    pub y: T,
+    pub z: T,
+    pub roll: T,
+    pub pitch: T,
+    pub yaw: T,
+}
+
+impl<T> PerChannel<T> {
+    pub fn get(&self, ch: Channel) -> &T {
+        match ch {
+            Channel::X => &self.x,
+            Channel::Y => &self.y,
+            Channel::Z => &self.z,
+            Channel::Roll => &self.roll,
+            Channel::Pitch => &self.pitch,
+            Channel::Yaw => &self.yaw,
+        }
+    }
+
+    pub fn get_mut(&mut self, ch: Channel) -> &mut T {
+        match ch {
+            Channel::X => &mut self.x,
+            Channel::Y => &mut self.y,
+            Channel::Z => &mut self.z,
+            Channel::Roll => &mut self.roll,
+            Channel::Pitch => &mut self.pitch,
+            Channel::Yaw => &mut self.yaw,
+        }
+    }
+
+    /// Builds each channel's value from a function of the channel.
+    pub fn from_fn(mut f: impl FnMut(Channel) -> T) -> Self {
+        Self {
+            x: f(Channel::X),
+            y: f(Channel::Y),
+            z: f(Channel::Z),
+            roll: f(Channel::Roll),
+            pitch: f(Channel::Pitch),
+            yaw: f(Channel::Yaw),
+        }
+    }
+}

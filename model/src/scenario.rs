@@ -6,11 +6,12 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::channel::Channel;
-use crate::control::{
-    default_fuzzy, default_pid, AllocConfig, ControlConfig, ControllerKind, CtrlTiming,
-    FuzzyConfig, KiLaw, PerChannel, PidConfig,
-};
+use crate::allocation::AllocConfig;
+use crate::channel::{Channel, PerChannel};
+use crate::control::config::{ControlConfig, ControllerKind, CtrlTiming};
+use crate::control::fuzzy_pid::{default_fuzzy, FuzzyConfig, KiLaw};
+use crate::control::pid::{default_pid, PidConfig};
+use crate::control::registry::Law;
 use crate::disturbance::DisturbanceConfig;
 use crate::error::{check_range, ConfigError};
 use crate::formation::FormationConfig;
@@ -99,16 +100,7 @@ impl Scenario {
         self.plant.validate().map_err(|e| e.within("plant"))?;
         let cfg = self.control_config();
         for ch in Channel::ALL {
-            self.pid
-                .get(ch)
-                .validate()
-                .map_err(|e| e.within(&format!("pid.{ch}")))?;
-            if cfg.kind(ch) == ControllerKind::Fuzzy {
-                self.fuzzy
-                    .get(ch)
-                    .validate(self.ki_law)
-                    .map_err(|e| e.within(&format!("fuzzy.{ch}")))?;
-            }
+            Law::validate(&cfg, ch)?;
         }
         self.formation
             .validate()

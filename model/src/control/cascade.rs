@@ -4,8 +4,9 @@
 use nalgebra::{Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
-use super::channel::{ChannelController, ChannelOutput};
-use super::ControlConfig;
+use super::config::ControlConfig;
+use super::law::{clamp_dir, wrap, ChannelInput, ChannelOutput};
+use super::registry::{ChannelMemory, Law};
 use crate::allocation::{Allocation, Allocator};
 use crate::channel::Channel;
 use crate::error::ConfigError;
@@ -52,49 +53,34 @@ pub struct SaturationReport {
 /// The controller's memory: everything a snapshot must hold.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct CascadeState {
-    pub channels: [super::pid::PidState; 6],
+    /// Each channel's law memory (x, y, z, roll, pitch, yaw).
+    pub channels: [ChannelMemory; 6],
     pub report: SaturationReport,
     pub output: ControlOutput,
 }
 
 /// A vehicle's controller with its allocator.
 pub struct Cascade {
-    channels: [ChannelController; 6],
+    /// Each channel's law (x, y, z, roll, pitch, yaw).
+    laws: [Law; 6],
     allocator: Allocator,
     params: PlantParams,
     ts: f64,
     max_tilt: f64,
 }
 
-fn wrap_angle(a: f64) -> f64 {
-    // (−π, π]
-    let two_pi = std::f64::consts::TAU;
-    let mut r = a % two_pi;
-    if r <= -std::f64::consts::PI {
-        r += two_pi;
-    } else if r > std::f64::consts::PI {
-        r -= two_pi;
-    }
-    r
-}
-
-/// Wraps an angle difference to (−π, π].
-pub fn wrap(a: f64) -> f64 {
-    wrap_angle(a)
-}
-
 impl Cascade {
     pub fn new(cfg: &ControlConfig, params: &PlantParams) -> Result<Self, ConfigError> {
-        let mut channels = Vec::with_capacity(6);
+        let mut laws = Vec::with_capacity(6);
         for ch in Channel::ALL {
-            channels.push(ChannelController::new(cfg, ch)?);
+            laws.push(Law::new(cfg, ch)?);
         }
-        let channels: [ChannelController; 6] = match channels.try_into() {
-            Ok(c) => c,
+        let laws: [Law; 6] = match laws.try_into() {
+            Ok(l) => l,
             Err(_) => unreachable!("six channels"),
         };
         Ok(Self {
-            channels,
+            laws,
             allocator: Allocator::new(params, cfg.alloc.method),
             params: params.clone(),
             ts: cfg.period,
@@ -115,6 +101,13 @@ impl Cascade {
         let ts = self.ts;
         let blocked = state.report.dir;
         let st = &mut state.channels;
+        let input = |error, blocked, frozen| ChannelInput {
+            error,
+            wrapped: false,
+            period: ts,
+            blocked,
+            frozen,
+        };
         let psi = meas.euler.z;
         let (spsi, cpsi) = psi.sin_cos();
 
@@ -122,9 +115,9 @@ impl Cascade {
         let ex = sp.position.x - meas.position.x;
         let ey = sp.position.y - meas.position.y;
         let ez = sp.position.z - meas.position.z;
-        let ox = self.channels[0].update(&mut st[0], ex, None, ts, blocked[0], grounded);
-        let oy = self.channels[1].update(&mut st[1], ey, None, ts, blocked[1], grounded);
-        let oz = self.channels[2].update(&mut st[2], ez, None, ts, blocked[2], false);
+        let ox = self.laws[0].update(&mut st[0], &input(ex, blocked[0], grounded));
+        let oy = self.laws[1].update(&mut st[1], &input(ey, blocked[1], grounded));
+        let oz = self.laws[2].update(&mut st[2], &input(ez, blocked[2], false));
         let (ax, ay, az) = (ox.u, oy.u, oz.u);
 
         // Exact thrust-vector inversion, roll and pitch clamped independently.
@@ -132,28 +125,27 @@ impl Cascade {
         let norm = (ax * ax + ay * ay + gz * gz).sqrt();
         let pitch_raw = (ax * cpsi + ay * spsi).atan2(gz);
         let roll_raw = ((ax * spsi - ay * cpsi) / norm).clamp(-1.0, 1.0).asin();
-        let (pitch_d, s_pitch) = super::pid::clamp_dir(pitch_raw, -self.max_tilt, self.max_tilt);
-        let (roll_d, s_roll) = super::pid::clamp_dir(roll_raw, -self.max_tilt, self.max_tilt);
+        let (pitch_d, s_pitch) = clamp_dir(pitch_raw, -self.max_tilt, self.max_tilt);
+        let (roll_d, s_roll) = clamp_dir(roll_raw, -self.max_tilt, self.max_tilt);
 
         // Thrust with the measured angles.
         let cphi = meas.euler.x.cos();
         let cth = meas.euler.y.cos();
         let u1_raw = p.m * gz / (cphi * cth);
         let (t_lo, t_hi) = p.thrust_bounds();
-        let (u1, s_thrust) = super::pid::clamp_dir(u1_raw, t_lo, t_hi);
+        let (u1, s_thrust) = clamp_dir(u1_raw, t_lo, t_hi);
 
         // Inner loop.
         let e_roll = roll_d - meas.euler.x;
         let e_pitch = pitch_d - meas.euler.y;
         let e_yaw = wrap(sp.yaw - psi);
-        let de_yaw = if st[5].started {
-            Some(wrap(e_yaw - st[5].prev_error))
-        } else {
-            None
+        let oroll = self.laws[3].update(&mut st[3], &input(e_roll, blocked[3], grounded));
+        let opitch = self.laws[4].update(&mut st[4], &input(e_pitch, blocked[4], grounded));
+        let yaw = ChannelInput {
+            wrapped: true,
+            ..input(e_yaw, blocked[5], false)
         };
-        let oroll = self.channels[3].update(&mut st[3], e_roll, None, ts, blocked[3], grounded);
-        let opitch = self.channels[4].update(&mut st[4], e_pitch, None, ts, blocked[4], grounded);
-        let oyaw = self.channels[5].update(&mut st[5], e_yaw, de_yaw, ts, blocked[5], false);
+        let oyaw = self.laws[5].update(&mut st[5], &yaw);
 
         let command = Vector4::new(u1, p.ixx * oroll.u, p.iyy * opitch.u, p.izz * oyaw.u);
         let allocation = self.allocator.allocate(&command);

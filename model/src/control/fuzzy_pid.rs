@@ -1,7 +1,12 @@
-//! Fuzzy gain scheduling of the PID (SPEC §3.1, the paper's Eq. 6–9; Zhao–Tomizuka–Isaka).
+//! Fuzzy gain scheduling of the PID (SPEC §3.1, the paper's Eq. 6–9; Zhao–Tomizuka–Isaka):
+//! [`FuzzyPidLaw`] is the channel law of `controller = "fuzzy"` (design §3.1), the PID of
+//! `pid.rs` with scheduled gains.
 
 use serde::{Deserialize, Serialize};
 
+use super::law::{ChannelInput, ChannelLaw, ChannelOutput};
+use super::pid::{PidConfig, PidState};
+use crate::channel::Channel;
 use crate::error::{check_positive, check_range, ConfigError};
 use crate::fuzzy::{FuzzySystem, InputMf, RuleSet};
 use crate::names::{Choice, Named};
@@ -180,5 +185,55 @@ impl FuzzyScheduler {
             }
         };
         Gains { kp, ki, kd }
+    }
+}
+
+/// The fuzzy PID law: the PID states, clamp, integrator bound and filter of `pid.<ch>`, with
+/// Kp, Ki, Kd scheduled at every update from this update's e_k and D_k (design §3.1, §15).
+#[derive(Debug, Clone)]
+pub struct FuzzyPidLaw {
+    pid: PidConfig,
+    scheduler: FuzzyScheduler,
+}
+
+impl FuzzyPidLaw {
+    /// A law of a validated PID configuration and a built scheduler.
+    pub fn new(pid: PidConfig, scheduler: FuzzyScheduler) -> Self {
+        Self { pid, scheduler }
+    }
+}
+
+impl ChannelLaw for FuzzyPidLaw {
+    type Memory = PidState;
+
+    #[inline]
+    fn update(&self, memory: &mut PidState, input: &ChannelInput) -> ChannelOutput {
+        let t = memory.advance(input, &self.pid);
+        let g = self.scheduler.gains(t.error, t.derivative);
+        t.output(g.kp, g.ki, g.kd, &self.pid)
+    }
+}
+
+/// SPEC §3 defaults for the fuzzy PID of each channel (paper Ki law).
+pub fn default_fuzzy(ch: Channel) -> FuzzyConfig {
+    let (kp, kd, alpha, e_max, de_max) = match ch {
+        Channel::X | Channel::Y => ((0.5, 1.5), (0.8, 1.6), (0.05, 0.20), 1.0, 4.0),
+        Channel::Z => ((1.0, 2.0), (2.0, 3.0), (0.2, 0.5), 2.0, 4.0),
+        Channel::Roll | Channel::Pitch | Channel::Yaw => {
+            ((4.0, 8.0), (1.5, 2.5), (0.0, 0.05), 0.6, 10.0)
+        }
+    };
+    FuzzyConfig {
+        kp_min: kp.0,
+        kp_max: kp.1,
+        kd_min: kd.0,
+        kd_max: kd.1,
+        alpha_min: alpha.0,
+        alpha_max: alpha.1,
+        e_max,
+        de_max,
+        e_mf: Default::default(),
+        de_mf: Default::default(),
+        rules: Default::default(),
     }
 }

@@ -1,8 +1,12 @@
 //! The discrete PID of SPEC §3 and §15: filtered derivative of the error, clamped integrator
-//! with saturation-aware anti-windup, output clamp, no start kick.
+//! with saturation-aware anti-windup, output clamp, no start kick. [`PidState`] is the memory
+//! and [`PidTerms::output`] the output of every PID-form law; [`PidLaw`] is the fixed-gain one
+//! (`controller = "pid"`, design §3).
 
 use serde::{Deserialize, Serialize};
 
+use super::law::{clamp_dir, wrap, ChannelInput, ChannelLaw, ChannelOutput};
+use crate::channel::Channel;
 use crate::error::{check_nonnegative, check_positive, ConfigError};
 
 /// Fixed PID gains and the channel's limits, one per channel.
@@ -46,10 +50,6 @@ impl PidConfig {
     }
 }
 
-/// Which limit a channel hit at its last update: the direction in which its integrator may
-/// not grow. `+1` (upper limit: a positive error would push further), `−1`, or `0`.
-pub type SaturationDir = i8;
-
 /// The PID's memory: integrator, filtered derivative, previous error.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct PidState {
@@ -72,22 +72,20 @@ pub struct PidTerms {
 }
 
 impl PidState {
-    /// Advances integrator and derivative filter with error `e` at period `ts`.
+    /// Advances integrator and derivative filter with the input's error at its period.
     ///
     /// `blocked` is the saturation direction reported by the previous update; the whole
     /// increment Ts·e is dropped when sign(e) equals it. `frozen` drops it unconditionally.
-    /// `de` is e_k − e_{k−1} computed by the caller when it needs wrapping (yaw); `None` uses
-    /// the plain difference.
+    /// A `wrapped` input differences its errors modulo 2π (yaw).
     #[inline]
-    pub fn advance(
-        &mut self,
-        e: f64,
-        de: Option<f64>,
-        ts: f64,
-        cfg: &PidConfig,
-        blocked: SaturationDir,
-        frozen: bool,
-    ) -> PidTerms {
+    pub fn advance(&mut self, input: &ChannelInput, cfg: &PidConfig) -> PidTerms {
+        let ChannelInput {
+            error: e,
+            wrapped,
+            period: ts,
+            blocked,
+            frozen,
+        } = *input;
         let (tf, i_max) = (cfg.tf, cfg.i_max);
         if !self.started {
             self.started = true;
@@ -99,7 +97,11 @@ impl PidState {
                 (ts * e).clamp(-i_max, i_max)
             };
         } else {
-            let diff = de.unwrap_or(e - self.prev_error);
+            let diff = if wrapped {
+                wrap(e - self.prev_error)
+            } else {
+                e - self.prev_error
+            };
             self.derivative = (tf * self.derivative + diff) / (tf + ts);
             let sign = if e > 0.0 {
                 1
@@ -121,21 +123,88 @@ impl PidState {
     }
 }
 
-/// Clamps `u` to [lo, hi]; the direction is ±1 only when strictly beyond a limit.
-#[inline]
-pub fn clamp_dir(u: f64, lo: f64, hi: f64) -> (f64, SaturationDir) {
-    if u > hi {
-        (hi, 1)
-    } else if u < lo {
-        (lo, -1)
-    } else {
-        (u, 0)
+impl PidTerms {
+    /// u = clamp(Kp e + Ki I + Kd D, u_min, u_max) with the given gains (Eq. 5).
+    #[inline]
+    pub fn output(&self, kp: f64, ki: f64, kd: f64, cfg: &PidConfig) -> ChannelOutput {
+        let raw = kp * self.error + ki * self.integral + kd * self.derivative;
+        let (u, dir) = clamp_dir(raw, cfg.u_min, cfg.u_max);
+        ChannelOutput { u, dir, kp, ki, kd }
+    }
+}
+
+/// The fixed-gain PID law (Eq. 5): gains, clamp, integrator bound and filter of `pid.<ch>`.
+#[derive(Debug, Clone)]
+pub struct PidLaw {
+    cfg: PidConfig,
+}
+
+impl PidLaw {
+    /// A law of a validated configuration.
+    pub fn new(cfg: PidConfig) -> Self {
+        Self { cfg }
+    }
+}
+
+impl ChannelLaw for PidLaw {
+    type Memory = PidState;
+
+    #[inline]
+    fn update(&self, memory: &mut PidState, input: &ChannelInput) -> ChannelOutput {
+        let c = &self.cfg;
+        memory.advance(input, c).output(c.kp, c.ki, c.kd, c)
+    }
+}
+
+/// SPEC §3 defaults for the fixed-gain PID of each channel.
+pub fn default_pid(ch: Channel, g: f64) -> PidConfig {
+    match ch {
+        Channel::X | Channel::Y => {
+            let u = g * 35f64.to_radians().tan();
+            PidConfig {
+                kp: 1.0,
+                ki: 0.3,
+                kd: 1.2,
+                u_min: -u,
+                u_max: u,
+                i_max: 15.0,
+                tf: 0.05,
+            }
+        }
+        Channel::Z => PidConfig {
+            kp: 1.5,
+            ki: 0.3,
+            kd: 2.5,
+            u_min: -0.8 * g,
+            u_max: 1.5 * g,
+            i_max: 3.0,
+            tf: 0.05,
+        },
+        Channel::Roll | Channel::Pitch | Channel::Yaw => PidConfig {
+            kp: 6.0,
+            ki: 0.0,
+            kd: 1.75,
+            u_min: -100.0,
+            u_max: 100.0,
+            i_max: 0.5,
+            tf: 0.02,
+        },
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn input(error: f64, period: f64, blocked: i8, frozen: bool) -> ChannelInput {
+        ChannelInput {
+            error,
+            wrapped: false,
+            period,
+            blocked,
+            frozen,
+        }
+    }
 
     fn cfg(tf: f64, i_max: f64) -> PidConfig {
         PidConfig {
@@ -152,7 +221,7 @@ mod tests {
     #[test]
     fn first_update_has_no_kick_and_starts_the_integral() {
         let mut s = PidState::default();
-        let t = s.advance(2.0, None, 0.01, &cfg(0.05, 10.0), 0, false);
+        let t = s.advance(&input(2.0, 0.01, 0, false), &cfg(0.05, 10.0));
         assert_eq!(t.derivative, 0.0);
         assert_eq!(t.integral, 0.02);
     }
@@ -164,7 +233,7 @@ mod tests {
         let mut s = PidState::default();
         let mut d = 0.0;
         for k in 0..2000 {
-            let t = s.advance(c * ts * k as f64, None, ts, &cfg(tf, 1e9), 0, false);
+            let t = s.advance(&input(c * ts * k as f64, ts, 0, false), &cfg(tf, 1e9));
             if k > 0 {
                 d = (tf * d + c * ts) / (tf + ts);
             }
@@ -176,27 +245,45 @@ mod tests {
     #[test]
     fn anti_windup_drops_increments_towards_the_saturated_side_only() {
         let mut s = PidState::default();
-        s.advance(1.0, None, 0.1, &cfg(0.0, 10.0), 0, false);
+        s.advance(&input(1.0, 0.1, 0, false), &cfg(0.0, 10.0));
         let before = s.integral;
-        s.advance(1.0, None, 0.1, &cfg(0.0, 10.0), 1, false);
+        s.advance(&input(1.0, 0.1, 1, false), &cfg(0.0, 10.0));
         assert_eq!(s.integral, before, "blocked in the saturated direction");
-        s.advance(-1.0, None, 0.1, &cfg(0.0, 10.0), 1, false);
+        s.advance(&input(-1.0, 0.1, 1, false), &cfg(0.0, 10.0));
         assert!(
             (s.integral - (before - 0.1)).abs() < 1e-15,
             "unwinding allowed"
         );
-        s.advance(5.0, None, 0.1, &cfg(0.0, 10.0), 0, true);
+        s.advance(&input(5.0, 0.1, 0, true), &cfg(0.0, 10.0));
         assert!((s.integral - (before - 0.1)).abs() < 1e-15, "frozen");
         for _ in 0..1000 {
-            s.advance(5.0, None, 0.1, &cfg(0.0, 10.0), 0, false);
+            s.advance(&input(5.0, 0.1, 0, false), &cfg(0.0, 10.0));
         }
         assert_eq!(s.integral, 10.0, "clamped at i_max");
     }
 
     #[test]
-    fn clamps_are_strict() {
-        assert_eq!(clamp_dir(1.0, -1.0, 1.0), (1.0, 0));
-        assert_eq!(clamp_dir(1.0 + 1e-15, -1.0, 1.0), (1.0, 1));
-        assert_eq!(clamp_dir(-3.0, -1.0, 1.0), (-1.0, -1));
+    fn wrapped_errors_difference_modulo_two_pi() {
+        // Yaw error from just below +π to just above −π is a small step, not a 2π jump.
+        let c = cfg(0.0, 10.0);
+        let mut s = PidState::default();
+        let first = ChannelInput {
+            wrapped: true,
+            ..input(3.1, 0.1, 0, false)
+        };
+        s.advance(&first, &c);
+        let t = s.advance(
+            &ChannelInput {
+                error: -3.1,
+                ..first
+            },
+            &c,
+        );
+        let step = std::f64::consts::TAU - 6.2;
+        assert!((t.derivative - step / 0.1).abs() < 1e-9, "{}", t.derivative);
+        let mut plain = PidState::default();
+        plain.advance(&input(3.1, 0.1, 0, false), &c);
+        let t = plain.advance(&input(-3.1, 0.1, 0, false), &c);
+        assert!((t.derivative + 62.0).abs() < 1e-9, "{}", t.derivative);
     }
 }
