@@ -156,15 +156,3 @@ pub fn commented(toml_text: &str) -> String {
     }
     out
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn every_scalar_key_is_documented() {
-        for (k, _) in crate::Scenario::default().scalar_settings() {
-            assert!(describe(&k).is_some(), "{k} has no documentation");
-        }
-    }
-}

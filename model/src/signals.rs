@@ -1,10 +1,9 @@
 //! Named outputs of a simulation (SPEC §1): one table shared by the CLI's CSV columns and the
-//! FMU's output variables.
+//! FMU's output variables. The simulation reads them ([`crate::Simulation::signal`]).
 
 use std::collections::HashMap;
 
 use crate::channel::Channel;
-use crate::sim::Simulation;
 
 /// What a vehicle signal measures.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -149,50 +148,5 @@ impl SignalTable {
 
     pub fn id(&self, name: &str) -> Option<SignalId> {
         self.index.get(name).map(|&k| self.ids[k])
-    }
-}
-
-/// Reads one signal's current value.
-pub fn read(sim: &Simulation, id: SignalId) -> f64 {
-    let st = sim.snapshot_ref();
-    match id {
-        SignalId::Vehicle(i, q) => {
-            let v = &st.vehicles[i];
-            let p = &v.plant;
-            match q {
-                VehicleQuantity::State(c) => {
-                    let c = c as usize;
-                    match c / 3 {
-                        0 => p.position[c % 3],
-                        1 => p.euler[c % 3],
-                        2 => p.velocity[c % 3],
-                        _ => p.euler_rates[c % 3],
-                    }
-                }
-                VehicleQuantity::Motor(m) => v.control.output.motors[m as usize],
-                VehicleQuantity::Reference(c) => {
-                    if c < 3 {
-                        v.target.position[c as usize]
-                    } else {
-                        v.target.yaw
-                    }
-                }
-                VehicleQuantity::Setpoint(c) => {
-                    if c < 3 {
-                        v.setpoint.position[c as usize]
-                    } else {
-                        v.setpoint.yaw
-                    }
-                }
-                VehicleQuantity::Error(c) => v.target.position[c as usize] - p.position[c as usize],
-                VehicleQuantity::Gain(ch, g) => v.control.output.gains[ch.index()][g as usize],
-            }
-        }
-        SignalId::Pair(i, j) => {
-            let o = sim.offsets();
-            let d = (st.vehicles[i].plant.position - st.vehicles[j].plant.position).norm();
-            d - (o[i] - o[j]).norm()
-        }
-        SignalId::Mse(a) => sim.running_mse()[a as usize],
     }
 }

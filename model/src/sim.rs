@@ -17,7 +17,7 @@ use crate::metrics::{Metrics, MetricsRecorder, Sample};
 use crate::plant::{Plant, PlantInput, PlantState};
 use crate::reference::RefPoint;
 use crate::scenario::Scenario;
-use crate::signals::{SignalId, SignalTable};
+use crate::signals::{SignalId, SignalTable, VehicleQuantity};
 
 /// Why a simulation stopped early.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -283,17 +283,51 @@ impl Simulation {
         self.signals.id(name)
     }
 
-    /// The current value of a signal.
+    /// The current value of a signal (design §16.1), in its unit (m, rad, m/s, rad/s, m²).
     pub fn signal(&self, id: SignalId) -> f64 {
-        crate::signals::read(self, id)
-    }
-
-    pub(crate) fn snapshot_ref(&self) -> &Snapshot {
-        &self.state
-    }
-
-    pub(crate) fn offsets(&self) -> &[Vector3<f64>] {
-        &self.offsets
+        let st = &self.state;
+        match id {
+            SignalId::Vehicle(i, q) => {
+                let v = &st.vehicles[i];
+                let p = &v.plant;
+                match q {
+                    VehicleQuantity::State(c) => {
+                        let c = c as usize;
+                        match c / 3 {
+                            0 => p.position[c % 3],
+                            1 => p.euler[c % 3],
+                            2 => p.velocity[c % 3],
+                            _ => p.euler_rates[c % 3],
+                        }
+                    }
+                    VehicleQuantity::Motor(m) => v.control.output.motors[m as usize],
+                    VehicleQuantity::Reference(c) => {
+                        if c < 3 {
+                            v.target.position[c as usize]
+                        } else {
+                            v.target.yaw
+                        }
+                    }
+                    VehicleQuantity::Setpoint(c) => {
+                        if c < 3 {
+                            v.setpoint.position[c as usize]
+                        } else {
+                            v.setpoint.yaw
+                        }
+                    }
+                    VehicleQuantity::Error(c) => {
+                        v.target.position[c as usize] - p.position[c as usize]
+                    }
+                    VehicleQuantity::Gain(ch, g) => v.control.output.gains[ch.index()][g as usize],
+                }
+            }
+            SignalId::Pair(i, j) => {
+                let o = &self.offsets;
+                let d = (st.vehicles[i].plant.position - st.vehicles[j].plant.position).norm();
+                d - (o[i] - o[j]).norm()
+            }
+            SignalId::Mse(a) => self.running_mse()[a as usize],
+        }
     }
 
     fn reference(&self, t: f64) -> RefPoint {

@@ -1,5 +1,6 @@
 //! The configuration tree: defaults, TOML round trip, partial tables, errors naming fields.
 
+use quadform_model::docs::describe;
 use quadform_model::Scenario;
 
 #[test]
@@ -154,4 +155,11 @@ fn json_out() {
     let j = serde_json::to_string(&s).unwrap();
     let back: Scenario = serde_json::from_str(&j).unwrap();
     assert_eq!(back, s);
+}
+
+#[test]
+fn every_scalar_key_is_documented() {
+    for (k, _) in Scenario::default().scalar_settings() {
+        assert!(describe(&k).is_some(), "{k} has no documentation");
+    }
 }

@@ -5,8 +5,8 @@ use serde::{Deserialize, Serialize};
 
 use super::formation::{EffortAccumulator, FormationAccumulator};
 use super::integral::Trapezoid;
+use super::record::{Aggregate, Axes, Effort, FormationMetrics, Metrics, StepAxes, UavMetrics};
 use super::step::{self, StepAccumulator, StepInfo, TIME_TOLERANCE};
-use super::{Aggregate, Axes, Effort, FormationMetrics, Metrics, StepAxes, UavMetrics};
 
 /// What the simulation gives the recorder at every physics sample t_k (k = 0..K, t_0 = 0,
 /// t_K = T). Every slice has one entry per vehicle, in vehicle order (vehicle 1 = leader).

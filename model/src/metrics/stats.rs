@@ -10,7 +10,8 @@
 
 use thiserror::Error;
 
-use super::{Aggregate, Axes, Effort, FormationMetrics, Metrics, StepAxes, StepInfo, UavMetrics};
+use super::record::{Aggregate, Axes, Effort, FormationMetrics, Metrics, StepAxes, UavMetrics};
+use super::step::StepInfo;
 
 /// Why a set of runs cannot be summarised.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
