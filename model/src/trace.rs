@@ -4,9 +4,9 @@
 use crate::signals::SignalId;
 use crate::sim::Simulation;
 
-/// Rows of `time` plus the chosen signals.
+/// The values of chosen signals at every recorded time: rows of `time` plus one column each.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct Trace {
+pub struct SignalTrace {
     /// Column names: the chosen signals (time is separate).
     pub names: Vec<String>,
     /// Recorded times, s.
@@ -16,7 +16,7 @@ pub struct Trace {
     ids: Vec<SignalId>,
 }
 
-impl Trace {
+impl SignalTrace {
     /// A recorder of every signal of `sim`.
     pub fn all(sim: &Simulation) -> Self {
         Self {

@@ -202,10 +202,10 @@ fn an_external_reference_set_at_t0_drives_the_first_update() {
 
 #[test]
 fn the_trace_recorder_keeps_what_the_signals_said() {
-    use quadform_model::trace::Trace;
+    use quadform_model::trace::SignalTrace;
     let mut sim = Simulation::new(&scenario("pid", "nominal", 1.0)).unwrap();
-    let mut tr = Trace::of(&sim, &["uav1.z", "uav2.err.x"]).unwrap();
-    assert!(Trace::of(&sim, &["uav9.z"]).is_err());
+    let mut tr = SignalTrace::of(&sim, &["uav1.z", "uav2.err.x"]).unwrap();
+    assert!(SignalTrace::of(&sim, &["uav9.z"]).is_err());
     for k in 0..=10 {
         sim.step_to(k as f64 * 0.1).unwrap();
         tr.record(&sim);
@@ -213,5 +213,5 @@ fn the_trace_recorder_keeps_what_the_signals_said() {
     assert_eq!(tr.time.len(), 11);
     let z = tr.column("uav1.z").unwrap();
     assert_eq!(z[10], sim.vehicle(0).plant.position.z);
-    assert_eq!(Trace::all(&sim).names.len(), sim.signal_names().len());
+    assert_eq!(SignalTrace::all(&sim).names.len(), sim.signal_names().len());
 }

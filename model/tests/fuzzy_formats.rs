@@ -5,7 +5,7 @@
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 use quadform_model::fuzzy::generic::{
-    AndMethod, ImplicationMethod, Mamdani, MfShape, MfTerm, Rule, Variable,
+    AndMethod, FuzzyVariable, ImplicationMethod, Mamdani, MfShape, MfTerm, Rule,
 };
 use quadform_model::fuzzy::{
     fis, fll, FuzzySystem, InputMf, ParseError, RuleSet, Term, PAPER_RULES,
@@ -601,7 +601,7 @@ fn arb_name() -> impl Strategy<Value = String> {
     })
 }
 
-fn arb_variable() -> impl Strategy<Value = Variable> {
+fn arb_variable() -> impl Strategy<Value = FuzzyVariable> {
     let shape = prop_oneof![
         sorted_params(3).prop_map(|p| MfShape::Triangle([p[0], p[1], p[2]])),
         sorted_params(4).prop_map(|p| MfShape::Trapezoid([p[0], p[1], p[2], p[3]])),
@@ -612,7 +612,7 @@ fn arb_variable() -> impl Strategy<Value = Variable> {
         prop::collection::vec(shape, 1..5),
     )
         .prop_filter_map("a proper range", |(name, r, shapes)| {
-            (r[0] < r[1] && (r[1] - r[0]).is_finite()).then(|| Variable {
+            (r[0] < r[1] && (r[1] - r[0]).is_finite()).then(|| FuzzyVariable {
                 name,
                 range: [r[0], r[1]],
                 terms: shapes
@@ -656,7 +656,7 @@ fn arb_mamdani() -> impl Strategy<Value = Mamdani> {
                 if names.len() != inputs.len() + outputs.len() {
                     return None;
                 }
-                let pick = |k: usize, v: &Variable| {
+                let pick = |k: usize, v: &FuzzyVariable| {
                     if k == 0 {
                         None
                     } else {

@@ -4,7 +4,7 @@
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 use quadform_model::fuzzy::generic::{
-    AndMethod, ImplicationMethod, InputCountError, Mamdani, MfShape, MfTerm, Rule, Variable,
+    AndMethod, FuzzyVariable, ImplicationMethod, InputCountError, Mamdani, MfShape, MfTerm, Rule,
 };
 
 fn term(name: &str, shape: MfShape) -> MfTerm {
@@ -14,8 +14,8 @@ fn term(name: &str, shape: MfShape) -> MfTerm {
     }
 }
 
-fn var(name: &str, range: [f64; 2], terms: Vec<MfTerm>) -> Variable {
-    Variable {
+fn var(name: &str, range: [f64; 2], terms: Vec<MfTerm>) -> FuzzyVariable {
+    FuzzyVariable {
         name: name.to_string(),
         range,
         terms,
@@ -187,7 +187,7 @@ fn arb_system() -> impl Strategy<Value = Mamdani> {
     )
         .prop_map(|(vars, rules, prod_and, prod_imp)| {
             let names = ["a", "b", "u", "v"];
-            let vars: Vec<Variable> = vars
+            let vars: Vec<FuzzyVariable> = vars
                 .into_iter()
                 .zip(names)
                 .map(|(ts, n)| {
@@ -199,7 +199,7 @@ fn arb_system() -> impl Strategy<Value = Mamdani> {
                     var(n, [-1.0, 1.0], terms)
                 })
                 .collect();
-            let pick = |k: usize, v: &Variable| {
+            let pick = |k: usize, v: &FuzzyVariable| {
                 if k == 0 {
                     None
                 } else {

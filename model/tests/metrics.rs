@@ -5,7 +5,7 @@ use nalgebra::{Vector3, Vector4};
 use proptest::prelude::*;
 use quadform_model::metrics::{
     mean_std, step_info, Metrics, MetricsError, MetricsRecorder, Sample, StepAccumulator, StepInfo,
-    Trapezoid,
+    TrapezoidIntegral,
 };
 
 const DT: f64 = 1e-3;
@@ -297,7 +297,7 @@ fn trapezoid_of_a_ramp_squared_has_the_textbook_error() {
     // ∫₀¹ t² dt = 1/3; the trapezoid rule with step h overestimates by (b − a) h² f''/12 = h²/6.
     for steps in [1usize, 10, 1000] {
         let h = 1.0 / steps as f64;
-        let mut acc = Trapezoid::new();
+        let mut acc = TrapezoidIntegral::new();
         for k in 0..=steps {
             let t = k as f64 * h;
             acc.push(t, t * t);
@@ -305,7 +305,7 @@ fn trapezoid_of_a_ramp_squared_has_the_textbook_error() {
         assert_within(acc.integral(), 1.0 / 3.0 + h * h / 6.0, 1e-13, "∫ t²");
         assert_within(acc.mean(), 1.0 / 3.0 + h * h / 6.0, 1e-13, "mean t²");
     }
-    let mut single = Trapezoid::new();
+    let mut single = TrapezoidIntegral::new();
     assert_eq!(single.mean(), 0.0);
     single.push(2.0, 5.0);
     assert_eq!(single.mean(), 5.0);
@@ -325,7 +325,7 @@ proptest! {
         for g in &gaps {
             times.push(times.last().unwrap() + g);
         }
-        let (mut line, mut square) = (Trapezoid::new(), Trapezoid::new());
+        let (mut line, mut square) = (TrapezoidIntegral::new(), TrapezoidIntegral::new());
         for &t in &times {
             line.push(t, a + b * t);
             square.push(t, t * t);

@@ -15,7 +15,7 @@
 
 use crate::error::ConfigError;
 
-use super::generic::{AndMethod, ImplicationMethod, Mamdani, MfShape, MfTerm, Rule, Variable};
+use super::generic::{AndMethod, FuzzyVariable, ImplicationMethod, Mamdani, MfShape, MfTerm, Rule};
 use super::terms::{
     output_shape, InputMf, RuleSet, RuleTable, Term, Trapezoid, INPUT_HI, INPUT_LO, OUTPUT_HI,
     OUTPUT_LO,
@@ -237,7 +237,7 @@ impl FuzzySystem {
     /// order (ė label outer, e label inner), weight 1. Terms with a point top are `trimf`, the
     /// others (shoulders included) `trapmf`.
     pub fn to_mamdani(&self) -> Mamdani {
-        let input = |name: &str, shapes: &[Trapezoid; 5]| Variable {
+        let input = |name: &str, shapes: &[Trapezoid; 5]| FuzzyVariable {
             name: name.to_string(),
             range: [INPUT_LO, INPUT_HI],
             terms: Term::ALL
@@ -249,7 +249,7 @@ impl FuzzySystem {
                 })
                 .collect(),
         };
-        let output = |name: &str| Variable {
+        let output = |name: &str| FuzzyVariable {
             name: name.to_string(),
             range: [OUTPUT_LO, OUTPUT_HI],
             terms: Term::ALL

@@ -10,8 +10,8 @@
 use std::fmt::Write as _;
 
 use super::generic::{
-    check_range_pair, check_rule, check_term, name_problem, AndMethod, ImplicationMethod, Mamdani,
-    MfShape, MfTerm, Rule, Variable,
+    check_range_pair, check_rule, check_term, name_problem, AndMethod, FuzzyVariable,
+    ImplicationMethod, Mamdani, MfShape, MfTerm, Rule,
 };
 use super::text::{fmt_num, parse_num, ParseError};
 
@@ -115,8 +115,8 @@ pub fn parse(text: &str) -> Result<Mamdani, ParseError> {
     let mut section = Section::Start;
     let mut sys = System::default();
     let mut sys_line = 0;
-    let mut inputs: Vec<Variable> = Vec::new();
-    let mut outputs: Vec<Variable> = Vec::new();
+    let mut inputs: Vec<FuzzyVariable> = Vec::new();
+    let mut outputs: Vec<FuzzyVariable> = Vec::new();
     let mut draft: Option<VarDraft> = None;
     let mut rules: Vec<Rule> = Vec::new();
     let mut last_line = 0;
@@ -488,7 +488,7 @@ fn mf_value(v: &str, line_no: usize) -> Result<MfTerm, ParseError> {
     Ok(term)
 }
 
-fn finish_var(d: VarDraft) -> Result<Variable, ParseError> {
+fn finish_var(d: VarDraft) -> Result<FuzzyVariable, ParseError> {
     let line = d.header_line;
     let Some(name) = d.name else {
         return Err(ParseError::new(line, "a Name= line in the section", "none"));
@@ -514,7 +514,7 @@ fn finish_var(d: VarDraft) -> Result<Variable, ParseError> {
             format!("NumMFs={n}"),
         ));
     }
-    Ok(Variable {
+    Ok(FuzzyVariable {
         name,
         range,
         terms: d.terms,

@@ -13,8 +13,8 @@
 use std::fmt::Write as _;
 
 use super::generic::{
-    check_range_pair, check_term, name_problem, AndMethod, ImplicationMethod, Mamdani, MfShape,
-    MfTerm, Rule, Variable,
+    check_range_pair, check_term, name_problem, AndMethod, FuzzyVariable, ImplicationMethod,
+    Mamdani, MfShape, MfTerm, Rule,
 };
 use super::text::{fmt_num, parse_num, ParseError};
 
@@ -61,7 +61,7 @@ pub fn to_string(m: &Mamdani) -> String {
         norm(m.implication == ImplicationMethod::Prod)
     );
     for r in &m.rules {
-        let clause = |vars: &[Variable], items: &[Option<usize>]| -> String {
+        let clause = |vars: &[FuzzyVariable], items: &[Option<usize>]| -> String {
             let parts: Vec<String> = vars
                 .iter()
                 .zip(items)
@@ -89,7 +89,7 @@ pub fn to_string(m: &Mamdani) -> String {
 struct VarDraft {
     line: usize,
     output: bool,
-    var: Variable,
+    var: FuzzyVariable,
     range_seen: bool,
     default: Option<(f64, usize)>,
     seen: Vec<String>,
@@ -107,8 +107,8 @@ enum Section {
 pub fn parse(text: &str) -> Result<Mamdani, ParseError> {
     let mut section = Section::Start;
     let mut name = String::new();
-    let mut inputs: Vec<Variable> = Vec::new();
-    let mut outputs: Vec<Variable> = Vec::new();
+    let mut inputs: Vec<FuzzyVariable> = Vec::new();
+    let mut outputs: Vec<FuzzyVariable> = Vec::new();
     let mut draft: Option<VarDraft> = None;
     let mut rules: Vec<Rule> = Vec::new();
     let mut and: Option<AndMethod> = None;
@@ -181,7 +181,7 @@ pub fn parse(text: &str) -> Result<Mamdani, ParseError> {
                 draft = Some(VarDraft {
                     line: line_no,
                     output: key == "OutputVariable",
-                    var: Variable {
+                    var: FuzzyVariable {
                         name: value.to_string(),
                         range: [0.0, 0.0],
                         terms: Vec::new(),
@@ -435,8 +435,8 @@ fn var_property(
 
 fn finish_var(
     d: VarDraft,
-    inputs: &mut Vec<Variable>,
-    outputs: &mut Vec<Variable>,
+    inputs: &mut Vec<FuzzyVariable>,
+    outputs: &mut Vec<FuzzyVariable>,
 ) -> Result<(), ParseError> {
     if !d.range_seen {
         return Err(ParseError::new(
@@ -477,8 +477,8 @@ fn finish_var(
 fn rule(
     text: &str,
     line_no: usize,
-    inputs: &[Variable],
-    outputs: &[Variable],
+    inputs: &[FuzzyVariable],
+    outputs: &[FuzzyVariable],
 ) -> Result<Rule, ParseError> {
     let tokens: Vec<&str> = text.split_whitespace().collect();
     if tokens.first() != Some(&"if") {
@@ -545,7 +545,7 @@ fn rule(
 fn clause<'a>(
     tokens: &[&'a str],
     pos: &mut usize,
-    vars: &[Variable],
+    vars: &[FuzzyVariable],
     slots: &mut [Option<usize>],
     side: &str,
     line_no: usize,

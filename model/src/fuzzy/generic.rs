@@ -97,9 +97,10 @@ pub struct MfTerm {
     pub shape: MfShape,
 }
 
-/// An input or output variable.
+/// An input or output variable of a fuzzy system (a linguistic variable: a universe and its
+/// terms).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Variable {
+pub struct FuzzyVariable {
     /// Name, an identifier, unique among all variables of the system.
     pub name: String,
     /// Universe `[lo, hi]`, lo < hi, finite.
@@ -129,9 +130,9 @@ pub struct Mamdani {
     /// Implication.
     pub implication: ImplicationMethod,
     /// Input variables, at least one.
-    pub inputs: Vec<Variable>,
+    pub inputs: Vec<FuzzyVariable>,
     /// Output variables, at least one.
-    pub outputs: Vec<Variable>,
+    pub outputs: Vec<FuzzyVariable>,
     /// The rules.
     pub rules: Vec<Rule>,
 }
@@ -188,8 +189,8 @@ pub(crate) fn check_range_pair(range: [f64; 2]) -> Result<(), &'static str> {
 /// Checks a rule against the variables; `Err` says what is required.
 pub(crate) fn check_rule(
     rule: &Rule,
-    inputs: &[Variable],
-    outputs: &[Variable],
+    inputs: &[FuzzyVariable],
+    outputs: &[FuzzyVariable],
 ) -> Result<(), String> {
     if rule.antecedents.len() != inputs.len() {
         return Err(format!("{} antecedents", inputs.len()));

@@ -3,7 +3,7 @@
 use nalgebra::{Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
-use super::integral::Trapezoid;
+use super::integral::TrapezoidIntegral;
 
 /// One vehicle pair (i < j, 0-based) with its nominal distance |ΔP_i − ΔP_j| (m) and the
 /// trapezoid integral of its squared distance error (m²·s).
@@ -12,7 +12,7 @@ struct Pair {
     i: usize,
     j: usize,
     nominal: f64,
-    squared_error: Trapezoid,
+    squared_error: TrapezoidIntegral,
 }
 
 /// Pair-distance errors, minimum separation and formation keeping of the followers.
@@ -40,7 +40,7 @@ impl FormationAccumulator {
                     i,
                     j,
                     nominal,
-                    squared_error: Trapezoid::new(),
+                    squared_error: TrapezoidIntegral::new(),
                 });
             }
         }

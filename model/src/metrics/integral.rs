@@ -7,13 +7,17 @@ use serde::{Deserialize, Serialize};
 /// Samples must come in non-decreasing time order; a repeated time adds nothing but replaces
 /// the latest value. Plain data: no allocation, `Copy`.
 #[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Default)]
-pub struct Trapezoid {
+pub struct TrapezoidIntegral {
     /// (t0, latest t, latest v); `None` before the first sample.
     state: Option<(f64, f64, f64)>,
     integral: f64,
 }
 
-impl Trapezoid {
+/// The former name, kept while the tuner (tuner/src/tune/objective.rs) still uses it; the
+/// fuzzy membership shape is `fuzzy::Trapezoid`. New code names [`TrapezoidIntegral`].
+pub type Trapezoid = TrapezoidIntegral;
+
+impl TrapezoidIntegral {
     /// An empty integral.
     pub fn new() -> Self {
         Self::default()

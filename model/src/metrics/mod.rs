@@ -18,7 +18,7 @@ pub mod recorder;
 pub mod stats;
 pub mod step;
 
-pub use integral::Trapezoid;
+pub use integral::TrapezoidIntegral;
 pub use record::{Aggregate, Axes, Effort, FormationMetrics, Metrics, StepAxes, UavMetrics};
 pub use recorder::{MetricsRecorder, Sample};
 pub use stats::{mean_std, MetricsError};

@@ -4,7 +4,7 @@ use nalgebra::{Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
 use super::formation::{EffortAccumulator, FormationAccumulator};
-use super::integral::Trapezoid;
+use super::integral::TrapezoidIntegral;
 use super::record::{Aggregate, Axes, Effort, FormationMetrics, Metrics, StepAxes, UavMetrics};
 use super::step::{self, StepAccumulator, StepInfo, TIME_TOLERANCE};
 
@@ -28,7 +28,7 @@ pub struct Sample<'a> {
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 struct VehicleAccumulator {
     /// Trapezoid integrals of e_a² = (target − position)_a², a = x, y, z (m²·s).
-    squared_error: [Trapezoid; 3],
+    squared_error: [TrapezoidIntegral; 3],
     /// Step accumulators per reference segment and axis, started at the segment's first sample.
     steps: Vec<Option<[StepAccumulator; 3]>>,
 }
@@ -90,7 +90,7 @@ impl MetricsRecorder {
             previous_end = end;
         }
         let vehicle = VehicleAccumulator {
-            squared_error: [Trapezoid::new(); 3],
+            squared_error: [TrapezoidIntegral::new(); 3],
             steps: vec![None; segments.len()],
         };
         Self {
