@@ -2,6 +2,8 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use nalgebra::{Vector3, Vector4};
+use quadform_model::control::ControllerKind::{Fuzzy, Pid};
+use quadform_model::disturbance::DisturbanceKind::{Nominal, Wind};
 use quadform_model::plant::{Plant, PlantInput, PlantState};
 use quadform_model::{PlantParams, Scenario, Simulation};
 use std::hint::black_box;
@@ -30,11 +32,13 @@ fn rk4(c: &mut Criterion) {
 
 fn closed_loop(c: &mut Criterion) {
     let mut g = c.benchmark_group("closed_loop");
-    for (ctrl, dist) in [("fuzzy", "nominal"), ("pid", "nominal"), ("fuzzy", "wind")] {
-        let mut s = Scenario::default();
-        s.set("controller", ctrl).unwrap();
-        s.set("disturbance.kind", dist).unwrap();
-        s.set("duration", "2.0").unwrap();
+    for (ctrl, dist) in [(Fuzzy, Nominal), (Pid, Nominal), (Fuzzy, Wind)] {
+        let mut s = Scenario {
+            controller: ctrl,
+            duration: 2.0,
+            ..Scenario::default()
+        };
+        s.disturbance.kind = dist;
         // 3 vehicles × 2000 physics steps per iteration.
         g.throughput(Throughput::Elements(3 * 2000));
         g.sample_size(20);

@@ -1,13 +1,18 @@
 //! The closed loop: reaching and holding the step, determinism, snapshots, the time grid,
 //! ground contact.
 
+use quadform_model::control::ControllerKind::{self, Fuzzy, Pid};
+use quadform_model::disturbance::DisturbanceKind::{self, Noise, Nominal, Wind};
+use quadform_model::reference::ReferenceKind;
 use quadform_model::{Scenario, Simulation};
 
-fn scenario(controller: &str, disturbance: &str, duration: f64) -> Scenario {
-    let mut s = Scenario::default();
-    s.set("controller", controller).unwrap();
-    s.set("disturbance.kind", disturbance).unwrap();
-    s.set("duration", &duration.to_string()).unwrap();
+fn scenario(controller: ControllerKind, disturbance: DisturbanceKind, duration: f64) -> Scenario {
+    let mut s = Scenario {
+        controller,
+        duration,
+        ..Scenario::default()
+    };
+    s.disturbance.kind = disturbance;
     s
 }
 
@@ -37,8 +42,8 @@ fn both_controllers_reach_and_hold_the_step_in_every_case() {
     // itself (σ = 2 cm on position) rectified through the controller; with wind by the Dryden
     // turbulence (σ_u ≈ 0.8 m/s at 2 m, correlation time L_u/V ≈ 4 s, far inside the position
     // loop's bandwidth), so the bounds are looser there.
-    for (dist, bound) in [("nominal", 0.01), ("noise", 0.15), ("wind", 0.6)] {
-        for ctrl in ["pid", "fuzzy"] {
+    for (dist, bound) in [(Nominal, 0.01), (Noise, 0.15), (Wind, 0.6)] {
+        for ctrl in [Pid, Fuzzy] {
             let s = scenario(ctrl, dist, 40.0);
             let mut sim = Simulation::new(&s).unwrap();
             let err = final_error(&mut sim, 10.0);
@@ -59,8 +64,8 @@ fn both_controllers_reach_and_hold_the_step_in_every_case() {
 
 #[test]
 fn formation_side_error_is_small_in_nominal() {
-    for ctrl in ["pid", "fuzzy"] {
-        let mut sim = Simulation::new(&scenario(ctrl, "nominal", 30.0)).unwrap();
+    for ctrl in [Pid, Fuzzy] {
+        let mut sim = Simulation::new(&scenario(ctrl, Nominal, 30.0)).unwrap();
         let m = sim.run().unwrap();
         assert!(
             m.formation.side_rms_error < 0.1,
@@ -77,8 +82,8 @@ fn formation_side_error_is_small_in_nominal() {
 
 #[test]
 fn reruns_are_bit_identical() {
-    for dist in ["nominal", "wind"] {
-        let s = scenario("fuzzy", dist, 5.0);
+    for dist in [Nominal, Wind] {
+        let s = scenario(Fuzzy, dist, 5.0);
         let a = {
             let mut sim = Simulation::new(&s).unwrap();
             sim.step_to(5.0).unwrap();
@@ -95,12 +100,12 @@ fn reruns_are_bit_identical() {
 
 #[test]
 fn seeds_change_noisy_runs() {
-    let mut s = scenario("fuzzy", "noise", 2.0);
+    let mut s = scenario(Fuzzy, Noise, 2.0);
     let a = {
         let mut sim = Simulation::new(&s).unwrap();
         sim.run().unwrap()
     };
-    s.set("seed", "2").unwrap();
+    s.seed = 2;
     let b = {
         let mut sim = Simulation::new(&s).unwrap();
         sim.run().unwrap()
@@ -110,7 +115,7 @@ fn seeds_change_noisy_runs() {
 
 #[test]
 fn snapshot_restore_continues_bit_identically() {
-    let s = scenario("fuzzy", "wind", 10.0);
+    let s = scenario(Fuzzy, Wind, 10.0);
     let mut sim = Simulation::new(&s).unwrap();
     sim.step_to(3.0).unwrap();
     let snap = sim.snapshot();
@@ -124,7 +129,7 @@ fn snapshot_restore_continues_bit_identically() {
 
 #[test]
 fn off_grid_steps_land_exactly_and_realign() {
-    let s = scenario("fuzzy", "nominal", 1.0);
+    let s = scenario(Fuzzy, Nominal, 1.0);
     let mut sim = Simulation::new(&s).unwrap();
     sim.step_to(0.0105).unwrap();
     assert_eq!(sim.time(), 0.0105);
@@ -143,7 +148,7 @@ fn off_grid_steps_land_exactly_and_realign() {
 
 #[test]
 fn vehicles_start_grounded_and_lift_off() {
-    let s = scenario("pid", "nominal", 5.0);
+    let s = scenario(Pid, Nominal, 5.0);
     let mut sim = Simulation::new(&s).unwrap();
     for i in 0..3 {
         assert!(sim.vehicle(i).grounded);
@@ -159,8 +164,8 @@ fn vehicles_start_grounded_and_lift_off() {
 #[test]
 fn a_reference_on_the_ground_keeps_vehicles_down() {
     // Commanding z = 0 from the ground: thrust never exceeds the weight, nothing moves.
-    let mut s = scenario("pid", "nominal", 3.0);
-    s.set("reference.step", "[0.0, 0.0, 0.0, 0.0]").unwrap();
+    let mut s = scenario(Pid, Nominal, 3.0);
+    s.reference.step = [0.0; 4];
     let mut sim = Simulation::new(&s).unwrap();
     sim.step_to(3.0).unwrap();
     for i in 0..3 {
@@ -173,7 +178,7 @@ fn a_reference_on_the_ground_keeps_vehicles_down() {
 
 #[test]
 fn followers_keep_their_slots_around_the_leader() {
-    let mut sim = Simulation::new(&scenario("fuzzy", "nominal", 40.0)).unwrap();
+    let mut sim = Simulation::new(&scenario(Fuzzy, Nominal, 40.0)).unwrap();
     sim.step_to(40.0).unwrap();
     let p1 = sim.vehicle(0).plant.position;
     let p2 = sim.vehicle(1).plant.position;
@@ -186,13 +191,13 @@ fn followers_keep_their_slots_around_the_leader() {
 #[test]
 fn an_external_reference_set_at_t0_drives_the_first_update() {
     // Setting the external reference before the first step equals having it from the start.
-    let mut s = scenario("fuzzy", "noise", 2.0);
-    s.set("reference.kind", "external").unwrap();
+    let mut s = scenario(Fuzzy, Noise, 2.0);
+    s.reference.kind = ReferenceKind::External;
     let mut a = Simulation::new(&s).unwrap();
     a.set_external_reference(nalgebra::Vector3::new(1.0, 1.0, 2.0), 0.0);
     a.step_to(2.0).unwrap();
     // The step reference with the same target is the same closed loop.
-    s.set("reference.kind", "step").unwrap();
+    s.reference.kind = ReferenceKind::Step;
     let mut b = Simulation::new(&s).unwrap();
     b.step_to(2.0).unwrap();
     let (va, vb) = (a.vehicle(0), b.vehicle(0));
@@ -203,7 +208,7 @@ fn an_external_reference_set_at_t0_drives_the_first_update() {
 #[test]
 fn the_trace_recorder_keeps_what_the_signals_said() {
     use quadform_model::trace::SignalTrace;
-    let mut sim = Simulation::new(&scenario("pid", "nominal", 1.0)).unwrap();
+    let mut sim = Simulation::new(&scenario(Pid, Nominal, 1.0)).unwrap();
     let mut tr = SignalTrace::of(&sim, &["uav1.z", "uav2.err.x"]).unwrap();
     assert!(SignalTrace::of(&sim, &["uav9.z"]).is_err());
     for k in 0..=10 {
