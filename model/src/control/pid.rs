@@ -77,7 +77,10 @@ impl PidState {
     /// `blocked` is the saturation direction reported by the previous update; the whole
     /// increment Ts·e is dropped when sign(e) equals it. `frozen` drops it unconditionally.
     /// A `wrapped` input differences its errors modulo 2π (yaw).
-    #[inline]
+    ///
+    /// Always inlined: every PID-form law calls it, and as a call it costs about 20 more
+    /// instructions per channel update.
+    #[inline(always)]
     pub fn advance(&mut self, input: &ChannelInput, cfg: &PidConfig) -> PidTerms {
         let ChannelInput {
             error: e,
