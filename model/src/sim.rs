@@ -283,7 +283,8 @@ impl Simulation {
         self.signals.id(name)
     }
 
-    /// The current value of a signal (design §16.1), in its unit (m, rad, m/s, rad/s, m²).
+    /// The current value of a signal (design §16.1) in SI units: m, rad, m/s, rad/s for states,
+    /// rad/s for motors, 1/s², 1/s³, 1/s for gains, m² for `mse.*`.
     pub fn signal(&self, id: SignalId) -> f64 {
         let st = &self.state;
         match id {

@@ -13,9 +13,9 @@ use crate::channel::Channel;
 use crate::error::ConfigError;
 
 /// A channel's memory in a snapshot. Every registered law keeps the discrete PID states
-/// (design §3: PID and fuzzy channels share them), so the memory is those and a snapshot
-/// holds them as it always did; a law with memory of another shape makes this an enum of
-/// shapes, which changes the FMU state format (its version in fmu/src/state.rs).
+/// (design §3: PID and fuzzy channels share them), so a snapshot holds one [`PidState`] per
+/// channel; a law with memory of another shape makes this an enum of shapes, which changes the
+/// FMU state format (its version in fmu/src/state.rs).
 pub type ChannelMemory = PidState;
 
 /// One channel's law, built from the configuration.
