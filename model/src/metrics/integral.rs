@@ -13,10 +13,6 @@ pub struct TrapezoidIntegral {
     integral: f64,
 }
 
-/// The former name, kept while the tuner (tuner/src/tune/objective.rs) still uses it; the
-/// fuzzy membership shape is `fuzzy::Trapezoid`. New code names [`TrapezoidIntegral`].
-pub type Trapezoid = TrapezoidIntegral;
-
 impl TrapezoidIntegral {
     /// An empty integral.
     pub fn new() -> Self {

@@ -3,8 +3,8 @@
 //! the `Simulation`, the `fmu:` one from the FMU's `uavN.err.*` outputs
 //! ([`crate::fmu_backend`]), with one sampler so that their figures agree bit for bit.
 
-use quadform_model::metrics::integral::Trapezoid;
 use quadform_model::metrics::Axes;
+use quadform_model::metrics::TrapezoidIntegral;
 use quadform_model::signals::SignalId;
 use quadform_model::{Scenario, Simulation};
 use serde::Serialize;
@@ -92,8 +92,8 @@ pub fn integrate_errors(
 ) -> Result<ErrorRecord, String> {
     let m = 3 * vehicles;
     let mut e = vec![0.0; m];
-    let mut squared = vec![Trapezoid::new(); m];
-    let (mut iae, mut itae) = (Trapezoid::new(), Trapezoid::new());
+    let mut squared = vec![TrapezoidIntegral::new(); m];
+    let (mut iae, mut itae) = (TrapezoidIntegral::new(), TrapezoidIntegral::new());
     let mut push = |t: f64, e: &[f64]| {
         let mut abs = 0.0;
         for (acc, v) in squared.iter_mut().zip(e) {
@@ -131,7 +131,7 @@ pub fn integrate_errors(
     Ok(ErrorRecord {
         integrals: ErrorIntegrals {
             iae: iae.integral() / mf,
-            ise: squared.iter().map(Trapezoid::integral).sum::<f64>() / mf,
+            ise: squared.iter().map(TrapezoidIntegral::integral).sum::<f64>() / mf,
             itae: itae.integral() / mf,
         },
         mse: per_vehicle(&|v| v),
