@@ -1,8 +1,7 @@
 //! `quadform simulate`: one run, a CSV trace and the metrics.
 
 use anyhow::Context;
-use quadform_model::{Named, Preset, Simulation};
-use serde_json::json;
+use quadform_model::{Named, Preset, RunReport, Simulation};
 
 use crate::cli::exit::{CliError, CliResult};
 use crate::cli::SimulateArgs;
@@ -69,17 +68,7 @@ pub fn run(args: &SimulateArgs) -> CliResult<()> {
         }
     };
 
-    let report = json!({
-        "scenario": scenario.disturbance.kind,
-        "controller": scenario.controller,
-        "reference": scenario.reference.kind,
-        "seed": scenario.seed,
-        "duration": scenario.duration,
-        "uavs": metrics.uavs,
-        "aggregate": metrics.aggregate,
-        "formation": metrics.formation,
-        "effort": metrics.effort,
-    });
+    let report = RunReport::new(&scenario, metrics.clone()).to_json();
     if args.json {
         crate::outln!(
             "{}",
