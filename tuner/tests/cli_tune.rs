@@ -1,11 +1,24 @@
 //! `quadform tune` on the command line: reports, refusals and their exit codes, a time-limited
 //! run resumed to the uninterrupted result, tuned presets and tuned FMUs written from the result,
-//! and problems with the FMU library found before the search.
+//! problems with the FMU library found before the search; and what a second process, a kill or
+//! a directory in the way does: the output directory's lock, reports replaced whole, killed
+//! runs' leftovers removed, --write-fmu onto a directory refused up front.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use quadform_model::Scenario;
+use quadform_output::{LOCK_FILE, TEMP_PREFIX};
+
+/// The entries of `dir`, sorted.
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
 
 fn scratch(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
@@ -245,14 +258,11 @@ fn write_fmu_problems_are_found_before_the_search() {
         err.contains("--write-fmu") && err.contains("libm.so.6"),
         "{err}"
     );
-    let searched = std::fs::read_dir(&out).map(|d| d.count()).unwrap_or(0);
-    assert_eq!(searched, 0, "nothing was evaluated");
+    assert_eq!(names(&out), [LOCK_FILE], "nothing was evaluated");
     assert!(!dir.join("t.fmu").exists());
-    let leftovers: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .filter_map(|e| e.ok())
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| n.starts_with("t.fmu"))
+    let leftovers: Vec<_> = names(&dir)
+        .into_iter()
+        .filter(|n| n.starts_with("t.fmu") || n.starts_with(TEMP_PREFIX))
         .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
 }
@@ -295,4 +305,178 @@ fn a_tuned_pid_says_so_in_tuned_toml() {
         .clone();
     let got = tuned.get(&key).and_then(|t| t.as_float()).unwrap();
     assert_eq!(got, v["best"]["params"][&key].as_f64().unwrap(), "{key}");
+}
+
+/// `quadform tune --job JOB --out OUT --json ARGS…`, not yet run.
+fn tune_cmd(job: &Path, out: &Path, args: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_quadform"));
+    c.args(["tune", "--json", "--job"])
+        .arg(job)
+        .arg("--out")
+        .arg(out)
+        .args(args);
+    c
+}
+
+fn succeeded(r: &std::process::Output) -> serde_json::Value {
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    serde_json::from_slice(&r.stdout).unwrap()
+}
+
+/// Polls `ready` until it holds, then kills `child` (SIGKILL on Unix). Fails if the child ends
+/// on its own first.
+fn kill_when(child: &mut std::process::Child, what: &str, mut ready: impl FnMut() -> bool) {
+    let began = std::time::Instant::now();
+    while !ready() {
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("the run ended ({status}) before {what}");
+        }
+        assert!(
+            began.elapsed() < std::time::Duration::from_secs(60),
+            "{what}: not within a minute"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+}
+
+#[test]
+fn a_second_run_on_one_output_directory_is_refused() {
+    use quadform_output::DirLock;
+    let dir = scratch("locked");
+    let job = dir.join("job.toml");
+    std::fs::write(&job, CLI_JOB).unwrap();
+    let out = dir.join("out");
+    // Another process's run: its lock and its report.
+    let held = DirLock::acquire(&out).unwrap();
+    std::fs::write(out.join("report.json"), "another job's report").unwrap();
+    let r = tune_cmd(&job, &out, &[]).output().unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("--out: ") && err.contains("is in use by another quadform process"),
+        "{err}"
+    );
+    assert_eq!(names(&out), [LOCK_FILE, "report.json"]);
+    assert_eq!(
+        std::fs::read_to_string(out.join("report.json")).unwrap(),
+        "another job's report"
+    );
+    // The tuned FMU's directory, when another, is the run's too.
+    let fmu_dir = dir.join("fmu");
+    let fmu_held = DirLock::acquire(&fmu_dir).unwrap();
+    drop(held);
+    let r = tune_cmd(&job, &out, &["--write-fmu"])
+        .arg(fmu_dir.join("t.fmu"))
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("--write-fmu: ") && err.contains("is in use by another quadform process"),
+        "{err}"
+    );
+    assert_eq!(names(&out), [LOCK_FILE, "report.json"]);
+    assert_eq!(names(&fmu_dir), [LOCK_FILE]);
+    drop(fmu_held);
+}
+
+#[test]
+fn write_fmu_onto_a_directory_fails_before_the_search() {
+    let dir = scratch("write_fmu_dir");
+    let job = dir.join("job.toml");
+    std::fs::write(&job, CLI_JOB).unwrap();
+    let (out, target) = (dir.join("out"), dir.join("t.fmu"));
+    std::fs::create_dir(&target).unwrap();
+    let began = std::time::Instant::now();
+    let r = tune_cmd(&job, &out, &["--write-fmu"])
+        .arg(&target)
+        .output()
+        .unwrap();
+    let took = began.elapsed();
+    assert_eq!(r.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains(&format!("--write-fmu {}: is a directory", target.display())),
+        "{err}"
+    );
+    assert!(took < std::time::Duration::from_secs(1), "took {took:?}");
+    assert_eq!(names(&out), [LOCK_FILE], "no trace line, no checkpoint");
+    assert!(names(&target).is_empty());
+}
+
+#[test]
+fn reports_are_replaced_whole_and_what_killed_runs_left_is_removed() {
+    let dir = scratch("whole_files");
+    let job = dir.join("job.toml");
+    std::fs::write(&job, CLI_JOB).unwrap();
+    let out = dir.join("out");
+    succeeded(&tune_cmd(&job, &out, &[]).output().unwrap());
+    // The reports as they are, kept by second links; and leftovers of killed runs.
+    let old = dir.join("old");
+    std::fs::create_dir(&old).unwrap();
+    let reports = ["report.json", "report.md", "tuned.toml", "convergence.png"];
+    for f in reports {
+        std::fs::hard_link(out.join(f), old.join(f)).unwrap();
+    }
+    let before: Vec<Vec<u8>> = reports
+        .iter()
+        .map(|f| std::fs::read(old.join(f)).unwrap())
+        .collect();
+    std::fs::write(out.join(format!("{TEMP_PREFIX}abc.json")), "{\"half").unwrap();
+    // Run again, the job writes its reports again: each a new file renamed into place, the
+    // old one never rewritten in place.
+    succeeded(&tune_cmd(&job, &out, &["--fresh"]).output().unwrap());
+    use std::os::unix::fs::MetadataExt;
+    let ino = |p: &Path| std::fs::metadata(p).unwrap().ino();
+    for (f, was) in reports.iter().zip(&before) {
+        assert_ne!(
+            ino(&out.join(f)),
+            ino(&old.join(f)),
+            "{f} rewritten in place"
+        );
+        assert_eq!(&std::fs::read(old.join(f)).unwrap(), was, "{f}");
+    }
+    assert!(
+        names(&out).iter().all(|n| !n.starts_with(TEMP_PREFIX)),
+        "{:?}",
+        names(&out)
+    );
+}
+
+#[test]
+fn what_a_killed_write_fmu_left_is_removed_by_the_next_run() {
+    let dir = scratch("killed_fmu");
+    let job = dir.join("job.toml");
+    std::fs::write(&job, CLI_JOB).unwrap();
+    let (out, fmu_dir) = (dir.join("out"), dir.join("fmu"));
+    let target = fmu_dir.join("t.fmu");
+    let staged = || {
+        std::fs::read_dir(&fmu_dir)
+            .map(|d| d.filter_map(|e| e.ok()).any(|e| e.file_name() != LOCK_FILE))
+            .unwrap_or(false)
+    };
+    // Killed while it writes the trial FMU.
+    let mut child = tune_cmd(&job, &out, &["--write-fmu"])
+        .arg(&target)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    kill_when(&mut child, "the FMU was staged", staged);
+    let left: Vec<String> = names(&fmu_dir)
+        .into_iter()
+        .filter(|n| n != LOCK_FILE)
+        .collect();
+    assert!(!left.is_empty());
+    assert!(!target.exists());
+    // The next run removes it as it takes the directory (this one then stops: no library).
+    let r = tune_cmd(&job, &out, &["--write-fmu"])
+        .arg(&target)
+        .env("QUADFORM_FMU_LIBRARY", "/no/such/lib.so")
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    assert_eq!(names(&fmu_dir), [LOCK_FILE], "left by the kill: {left:?}");
 }

@@ -16,7 +16,7 @@ use quadform_tune::{tune, RunOptions, SearchStatus, TuneRequest};
 
 /// A tuner error worded for the command line (naming the flags that fix it); the exit code
 /// stays the library's class ([`CliError`]'s `From<TuneError>`).
-fn on_command_line(e: TuneError) -> CliError {
+fn on_command_line(e: TuneError, out: &std::path::Path) -> CliError {
     let worded = match &e {
         TuneError::Refused(r @ Refusal::Finished { .. }) => Some(format!(
             "{r}; pass --fresh to run it again (or --resume --write-fmu OUT.fmu to package it)"
@@ -25,6 +25,12 @@ fn on_command_line(e: TuneError) -> CliError {
             "{r}; pass --resume to continue it or --fresh to start over"
         )),
         TuneError::Refused(r @ Refusal::NoCheckpoint { .. }) => Some(format!("--resume: {r}")),
+        TuneError::Refused(r @ Refusal::InUse { dir }) if dir == out => Some(format!("--out: {r}")),
+        TuneError::Refused(r @ Refusal::InUse { .. }) => Some(format!("--write-fmu: {r}")),
+        TuneError::Refused(Refusal::Directory { path }) => Some(format!(
+            "--write-fmu {}: is a directory; give the path of the .fmu file to write",
+            path.display()
+        )),
         TuneError::VehicleCount { .. } => Some(format!("{e} (build-fmu --vehicles N)")),
         TuneError::Fmu { path, message } => {
             Some(format!("--write-fmu {}: {message}", path.display()))
@@ -165,7 +171,7 @@ pub fn run(args: &TuneArgs) -> CliResult<()> {
     };
     let done = pool
         .install(|| tune(&job, &request))
-        .map_err(on_command_line)?;
+        .map_err(|e| on_command_line(e, &args.out))?;
     if let Some(fmu) = &done.fmu {
         if !args.json {
             crate::outln!("tuned QuadFormation FMU: {}", fmu.display())?;

@@ -5,9 +5,10 @@
 //! postcard: format version, job hash, status, the loop's phase with its solver state, the
 //! number of evaluations, the swarm's share and the trace length), `evaluations-<hash>.bin`
 //! (every evaluation as little-endian f64s, cost then u: exact on resume) and the JSONL trace
-//! `trace-<hash>.jsonl` ([`crate::trace`]). The checkpoint is written atomically (temporary
-//! file, fsync, rename) after the records and the trace are on disk, so a resume truncates both
-//! to what it recorded and continues bit for bit. The phase is opaque here: the search loop
+//! `trace-<hash>.jsonl` ([`crate::trace`]). The checkpoint is written whole or not at all
+//! (temporary file in the same directory, fsync, rename, fsync of the directory) after the
+//! records and the trace are on disk, so a resume truncates both to what it recorded (a torn
+//! last trace line of a killed run included) and continues bit for bit. The phase is opaque here: the search loop
 //! ([`crate::search`]) owns it.
 
 use std::fs::{self, File, OpenOptions};
@@ -167,25 +168,22 @@ fn read<P: DeserializeOwned>(path: &Path) -> Result<Option<Checkpoint<P>>, TuneE
     Ok(Some(ck))
 }
 
-/// Writes the checkpoint `ck` to `path` atomically.
+/// Writes the checkpoint `ck` to `path` whole or not at all: a temporary file in the same
+/// directory, fsync, rename ([`quadform_output::write`]), then an fsync of the directory so
+/// that the rename itself is on disk before the search goes on.
 pub fn save<P: Serialize>(path: &Path, ck: &Checkpoint<P>) -> Result<(), TuneError> {
     let mut bytes = MAGIC.to_vec();
     bytes.extend(
         postcard::to_stdvec(ck)
             .map_err(|e| TuneError::io(path, format!("encoding checkpoint: {e}")))?,
     );
-    write_atomic(path, &bytes)
-}
-
-/// Writes `bytes` to `path` atomically: a temporary file in the same directory, fsync, rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), TuneError> {
-    let tmp = path.with_extension("tmp");
-    let mut f = File::create(&tmp).map_err(|e| TuneError::io(&tmp, e))?;
-    f.write_all(bytes).map_err(|e| TuneError::io(&tmp, e))?;
-    f.sync_all().map_err(|e| TuneError::io(&tmp, e))?;
-    drop(f);
-    fs::rename(&tmp, path).map_err(|e| TuneError::io(path, e))?;
+    quadform_output::write(path, &bytes).map_err(|e| TuneError::io(path, e))?;
     if let Some(dir) = path.parent() {
+        let dir = if dir.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            dir
+        };
         if let Ok(d) = File::open(dir) {
             let _ = d.sync_all();
         }

@@ -26,7 +26,7 @@ pub enum TuneError {
         fmu: usize,
         scenario: usize,
     },
-    /// What the search directory holds does not allow the requested start.
+    /// What is on disk does not allow the requested start.
     #[error(transparent)]
     Refused(#[from] Refusal),
     /// No shared library to package the tuned FMU `target` with.
@@ -46,7 +46,9 @@ pub enum TuneError {
     Runtime(String),
 }
 
-/// Why a search cannot start from what its directory holds (design §11, checkpoint and resume).
+/// Why a run cannot start from what is on disk (design §11, checkpoint and resume): what the
+/// job's checkpoint says, a directory another process is using, a directory where an output
+/// file is to go.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum Refusal {
     /// The job has finished; a fresh start or a reopening of the result was not asked for.
@@ -74,6 +76,12 @@ pub enum Refusal {
     /// Resuming was asked for, but the directory holds no checkpoint of the job.
     #[error("no checkpoint of job {job} in {}", dir.display())]
     NoCheckpoint { job: String, dir: PathBuf },
+    /// Another process holds the lock of an output directory ([`quadform_output::DirLock`]).
+    #[error("{}", quadform_output::LockError::Busy(dir.clone()))]
+    InUse { dir: PathBuf },
+    /// An output file is to be written where a directory is.
+    #[error("{} is a directory, not a file to write", path.display())]
+    Directory { path: PathBuf },
 }
 
 /// Why no FMU library was found (see [`crate::write_fmu`]).

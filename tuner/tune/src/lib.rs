@@ -10,8 +10,8 @@
 //! - [`search`]: the search loop (argmin particle swarm + Nelder–Mead, budget, time limit);
 //!   [`checkpoint`]: its checkpoint file and resume rules; [`observe`]: what watches it, the
 //!   JSONL [`trace`] and the [`progress`] bar.
-//! - [`run`]: a whole tuning run (baselines, search, validation, reports, tuned FMU) and the
-//!   search of a job on any objective.
+//! - [`run`]: a whole tuning run (its directories' locks, baselines, search, validation,
+//!   reports, tuned FMU) and the search of a job on any objective.
 //! - [`identity`]: the job hash and crate versions.
 //! - [`report`]: JSON and Markdown reports, convergence plot, the tuned preset patch.
 //! - [`write_fmu`]: a QuadFormation.fmu with the tuned start values.

@@ -2,14 +2,19 @@
 //! held-out validation, the reports in the output directory and, when asked, the tuned FMU
 //! (tried once before the search, so that a problem with it costs no search time). A front end
 //! turns its arguments into a [`TuneRequest`] and shows the [`TuneSummary`].
+//!
+//! The run holds its output directory's lock ([`DirLock`]) throughout, and that of the tuned
+//! FMU's directory when it is another; taking them removes what killed runs left there. Every
+//! output is written whole or not at all.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use quadform_model::Scenario;
+use quadform_output::{DirLock, LockError};
 
 use crate::checkpoint::SearchStatus;
-use crate::error::TuneError;
+use crate::error::{Refusal, TuneError};
 use crate::identity::job_hash;
 use crate::job::Job;
 use crate::objective::{Engine, Objective, SimObjective};
@@ -68,12 +73,54 @@ fn costs(c: &Comparison) -> Costs {
 }
 
 fn write(path: &Path, text: &str) -> Result<(), TuneError> {
-    std::fs::write(path, text).map_err(|e| TuneError::io(path, e))
+    quadform_output::write(path, text).map_err(|e| TuneError::io(path, e))
+}
+
+fn lock(dir: &Path) -> Result<DirLock, TuneError> {
+    DirLock::acquire(dir).map_err(|e| match e {
+        LockError::Busy(dir) => Refusal::InUse { dir }.into(),
+        LockError::Io(dir, e) => TuneError::io(&dir, format!("cannot lock: {e}")),
+    })
+}
+
+/// The lock of the directory the tuned FMU `target` goes to, unless that is `out`, whose lock
+/// the run holds already. A directory in the target's place is refused here, before any work.
+fn lock_fmu_dir(target: &Path, out: &Path) -> Result<Option<DirLock>, TuneError> {
+    if std::fs::symlink_metadata(target).is_ok_and(|m| m.is_dir()) {
+        return Err(Refusal::Directory {
+            path: target.to_path_buf(),
+        }
+        .into());
+    }
+    let dir = match target.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let same = match (dir.canonicalize(), out.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    if same {
+        return Ok(None);
+    }
+    DirLock::acquire(dir).map(Some).map_err(|e| match e {
+        LockError::Busy(dir) => Refusal::InUse { dir }.into(),
+        e @ LockError::Io(..) => TuneError::Fmu {
+            path: target.to_path_buf(),
+            message: e.to_string(),
+        },
+    })
 }
 
 /// Runs (or resumes) `job` as `request` says and writes `report.json`, `report.md`,
 /// `tuned.toml` and `convergence.png` into the output directory.
 pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> {
+    let out = &request.options.dir;
+    let _lock = lock(out)?;
+    let _fmu_lock = match &request.write_fmu {
+        Some(p) => lock_fmu_dir(p, out)?,
+        None => None,
+    };
     let base = search_base(job)?;
     let hash = job_hash(job, &base);
     let engine = Engine::open(&job.backend)?;
@@ -98,7 +145,6 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
         threads: request.threads,
         wall_time: request.began.elapsed().as_secs_f64(),
     };
-    let out = &request.options.dir;
     let text = serde_json::to_string_pretty(&report.json())
         .map_err(|e| TuneError::Runtime(format!("report.json: {e}")))?;
     write(&out.join("report.json"), &text)?;
@@ -146,7 +192,8 @@ pub fn search_base(job: &Job) -> Result<Scenario, TuneError> {
 }
 
 /// Runs (or resumes) the search of `job` on `objective`: the machinery [`tune`] uses, with
-/// any objective. Returns the space (to map the best point back) and the outcome.
+/// any objective. Returns the space (to map the best point back) and the outcome. The caller
+/// keeps other processes out of `opts.dir` ([`tune`] holds its [`DirLock`]).
 pub fn tune_with(
     job: &Job,
     objective: &dyn Objective,

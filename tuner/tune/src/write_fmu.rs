@@ -7,6 +7,10 @@
 //! for 1 s and compared with its own `extra/` reference result (computed by this process's
 //! model), so a stale or foreign library is reported here, not in the user's FMI tool. The
 //! same write is tried once on the search base before the search starts.
+//!
+//! The archives are staged beside the target under [`quadform_output::TEMP_PREFIX`] names, so
+//! that what a killed run left there is removed when the next run takes the directory's lock
+//! (see [`crate::run`]).
 
 use std::path::{Path, PathBuf};
 
@@ -42,11 +46,15 @@ impl FmuTarget {
         result.map(|()| target)
     }
 
-    /// Writes the FMU of `tuned`; `origin` (one line) heads its start.toml.
+    /// Writes the FMU of `tuned`, whole or not at all; `origin` (one line) heads its
+    /// start.toml.
     pub fn write(&self, tuned: &Scenario, origin: &str) -> Result<(), TuneError> {
         let staged = self.sibling("staged");
         let result = self.write_to(tuned, origin, &staged).and_then(|()| {
-            std::fs::rename(&staged, &self.path).map_err(|e| self.fail(e.to_string()))
+            let on_disk = std::fs::File::open(&staged).and_then(|f| f.sync_all());
+            on_disk
+                .and_then(|()| std::fs::rename(&staged, &self.path))
+                .map_err(|e| self.fail(e.to_string()))
         });
         if result.is_err() {
             let _ = std::fs::remove_file(&staged);
@@ -63,9 +71,10 @@ impl FmuTarget {
         check(file).map_err(|m| self.fail(format!("{m} (library {})", self.library.display())))
     }
 
-    /// `<OUT.fmu>.<what>-<pid>` beside the target.
+    /// `<TEMP_PREFIX><OUT.fmu>.<what>-<pid>` beside the target.
     fn sibling(&self, what: &str) -> PathBuf {
-        let mut name = self.path.file_name().unwrap_or_default().to_os_string();
+        let mut name = std::ffi::OsString::from(quadform_output::TEMP_PREFIX);
+        name.push(self.path.file_name().unwrap_or_default());
         name.push(format!(".{what}-{}", std::process::id()));
         self.path.with_file_name(name)
     }

@@ -237,6 +237,29 @@ fn resume_after_a_kill_reproduces_the_uninterrupted_result() {
             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| tune_with(&job, &Bowl, &o)));
         assert!(r.is_err(), "the kill hook at {kill} did not fire");
     }
+    // The kill tore the last line of the trace and the last record: both are cut back to what
+    // the checkpoint recorded.
+    let trace_name = whole
+        .trace
+        .file_name()
+        .unwrap()
+        .to_string_lossy()
+        .into_owned();
+    let append = |name: String, bytes: &[u8]| {
+        use std::io::Write;
+        let mut f = std::fs::OpenOptions::new()
+            .append(true)
+            .open(dir.join(name))
+            .unwrap();
+        f.write_all(bytes).unwrap();
+    };
+    append(trace_name.clone(), b"{\"eval\":333,\"phase\":\"pol");
+    append(
+        trace_name
+            .replace("trace-", "evaluations-")
+            .replace(".jsonl", ".bin"),
+        &[0x3f; 13],
+    );
     let o = RunOptions {
         resume: true,
         ..opts(&dir)
