@@ -1,8 +1,10 @@
 //! `quadform tune` on the command line: reports, refusals and their exit codes, a time-limited
 //! run resumed to the uninterrupted result, tuned presets and tuned FMUs written from the result,
-//! problems with the FMU library found before the search; and what a second process, a kill or
-//! a directory in the way does: the output directory's lock, reports replaced whole, killed
-//! runs' leftovers removed, --write-fmu onto a directory refused up front.
+//! problems with the FMU library found before the search; and what a kill, a second process or
+//! a directory in the way does: a run killed between its search and its report finished by
+//! --resume, --resume before the first checkpoint starting the job, the output directory's
+//! lock, reports replaced whole, killed runs' leftovers removed, --write-fmu onto a directory
+//! refused up front.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -60,11 +62,6 @@ fn tune_command_reports_json_and_refuses_to_rerun_a_finished_job() {
     std::fs::write(&job, CLI_JOB).unwrap();
     let out = dir.join("out");
     let (jobs, outs) = (job.to_str().unwrap(), out.to_str().unwrap());
-    // Nothing to resume yet: a usage error that names the flag.
-    let r = quadform(&["tune", "--job", jobs, "--out", outs, "--resume"]);
-    assert_eq!(r.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&r.stderr);
-    assert!(err.contains("--resume: no checkpoint of job"), "{err}");
     let r = quadform(&[
         "tune",
         "--job",
@@ -307,6 +304,24 @@ fn a_tuned_pid_says_so_in_tuned_toml() {
     assert_eq!(got, v["best"]["params"][&key].as_f64().unwrap(), "{key}");
 }
 
+/// A short search and a long validation: a run can be killed between the two.
+const SLOW_REPORT_JOB: &str = r#"
+max_evals = 8
+[training]
+scenarios = ["nominal", "noise"]
+seeds = [5, 6]
+duration = 1.5
+[validation]
+seeds = [7, 8, 9, 10, 11, 12, 13, 14]
+duration = 8.0
+[solver]
+particles = 4
+pso_fraction = 0.5
+[params.z]
+kp_min = [0.3, 4.0]
+kd_min = [0.5, 5.0]
+"#;
+
 /// `quadform tune --job JOB --out OUT --json ARGS…`, not yet run.
 fn tune_cmd(job: &Path, out: &Path, args: &[&str]) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_quadform"));
@@ -339,6 +354,108 @@ fn kill_when(child: &mut std::process::Child, what: &str, mut ready: impl FnMut(
     }
     child.kill().unwrap();
     child.wait().unwrap();
+}
+
+#[test]
+fn a_tune_killed_between_its_search_and_its_report_is_finished_by_resume() {
+    use quadform_tune::SearchStatus;
+    let dir = scratch("killed_report");
+    let job = dir.join("job.toml");
+    std::fs::write(&job, SLOW_REPORT_JOB).unwrap();
+    let (whole, out) = (dir.join("whole"), dir.join("killed"));
+    let v = succeeded(&tune_cmd(&job, &whole, &[]).output().unwrap());
+    let hash = v["job_hash"].as_str().unwrap();
+    let evaluations = v["evaluations"].as_u64().unwrap();
+    let trace_file = format!("trace-{hash}.jsonl");
+
+    // Killed once the trace holds every evaluation and the checkpoint says the search has
+    // finished: while the validation runs, before any report.
+    let mut child = tune_cmd(&job, &out, &[])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    kill_when(&mut child, "the search finished", || {
+        let lines = std::fs::read(out.join(&trace_file))
+            .map(|t| t.iter().filter(|&&b| b == b'\n').count() as u64)
+            .unwrap_or(0);
+        lines == evaluations
+            && matches!(
+                quadform_tune::recorded(&out, hash),
+                Ok(Some((SearchStatus::Finished, _)))
+            )
+    });
+    assert!(!out.join("report.json").exists(), "killed after its report");
+    let trace = std::fs::read(out.join(&trace_file)).unwrap();
+    assert_eq!(trace, std::fs::read(whole.join(&trace_file)).unwrap());
+
+    // A plain run says what is missing and how to finish it.
+    let r = tune_cmd(&job, &out, &[]).output().unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("stopped before its report was written") && err.contains("--resume"),
+        "{err}"
+    );
+    // --resume writes the report from the recorded result: no new evaluation, the result of
+    // the uninterrupted run.
+    let got = succeeded(&tune_cmd(&job, &out, &["--resume"]).output().unwrap());
+    assert_eq!(got["evaluations"], evaluations);
+    assert_eq!(got["resumed_at"], evaluations);
+    for key in ["best", "training", "validation", "history", "status"] {
+        assert_eq!(got[key], v[key], "{key}");
+    }
+    assert_eq!(std::fs::read(out.join(&trace_file)).unwrap(), trace);
+    let on_disk: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+    assert_eq!(on_disk, got);
+    for f in ["report.md", "convergence.png"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let tuned = |d: &Path| {
+        Scenario::from_toml_str(&std::fs::read_to_string(d.join("tuned.toml")).unwrap()).unwrap()
+    };
+    assert_eq!(tuned(&out), tuned(&whole));
+    // Now finished and reported: refused as any finished job.
+    let r = tune_cmd(&job, &out, &["--resume"]).output().unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("already finished"));
+}
+
+#[test]
+fn resume_before_the_first_checkpoint_starts_the_job() {
+    let dir = scratch("resume_nothing");
+    let job = dir.join("job.toml");
+    std::fs::write(&job, CLI_JOB).unwrap();
+    let j = quadform_tune::Job::from_toml_str(CLI_JOB).unwrap();
+    let hash = quadform_tune::job_hash(&j, &quadform_tune::search_base(&j).unwrap());
+    // What a run killed before its first checkpoint leaves: records and a torn trace line.
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(
+        out.join(format!("trace-{hash}.jsonl")),
+        "{\"eval\":0,\"phase\":\"sw",
+    )
+    .unwrap();
+    std::fs::write(out.join(format!("evaluations-{hash}.bin")), [7u8; 20]).unwrap();
+    let r = tune_cmd(&job, &out, &["--resume"]).output().unwrap();
+    let v = succeeded(&r);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains(&format!("note: --resume: no checkpoint of job {hash}")),
+        "{err}"
+    );
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert_eq!(v["job_hash"], hash.as_str());
+    assert_eq!(v["resumed_at"], serde_json::Value::Null);
+    // The same as a run started without --resume.
+    let plain = dir.join("plain");
+    let w = succeeded(&tune_cmd(&job, &plain, &[]).output().unwrap());
+    for key in ["best", "evaluations", "validation"] {
+        assert_eq!(v[key], w[key], "{key}");
+    }
+    let trace = |d: &Path| std::fs::read(d.join(format!("trace-{hash}.jsonl"))).unwrap();
+    assert_eq!(trace(&out), trace(&plain));
 }
 
 #[test]

@@ -12,7 +12,7 @@ use quadform_tune::error::{LibraryProblem, Refusal, TuneError};
 use quadform_tune::job::Job;
 use quadform_tune::job_file::DEFAULT_JOB;
 use quadform_tune::report::seeds_text;
-use quadform_tune::{tune, RunOptions, SearchStatus, TuneRequest};
+use quadform_tune::{tune, Notice, RunOptions, SearchStatus, TuneRequest};
 
 /// A tuner error worded for the command line (naming the flags that fix it); the exit code
 /// stays the library's class ([`CliError`]'s `From<TuneError>`).
@@ -21,10 +21,13 @@ fn on_command_line(e: TuneError, out: &std::path::Path) -> CliError {
         TuneError::Refused(r @ Refusal::Finished { .. }) => Some(format!(
             "{r}; pass --fresh to run it again (or --resume --write-fmu OUT.fmu to package it)"
         )),
+        TuneError::Refused(r @ Refusal::Unreported { .. }) => Some(format!(
+            "{r}; pass --resume to write it from the recorded result (no new search) or --fresh \
+             to start over"
+        )),
         TuneError::Refused(r @ Refusal::Unfinished { .. }) => Some(format!(
             "{r}; pass --resume to continue it or --fresh to start over"
         )),
-        TuneError::Refused(r @ Refusal::NoCheckpoint { .. }) => Some(format!("--resume: {r}")),
         TuneError::Refused(r @ Refusal::InUse { dir }) if dir == out => Some(format!("--out: {r}")),
         TuneError::Refused(r @ Refusal::InUse { .. }) => Some(format!("--write-fmu: {r}")),
         TuneError::Refused(Refusal::Directory { path }) => Some(format!(
@@ -119,6 +122,13 @@ fn command_line() -> String {
         .join(" ")
 }
 
+/// A notice of the run, worded for the command line.
+fn note(n: &Notice) {
+    match n {
+        Notice::NothingToResume { .. } => eprintln!("note: --resume: {n}"),
+    }
+}
+
 /// `quadform tune`.
 pub fn run(args: &TuneArgs) -> CliResult<()> {
     let began = Instant::now();
@@ -160,14 +170,16 @@ pub fn run(args: &TuneArgs) -> CliResult<()> {
             time_limit,
             progress: !args.json,
             checkpoint_interval: Duration::from_secs(1),
-            // `--resume --write-fmu` packages a finished job from its recorded result.
-            reopen_finished: args.write_fmu.is_some(),
+            // The run reopens a finished job itself when its report is missing or an FMU is
+            // asked for (`--resume --write-fmu` packages it from its recorded result).
+            reopen_finished: false,
             kill_after: None,
         },
         write_fmu: args.write_fmu.clone(),
         command: command_line(),
         threads,
         began,
+        notify: note,
     };
     let done = pool
         .install(|| tune(&job, &request))

@@ -73,7 +73,8 @@ pub struct Checkpoint<P> {
 /// How a search may start from what its directory holds.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct ResumePolicy {
-    /// Continue from the job's checkpoint (required when an unfinished one exists).
+    /// Continue from the job's checkpoint (required when an unfinished one exists; without
+    /// one, the search starts from the beginning).
     pub resume: bool,
     /// Delete the job's checkpoint, records and trace first.
     pub fresh: bool,
@@ -83,9 +84,8 @@ pub struct ResumePolicy {
 }
 
 /// The checkpoint a search starts from: the job's own when resuming, else a new one at
-/// `init` (with no evaluation). Applies [`ResumePolicy`]: a checkpoint of another job is an
-/// error, a finished job is refused unless reopened, an unfinished one needs `resume`, and
-/// `resume` needs a checkpoint.
+/// `init` (with no evaluation). Applies [`ResumePolicy`] (see [`admit`]); `fresh` first deletes
+/// the job's files.
 pub fn start<P: DeserializeOwned>(
     files: &JobFiles,
     dir: &Path,
@@ -103,45 +103,73 @@ pub fn start<P: DeserializeOwned>(
             }
         }
     }
+    let ck = read::<P>(&files.checkpoint)?;
+    admit(ck.as_ref(), files, dir, job_hash, policy)?;
+    Ok(ck.unwrap_or_else(|| Checkpoint {
+        version: CHECKPOINT_VERSION,
+        job_hash: job_hash.into(),
+        status: SearchStatus::Running,
+        phase: init,
+        rows: 0,
+        swarm_evaluations: 0,
+        trace_bytes: 0,
+    }))
+}
+
+/// What [`start`] would start from, without changing anything: the recorded checkpoint's status
+/// and evaluation count, or `None` when the search starts from the beginning (no checkpoint,
+/// or `fresh`); the refusal `start` would return.
+pub fn survey<P: DeserializeOwned>(
+    files: &JobFiles,
+    dir: &Path,
+    job_hash: &str,
+    policy: ResumePolicy,
+) -> Result<Option<(SearchStatus, u64)>, TuneError> {
+    if policy.fresh {
+        return Ok(None);
+    }
+    let ck = read::<P>(&files.checkpoint)?;
+    admit(ck.as_ref(), files, dir, job_hash, policy)?;
+    Ok(ck.map(|c| (c.status, c.rows)))
+}
+
+/// Whether `policy` may start from the recorded checkpoint `ck`: a checkpoint of another job is
+/// an error, a finished job is refused unless reopened, and an unfinished one needs `resume`.
+/// `resume` without a checkpoint (none was written yet) starts from the beginning.
+fn admit<P>(
+    ck: Option<&Checkpoint<P>>,
+    files: &JobFiles,
+    dir: &Path,
+    job_hash: &str,
+    policy: ResumePolicy,
+) -> Result<(), TuneError> {
     let path = &files.checkpoint;
-    match (read(path)?, policy.resume) {
-        (Some(ck), _) if ck.job_hash != job_hash => Err(TuneError::io(
+    match ck {
+        None => Ok(()),
+        Some(ck) if ck.job_hash != job_hash => Err(TuneError::io(
             path,
             format!("belongs to job {}, not {job_hash}", ck.job_hash),
         )),
-        (Some(ck), _)
-            if ck.status == SearchStatus::Finished
-                && !(policy.resume && policy.reopen_finished) =>
-        {
-            Err(Refusal::Finished {
-                job: job_hash.into(),
-                evaluations: ck.rows,
-                checkpoint: path.clone(),
-                dir: dir.to_path_buf(),
+        Some(ck) if ck.status == SearchStatus::Finished => {
+            if policy.resume && policy.reopen_finished {
+                Ok(())
+            } else {
+                Err(Refusal::Finished {
+                    job: job_hash.into(),
+                    evaluations: ck.rows,
+                    checkpoint: path.clone(),
+                    dir: dir.to_path_buf(),
+                }
+                .into())
             }
-            .into())
         }
-        (Some(ck), false) => Err(Refusal::Unfinished {
+        Some(_) if policy.resume => Ok(()),
+        Some(ck) => Err(Refusal::Unfinished {
             job: job_hash.into(),
             evaluations: ck.rows,
             checkpoint: path.clone(),
         }
         .into()),
-        (None, true) => Err(Refusal::NoCheckpoint {
-            job: job_hash.into(),
-            dir: dir.to_path_buf(),
-        }
-        .into()),
-        (Some(ck), true) => Ok(ck),
-        (None, false) => Ok(Checkpoint {
-            version: CHECKPOINT_VERSION,
-            job_hash: job_hash.into(),
-            status: SearchStatus::Running,
-            phase: init,
-            rows: 0,
-            swarm_evaluations: 0,
-            trace_bytes: 0,
-        }),
     }
 }
 

@@ -47,17 +47,33 @@ pub enum TuneError {
 }
 
 /// Why a run cannot start from what is on disk (design §11, checkpoint and resume): what the
-/// job's checkpoint says, a directory another process is using, a directory where an output
-/// file is to go.
+/// job's checkpoint and reports say, a directory another process is using, a directory where
+/// an output file is to go.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum Refusal {
-    /// The job has finished; a fresh start or a reopening of the result was not asked for.
+    /// The job has finished and its report is written; a fresh start or a reopening of the
+    /// result was not asked for.
     #[error(
         "job {job} already finished ({evaluations} evaluations; checkpoint {}); its report is in {}",
         checkpoint.display(),
         dir.display()
     )]
     Finished {
+        job: String,
+        evaluations: u64,
+        checkpoint: PathBuf,
+        dir: PathBuf,
+    },
+    /// The job's search has finished but its report was not (all) written, the run having been
+    /// stopped in between; resuming (which writes it from the recorded result) or a fresh
+    /// start was not asked for.
+    #[error(
+        "job {job} finished its search ({evaluations} evaluations; checkpoint {}) but was \
+         stopped before its report was written in {}",
+        checkpoint.display(),
+        dir.display()
+    )]
+    Unreported {
         job: String,
         evaluations: u64,
         checkpoint: PathBuf,
@@ -73,9 +89,6 @@ pub enum Refusal {
         evaluations: u64,
         checkpoint: PathBuf,
     },
-    /// Resuming was asked for, but the directory holds no checkpoint of the job.
-    #[error("no checkpoint of job {job} in {}", dir.display())]
-    NoCheckpoint { job: String, dir: PathBuf },
     /// Another process holds the lock of an output directory ([`quadform_output::DirLock`]).
     #[error("{}", quadform_output::LockError::Busy(dir.clone()))]
     InUse { dir: PathBuf },

@@ -42,6 +42,6 @@ pub use error::TuneError;
 pub use identity::{crate_versions, job_hash};
 pub use job::Job;
 pub use objective::{Evaluation, Objective};
-pub use run::{search_base, tune, tune_with, TuneRequest, TuneSummary};
-pub use search::{Outcome, RunOptions, SearchPlan};
+pub use run::{search_base, tune, tune_with, Notice, TuneRequest, TuneSummary};
+pub use search::{recorded, Outcome, RunOptions, SearchPlan};
 pub use space::Space;

@@ -5,19 +5,24 @@
 //!
 //! The run holds its output directory's lock ([`DirLock`]) throughout, and that of the tuned
 //! FMU's directory when it is another; taking them removes what killed runs left there. Every
-//! output is written whole or not at all.
+//! output is written whole or not at all, and `report.json` last: present, it says that the
+//! rest of the report and the tuned FMU asked for are written too. A resumed job whose search
+//! had finished but whose report is missing (a run stopped in between) is reported from its
+//! recorded result, without searching again.
 
+use std::fmt;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use quadform_model::Scenario;
 use quadform_output::{DirLock, LockError};
 
-use crate::checkpoint::SearchStatus;
+use crate::checkpoint::{self, JobFiles, ResumePolicy, SearchStatus};
 use crate::error::{Refusal, TuneError};
 use crate::identity::job_hash;
 use crate::job::Job;
 use crate::objective::{Engine, Objective, SimObjective};
+use crate::phases::Phase;
 use crate::report::{self, Comparison, Report};
 use crate::search::{optimize, Outcome, PointCost, RunOptions, Search, SearchPlan};
 use crate::space::Space;
@@ -36,6 +41,28 @@ pub struct TuneRequest {
     pub threads: usize,
     /// When the run began: the reported wall time counts from here.
     pub began: Instant,
+    /// Shows a [`Notice`] (called before the work it announces).
+    pub notify: fn(&Notice),
+}
+
+/// What a run tells its front end to show before it works.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Notice {
+    /// Resuming was asked for, but the directory holds no checkpoint of the job (the run to
+    /// resume was stopped before its first one, or never started): the job starts.
+    NothingToResume { job: String, dir: PathBuf },
+}
+
+impl fmt::Display for Notice {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Notice::NothingToResume { job, dir } => write!(
+                f,
+                "no checkpoint of job {job} in {} yet: starting the job",
+                dir.display()
+            ),
+        }
+    }
 }
 
 /// Normalised costs of the baseline PID, the untuned start and the result on one run set.
@@ -112,8 +139,25 @@ fn lock_fmu_dir(target: &Path, out: &Path) -> Result<Option<DirLock>, TuneError>
     })
 }
 
-/// Runs (or resumes) `job` as `request` says and writes `report.json`, `report.md`,
-/// `tuned.toml` and `convergence.png` into the output directory.
+const REPORT_JSON: &str = "report.json";
+/// The rest of a run's report, written before `report.json`.
+const REPORT_FILES: [&str; 3] = ["report.md", "tuned.toml", "convergence.png"];
+
+/// Whether `out` holds the whole report of job `hash`: its `report.json` (written last) and the
+/// files written before it.
+fn reported(out: &Path, hash: &str) -> bool {
+    let json = std::fs::read(out.join(REPORT_JSON))
+        .ok()
+        .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok());
+    json.is_some_and(|v| v["job_hash"] == hash)
+        && REPORT_FILES.iter().all(|f| out.join(f).is_file())
+}
+
+/// Runs (or resumes) `job` as `request` says and writes `report.md`, `tuned.toml`,
+/// `convergence.png`, the tuned FMU when asked, then `report.json` into the output directory.
+///
+/// A finished search is reopened by a resume, without any new evaluation, when its report is
+/// not all written or a tuned FMU is asked for; otherwise the finished job is refused.
 pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> {
     let out = &request.options.dir;
     let _lock = lock(out)?;
@@ -123,6 +167,38 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
     };
     let base = search_base(job)?;
     let hash = job_hash(job, &base);
+    let done = reported(out, &hash);
+    let mut options = request.options.clone();
+    options.reopen_finished |= request.write_fmu.is_some() || !done;
+    let policy = ResumePolicy {
+        resume: options.resume,
+        fresh: options.fresh,
+        reopen_finished: options.reopen_finished,
+    };
+    match checkpoint::survey::<Phase>(&JobFiles::new(out, &hash), out, &hash, policy) {
+        Err(TuneError::Refused(Refusal::Finished {
+            job,
+            evaluations,
+            checkpoint,
+            dir,
+        })) if !done => {
+            return Err(Refusal::Unreported {
+                job,
+                evaluations,
+                checkpoint,
+                dir,
+            }
+            .into())
+        }
+        Err(e) => return Err(e),
+        Ok(None) if options.resume && !options.fresh => {
+            (request.notify)(&Notice::NothingToResume {
+                job: hash.clone(),
+                dir: out.clone(),
+            })
+        }
+        Ok(_) => {}
+    }
     let engine = Engine::open(&job.backend)?;
     engine.check(&base)?;
     let fmu_out = match &request.write_fmu {
@@ -130,7 +206,7 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
         None => None,
     };
     let training = SimObjective::new(job, &engine, &base, &job.training)?;
-    let (space, outcome) = tune_with(job, &training, &request.options)?;
+    let (space, outcome) = tune_with(job, &training, &options)?;
     let tuned = space.apply(&base, &outcome.best_u);
     let validation = SimObjective::new(job, &engine, &base, &job.validation)?;
     let report = Report {
@@ -146,11 +222,18 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
         wall_time: request.began.elapsed().as_secs_f64(),
     };
     let text = serde_json::to_string_pretty(&report.json())
-        .map_err(|e| TuneError::Runtime(format!("report.json: {e}")))?;
-    write(&out.join("report.json"), &text)?;
-    write(&out.join("report.md"), &report.markdown())?;
-    write(&out.join("tuned.toml"), &report.tuned_toml())?;
-    let png = out.join("convergence.png");
+        .map_err(|e| TuneError::Runtime(format!("{REPORT_JSON}: {e}")))?;
+    // The report set is complete once report.json is back: none until then.
+    let json_path = out.join(REPORT_JSON);
+    match std::fs::remove_file(&json_path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            return Err(TuneError::io(&json_path, e))
+        }
+        _ => {}
+    }
+    let [md, toml, png] = REPORT_FILES.map(|f| out.join(f));
+    write(&md, &report.markdown())?;
+    write(&toml, &report.tuned_toml())?;
     let title = format!(
         "quadform tune {} ({} evaluations)",
         hash, outcome.evaluations
@@ -171,6 +254,7 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
         );
         target.write(&tuned, &origin)?;
     }
+    write(&json_path, &text)?;
     Ok(TuneSummary {
         job_hash: hash.clone(),
         status: outcome.status,

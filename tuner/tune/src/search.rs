@@ -17,7 +17,7 @@
 //!   change, the end and a time-limit stop). Resuming continues from it: the result equals the
 //!   uninterrupted run's bit for bit.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
@@ -62,7 +62,8 @@ pub struct SearchPlan {
 pub struct RunOptions {
     /// Directory of `checkpoint-<hash>.bin` and `trace-<hash>.jsonl`.
     pub dir: PathBuf,
-    /// Continue from this job's checkpoint (required when one exists).
+    /// Continue from this job's checkpoint (required when one exists; without one the search
+    /// starts from the beginning).
     pub resume: bool,
     /// Delete this job's checkpoint and trace and start over.
     pub fresh: bool,
@@ -104,6 +105,17 @@ pub struct Outcome {
     pub elapsed: f64,
     pub checkpoint: PathBuf,
     pub trace: PathBuf,
+}
+
+/// What `dir` holds of job `job_hash`'s search: the status and evaluation count of its
+/// checkpoint (`None` without one). A checkpoint of another job under that name is an error.
+pub fn recorded(dir: &Path, job_hash: &str) -> Result<Option<(SearchStatus, u64)>, TuneError> {
+    let any = ResumePolicy {
+        resume: true,
+        fresh: false,
+        reopen_finished: true,
+    };
+    checkpoint::survey::<Phase>(&JobFiles::new(dir, job_hash), dir, job_hash, any)
 }
 
 /// Runs (or resumes) the search.

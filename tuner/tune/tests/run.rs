@@ -1,12 +1,15 @@
-//! A whole tuning run ([`quadform_tune::tune`]) and what it finds on disk: a directory another
-//! process holds is refused before anything is written.
+//! A whole tuning run ([`quadform_tune::tune`]) and what it finds on disk: a job whose search
+//! finished but whose report was not written is reported from its recorded result on resume
+//! (refused without it), a resume with no checkpoint starts the job and says so, and a
+//! directory another process holds is refused before anything is written.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use quadform_tune::error::Refusal;
 use quadform_tune::job::Job;
-use quadform_tune::{tune, RunOptions, TuneError, TuneRequest, TuneSummary};
+use quadform_tune::{tune, Notice, RunOptions, SearchStatus, TuneError, TuneRequest, TuneSummary};
 
 fn scratch(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
@@ -32,6 +35,17 @@ particles = 3
 kp_min = [0.3, 4.0]
 "#;
 
+static NOTICES: AtomicUsize = AtomicUsize::new(0);
+
+fn count(n: &Notice) {
+    assert!(matches!(n, Notice::NothingToResume { .. }), "{n:?}");
+    assert!(
+        !n.to_string().contains("--"),
+        "a library names no flag: {n}"
+    );
+    NOTICES.fetch_add(1, Ordering::SeqCst);
+}
+
 fn request(dir: &Path, resume: bool) -> TuneRequest {
     TuneRequest {
         options: RunOptions {
@@ -44,11 +58,66 @@ fn request(dir: &Path, resume: bool) -> TuneRequest {
         command: "test".into(),
         threads: 1,
         began: Instant::now(),
+        notify: count,
     }
 }
 
 fn run(dir: &Path, resume: bool) -> Result<TuneSummary, TuneError> {
     tune(&Job::from_toml_str(JOB).unwrap(), &request(dir, resume))
+}
+
+fn report(dir: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(dir.join("report.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn a_finished_search_without_its_report_is_reported_on_resume() {
+    let dir = scratch("unreported");
+    // Resuming with nothing to resume starts the job, and says so once.
+    let before = NOTICES.load(Ordering::SeqCst);
+    let whole = run(&dir, true).unwrap();
+    assert_eq!(NOTICES.load(Ordering::SeqCst), before + 1);
+    assert_eq!(whole.status, SearchStatus::Finished);
+    let first = report(&dir);
+    let trace = dir.join(format!("trace-{}.jsonl", whole.job_hash));
+    let trace_bytes = std::fs::read(&trace).unwrap();
+    // As a run stopped between its search and its report leaves it.
+    for f in ["report.json", "report.md", "tuned.toml", "convergence.png"] {
+        std::fs::remove_file(dir.join(f)).unwrap();
+    }
+    match run(&dir, false) {
+        Err(TuneError::Refused(r @ Refusal::Unreported { .. })) => {
+            assert!(
+                !r.to_string().contains("--"),
+                "a library names no flag: {r}"
+            )
+        }
+        other => panic!("expected a refusal, got {:?}", other.map(|s| s.evaluations)),
+    }
+    let again = run(&dir, true).unwrap();
+    assert_eq!(again.evaluations, whole.evaluations);
+    assert_eq!(again.training, whole.training);
+    assert_eq!(again.validation, whole.validation);
+    assert_eq!(
+        std::fs::read(&trace).unwrap(),
+        trace_bytes,
+        "no new evaluation"
+    );
+    let second = report(&dir);
+    assert_eq!(second["resumed_at"], whole.evaluations);
+    for key in ["best", "training", "validation", "history", "job_hash"] {
+        assert_eq!(second[key], first[key], "{key}");
+    }
+    for f in ["report.md", "tuned.toml", "convergence.png"] {
+        assert!(dir.join(f).is_file(), "{f}");
+    }
+    // Reported now: a finished job, refused with or without resume.
+    for resume in [false, true] {
+        assert!(matches!(
+            run(&dir, resume),
+            Err(TuneError::Refused(Refusal::Finished { .. }))
+        ));
+    }
 }
 
 #[test]

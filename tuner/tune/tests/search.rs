@@ -307,29 +307,9 @@ fn resume_after_a_kill_reproduces_the_uninterrupted_result() {
 }
 
 #[test]
-fn an_unfinished_checkpoint_needs_resume_and_resume_needs_a_checkpoint() {
+fn an_unfinished_checkpoint_needs_resume_and_resume_without_one_starts() {
     let job = Job::from_toml_str(RESUME_JOB).unwrap();
     let dir = scratch("refusals");
-    match tune_with(
-        &job,
-        &Bowl,
-        &RunOptions {
-            resume: true,
-            ..opts(&dir)
-        },
-    ) {
-        Err(TuneError::Refused(r @ Refusal::NoCheckpoint { .. })) => {
-            assert!(r.to_string().contains("no checkpoint"), "{r}");
-            assert!(
-                !r.to_string().contains("--"),
-                "a library names no flag: {r}"
-            );
-        }
-        other => panic!(
-            "expected a refusal, got {:?}",
-            other.map(|r| r.1.evaluations)
-        ),
-    }
     let killed = RunOptions {
         kill_after: Some(25),
         ..opts(&dir)
@@ -341,16 +321,29 @@ fn an_unfinished_checkpoint_needs_resume_and_resume_needs_a_checkpoint() {
         .is_err()
     );
     match tune_with(&job, &Bowl, &opts(&dir)) {
-        Err(TuneError::Refused(Refusal::Unfinished { evaluations, .. })) => {
+        Err(TuneError::Refused(r @ Refusal::Unfinished { evaluations, .. })) => {
             // A checkpoint after every swarm iteration of 10: the last before the kill at 30
             // holds 20.
             assert_eq!(evaluations, 20);
+            assert!(
+                !r.to_string().contains("--"),
+                "a library names no flag: {r}"
+            );
         }
         other => panic!(
             "expected a refusal, got {:?}",
             other.map(|r| r.1.evaluations)
         ),
     }
+    // Resuming where no checkpoint was written yet starts the search from the beginning.
+    let (_, whole) = tune_with(&job, &Bowl, &opts(&scratch("refusals_whole"))).unwrap();
+    let o = RunOptions {
+        resume: true,
+        ..opts(&scratch("refusals_nothing"))
+    };
+    let (_, started) = tune_with(&job, &Bowl, &o).unwrap();
+    assert_eq!(started.resumed_at, None);
+    same_outcome(&whole, &started);
 }
 
 #[test]
