@@ -3,8 +3,7 @@
 //! problems with the FMU library found before the search; and what a kill, a second process or
 //! a directory in the way does: a run killed between its search and its report finished by
 //! --resume, --resume before the first checkpoint starting the job, the output directory's
-//! lock, reports replaced whole, killed runs' leftovers removed, --write-fmu onto a directory
-//! refused up front.
+//! lock, reports replaced whole, killed runs' leftovers removed, bad flags refused up front.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -596,4 +595,33 @@ fn what_a_killed_write_fmu_left_is_removed_by_the_next_run() {
         .unwrap();
     assert_eq!(r.status.code(), Some(2));
     assert_eq!(names(&fmu_dir), [LOCK_FILE], "left by the kill: {left:?}");
+}
+
+#[test]
+fn bad_flags_are_usage_errors_before_any_output() {
+    let dir = scratch("bad_flags");
+    let out = dir.join("out");
+    for (flags, message) in [
+        (
+            &["--max-evals", "0"][..],
+            "--max-evals 0: must be an integer in [1, ",
+        ),
+        (
+            &["--time-limit", "0"][..],
+            "--time-limit 0: must be a number of seconds > 0",
+        ),
+        (
+            &["--time-limit=-1"][..],
+            "--time-limit -1: must be a number of seconds > 0",
+        ),
+        (&["--threads", "0"][..], "--threads 0: must be at least 1"),
+    ] {
+        let mut args = vec!["tune", "--out", out.to_str().unwrap()];
+        args.extend_from_slice(flags);
+        let r = quadform(&args);
+        assert_eq!(r.status.code(), Some(2), "{flags:?}");
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert!(err.contains(message), "{flags:?}: {err}");
+        assert!(!out.exists(), "{flags:?} created {}", out.display());
+    }
 }
