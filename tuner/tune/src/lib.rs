@@ -10,8 +10,8 @@
 //! - [`search`]: the search loop (argmin particle swarm + Nelder–Mead, budget, time limit);
 //!   [`checkpoint`]: its checkpoint file and resume rules; [`observe`]: what watches it, the
 //!   JSONL [`trace`] and the [`progress`] bar.
-//! - [`run`]: a whole tuning run (baselines, search, validation, reports, tuned FMU) and the
-//!   search of a job on any objective.
+//! - [`run`]: a whole tuning run (its directories' locks, baselines, search, validation,
+//!   reports, tuned FMU) and the search of a job on any objective.
 //! - [`identity`]: the job hash and crate versions.
 //! - [`report`]: JSON and Markdown reports, convergence plot, the tuned preset patch.
 //! - [`write_fmu`]: a QuadFormation.fmu with the tuned start values.
@@ -42,6 +42,6 @@ pub use error::TuneError;
 pub use identity::{crate_versions, job_hash};
 pub use job::Job;
 pub use objective::{Evaluation, Objective};
-pub use run::{search_base, tune, tune_with, TuneRequest, TuneSummary};
-pub use search::{Outcome, RunOptions, SearchPlan};
+pub use run::{search_base, tune, tune_with, Notice, TuneRequest, TuneSummary};
+pub use search::{recorded, Outcome, RunOptions, SearchPlan};
 pub use space::Space;

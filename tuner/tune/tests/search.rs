@@ -237,6 +237,29 @@ fn resume_after_a_kill_reproduces_the_uninterrupted_result() {
             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| tune_with(&job, &Bowl, &o)));
         assert!(r.is_err(), "the kill hook at {kill} did not fire");
     }
+    // The kill tore the last line of the trace and the last record: both are cut back to what
+    // the checkpoint recorded.
+    let trace_name = whole
+        .trace
+        .file_name()
+        .unwrap()
+        .to_string_lossy()
+        .into_owned();
+    let append = |name: String, bytes: &[u8]| {
+        use std::io::Write;
+        let mut f = std::fs::OpenOptions::new()
+            .append(true)
+            .open(dir.join(name))
+            .unwrap();
+        f.write_all(bytes).unwrap();
+    };
+    append(trace_name.clone(), b"{\"eval\":333,\"phase\":\"pol");
+    append(
+        trace_name
+            .replace("trace-", "evaluations-")
+            .replace(".jsonl", ".bin"),
+        &[0x3f; 13],
+    );
     let o = RunOptions {
         resume: true,
         ..opts(&dir)
@@ -284,29 +307,9 @@ fn resume_after_a_kill_reproduces_the_uninterrupted_result() {
 }
 
 #[test]
-fn an_unfinished_checkpoint_needs_resume_and_resume_needs_a_checkpoint() {
+fn an_unfinished_checkpoint_needs_resume_and_resume_without_one_starts() {
     let job = Job::from_toml_str(RESUME_JOB).unwrap();
     let dir = scratch("refusals");
-    match tune_with(
-        &job,
-        &Bowl,
-        &RunOptions {
-            resume: true,
-            ..opts(&dir)
-        },
-    ) {
-        Err(TuneError::Refused(r @ Refusal::NoCheckpoint { .. })) => {
-            assert!(r.to_string().contains("no checkpoint"), "{r}");
-            assert!(
-                !r.to_string().contains("--"),
-                "a library names no flag: {r}"
-            );
-        }
-        other => panic!(
-            "expected a refusal, got {:?}",
-            other.map(|r| r.1.evaluations)
-        ),
-    }
     let killed = RunOptions {
         kill_after: Some(25),
         ..opts(&dir)
@@ -318,16 +321,29 @@ fn an_unfinished_checkpoint_needs_resume_and_resume_needs_a_checkpoint() {
         .is_err()
     );
     match tune_with(&job, &Bowl, &opts(&dir)) {
-        Err(TuneError::Refused(Refusal::Unfinished { evaluations, .. })) => {
+        Err(TuneError::Refused(r @ Refusal::Unfinished { evaluations, .. })) => {
             // A checkpoint after every swarm iteration of 10: the last before the kill at 30
             // holds 20.
             assert_eq!(evaluations, 20);
+            assert!(
+                !r.to_string().contains("--"),
+                "a library names no flag: {r}"
+            );
         }
         other => panic!(
             "expected a refusal, got {:?}",
             other.map(|r| r.1.evaluations)
         ),
     }
+    // Resuming where no checkpoint was written yet starts the search from the beginning.
+    let (_, whole) = tune_with(&job, &Bowl, &opts(&scratch("refusals_whole"))).unwrap();
+    let o = RunOptions {
+        resume: true,
+        ..opts(&scratch("refusals_nothing"))
+    };
+    let (_, started) = tune_with(&job, &Bowl, &o).unwrap();
+    assert_eq!(started.resumed_at, None);
+    same_outcome(&whole, &started);
 }
 
 #[test]
