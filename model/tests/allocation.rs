@@ -256,17 +256,21 @@ fn feasible_path_does_not_allocate() {
         assert_eq!(allocations() - before, 0, "{method:?}");
         assert!(sink > 0.0);
     }
-    // The QP path: report what clarabel allocates per solve (not asserted; informational).
+    // The QP path: design §4 documents one allocation per solve inside clarabel (its timer
+    // map). A fresh allocator's first solve makes two, so count after one. If this ever drops
+    // to 0, tighten it here and in step_allocations.rs.
     let mut alloc = Allocator::new(&p, AllocMethod::Qp);
     alloc.allocate(&saturating[0]);
     let before = allocations();
     for c in &saturating {
-        alloc.allocate(c);
+        assert!(alloc.allocate(c).used_qp);
     }
+    let made = allocations() - before;
     eprintln!(
         "QP path: {} heap allocations per solve",
-        (allocations() - before) as f64 / saturating.len() as f64
+        made as f64 / saturating.len() as f64
     );
+    assert_eq!(made, saturating.len() as u64);
 }
 
 #[test]

@@ -1,5 +1,6 @@
-//! The allocation QP's optimum (design §4) against a brute-force active-set enumeration and
-//! closed forms: yaw gives way first.
+//! The allocation QP's optimum (design §4) against a brute-force active-set enumeration on the
+//! mixer of the paper's Eq. 1 (motor speeds and objective) and closed forms: yaw gives way
+//! first.
 
 use nalgebra::{Matrix4, Vector4};
 use quadform_model::allocation::{AllocMethod, Allocator};
@@ -10,34 +11,80 @@ use rand_chacha::ChaCha8Rng;
 mod common {
     pub mod qp_reference;
 }
-use common::qp_reference::{in_bounds, saturating_commands, unmet_expected, Reference, LAMBDA, W};
+use common::qp_reference::{
+    eq1_command, in_bounds, saturating_commands, unmet_expected, Reference, LAMBDA, W,
+};
+
+/// Largest motor-speed difference (rad/s) allowed between the QP and the brute force. The QP is
+/// accurate to ~3e-9 in ũ = ω²/ω_max² (clarabel at QP_GAP_TOLERANCE, design §4), taken as
+/// δ = 1e-8; with ω = ω_max √ũ, |Δω| = ω_max |√ũ − √ũ_ref| ≤ ω_max min(√δ, δ ω_max / (ω + ω_ref)).
+fn omega_tolerance(p: &PlantParams, omega: f64, omega_ref: f64) -> f64 {
+    const DELTA: f64 = 1e-8;
+    p.w_max * DELTA.sqrt().min(DELTA * p.w_max / (omega + omega_ref))
+}
+
+/// The QP's motor speeds against the brute-force optimum; returns the worst |Δω| (rad/s).
+fn check_against_brute_force(
+    p: &PlantParams,
+    r: &Reference,
+    qp: &mut Allocator,
+    command: &Vector4<f64>,
+) -> (f64, f64) {
+    let a = qp.allocate(command);
+    assert!(a.used_qp && !a.fallback, "{command:?}");
+    assert!(in_bounds(p, &a));
+    let x = r.scaled_u(&a);
+    let f = r.objective(&x, command);
+    let (x_ref, f_ref) = r.brute_force(command);
+    let rel = (f - f_ref) / f_ref;
+    assert!(
+        rel.abs() <= 1e-6,
+        "objective {f} vs brute force {f_ref} (rel {rel:e}) for {command:?}"
+    );
+    // Motor speeds: ω_ref = ω_max √ũ_ref of the brute-force optimum (unique: the QP is
+    // strictly convex).
+    let mut worst: f64 = 0.0;
+    for j in 0..4 {
+        let w_ref = p.w_max * x_ref[j].sqrt();
+        let d = (a.omega[j] - w_ref).abs();
+        assert!(
+            d <= omega_tolerance(p, a.omega[j], w_ref),
+            "motor {}: QP {} vs brute force {w_ref} rad/s for {command:?}",
+            j + 1,
+            a.omega[j]
+        );
+        worst = worst.max(d);
+    }
+    // What the allocator reports as achieved is Eq. 1 of its own speeds.
+    let eq1 = eq1_command(p, &a.omega);
+    for i in 0..4 {
+        assert!(
+            (a.achieved[i] - eq1[i]).abs() <= 1e-12 * r.row_max()[i],
+            "row {i}: achieved {} vs Eq. 1 {}",
+            a.achieved[i],
+            eq1[i]
+        );
+    }
+    // The flags agree with the residual of the answer.
+    assert_eq!(a.unmet, unmet_expected(&r.residual(&x, command)));
+    (worst, rel.abs())
+}
 
 #[test]
-fn qp_objective_matches_brute_force_on_saturating_commands() {
+fn qp_motor_speeds_match_brute_force_on_saturating_commands() {
+    // Oracle: the brute-force enumeration of every active set of the design §4 QP, built on the
+    // mixer of the paper's Eq. 1 (common/qp_reference.rs), not on the allocator's own matrix.
     let p = PlantParams::default();
     let r = Reference::new(p.clone());
     let mut qp = Allocator::new(&p, AllocMethod::Qp);
-    let mut worst: f64 = 0.0;
-    let mut worst_x: f64 = 0.0;
+    let (mut worst_w, mut worst_f): (f64, f64) = (0.0, 0.0);
     for command in saturating_commands(&r, 1200, 2024) {
-        let a = qp.allocate(&command);
-        assert!(a.used_qp && !a.fallback, "{command:?}");
-        assert!(in_bounds(&p, &a));
-        let x = r.scaled_u(&a);
-        let f = r.objective(&x, &command);
-        let (x_ref, f_ref) = r.brute_force(&command);
-        let rel = (f - f_ref) / f_ref;
-        assert!(
-            rel.abs() <= 1e-6,
-            "objective {f} vs brute force {f_ref} (rel {rel:e}) for {command:?}"
-        );
-        worst = worst.max(rel.abs());
-        worst_x = worst_x.max((x - x_ref).amax());
-        // The flags agree with the residual of the answer.
-        assert_eq!(a.unmet, unmet_expected(&r.residual(&x, &command)));
+        let (w, f) = check_against_brute_force(&p, &r, &mut qp, &command);
+        worst_w = worst_w.max(w);
+        worst_f = worst_f.max(f);
     }
     assert_eq!(qp.fallbacks(), 0);
-    eprintln!("worst relative objective error {worst:e}, worst |ũ − ũ_ref| {worst_x:e}");
+    eprintln!("worst relative objective error {worst_f:e}, worst |ω − ω_ref| {worst_w:e} rad/s");
 }
 
 #[test]
@@ -178,10 +225,6 @@ fn other_parameters_still_match_brute_force() {
     let r = Reference::new(p.clone());
     let mut qp = Allocator::new(&p, AllocMethod::Qp);
     for command in saturating_commands(&r, 200, 31) {
-        let a = qp.allocate(&command);
-        assert!(in_bounds(&p, &a));
-        let f = r.objective(&r.scaled_u(&a), &command);
-        let (_, f_ref) = r.brute_force(&command);
-        assert!(((f - f_ref) / f_ref).abs() <= 1e-6, "{f} vs {f_ref}");
+        check_against_brute_force(&p, &r, &mut qp, &command);
     }
 }

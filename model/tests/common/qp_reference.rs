@@ -1,6 +1,6 @@
 //! The allocation QP of design §4 written out from the design text, not from the allocator's
-//! internals: objective, residuals and a brute-force active-set enumeration, plus the command
-//! generators the allocation tests share.
+//! internals: the mixer of the paper's Eq. 1, objective, residuals and a brute-force active-set
+//! enumeration, plus the command generators the allocation tests share.
 #![allow(dead_code)] // each test binary uses a part
 
 use nalgebra::{DMatrix, DVector, Matrix4, Vector4};
@@ -27,7 +27,7 @@ pub struct Reference {
 
 impl Reference {
     pub fn new(p: PlantParams) -> Self {
-        let b = p.mixer();
+        let b = eq1_mixer(&p);
         let row_norm = Vector4::from_fn(|i, _| b.row(i).norm());
         let b_scaled = Matrix4::from_fn(|i, j| b[(i, j)] / row_norm[i]);
         let w2 = p.w_max * p.w_max;
@@ -144,6 +144,50 @@ impl Reference {
             2.0 * p.b * d,
         )
     }
+}
+
+/// The mixer B written out from the paper's Eq. 1 with the '+' rotor layout (rotor 1 on +x,
+/// 2 on −y, 3 on −x, 4 on +y), acting on u = ω²:
+///
+/// ```text
+/// U1 = k (ω1² + ω2² + ω3² + ω4²)
+/// U2 = l k (ω4² − ω2²)
+/// U3 = l k (ω3² − ω1²)
+/// U4 = b (ω1² − ω2² + ω3² − ω4²)
+/// ```
+///
+/// Deliberately not `PlantParams::mixer()`: the tests check the allocator against the paper,
+/// not against the matrix the allocator itself inverts.
+pub fn eq1_mixer(p: &PlantParams) -> Matrix4<f64> {
+    let (k, l, b) = (p.k, p.l, p.b);
+    let mut m = Matrix4::zeros();
+    // Row U1: every rotor's thrust.
+    for j in 0..4 {
+        m[(0, j)] = k;
+    }
+    // Row U2 (roll): rotor 4 (+y) minus rotor 2 (−y).
+    m[(1, 3)] = l * k;
+    m[(1, 1)] = -l * k;
+    // Row U3 (pitch): rotor 3 (−x) minus rotor 1 (+x).
+    m[(2, 2)] = l * k;
+    m[(2, 0)] = -l * k;
+    // Row U4 (yaw): rotors 1 and 3 minus rotors 2 and 4.
+    m[(3, 0)] = b;
+    m[(3, 1)] = -b;
+    m[(3, 2)] = b;
+    m[(3, 3)] = -b;
+    m
+}
+
+/// U = (U1, U2, U3, U4) of motor speeds ω by Eq. 1, term by term.
+pub fn eq1_command(p: &PlantParams, w: &Vector4<f64>) -> Vector4<f64> {
+    let [w1, w2, w3, w4] = [w[0] * w[0], w[1] * w[1], w[2] * w[2], w[3] * w[3]];
+    Vector4::new(
+        p.k * (w1 + w2 + w3 + w4),
+        p.l * p.k * (w4 - w2),
+        p.l * p.k * (w3 - w1),
+        p.b * (w1 - w2 + w3 - w4),
+    )
 }
 
 pub fn unmet_expected(r: &Vector4<f64>) -> [i8; 4] {
