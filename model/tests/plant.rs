@@ -66,26 +66,100 @@ fn falls_at_minimum_speed_as_the_linear_ode_says() {
     assert!(s.position.x.abs() < 1e-15 && s.euler.norm() < 1e-15);
 }
 
+/// The paper's Table 2, typed in from the paper (not read from `PlantParams`).
+mod table2 {
+    pub const M: f64 = 0.468;
+    pub const L: f64 = 0.225;
+    pub const G: f64 = 9.81;
+    pub const K: f64 = 2.980e-6;
+    pub const B: f64 = 1.140e-7;
+    pub const IXX: f64 = 4.856e-3;
+    pub const IYY: f64 = 4.856e-3;
+    pub const IZZ: f64 = 8.801e-3;
+}
+
 #[test]
-fn torque_signs_follow_eq1() {
+fn defaults_are_table_2() {
     let p = PlantParams::default();
-    let h = p.hover_speed();
+    use table2::*;
+    assert_eq!((p.m, p.l, p.g, p.k, p.b), (M, L, G, K, B));
+    assert_eq!((p.ixx, p.iyy, p.izz), (IXX, IYY, IZZ));
+    assert_eq!(p.i_m, 3.357e-5);
+    assert_eq!((p.ax, p.ay, p.az), (0.25, 0.25, 0.25));
+}
+
+#[test]
+fn torques_follow_eq1_in_value() {
+    // Oracle: Eq. 1 with Table 2's constants, evaluated by hand for each speed set. At rest,
+    // level (η = 0, η̇ = 0) both models reduce to η̈ = τ / I (no rate terms; W = I for the full
+    // model) and v̇ = (0, 0, U1/m − g): U2 = l k (ω4² − ω2²), U3 = l k (ω3² − ω1²),
+    // U4 = b (ω1² − ω2² + ω3² − ω4²), U1 = k Σω².
+    use table2::*;
+    let h = 620.0;
+    // (ω, U1, U2, U3, U4) with the differences of squares written out:
+    // (h+10)² − (h−10)² = 40 h = 24800; (h+10)² + (h−10)² − 2h² = 200.
+    let cases = [
+        // Roll: ω4 = h + 10, ω2 = h − 10. U2 = l k · 24800; U4 = b (2h² − (h−10)² − (h+10)²)
+        // = −200 b; U1 = k (4h² + 200).
+        (
+            Vector4::new(h, h - 10.0, h, h + 10.0),
+            K * (4.0 * h * h + 200.0),
+            L * K * 24800.0,
+            0.0,
+            -200.0 * B,
+        ),
+        // Pitch: ω3 = h + 10, ω1 = h − 10. U3 = l k · 24800; U4 = +200 b.
+        (
+            Vector4::new(h - 10.0, h, h + 10.0, h),
+            K * (4.0 * h * h + 200.0),
+            0.0,
+            L * K * 24800.0,
+            200.0 * B,
+        ),
+        // Yaw: ω1 = ω3 = h + 10, ω2 = ω4 = h − 10. U4 = b · 2 · 24800; no roll, pitch.
+        (
+            Vector4::new(h + 10.0, h - 10.0, h + 10.0, h - 10.0),
+            K * (4.0 * h * h + 400.0),
+            0.0,
+            0.0,
+            2.0 * 24800.0 * B,
+        ),
+        // Negative roll and pitch at once, unequal: ω = (h + 30, h + 20, h − 5, h − 15).
+        // U2 = l k ((h−15)² − (h+20)²) = l k (−35 · (2h + 5)) = −l k · 43575;
+        // U3 = l k ((h−5)² − (h+30)²) = l k (−35 · (2h + 25)) = −l k · 44275;
+        // U4 = b ((h+30)² − (h+20)² + (h−5)² − (h−15)²) = b (10 (2h + 50) + 10 (2h − 20))
+        //    = b · 25100; U1 = k (4h² + 2h (30 + 20 − 5 − 15) + 900 + 400 + 25 + 225)
+        //    = k (4h² + 60 h + 1550).
+        (
+            Vector4::new(h + 30.0, h + 20.0, h - 5.0, h - 15.0),
+            K * (4.0 * h * h + 60.0 * h + 1550.0),
+            -L * K * 43575.0,
+            -L * K * 44275.0,
+            25100.0 * B,
+        ),
+    ];
     for model in [PlantModel::Paper, PlantModel::Full] {
-        let plant = Plant::new(PlantParams { model, ..p.clone() });
-        // U2 = l k (w4^2 - w2^2) > 0 -> roll accelerates positive.
-        let w = Vector4::new(h, h - 10.0, h, h + 10.0);
-        let d = plant.derivatives(&airborne(10.0, w), &input(w));
-        assert!(d.euler_rates.x > 0.0 && d.euler_rates.y.abs() < 1e-12);
-        // U3 = l k (w3^2 - w1^2) > 0 -> pitch.
-        let w = Vector4::new(h - 10.0, h, h + 10.0, h);
-        let d = plant.derivatives(&airborne(10.0, w), &input(w));
-        assert!(d.euler_rates.y > 0.0 && d.euler_rates.x.abs() < 1e-12);
-        // U4 = b (w1^2 - w2^2 + w3^2 - w4^2) > 0 -> yaw.
-        let w = Vector4::new(h + 10.0, h - 10.0, h + 10.0, h - 10.0);
-        let d = plant.derivatives(&airborne(10.0, w), &input(w));
-        assert!(d.euler_rates.z > 0.0);
-        let expected = p.b * ((h + 10.0f64).powi(2) * 2.0 - (h - 10.0f64).powi(2) * 2.0) / p.izz;
-        assert!((d.euler_rates.z - expected).abs() < 1e-12);
+        let plant = Plant::new(PlantParams {
+            model,
+            ..Default::default()
+        });
+        for (w, u1, u2, u3, u4) in cases {
+            let d = plant.derivatives(&airborne(10.0, w), &input(w));
+            let want = Vector3::new(u2 / IXX, u3 / IYY, u4 / IZZ);
+            for i in 0..3 {
+                assert!(
+                    (d.euler_rates[i] - want[i]).abs() <= 1e-9 * want.amax(),
+                    "{model:?} {w:?}: η̈[{i}] = {} vs Eq. 1 {}",
+                    d.euler_rates[i],
+                    want[i]
+                );
+            }
+            assert!(
+                (d.velocity.z - (u1 / M - G)).abs() < 1e-12,
+                "{model:?} {w:?}"
+            );
+            assert!(d.velocity.x.abs() < 1e-15 && d.velocity.y.abs() < 1e-15);
+        }
     }
 }
 
