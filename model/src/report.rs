@@ -116,8 +116,10 @@ mod tests {
 
     #[test]
     fn figures_are_read_by_dotted_path_and_nulls_are_none() {
-        let mut s = Scenario::default();
-        s.duration = 0.5;
+        let s = Scenario {
+            duration: 0.5,
+            ..Default::default()
+        };
         let mut sim = Simulation::new(&s).unwrap();
         let m = sim.run().unwrap();
         let r = RunReport::new(&s, m.clone());

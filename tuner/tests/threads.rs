@@ -184,6 +184,7 @@ fn tuning_is_identical_on_1_2_3_and_8_threads() {
                 command: "threads test".into(),
                 threads,
                 began: Instant::now(),
+                notify: |_| {},
             };
             let summary = in_pool(threads, || tune(&job, &request)).expect("tune");
             assert_eq!(summary.evaluations, 10);
