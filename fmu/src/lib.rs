@@ -1,4 +1,4 @@
-//! quadform-fmu: the FMI 2.0 FMUs of quadform (SPEC §10).
+//! quadform-fmu: the FMI 2.0 FMUs of quadform (design §10).
 //!
 //! One shared library serves both FMUs; fmi2Instantiate picks the model by GUID:
 //! - `QuadFormation` (Co-Simulation): the closed-loop formation `Simulation`;

@@ -1,4 +1,4 @@
-//! Allocation speed (SPEC §4): the feasible path (no solver) and one QP solve.
+//! Allocation speed (design §4): the feasible path (no solver) and one QP solve.
 
 use std::hint::black_box;
 

@@ -1,4 +1,4 @@
-//! Evaluates the fuzzy system of SPEC §3.1 on `e,de` rows from stdin (CSV, header optional) and
+//! Evaluates the fuzzy system of design §3.1 on `e,de` rows from stdin (CSV, header optional) and
 //! prints `e,de,kp,kd,alpha` (shortest round-trip floats), so other tools can compare.
 //!
 //! The paper system by default. Options change both inputs' membership functions:

@@ -1,7 +1,7 @@
 //! Step metrics of sampled responses, for cross-checks against other tools.
 //!
 //! Reads a JSON array of `{"t": [s], "y": [..], "r": target}` from standard input and writes a
-//! JSON array of the matching `StepInfo` records (SPEC §8) to standard output:
+//! JSON array of the matching `StepInfo` records (design §8) to standard output:
 //!
 //! ```text
 //! echo '[{"t":[0,1,2],"y":[0,0.5,1],"r":1}]' | cargo run -q -p quadform-model --example step_info

@@ -1,4 +1,4 @@
-//! Motor-speed allocation U → ω (SPEC §4).
+//! Motor-speed allocation U → ω (design §4).
 //!
 //! The controller asks for `U = (U1, U2, U3, U4)`: total thrust (N) and roll, pitch, yaw torques
 //! (N·m). The mixer `B = params.mixer()` maps squared motor speeds `u = ω²` to `U`. Two methods:
@@ -24,7 +24,7 @@
 //! `(W_4 / W_i)` times the yaw residual.
 //!
 //! Both methods report, per row, whether the request was met ([`Allocation::unmet`]) for the
-//! controllers' anti-windup (SPEC §15).
+//! controllers' anti-windup (design §15).
 //!
 //! Non-finite input: a command with a NaN or infinite component, or one so large (|U| ≳ 1e300)
 //! that `B⁻¹ U` overflows into a NaN, cannot be allocated meaningfully. The allocator then
@@ -48,10 +48,10 @@ use serde::{Deserialize, Serialize};
 use crate::error::ConfigError;
 use crate::params::PlantParams;
 
-/// QP row weights `W` for (thrust, roll, pitch, yaw) on scaled residuals (SPEC §4).
+/// QP row weights `W` for (thrust, roll, pitch, yaw) on scaled residuals (design §4).
 pub const ROW_WEIGHTS: [f64; 4] = [100.0, 10.0, 10.0, 1.0];
 
-/// QP regularisation `λ` towards the hover point, on scaled variables (SPEC §4).
+/// QP regularisation `λ` towards the hover point, on scaled variables (design §4).
 pub const HOVER_REGULARISATION: f64 = 1e-6;
 
 /// clarabel's absolute and relative duality-gap tolerances (its default is 1e-8).
@@ -64,7 +64,7 @@ pub const HOVER_REGULARISATION: f64 = 1e-6;
 pub const QP_GAP_TOLERANCE: f64 = 1e-13;
 
 /// A row is unmet when its scaled residual `|(B u − U)_i| / (‖B_i‖₂ ω_max²)` exceeds this
-/// (SPEC §15).
+/// (design §15).
 pub const UNMET_TOLERANCE: f64 = 1e-6;
 
 /// How commands become motor speeds (`alloc.method`).
@@ -170,7 +170,7 @@ impl Allocator {
             mixer_scaled.row_mut(i).iter_mut().for_each(|v| *v /= n);
         }
         let weights = Matrix4::from_diagonal(&Vector4::from(ROW_WEIGHTS));
-        // P = 2 (B̃ᵀ W B̃ + λ I), so that ½ ũᵀ P ũ + qᵀ ũ is the SPEC objective minus a constant.
+        // P = 2 (B̃ᵀ W B̃ + λ I), so that ½ ũᵀ P ũ + qᵀ ũ is the design objective (§4) minus a constant.
         let hessian = (mixer_scaled.transpose() * weights * mixer_scaled
             + Matrix4::identity() * HOVER_REGULARISATION)
             * 2.0;

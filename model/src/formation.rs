@@ -1,4 +1,4 @@
-//! Leader–follower formation geometry (SPEC §5, the paper's Eq. 10–13).
+//! Leader–follower formation geometry (design §5, the paper's Eq. 10–13).
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};

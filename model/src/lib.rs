@@ -1,7 +1,7 @@
 //! quadform-model: the physics and control of a leader–follower quadcopter formation.
 //!
 //! Pure and deterministic: no I/O, no FFI, no threads. The FMU, the CLI and the tuner all drive
-//! [`sim::Simulation`]; none of them re-implements physics. See SPEC.md for the behaviour.
+//! [`sim::Simulation`]; none of them re-implements physics. See docs/design.md for the behaviour.
 
 pub mod allocation;
 pub mod channel;

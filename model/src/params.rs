@@ -1,4 +1,4 @@
-//! Physical parameters of one quadcopter (SPEC §2, the paper's Table 2) and the mixer matrix B.
+//! Physical parameters of one quadcopter (design §2, the paper's Table 2) and the mixer matrix B.
 
 use nalgebra::{Matrix4, Vector4};
 use serde::{Deserialize, Serialize};
@@ -16,7 +16,7 @@ pub enum PlantModel {
     Full,
 }
 
-/// Physical parameters of one vehicle. Defaults are the paper's Table 2 plus SPEC §2.
+/// Physical parameters of one vehicle. Defaults are the paper's Table 2 plus design §2.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PlantParams {
@@ -127,7 +127,7 @@ impl PlantParams {
         Ok(())
     }
 
-    /// The mixer B (SPEC §1): `U = B u` with `u = ω²` and `U = (U1, U2, U3, U4)`.
+    /// The mixer B (design §1): `U = B u` with `u = ω²` and `U = (U1, U2, U3, U4)`.
     /// Rotor 1 on +x, 2 on −y, 3 on −x, 4 on +y ('+' layout of the paper's Eq. 1).
     pub fn mixer(&self) -> Matrix4<f64> {
         let (k, lk, b) = (self.k, self.l * self.k, self.b);

@@ -1,4 +1,4 @@
-//! One quadcopter's rigid-body dynamics (SPEC §2): the paper's Eq. 2 and the full
+//! One quadcopter's rigid-body dynamics (design §2): the paper's Eq. 2 and the full
 //! Newton–Euler body-rate model, driven by four motor speeds, wind and external loads.
 //!
 //! ## The `full` model
@@ -100,7 +100,7 @@ impl Plant {
         Self { params }
     }
 
-    /// Time derivative of the state (SPEC §2). Allocation-free; 3 `sin_cos` calls.
+    /// Time derivative of the state (design §2). Allocation-free; 3 `sin_cos` calls.
     pub fn derivatives(&self, s: &PlantState, input: &PlantInput) -> PlantState {
         let p = &self.params;
         let w = &s.motors;
@@ -140,7 +140,7 @@ impl Plant {
         };
 
         if input.grounded {
-            // Held on the ground: only yaw moves (SPEC §15).
+            // Held on the ground: only yaw moves (design §15).
             let yaw_acc = match self.params.model {
                 PlantModel::Paper => euler_acc.z,
                 PlantModel::Full => (torque.z - p.a_yaw * rates.z) / p.izz,
@@ -172,7 +172,7 @@ impl Plant {
         }
     }
 
-    /// One classical RK4 step of length `h` with inputs held (SPEC §2). When τ_m = 0 the motor
+    /// One classical RK4 step of length `h` with inputs held (design §2). When τ_m = 0 the motor
     /// speeds are set to the command before the step.
     pub fn rk4_step(&self, s: &PlantState, input: &PlantInput, h: f64) -> PlantState {
         let mut s0 = *s;

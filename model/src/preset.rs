@@ -1,4 +1,4 @@
-//! Named parameter sets (SPEC §13), one source for the CLI, the tuner and the FMUs.
+//! Named parameter sets (design §13), one source for the CLI, the tuner and the FMUs.
 //!
 //! - [`Preset::Paper`]: the specification's values ([`Scenario::default`], untuned).
 //! - [`Preset::Tuned`]: the tuner's committed result for the fuzzy controller, a TOML patch over

@@ -1,4 +1,4 @@
-//! The leader's reference trajectories (SPEC §6).
+//! The leader's reference trajectories (design §6).
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};

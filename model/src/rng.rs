@@ -3,7 +3,7 @@
 //! Every generator in the model is `ChaCha8Rng::seed_from_u64(seed)` followed by
 //! `set_stream(id)`; the ids are defined here and nowhere else. Streams with the same key and
 //! different ids are independent ChaCha keystreams, so a process's draws do not depend on how
-//! many other processes exist or in which order they are sampled (SPEC §7).
+//! many other processes exist or in which order they are sampled (design §7).
 //!
 //! | stream id              | process                                                        |
 //! |------------------------|----------------------------------------------------------------|

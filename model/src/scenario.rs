@@ -1,4 +1,4 @@
-//! The one configuration tree (SPEC §1–8): TOML in, JSON out, defaults equal to SPEC.
+//! The one configuration tree (design §1–8): TOML in, JSON out, defaults as the design document gives them.
 //!
 //! Partial tables are completed from the defaults key by key (a `[pid.z]` table that sets only
 //! `kp` keeps z's own defaults for everything else), unknown keys are rejected, and every

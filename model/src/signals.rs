@@ -1,4 +1,4 @@
-//! Named outputs of a simulation (SPEC §1): one table shared by the CLI's CSV columns and the
+//! Named outputs of a simulation (design §1): one table shared by the CLI's CSV columns and the
 //! FMU's output variables. The simulation reads them ([`crate::Simulation::signal`]).
 
 use std::collections::HashMap;

@@ -1,4 +1,4 @@
-//! The closed-loop formation simulation (SPEC §2 time grid, §15 order of operations).
+//! The closed-loop formation simulation (design §2 time grid, §15 order of operations).
 //!
 //! Time is `k·dt` from an integer step counter plus, after an off-grid `step_to`, the length
 //! of one shortened step. Control updates happen at grid steps with `k ≡ 0 (mod period/dt)`,
@@ -175,7 +175,7 @@ impl Simulation {
     }
 
     /// Sets the leader reference used when `reference.kind = "external"` (m, rad). At t = 0,
-    /// before any step, the t = 0 control update is redone with it (SPEC §15: the update at
+    /// before any step, the t = 0 control update is redone with it (design §15: the update at
     /// t happens once the inputs at t are known).
     pub fn set_external_reference(&mut self, position: Vector3<f64>, yaw: f64) {
         let point = RefPoint { position, yaw };
@@ -204,7 +204,7 @@ impl Simulation {
         }
     }
 
-    /// Advances to time `t` (SPEC §2): whole steps on the grid, then one shortened step when
+    /// Advances to time `t` (design §2): whole steps on the grid, then one shortened step when
     /// `t` is off the grid; the next call realigns. Times within 1e-6·dt of a grid point
     /// count as on it.
     pub fn step_to(&mut self, t: f64) -> Result<(), SimError> {
@@ -268,7 +268,7 @@ impl Simulation {
         Ok(())
     }
 
-    /// The signal table (names of SPEC §1).
+    /// The signal table (names of design §1).
     pub fn signals(&self) -> &SignalTable {
         &self.signals
     }
@@ -468,7 +468,7 @@ impl Simulation {
     }
 }
 
-/// Touch-down (SPEC §15): z = 0, velocity 0, level and not rotating in roll and pitch.
+/// Touch-down (design §15): z = 0, velocity 0, level and not rotating in roll and pitch.
 fn touch_down(s: &mut PlantState) {
     s.position.z = 0.0;
     s.velocity = Vector3::zeros();

@@ -1,5 +1,5 @@
 //! The closed-form fast path against the generic exact path, hand-computed cases, a sampled
-//! centroid, and the membership-function construction of SPEC §3.1.
+//! centroid, and the membership-function construction of design §3.1.
 
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;

@@ -1,4 +1,4 @@
-//! Plant dynamics against closed forms (SPEC §2).
+//! Plant dynamics against closed forms (design §2).
 
 use nalgebra::{Vector3, Vector4};
 use quadform_model::plant::{Plant, PlantInput, PlantModel, PlantState};

@@ -1,7 +1,7 @@
-"""The Rust fuzzy system (SPEC §3.1) against scikit-fuzzy.
+"""The Rust fuzzy system (design §3.1) against scikit-fuzzy.
 
 The Rust side is `model/examples/fuzzy_eval.rs` (exact, closed-form centroid). The reference is
-built here from the SPEC's formulas with scikit-fuzzy: input memberships with `fuzz.trapmf` at the
+built here from the design document's formulas with scikit-fuzzy: input memberships with `fuzz.trapmf` at the
 crisp point, Table 1 typed in again, min/min/max inference on a 60 001-point output universe
 (step h = 1e-4), and `fuzz.defuzz(..., 'centroid')`.
 
@@ -61,7 +61,7 @@ def rust_eval(points, args=()):
 
 
 def input_shapes(centers, width, overlap, shift):
-    """SPEC §3.1 shapes, written independently of the Rust code (|shift| ≤ 1: no repair)."""
+    """Design §3.1 shapes, written independently of the Rust code (|shift| ≤ 1: no repair)."""
     c = np.array(centers, dtype=float)
     g_min = np.diff(c).min()
     c[1:4] += shift * g_min / 2.0
@@ -100,7 +100,7 @@ def grid_and_random(n_grid, n_random, seed):
 
 
 def test_paper_system_matches_scikit_fuzzy():
-    """Oracle: scikit-fuzzy (trapmf, fmin/fmax aggregation, defuzz centroid) on SPEC §3.1."""
+    """Oracle: scikit-fuzzy (trapmf, fmin/fmax aggregation, defuzz centroid) on design §3.1."""
     pts = grid_and_random(15, 100, seed=1)  # 325 points, some outside [-2, 2] (clamped)
     assert len(pts) == 15 * 15 + 100
     got = rust_eval(pts)
@@ -126,7 +126,7 @@ def test_paper_system_matches_scikit_fuzzy():
     ],
 )
 def test_width_overlap_shift_match_scikit_fuzzy(centers, width, overlap, shift):
-    """Oracle: scikit-fuzzy, as above, on the SPEC §3.1 shapes with width, overlap and shift."""
+    """Oracle: scikit-fuzzy, as above, on the design §3.1 shapes with width, overlap and shift."""
     pts = grid_and_random(7, 40, seed=2)
     assert len(pts) == 7 * 7 + 40
     args = ["--centers", ",".join(map(str, centers)), "--width", str(width), "--overlap", str(overlap)]

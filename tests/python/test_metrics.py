@@ -1,7 +1,7 @@
-"""Step metrics (SPEC §8) against python-control's step_info on the same samples.
+"""Step metrics (design §8) against python-control's step_info on the same samples.
 
 The Rust side is `model/examples/step_info.rs`, which reads JSON cases {t, y, r} on stdin and
-prints the StepInfo records; python-control is called exactly as SPEC §8 prescribes:
+prints the StepInfo records; python-control is called exactly as design §8 prescribes:
 step_info(y − y0, t − t0, yfinal = r − y0, SettlingTimeThreshold = 0.02,
 RiseTimeLimits = (0.1, 0.9)).
 """

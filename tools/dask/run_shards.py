@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Run the shards of a quadform sensitivity plan on a Dask cluster, then analyse them (SPEC §12).
+"""Run the shards of a quadform sensitivity plan on a Dask cluster, then analyse them (design §12).
 
 Each shard k of N is one Dask task running
 

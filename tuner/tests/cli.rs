@@ -84,7 +84,7 @@ fn simulate_json_has_every_field() {
     for k in ["saturation_fraction", "qp_fallbacks", "energy"] {
         assert!(num(&j["effort"][k]).is_finite(), "{k}");
     }
-    // RMSE is the mean of the vehicles' RMSEs (SPEC §8).
+    // RMSE is the mean of the vehicles' RMSEs (design §8).
     let mean_rmse_x = uavs.iter().map(|u| num(&u["rmse"]["x"])).sum::<f64>() / 3.0;
     assert!((mean_rmse_x - num(&j["aggregate"]["rmse"]["x"])).abs() < 1e-12);
 }

@@ -97,7 +97,7 @@ fn ishigami_sobol_json_matches_the_analytic_indices() {
     assert_eq!(v["method"], "sobol");
     assert_eq!(v["factors"], serde_json::json!(["x1", "x2", "x3"]));
     assert_eq!(v["evaluations"], 16384 * 5);
-    // Analytic values (Ishigami a = 7, b = 0.1; SPEC §12).
+    // Analytic values (Ishigami a = 7, b = 0.1; design §12).
     let (s1, st) = (floats(&v, "S1"), floats(&v, "ST"));
     for (got, want) in s1.iter().zip([0.3139, 0.4424, 0.0]) {
         assert!((got - want).abs() < 0.01, "S1 {s1:?}");

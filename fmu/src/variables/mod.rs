@@ -1,5 +1,5 @@
 //! The one variable table per FMU: it generates modelDescription.xml, the GUID and the
-//! value-reference dispatch, so none of them can drift from the others (SPEC §10).
+//! value-reference dispatch, so none of them can drift from the others (design §10).
 //!
 //! A variable's value reference is its position in the table (0-based); its XML index is that
 //! plus one. Model code resolves an [`Access`] to the live quantity.

@@ -1,4 +1,4 @@
-//! One vehicle's cascade controller (SPEC §3, order of operations SPEC §15): position loop →
+//! One vehicle's cascade controller (design §3, order of operations design §15): position loop →
 //! exact thrust-vector inversion → attitude loop → torques → allocation.
 
 use nalgebra::{Vector3, Vector4};
@@ -88,7 +88,7 @@ impl Cascade {
         })
     }
 
-    /// One control update (SPEC §15 order). `grounded` freezes the x, y, roll, pitch integrators.
+    /// One control update (design §15 order). `grounded` freezes the x, y, roll, pitch integrators.
     pub fn update(
         &mut self,
         state: &mut CascadeState,
@@ -150,7 +150,7 @@ impl Cascade {
         let command = Vector4::new(u1, p.ixx * oroll.u, p.iyy * opitch.u, p.izz * oyaw.u);
         let allocation = self.allocator.allocate(&command);
 
-        // Saturation report for the next update (SPEC §15).
+        // Saturation report for the next update (design §15).
         let sgn_c = if cpsi >= 0.0 { 1 } else { -1 };
         let or = |own: i8, other: i8| if own != 0 { own } else { other };
         let unmet = allocation.unmet;

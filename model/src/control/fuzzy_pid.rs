@@ -1,4 +1,4 @@
-//! Fuzzy gain scheduling of the PID (SPEC §3.1, the paper's Eq. 6–9; Zhao–Tomizuka–Isaka):
+//! Fuzzy gain scheduling of the PID (design §3.1, the paper's Eq. 6–9; Zhao–Tomizuka–Isaka):
 //! [`FuzzyPidLaw`] is the channel law of `controller = "fuzzy"` (design §3.1), the PID of
 //! `pid.rs` with scheduled gains.
 
@@ -73,7 +73,7 @@ pub struct FuzzyConfig {
 }
 
 impl FuzzyConfig {
-    /// Checks ranges, ordering and the integral-gain stability bound (SPEC §3).
+    /// Checks ranges, ordering and the integral-gain stability bound (design §3).
     pub fn validate(&self, law: KiLaw) -> Result<(), ConfigError> {
         check_positive("kp_min", self.kp_min, "")?;
         if !(self.kp_max.is_finite() && self.kp_max >= self.kp_min) {
@@ -214,7 +214,7 @@ impl ChannelLaw for FuzzyPidLaw {
     }
 }
 
-/// SPEC §3 defaults for the fuzzy PID of each channel (paper Ki law).
+/// design §3 defaults for the fuzzy PID of each channel (paper Ki law).
 pub fn default_fuzzy(ch: Channel) -> FuzzyConfig {
     let (kp, kd, alpha, e_max, de_max) = match ch {
         Channel::X | Channel::Y => ((0.5, 1.5), (0.8, 1.6), (0.05, 0.20), 1.0, 4.0),

@@ -1,4 +1,4 @@
-//! The cascade fuzzy PID controller (SPEC §3): one file per piece, this module only lists them.
+//! The cascade fuzzy PID controller (design §3): one file per piece, this module only lists them.
 //!
 //! - [`law`]: the seam, what a channel law gets and gives ([`law::ChannelLaw`]);
 //! - [`pid`], [`fuzzy_pid`]: the laws, each with its configuration and defaults;

@@ -1,4 +1,4 @@
-//! The discrete PID of SPEC §3 and §15: filtered derivative of the error, clamped integrator
+//! The discrete PID of design §3 and §15: filtered derivative of the error, clamped integrator
 //! with saturation-aware anti-windup, output clamp, no start kick. [`PidState`] is the memory
 //! and [`PidTerms::output`] the output of every PID-form law; [`PidLaw`] is the fixed-gain one
 //! (`controller = "pid"`, design §3).
@@ -159,7 +159,7 @@ impl ChannelLaw for PidLaw {
     }
 }
 
-/// SPEC §3 defaults for the fixed-gain PID of each channel.
+/// design §3 defaults for the fixed-gain PID of each channel.
 pub fn default_pid(ch: Channel, g: f64) -> PidConfig {
     match ch {
         Channel::X | Channel::Y => {

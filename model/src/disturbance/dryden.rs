@@ -1,7 +1,7 @@
-//! Mean wind profile and Dryden turbulence, MIL-F-8785C low-altitude model (SPEC §7).
+//! Mean wind profile and Dryden turbulence, MIL-F-8785C low-altitude model (design §7).
 //!
 //! Parameters at the leader's altitude h (clamped to the low-altitude range 10 ft ..= 1000 ft;
-//! the floor is the SPEC's, the ceiling is where MIL-F-8785C's low-altitude formulas end and
+//! the floor is the design document's, the ceiling is where MIL-F-8785C's low-altitude formulas end and
 //! σ_u = σ_w, L_u = L_w = h):
 //! σ_w = 0.1 W20, σ_u = σ_v = σ_w/(0.177 + 0.000823 h_ft)^0.4,
 //! L_w = h_ft, L_u = L_v = h_ft/(0.177 + 0.000823 h_ft)^1.2 (ft, converted to m),

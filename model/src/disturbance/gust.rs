@@ -1,4 +1,4 @@
-//! The discrete 1 − cos gust (SPEC §7, case `wind`).
+//! The discrete 1 − cos gust (design §7, case `wind`).
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};

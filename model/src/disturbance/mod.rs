@@ -1,4 +1,4 @@
-//! Seeded disturbances (SPEC §7): sensor noise, external force and torque, mean wind, Dryden
+//! Seeded disturbances (design §7): sensor noise, external force and torque, mean wind, Dryden
 //! turbulence and a 1 − cos gust.
 //!
 //! [`DisturbanceConfig`] is the `disturbance` table of a scenario; [`Disturbances`] holds the
@@ -28,7 +28,7 @@ use crate::names::{Choice, Named};
 use dryden::Turbulence;
 use noise::VehicleNoise;
 
-/// Which disturbance case (SPEC §7).
+/// Which disturbance case (design §7).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum DisturbanceKind {
@@ -210,7 +210,7 @@ impl WindConfig {
     }
 }
 
-/// The `disturbance` table of a scenario (SPEC §7).
+/// The `disturbance` table of a scenario (design §7).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DisturbanceConfig {
@@ -227,7 +227,7 @@ pub struct DisturbanceConfig {
 }
 
 impl DisturbanceConfig {
-    /// The SPEC values for case `kind`.
+    /// The design document's values (§7) for case `kind`.
     pub fn preset(kind: DisturbanceKind) -> Self {
         Self {
             kind,

@@ -1,4 +1,4 @@
-//! Sensor noise and the low-pass filtered external force and torque (SPEC §7, case `noise`).
+//! Sensor noise and the low-pass filtered external force and torque (design §7, case `noise`).
 //!
 //! Force and torque: each axis is a first-order low-pass (cutoff f_c) of white noise, i.e. an
 //! Ornstein–Uhlenbeck process with time constant 1/(2π f_c). It is sampled exactly over a step

@@ -1,4 +1,4 @@
-//! The closed-form fast path: the two-input, three-output Mamdani system of SPEC §3.1.
+//! The closed-form fast path: the two-input, three-output Mamdani system of design §3.1.
 //!
 //! Each output's aggregate is `μ(y) = max_k min(h_k, T_k(y))` with T_k the output triangles
 //! `[c−1, c, c+1]`, c = −2..2, and h_k the largest firing strength among the rules whose

@@ -1,4 +1,4 @@
-//! The Mamdani fuzzy system of the fuzzy PID (SPEC §3.1): two inputs (e_n, ė_n) on [−2, 2],
+//! The Mamdani fuzzy system of the fuzzy PID (design §3.1): two inputs (e_n, ė_n) on [−2, 2],
 //! three outputs (y_p, y_d, y_α) on [−3, 3], the paper's Table 1 rules.
 //!
 //! - [`terms`]: labels, rule tables, input membership functions (centers, width, overlap, shift).

@@ -1,4 +1,4 @@
-//! Linguistic terms, the rule tables and the input membership functions of SPEC §3.1.
+//! Linguistic terms, the rule tables and the input membership functions of design §3.1.
 
 use serde::{Deserialize, Serialize};
 
@@ -181,7 +181,7 @@ impl Trapezoid {
     }
 }
 
-/// The five input membership functions of one input (e or ė), SPEC §3.1.
+/// The five input membership functions of one input (e or ė), design §3.1.
 ///
 /// With gaps g_k = c_{k+1} − c_k, term k is the trapezoid
 /// `[c_k − w·g_l, c_k − (1 − o)·g_l/2, c_k + (1 − o)·g_r/2, c_k + w·g_r]`, g_l and g_r being the

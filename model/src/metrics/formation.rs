@@ -1,4 +1,4 @@
-//! Streaming formation-geometry and control-effort accumulators (SPEC §8, §15).
+//! Streaming formation-geometry and control-effort accumulators (design §8, §15).
 
 use nalgebra::{Vector3, Vector4};
 use serde::{Deserialize, Serialize};

@@ -1,4 +1,4 @@
-//! Metrics of a formation run (SPEC §8 and the metric parts of §15), accumulated while the
+//! Metrics of a formation run (design §8 and the metric parts of §15), accumulated while the
 //! simulation runs: the simulation pushes a [`Sample`] at every physics step into a
 //! [`MetricsRecorder`] and asks it for [`Metrics`] at the end. Nothing keeps a whole trace.
 //!

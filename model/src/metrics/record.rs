@@ -37,7 +37,7 @@ pub struct StepAxes {
     pub z: StepInfo,
 }
 
-/// The metrics of one vehicle against its formation target r_i (SPEC §8).
+/// The metrics of one vehicle against its formation target r_i (design §8).
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 pub struct UavMetrics {
     /// Vehicle number, 1-based (1 = leader).
@@ -52,7 +52,7 @@ pub struct UavMetrics {
     pub segments: Vec<StepAxes>,
 }
 
-/// Formation geometry (SPEC §8, §15), on true states.
+/// Formation geometry (design §8, §15), on true states.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 pub struct FormationMetrics {
     /// sqrt(mean over pairs of the trapezoid time-mean of (|p_i − p_j| − |ΔP_i − ΔP_j|)²) (m);
@@ -68,7 +68,7 @@ pub struct FormationMetrics {
     pub keeping_rmse: Vec<f64>,
 }
 
-/// Control effort of the whole formation (SPEC §8, §15).
+/// Control effort of the whole formation (design §8, §15).
 #[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
 pub struct Effort {
     /// Share of physics samples on which any motor of any vehicle is within 1e-6·ω_max of
@@ -82,7 +82,7 @@ pub struct Effort {
     pub energy: f64,
 }
 
-/// Formation aggregates, as in the paper's tables (SPEC §8).
+/// Formation aggregates, as in the paper's tables (design §8).
 #[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
 pub struct Aggregate {
     /// MSE_a = mean over vehicles of MSE_i,a (m²).

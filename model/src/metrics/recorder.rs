@@ -16,7 +16,7 @@ pub struct Sample<'a> {
     pub t: f64,
     /// True positions (m).
     pub position: &'a [Vector3<f64>],
-    /// Formation targets r_i = r_L + Rz(ψ_{r,L}) ΔP_i (m), SPEC §8.
+    /// Formation targets r_i = r_L + Rz(ψ_{r,L}) ΔP_i (m), design §8.
     pub target: &'a [Vector3<f64>],
     /// The position setpoints the controllers track, as held (m): Eq. 10 for followers.
     pub setpoint: &'a [Vector3<f64>],
@@ -33,7 +33,7 @@ struct VehicleAccumulator {
     steps: Vec<Option<[StepAccumulator; 3]>>,
 }
 
-/// Accumulates every metric of SPEC §8 while the simulation runs, so no trace is kept.
+/// Accumulates every metric of design §8 while the simulation runs, so no trace is kept.
 ///
 /// All storage is allocated by [`MetricsRecorder::new`]; [`MetricsRecorder::push`] allocates
 /// nothing. Plain data (Clone + serde) so that a simulation snapshot can include it.
@@ -153,7 +153,7 @@ impl MetricsRecorder {
         self.last_t = Some(s.t);
     }
 
-    /// Adds `n` allocator QP fallbacks (SPEC §4) to the count.
+    /// Adds `n` allocator QP fallbacks (design §4) to the count.
     pub fn count_qp_fallbacks(&mut self, n: u64) {
         self.effort.count_qp_fallbacks(n);
     }
@@ -174,7 +174,7 @@ impl MetricsRecorder {
             .is_some_and(|t| t >= self.duration - TIME_TOLERANCE)
     }
 
-    /// The running formation MSE `mse.{x,y,z}` (m², SPEC §15) at the last pushed time t: the
+    /// The running formation MSE `mse.{x,y,z}` (m², design §15) at the last pushed time t: the
     /// mean over vehicles of (1/t)∫₀ᵗ e² dt per axis, e(0)² at t = 0; zero before any sample.
     pub fn running_mse(&self) -> Vector3<f64> {
         if self.vehicles.is_empty() {

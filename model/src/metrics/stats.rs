@@ -1,4 +1,4 @@
-//! Mean and standard deviation of whole [`Metrics`] records over runs (seeds), SPEC §8 last
+//! Mean and standard deviation of whole [`Metrics`] records over runs (seeds), design §8 last
 //! bullet.
 //!
 //! Figure by figure: the mean, and the population standard deviation (divisor n, so a single

@@ -1,4 +1,4 @@
-//! Step-response metrics of one axis on one piecewise-constant segment (SPEC §8, §15).
+//! Step-response metrics of one axis on one piecewise-constant segment (design §8, §15).
 //!
 //! The definitions are those of python-control's
 //! `step_info(y − y0, t, yfinal = r − y0, SettlingTimeThreshold = 0.02, RiseTimeLimits = (0.1, 0.9))`
@@ -20,7 +20,7 @@ pub const SSE_WINDOW_START: f64 = 0.9;
 /// grid times k·dt that land a few ulp beside a boundary are counted as on it.
 pub const TIME_TOLERANCE: f64 = 1e-9;
 
-/// Step metrics of one axis on one piecewise-constant segment (SPEC §8).
+/// Step metrics of one axis on one piecewise-constant segment (design §8).
 ///
 /// Every field is `None` when |r − y0| < 1e-6 (the axis does not move in that segment) or when
 /// no sample was pushed.
@@ -40,7 +40,7 @@ pub struct StepInfo {
     /// whether every one of them settled.
     pub settled: Option<bool>,
     /// The fraction of responses that settled: 1 or 0 for a single response, the share of
-    /// vehicles (or of runs, SPEC §8 last bullet) that settled in an average. In a standard
+    /// vehicles (or of runs, design §8 last bullet) that settled in an average. In a standard
     /// deviation record, the standard deviation of that fraction.
     pub settled_fraction: Option<f64>,
 }
@@ -207,7 +207,7 @@ pub fn step_info(t: &[f64], y: &[f64], r: f64) -> StepInfo {
     acc.finish()
 }
 
-/// The vehicle average of step metrics (SPEC §15): each figure the mean, `None` if any
+/// The vehicle average of step metrics (design §15): each figure the mean, `None` if any
 /// vehicle's is `None`; `settled` true when every vehicle settled, `settled_fraction` the mean
 /// of the vehicles' fractions. An empty list gives all `None`.
 pub fn average(infos: &[StepInfo]) -> StepInfo {

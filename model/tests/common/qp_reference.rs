@@ -49,7 +49,7 @@ impl Reference {
         Vector4::from_fn(|i, _| command[i] / (self.row_norm[i] * w2))
     }
 
-    /// The SPEC objective Σ W_i ((B̃ũ − Ũ)_i)² + λ‖ũ − ũ_hover‖².
+    /// The design objective (§4) Σ W_i ((B̃ũ − Ũ)_i)² + λ‖ũ − ũ_hover‖².
     pub fn objective(&self, x: &Vector4<f64>, command: &Vector4<f64>) -> f64 {
         let r = self.b_scaled * x - self.scaled_command(command);
         (0..4).map(|i| W[i] * r[i] * r[i]).sum::<f64>()

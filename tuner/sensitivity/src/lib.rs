@@ -1,4 +1,4 @@
-//! Sensitivity analysis (SPEC §12): one-at-a-time sweeps, Morris elementary effects and Sobol
+//! Sensitivity analysis (design §12): one-at-a-time sweeps, Morris elementary effects and Sobol
 //! indices with bootstrap confidence half-widths.
 //!
 //! The flow is independent of what is evaluated and of the method:

@@ -1,4 +1,4 @@
-//! Sharded evaluation (SPEC §12): shard k of N (1-based) takes the design rows i with
+//! Sharded evaluation (design §12): shard k of N (1-based) takes the design rows i with
 //! i mod N = k − 1, so any job array or Dask cluster can run the shards independently.
 //!
 //! A shard file is JSON Lines. The first line is a header naming the plan and shard,

@@ -78,9 +78,9 @@ pub enum Command {
     /// Tune the fuzzy controller (or, with --controller pid, the PID baseline) over the
     /// training scenarios and seeds; report before/after on held-out seeds.
     Tune(TuneArgs),
-    /// Find the noise scales of the noise-paper and wind-paper presets (SPEC §7).
+    /// Find the noise scales of the noise-paper and wind-paper presets (design §7).
     Calibrate(CalibrateArgs),
-    /// Sensitivity analysis of the membership functions (SPEC §12): run a job, or plan /
+    /// Sensitivity analysis of the membership functions (design §12): run a job, or plan /
     /// eval / analyze it in shards.
     Sensitivity(SensitivityArgs),
 }

@@ -1,4 +1,4 @@
-//! `quadform sensitivity` (SPEC §12): flags become a job request, plan path or shard; the
+//! `quadform sensitivity` (design §12): flags become a job request, plan path or shard; the
 //! sensitivity library plans, evaluates, analyses and writes the reports.
 //!
 //! Exit codes: 2 for a bad job, plan or shard file (the message names the field, row or file),

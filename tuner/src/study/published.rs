@@ -1,4 +1,4 @@
-//! The paper's published figures (SPEC §9: Tables 3–10), fuzzy / PID.
+//! The paper's published figures (design §9: Tables 3–10), fuzzy / PID.
 
 /// Formation-averaged z step metrics: rise (s), settling (s), overshoot (%), SSE (m).
 #[derive(Debug, Clone, Copy)]

@@ -37,7 +37,7 @@ pub fn run_figure(s: &Scenario, metric: Metric) -> Result<(Axes, f64), String> {
     }
 }
 
-/// Time integrals of the tracking error e = r_i − p_i (SPEC §8's error), trapezoid rule on the
+/// Time integrals of the tracking error e = r_i − p_i (design §8's error), trapezoid rule on the
 /// physics samples, averaged over vehicles and axes x, y, z.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ErrorIntegrals {
@@ -55,7 +55,7 @@ pub struct ErrorRecord {
     pub integrals: ErrorIntegrals,
     /// Formation MSE per axis (mean over vehicles), m².
     pub mse: Axes,
-    /// Formation RMSE per axis (mean over vehicles of the per-vehicle RMSE, SPEC §8), m.
+    /// Formation RMSE per axis (mean over vehicles of the per-vehicle RMSE, design §8), m.
     pub rmse: Axes,
 }
 
@@ -82,7 +82,7 @@ impl ErrorSource for (&mut Simulation, &[SignalId]) {
 }
 
 /// Steps `src` from t = 0 to `duration` on the physics grid k·`dt` (the last step shortened)
-/// and integrates its errors by the trapezoid rule: the per-vehicle MSE of SPEC §8 and the
+/// and integrates its errors by the trapezoid rule: the per-vehicle MSE of design §8 and the
 /// IAE/ISE/ITAE integrals.
 pub fn integrate_errors(
     src: &mut impl ErrorSource,

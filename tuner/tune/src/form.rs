@@ -5,7 +5,7 @@
 
 use quadform_model::control::{FuzzyConfig, KiLaw};
 
-/// The integral-gain stability bound 0.5·kd_min²/kp_max (SPEC §3).
+/// The integral-gain stability bound 0.5·kd_min²/kp_max (design §3).
 pub fn alpha_bound(kd_min: f64, kp_max: f64) -> f64 {
     0.5 * kd_min * kd_min / kp_max
 }

@@ -1,4 +1,4 @@
-//! The tuner (SPEC §11): searches the fuzzy controller's gain bounds, normalisation ranges
+//! The tuner (design §11): searches the fuzzy controller's gain bounds, normalisation ranges
 //! and input MF centers (or, for the fair comparison, the PID gains) to minimise the
 //! baseline-normalised cost over the training scenarios and seeds.
 //!

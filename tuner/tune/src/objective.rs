@@ -1,4 +1,4 @@
-//! Costs (SPEC §11): runs a candidate scenario on a [`RunSet`], reduces each run to one figure
+//! Costs (design §11): runs a candidate scenario on a [`RunSet`], reduces each run to one figure
 //! ([`Metric`]), normalises each scenario by the baseline PID on the same runs, and aggregates.
 //! A run that diverged, crashed (panicked) or was invalid counts as `penalty` (normalised);
 //! costs are always finite.

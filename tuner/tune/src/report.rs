@@ -236,7 +236,7 @@ impl Report<'_> {
         let mut s = String::new();
         let _ = writeln!(
             s,
-            "# The `tuned` preset (SPEC §13): the tuner's result for the {} controller,",
+            "# The `tuned` preset (design §13): the tuner's result for the {} controller,",
             self.job.controller.name()
         );
         let _ = writeln!(
@@ -384,7 +384,7 @@ impl Report<'_> {
             let after = best.get(&key).map_or("-".into(), show);
             let _ = writeln!(s, "| `{key}` | {before} | {after} |");
         }
-        let _ = writeln!(s, "\n## Search space (reparameterised, SPEC §11)\n");
+        let _ = writeln!(s, "\n## Search space (reparameterised, design §11)\n");
         let _ = writeln!(s, "| dimension | lower | upper | start | best |");
         let _ = writeln!(s, "|---|---|---|---|---|");
         for (d, v) in self.space.dims().iter().zip(self.space.natural(&o.best_u)) {

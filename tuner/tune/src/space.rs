@@ -1,4 +1,4 @@
-//! The search space: a point u of the normalised box [0, 1]^n ↔ a scenario (SPEC §11).
+//! The search space: a point u of the normalised box [0, 1]^n ↔ a scenario (design §11).
 //!
 //! This module owns the vocabulary of the free set: channel [`Group`]s, the searchable
 //! quantities ([`Param`]) of the reparameterised form, how input MF centers are searched
@@ -66,7 +66,7 @@ impl Group {
     }
 }
 
-/// One searchable quantity of a group (in the reparameterised form of SPEC §11).
+/// One searchable quantity of a group (in the reparameterised form of design §11).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Param {

@@ -1,4 +1,4 @@
-//! A tuned QuadFormation.fmu (SPEC §10, §11): its resources/start.toml and XML start values
+//! A tuned QuadFormation.fmu (design §10, §11): its resources/start.toml and XML start values
 //! are the tuned scenario.
 //!
 //! The shared library is the `fmu:` backend's (exactly what was evaluated), else

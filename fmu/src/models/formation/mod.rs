@@ -1,5 +1,5 @@
 //! QuadFormation (Co-Simulation): the whole closed loop, N vehicles fixed when the FMU is built
-//! (SPEC §10).
+//! (design §10).
 //!
 //! Parameters: every scalar setting of the scenario (`Scenario::scalar_settings`, array
 //! elements as `key[i]`, 0-based as in the configuration), all `fixed`, plus the String
@@ -7,7 +7,7 @@
 //! (waypoints, offset lists, rule tables, per-channel law overrides). Precedence at
 //! initialisation: start.toml < `config` < parameters the importer set explicitly.
 //! Inputs: the leader reference `ref.{x,y,z,yaw}` (used when `reference.kind = "external"`)
-//! and an extra wind `wind.{x,y,z}`. Outputs: every signal of SPEC §1.
+//! and an extra wind `wind.{x,y,z}`. Outputs: every signal of design §1.
 //!
 //! Files: [`variables`] (the table and the GUID lookup), [`config`] (the scenario of an
 //! instance), [`model`] (the live closed loop and its model interface), [`package`] (the

@@ -12,7 +12,7 @@ use crate::package::{csv_real, write_fmu, FmuContents};
 use crate::runtime::PackageTarget;
 
 /// Where the start values of a `build-fmu` FMU come from.
-const BUILT_ORIGIN: &str = "the default preset (SPEC §13), as built by build-fmu";
+const BUILT_ORIGIN: &str = "the default preset (design §13), as built by build-fmu";
 
 /// `origin` as one line: control characters become spaces.
 fn one_line(origin: &str) -> String {
@@ -25,7 +25,7 @@ fn one_line(origin: &str) -> String {
 /// A start.toml holding `scenario` in full, with a header saying where it came from.
 pub fn start_toml_of(scenario: &Scenario, origin: &str) -> String {
     format!(
-        "# QuadFormation start values (SPEC §10): the scenario, read at fmi2Instantiate.\n# Origin: {}.\n# The XML start values are generated from this file; edit both with `quadform` (tuned FMUs).\n{}",
+        "# QuadFormation start values (design §10): the scenario, read at fmi2Instantiate.\n# Origin: {}.\n# The XML start values are generated from this file; edit both with `quadform` (tuned FMUs).\n{}",
         one_line(origin),
         quadform_model::scenario::commented_toml(scenario)
     )
@@ -72,7 +72,7 @@ pub fn package(target: &PackageTarget) -> Result<PathBuf, String> {
 }
 
 /// Writes a QuadFormation.fmu at `path` whose start values (resources/start.toml and the XML)
-/// are `scenario`: a tuned FMU (SPEC §11). `origin` says where the values came from (it heads
+/// are `scenario`: a tuned FMU (design §11). `origin` says where the values came from (it heads
 /// start.toml and the documentation page). The vehicle count is the scenario's; the GUID
 /// depends on it alone, so any scenario of that size maps to the binary's table.
 pub fn package_scenario(
@@ -91,7 +91,7 @@ pub fn package_scenario(
     let t = table(n, scenario)?;
     let csv = reference_csv(scenario, t.info.default_step)?;
     let notes = format!(
-        "<h2>Use</h2><p>{n} vehicles (fixed when built). Every scalar scenario setting is a parameter (<code>controller</code>, <code>seed</code>, <code>disturbance.kind</code>, gains, fuzzy bounds, MF centers, <code>sim.dt</code>, <code>ctrl.period</code>, ...); <code>config</code> takes TOML for the rest. Any positive communication step works: the FMU steps its 1 ms RK4 grid and takes one shortened step to an off-grid point. A diverged run returns fmi2Discard; fmi2GetRealStatus(fmi2LastSuccessfulTime) tells how far it got.</p><p>Outputs after a step hold the state at that time and the controller outputs of the update there (SPEC 15).</p><p>Start values: {}.</p>",
+        "<h2>Use</h2><p>{n} vehicles (fixed when built). Every scalar scenario setting is a parameter (<code>controller</code>, <code>seed</code>, <code>disturbance.kind</code>, gains, fuzzy bounds, MF centers, <code>sim.dt</code>, <code>ctrl.period</code>, ...); <code>config</code> takes TOML for the rest. Any positive communication step works: the FMU steps its 1 ms RK4 grid and takes one shortened step to an off-grid point. A diverged run returns fmi2Discard; fmi2GetRealStatus(fmi2LastSuccessfulTime) tells how far it got.</p><p>Outputs after a step hold the state at that time and the controller outputs of the update there (design §15).</p><p>Start values: {}.</p>",
         escape(&one_line(origin))
     );
     let contents = FmuContents {

@@ -19,7 +19,7 @@ pub const MAX_VEHICLES: usize = 32;
 /// Model identifier and model name.
 pub const NAME: &str = "QuadFormation";
 
-/// The compiled defaults for `n` vehicles: the default preset (`tuned`, SPEC §13), as a line
+/// The compiled defaults for `n` vehicles: the default preset (`tuned`, design §13), as a line
 /// when n ≠ 3. Its scalar settings define the parameter list (the structure never depends on
 /// start values).
 pub fn canonical_scenario(n: usize) -> Scenario {
@@ -70,7 +70,7 @@ pub const INPUTS: [(&str, &str, &str); 7] = [
     ),
 ];
 
-/// Unit and description of an output signal of SPEC §1.
+/// Unit and description of an output signal of design §1.
 fn signal_doc(name: &str) -> (Option<&'static str>, String) {
     let segs: Vec<&str> = name.split('.').collect();
     let unit_of_state = |s: &str| match s {

@@ -1,11 +1,11 @@
-//! QuadPlant: one vehicle's plant (SPEC §2, §10) as Co-Simulation and Model Exchange.
+//! QuadPlant: one vehicle's plant (design §2, §10) as Co-Simulation and Model Exchange.
 //!
 //! Inputs ω1..ω4 (start at hover) and wind; outputs the 12 states; parameters the physical ones,
 //! the equations (`paper` | `full`), ground contact, the CS internal step and the initial state
 //! (default z0 = 1 m). The motor lag τ_m is 0, so there are exactly 12 continuous states.
 //! Motor commands are clamped to [w_min, w_max] (the motors' range), in CS and ME alike.
 //!
-//! Ground contact (off by default) follows SPEC §15: lift-off when k Σω² > m g strictly, at the
+//! Ground contact (off by default) follows design §15: lift-off when k Σω² > m g strictly, at the
 //! start of a step; touch-down when an airborne step ends with z < 0. In Model Exchange the one
 //! event indicator is z while airborne and k Σω² − m g while grounded (a constant 1 when ground
 //! contact is off).

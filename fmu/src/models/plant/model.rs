@@ -218,7 +218,7 @@ impl QuadPlant {
         None
     }
 
-    /// One internal RK4 step of length h with ground handling (SPEC §15).
+    /// One internal RK4 step of length h with ground handling (design §15).
     fn physics_step(&mut self, h: f64) -> Result<(), String> {
         if self.ground_contact && self.grounded && self.lift_off_thrust_margin() > 0.0 {
             self.grounded = false;
@@ -265,7 +265,7 @@ impl FmuModel for QuadPlant {
     }
 
     /// Advances the CS time grid to `target` (importer time): whole steps of dt, and when the
-    /// target is off the grid one shortened step; the next call realigns (SPEC §2).
+    /// target is off the grid one shortened step; the next call realigns (design §2).
     fn step_to(&mut self, target: f64) -> Result<(), Diverged> {
         let tau = target - self.start_time;
         let (n, rest) = grid_split(tau, self.dt);

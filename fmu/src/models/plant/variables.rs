@@ -144,7 +144,7 @@ pub fn default_table() -> VariableTable {
             ScalarValue::Boolean(false),
             Variability::Fixed,
         )
-        .with_description("Ground contact at z = 0 (touch-down and lift-off, SPEC 15)"),
+        .with_description("Ground contact at z = 0 (touch-down and lift-off, design §15)"),
     );
     vars.push(
         ScalarVariable::parameter("sim.dt", ScalarValue::Real(1e-3), Variability::Fixed)
@@ -196,7 +196,7 @@ pub fn default_table() -> VariableTable {
     VariableTable {
         info: ModelInfo {
             name: NAME,
-            description: "One quadcopter's 6-DOF plant (quadform SPEC 2): motor speeds and wind in, 12 states out; Co-Simulation (fixed-step RK4) and Model Exchange".into(),
+            description: "One quadcopter's 6-DOF plant (design §2): motor speeds and wind in, 12 states out; Co-Simulation (fixed-step RK4) and Model Exchange".into(),
             model_exchange: true,
             number_of_event_indicators: EVENT_INDICATORS,
             default_start: 0.0,
@@ -264,7 +264,7 @@ pub fn start_toml(table: &VariableTable) -> Result<String, String> {
     }
     let text = toml::to_string(&root).map_err(|e| format!("start.toml: {e}"))?;
     Ok(format!(
-        "# QuadPlant start values (SPEC §10): read at fmi2Instantiate; keys are the FMU's\n# parameter names. The motor inputs start at hover unless motor.w1..w4 are given.\n{text}"
+        "# QuadPlant start values (design §10): read at fmi2Instantiate; keys are the FMU's\n# parameter names. The motor inputs start at hover unless motor.w1..w4 are given.\n{text}"
     ))
 }
 

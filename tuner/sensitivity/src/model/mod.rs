@@ -1,8 +1,8 @@
-//! The quadcopter formation as a sensitivity target (SPEC §12): a design row sets scenario
+//! The quadcopter formation as a sensitivity target (design §12): a design row sets scenario
 //! fields, every run of the row is simulated, and the formation RMSEs become the job's outputs.
 //!
 //! For a design row x (one value per job factor):
-//! 1. Every run starts from the preset (SPEC §13), then `target.model.set`, then the run's
+//! 1. Every run starts from the preset (design §13), then `target.model.set`, then the run's
 //!    `duration`, `disturbance.kind` and `seed`. The runs of a row: each case of
 //!    `target.model.scenarios`, the nominal case once (with the first seed; it has no
 //!    randomness), every noisy case once per seed. All rows run the same seeds (common random

@@ -34,7 +34,7 @@ use crate::factor::Factor;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ModelTarget {
-    /// The preset the factors perturb (SPEC §13): `paper` (default) or `tuned`.
+    /// The preset the factors perturb (design §13): `paper` (default) or `tuned`.
     #[serde(default = "default_preset")]
     pub preset: String,
     /// Disturbance cases run for every design row (default nominal, noise, wind; unique).
@@ -130,7 +130,7 @@ impl MfInput {
     }
 }
 
-/// Model parameters open to sensitivity study (SPEC §3.1 MF shape; optionally §3 gain bounds
+/// Model parameters open to sensitivity study (design §3.1 MF shape; optionally §3 gain bounds
 /// and normalisation ranges). The factor value is written as the parameter's value.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

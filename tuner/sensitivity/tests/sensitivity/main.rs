@@ -1,4 +1,4 @@
-//! Sensitivity analysis (SPEC §12), one test binary: estimators against analytic indices and
+//! Sensitivity analysis (design §12), one test binary: estimators against analytic indices and
 //! closed-form expectations ([`methods`]), exact sharding and resume ([`shards`]), job
 //! validation, plans and reports ([`jobs`]), thread-count determinism ([`determinism`]) and the
 //! formation as a target ([`model`]).

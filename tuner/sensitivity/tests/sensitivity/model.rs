@@ -1,4 +1,4 @@
-//! The formation as a sensitivity target (SPEC §12): design rows map onto the documented
+//! The formation as a sensitivity target (design §12): design rows map onto the documented
 //! scenario keys (checked against scenarios built key by key with `Scenario::set`), the outputs
 //! are the per-case formation RMSE and their mean (checked against direct simulations), invalid
 //! rows are refused at plan time naming the row and key, and diverged runs get the penalty.
