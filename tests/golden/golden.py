@@ -15,6 +15,8 @@ What is held (all produced by the release `quadform` binary and the FMUs `build-
   controllers: the metrics JSON whole, the SHA-256 of the full 0.01 s trace, and every
   100th trace row as CSV (to see where a difference starts);
 - `quadform paper --json --seeds 2`: report.json, report.md and the SHA-256 of every trace;
+- `quadform paper --seeds 5 --preset paper --json`: the JSON behind the README's headline
+  table (tests/python/test_golden.py also checks that the README quotes it);
 - a short `quadform tune` (tests/golden/tune-job.toml): report.json and report.md with the
   wall-clock, rate, thread-count and version fields masked, tuned.toml and the trace;
 - a short `quadform sensitivity` (tests/golden/sensitivity-job.toml): plan.json, report.json,
@@ -115,6 +117,12 @@ def paper_case(tmp):
     return files
 
 
+def headline_case(tmp):
+    """The study the README's headline table quotes."""
+    out = run(["paper", "--seeds", "5", "--preset", "paper", "--json", "--out", "P"], tmp)
+    return {"headline/paper-seeds5.json": out}
+
+
 def tune_case(tmp):
     shutil.copy(HERE / "tune-job.toml", tmp / "job.toml")
     out = run(["tune", "--job", "job.toml", "--out", "T", "--json", "--threads", "2"], tmp)
@@ -199,6 +207,7 @@ def cases():
         for c in CONTROLLERS:
             out[f"simulate-{s}-{c}"] = simulate_case(s, c)
     out["paper"] = paper_case
+    out["headline"] = headline_case
     out["tune"] = tune_case
     out["sensitivity"] = sensitivity_case
     out["fmu"] = fmu_case
