@@ -1,6 +1,6 @@
 //! How a command ends: its errors and their exit codes (0 success, 2 bad usage or
-//! configuration, 1 runtime failure; a closed standard output is a quiet 0), and writing to
-//! standard output without panicking.
+//! configuration, 1 runtime failure, 3 a tuning job whose result violates its constraints; a
+//! closed standard output is a quiet 0), and writing to standard output without panicking.
 
 use quadform_model::ConfigError;
 use quadform_tuner::error::Error;
@@ -20,6 +20,9 @@ pub enum CliError {
     /// Standard output was closed by its reader (`quadform … | head`): a quiet end, exit 0.
     #[error("standard output closed")]
     StdoutClosed,
+    /// The job ran and wrote its reports, but its result violates a constraint: exit code 3.
+    #[error("{0}")]
+    Infeasible(String),
 }
 
 impl CliError {
@@ -28,6 +31,7 @@ impl CliError {
             CliError::Usage(_) | CliError::Config(_) => 2,
             CliError::Runtime(_) => 1,
             CliError::StdoutClosed => 0,
+            CliError::Infeasible(_) => 3,
         }
     }
 

@@ -219,5 +219,13 @@ pub fn run(args: &TuneArgs) -> CliResult<()> {
         )?;
         crate::outln!("reports in {}", args.out.display())?;
     }
-    Ok(())
+    match done.feasible {
+        Some(f) if !f.met() => Err(CliError::Infeasible(format!(
+            "the result violates the job's constraints on its {} runs (the point of least \
+             violation is written; see the Constraints section of {})",
+            if f.training { "validation" } else { "training" },
+            args.out.join("report.md").display()
+        ))),
+        _ => Ok(()),
+    }
 }

@@ -5,36 +5,62 @@
 
 use quadform_model::metrics::Axes;
 use quadform_model::metrics::TrapezoidIntegral;
+use quadform_model::report::{self, RunReport};
 use quadform_model::signals::SignalId;
 use quadform_model::{Scenario, Simulation};
 use serde::Serialize;
 
 use crate::job::Metric;
 
+/// What one run measured: the formation RMSE per axis, the figure of merit and the figures
+/// a job's constraints name.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunFigures {
+    pub rmse: Axes,
+    /// The figure of the job's [`Metric`].
+    pub figure: f64,
+    /// The run-report figure at each requested path (`None` = undefined for this run).
+    pub named: Vec<Option<f64>>,
+}
+
 /// One native run of `s` (its seed, disturbance and duration included): per-axis formation
-/// RMSE and the figure of `metric`.
-pub fn run_figure(s: &Scenario, metric: Metric) -> Result<(Axes, f64), String> {
+/// RMSE, the figure of `metric` and the run-report figures at `paths`.
+pub fn run_figure(s: &Scenario, metric: Metric, paths: &[String]) -> Result<RunFigures, String> {
     let mut sim = Simulation::new(s).map_err(|e| format!("invalid: {e}"))?;
-    match metric {
+    let (m, figure) = match metric {
         Metric::Rmse | Metric::Ise => {
             let m = sim.run().map_err(|e| e.to_string())?;
-            let a = m.aggregate;
+            let a = &m.aggregate;
             let fig = match metric {
                 Metric::Rmse => a.rmse.mean(),
                 _ => a.mse.mean() * s.duration,
             };
-            Ok((a.rmse, fig))
+            (m, fig)
         }
         Metric::Iae | Metric::Itae => {
             let ints = error_integrals(&mut sim)?;
-            let m = sim.metrics();
             let fig = match metric {
                 Metric::Iae => ints.iae,
                 _ => ints.itae,
             };
-            Ok((m.aggregate.rmse, fig))
+            (sim.metrics(), fig)
         }
-    }
+    };
+    let rmse = m.aggregate.rmse;
+    let named = if paths.is_empty() {
+        Vec::new()
+    } else {
+        let report = RunReport::new(s, m).to_json();
+        paths
+            .iter()
+            .map(|p| report::figure(&report, p).map_err(|e| e.to_string()))
+            .collect::<Result<_, _>>()?
+    };
+    Ok(RunFigures {
+        rmse,
+        figure,
+        named,
+    })
 }
 
 /// Time integrals of the tracking error e = r_i − p_i (design §8's error), trapezoid rule on the

@@ -13,6 +13,7 @@ use quadform_model::names::Choice;
 use quadform_model::{ConfigError, Named, Scenario};
 use serde::{Deserialize, Serialize};
 
+use crate::constraint::Constraint;
 use crate::space::{GroupSpec, Space};
 
 /// Where candidates are simulated.
@@ -248,6 +249,10 @@ pub struct Job {
     pub solver: SolverSettings,
     /// The free set, one entry per group in [`crate::space::Group`] order.
     pub params: Vec<GroupSpec>,
+    /// Requirements on per-run figures (none: the job is unconstrained, and its identity is
+    /// what it was before constraints existed).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub constraints: Vec<Constraint>,
 }
 
 impl Job {

@@ -18,6 +18,7 @@ use quadform_model::{keypath, ConfigError, Named, Scenario};
 use serde::{Deserialize, Serialize};
 use toml::{Table, Value};
 
+use crate::constraint::{self, Constraint};
 use crate::job::{
     Aggregation, Backend, CostSettings, Job, Metric, Range, RunSet, SolverSettings, RANGES,
 };
@@ -58,6 +59,8 @@ struct JobFile {
     validation: RunSet,
     solver: SolverSettings,
     params: BTreeMap<String, GroupFile>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    constraints: Vec<Constraint>,
 }
 
 /// One `[params.<group>]` table as written: every key any controller or Ki law accepts.
@@ -245,6 +248,7 @@ impl Job {
                 .iter()
                 .map(|g| (g.group.name().into(), GroupFile::of(g, self.controller)))
                 .collect(),
+            constraints: self.constraints.clone(),
         };
         match Table::try_from(file) {
             Ok(t) => t,
@@ -310,6 +314,9 @@ fn one_of<T: Named>() -> String {
 
 const BOUNDS_SHAPE: &str = "must be [lower, upper] (two numbers)";
 const TABLES: [&str; 6] = ["base", "cost", "training", "validation", "solver", "params"];
+const CONSTRAINT_SHAPE: &str = "must be a list of tables: [[constraints]] figure = \"a.b.c\", \
+                                max = NUMBER or min = NUMBER, aggregate = \"max\" or \"mean\", \
+                                scenarios = [cases]";
 
 /// A value serde refused, named by its path.
 fn rejected(raw: &Table, e: &serde_path_to_error::Error<toml::de::Error>) -> ConfigError {
@@ -362,6 +369,16 @@ fn expected(raw: &Table, path: &str) -> Option<(String, String)> {
         ["training" | "validation", "seeds"] if indexed => "must be an integer >= 0".into(),
         ["training" | "validation", "seeds"] => "must be a list of integers >= 0".into(),
         ["params", _] => "must be a table".into(),
+        // An entry serde refused as a whole (both bounds, neither): its own message.
+        ["constraints"] if indexed => return None,
+        ["constraints"] => CONSTRAINT_SHAPE.into(),
+        ["constraints", "figure"] => "must be a dotted path (a string)".into(),
+        ["constraints", "max" | "min"] => "must be a number".into(),
+        ["constraints", "aggregate"] => one_of::<Aggregation>(),
+        ["constraints", "scenarios"] if indexed => one_of::<DisturbanceKind>(),
+        ["constraints", "scenarios"] => {
+            format!("must be a list of cases: {}", names::<DisturbanceKind>())
+        }
         ["params", group, k] => {
             let field = format!("params.{group}.{k}");
             return Some(
@@ -466,7 +483,16 @@ impl JobFile {
             validation: self.validation,
             solver: self.solver,
             params,
+            constraints: self.constraints,
         };
+        constraint::validate(&job.constraints, &base, &job.training.scenarios)?;
+        if !job.constraints.is_empty() && job.backend != Backend::Native {
+            return Err(ConfigError::new(
+                "constraints",
+                format!("({} entries)", job.constraints.len()),
+                "need backend = \"native\" (an FMU's outputs give no run report)",
+            ));
+        }
         if job.space(&base)?.dim() == 0 {
             return Err(ConfigError::new(
                 "params",

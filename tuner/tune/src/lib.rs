@@ -5,6 +5,7 @@
 //! - [`job`]: the job and its settings; [`job_file`]: its TOML file, defaults and validation.
 //! - [`space`]: the free-set vocabulary and normalised points ↔ scenarios; [`form`]: the
 //!   ordering-free reparameterisation of one channel.
+//! - [`constraint`]: requirements on per-run figures and the feasibility-first merit.
 //! - [`objective`]: run sets, normalisation, penalties; [`figures`]: per-run figures (rmse,
 //!   iae, ise, itae) shared by both backends; [`fmu_backend`]: the `fmu:PATH` backend.
 //! - [`search`]: the search loop (argmin particle swarm + Nelder–Mead, budget, time limit);
@@ -19,6 +20,7 @@
 
 mod book;
 pub mod checkpoint;
+pub mod constraint;
 pub mod error;
 pub mod figures;
 pub mod fmu_backend;
@@ -42,6 +44,6 @@ pub use error::TuneError;
 pub use identity::{crate_versions, job_hash};
 pub use job::Job;
 pub use objective::{Evaluation, Objective};
-pub use run::{search_base, tune, tune_with, Notice, TuneRequest, TuneSummary};
+pub use run::{search_base, tune, tune_with, Feasibility, Notice, TuneRequest, TuneSummary};
 pub use search::{recorded, Outcome, RunOptions, SearchPlan};
 pub use space::Space;

@@ -13,8 +13,9 @@ use quadform_model::{Named, Scenario};
 use rayon::prelude::*;
 use serde::Serialize;
 
+use crate::constraint::{check_all, ranked_violation, Constraint, ConstraintCheck};
 use crate::error::TuneError;
-use crate::figures::run_figure;
+use crate::figures::{run_figure, RunFigures};
 use crate::fmu_backend::FmuBackend;
 use crate::job::{Aggregation, Backend, Job, Metric, RunSet};
 
@@ -59,17 +60,22 @@ impl Engine {
         })
     }
 
-    /// One run's per-axis RMSE and figure.
-    fn run(&self, s: &Scenario, metric: Metric) -> Result<(Axes, f64), String> {
+    /// One run's per-axis RMSE, figure and the run-report figures at `paths` (the `fmu:`
+    /// backend has none: a job with constraints is refused for it when read).
+    fn run(&self, s: &Scenario, metric: Metric, paths: &[String]) -> Result<RunFigures, String> {
         match self {
-            Engine::Native => run_figure(s, metric),
-            Engine::Fmu(f) => f.run(s, metric),
+            Engine::Native => run_figure(s, metric, paths),
+            Engine::Fmu(f) => f.run(s, metric).map(|(rmse, figure)| RunFigures {
+                rmse,
+                figure,
+                named: vec![None; paths.len()],
+            }),
         }
     }
 }
 
 /// What one candidate costs.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct Evaluation {
     /// The aggregate cost: finite, penalised when runs failed.
     pub cost: f64,
@@ -77,6 +83,20 @@ pub struct Evaluation {
     pub failures: usize,
     /// Normalised cost per scenario, in run-set order (empty for objectives without scenarios).
     pub scenarios: Vec<(String, f64)>,
+    /// The job's constraints on these runs, in job order (empty without constraints).
+    pub constraints: Vec<ConstraintCheck>,
+}
+
+impl Evaluation {
+    /// Whether every constraint holds.
+    pub fn feasible(&self) -> bool {
+        self.constraints.iter().all(ConstraintCheck::holds)
+    }
+
+    /// The total violation as the search ranks it ([`ranked_violation`]); 0 when feasible.
+    pub fn violation(&self) -> f64 {
+        ranked_violation(&self.constraints)
+    }
 }
 
 /// Anything the tuner can minimise over scenarios: the simulation cost, or (in tests) an
@@ -95,6 +115,8 @@ pub struct RunOutcome {
     pub rmse: Option<Axes>,
     /// The run's figure of merit (`None` when failed).
     pub figure: Option<f64>,
+    /// The figures the job's constraints name, in job order (`None` = undefined or failed).
+    pub constrained: Vec<Option<f64>>,
     /// Why the run failed.
     pub failure: Option<String>,
 }
@@ -119,11 +141,21 @@ pub fn run_set(
     candidate: &Scenario,
     set: &RunSet,
     metric: Metric,
+    paths: &[String],
 ) -> Vec<RunOutcome> {
     set.runs()
         .par_iter()
-        .map(|&(kind, seed)| run_one(engine, candidate, kind, seed, set.duration, metric))
+        .map(|&(kind, seed)| run_one(engine, candidate, kind, seed, set.duration, metric, paths))
         .collect()
+}
+
+/// The constraints on a set of runs.
+pub fn check_constraints(constraints: &[Constraint], runs: &[RunOutcome]) -> Vec<ConstraintCheck> {
+    let figures: Vec<_> = runs
+        .iter()
+        .map(|r| (r.scenario, r.constrained.clone()))
+        .collect();
+    check_all(constraints, &figures)
 }
 
 /// Summaries per scenario of a run set's outcomes.
@@ -189,6 +221,7 @@ pub fn normalised_cost(
         cost: if cost.is_finite() { cost } else { penalty },
         failures,
         scenarios,
+        constraints: Vec::new(),
     }
 }
 
@@ -200,6 +233,7 @@ pub fn run_one(
     seed: u64,
     duration: f64,
     metric: Metric,
+    paths: &[String],
 ) -> RunOutcome {
     let mut s = candidate.clone();
     s.disturbance.kind = kind;
@@ -210,18 +244,22 @@ pub fn run_one(
         seed,
         rmse: None,
         figure: None,
+        constrained: vec![None; paths.len()],
         failure: Some(why),
     };
-    let result = catch_unwind(AssertUnwindSafe(|| engine.run(&s, metric)));
+    let result = catch_unwind(AssertUnwindSafe(|| engine.run(&s, metric, paths)));
     match result {
-        Ok(Ok((rmse, figure)))
-            if figure.is_finite() && [rmse.x, rmse.y, rmse.z].iter().all(|v| v.is_finite()) =>
-        {
+        Ok(Ok(RunFigures {
+            rmse,
+            figure,
+            named,
+        })) if figure.is_finite() && [rmse.x, rmse.y, rmse.z].iter().all(|v| v.is_finite()) => {
             RunOutcome {
                 scenario: kind,
                 seed,
                 rmse: Some(rmse),
                 figure: Some(figure),
+                constrained: named,
                 failure: None,
             }
         }
@@ -243,6 +281,12 @@ pub struct SimObjective {
     pub baseline: Vec<f64>,
     /// The baseline PID's summaries on `set`.
     pub baseline_summary: Vec<ScenarioSummary>,
+    /// The job's constraints (checked on every candidate's runs).
+    pub constraints: Vec<Constraint>,
+    /// Their figures' paths, in order.
+    pub paths: Vec<String>,
+    /// The constraints on the baseline PID's runs.
+    pub baseline_constraints: Vec<ConstraintCheck>,
 }
 
 impl SimObjective {
@@ -256,7 +300,8 @@ impl SimObjective {
     ) -> Result<SimObjective, TuneError> {
         let mut pid = base.clone();
         pid.controller = ControllerKind::Pid;
-        let runs = run_set(engine, &pid, set, job.cost.metric);
+        let paths: Vec<String> = job.constraints.iter().map(|c| c.figure.clone()).collect();
+        let runs = run_set(engine, &pid, set, job.cost.metric, &paths);
         if let Some(bad) = runs.iter().find(|r| r.figure.is_none_or(|f| f <= 0.0)) {
             return Err(TuneError::Runtime(format!(
                 "the baseline PID cannot normalise the cost: {} seed {}: {}",
@@ -274,14 +319,18 @@ impl SimObjective {
             penalty: job.cost.penalty,
             baseline: summary.iter().map(|s| s.figure).collect(),
             baseline_summary: summary,
+            baseline_constraints: check_constraints(&job.constraints, &runs),
+            constraints: job.constraints.clone(),
+            paths,
         })
     }
 
     /// Summaries and cost of one candidate.
     pub fn assess(&self, candidate: &Scenario) -> (Vec<ScenarioSummary>, Evaluation) {
-        let runs = run_set(&self.engine, candidate, &self.set, self.metric);
+        let runs = run_set(&self.engine, candidate, &self.set, self.metric, &self.paths);
         let summary = summarise(&self.set, &runs);
-        let eval = normalised_cost(&summary, &self.baseline, self.aggregation, self.penalty);
+        let mut eval = normalised_cost(&summary, &self.baseline, self.aggregation, self.penalty);
+        eval.constraints = check_constraints(&self.constraints, &runs);
         (summary, eval)
     }
 }

@@ -43,14 +43,16 @@ impl Assessment {
 impl Comparison {
     /// The baseline PID (already run by the objective), `before` and `after` on `obj`'s runs.
     pub fn of(obj: &SimObjective, before: &Scenario, after: &Scenario) -> Comparison {
+        let mut eval = normalised_cost(
+            &obj.baseline_summary,
+            &obj.baseline,
+            obj.aggregation,
+            obj.penalty,
+        );
+        eval.constraints = obj.baseline_constraints.clone();
         let pid = Assessment {
             summaries: obj.baseline_summary.clone(),
-            eval: normalised_cost(
-                &obj.baseline_summary,
-                &obj.baseline,
-                obj.aggregation,
-                obj.penalty,
-            ),
+            eval,
         };
         Comparison {
             set: obj.set.clone(),
@@ -167,7 +169,7 @@ impl Report<'_> {
             .map(|(k, v)| (k, json!(v)))
             .collect();
         let session_evals = o.evaluations - o.resumed_at.unwrap_or(0);
-        json!({
+        let mut report = json!({
             "job_hash": self.job_hash,
             "status": o.status,
             "controller": self.job.controller.name(),
@@ -202,7 +204,84 @@ impl Report<'_> {
             "wall_time_s": self.wall_time,
             "command": self.command,
             "files": {"trace": o.trace, "checkpoint": o.checkpoint},
+        });
+        if !self.job.constraints.is_empty() {
+            // With constraints, `best.cost` is the merit the search ranked by (design §11).
+            report["best"]["objective"] = json!(self.training.after.eval.cost);
+            report["best"]["violation"] = json!(self.training.after.eval.violation());
+            report["constraints"] = self.constraints_json();
+        }
+        report
+    }
+
+    /// The constraints section of `report.json`: every constraint's check for the PID, the
+    /// start and the result on both run sets, and whether the result is feasible.
+    fn constraints_json(&self) -> Value {
+        let side = |c: &Comparison| {
+            json!({
+                "pid": c.pid.eval.constraints,
+                "before": c.before.eval.constraints,
+                "after": c.after.eval.constraints,
+                "feasible": c.after.eval.feasible(),
+            })
+        };
+        let (t, v) = (
+            self.training.after.eval.feasible(),
+            self.validation.after.eval.feasible(),
+        );
+        json!({
+            "job": self.job.constraints,
+            "training": side(&self.training),
+            "validation": side(&self.validation),
+            "feasible": t && v,
+            "feasible_in_training_only": t && !v,
         })
+    }
+
+    /// The constraints section of `report.md`.
+    fn constraints_markdown(&self, s: &mut String) {
+        let (t, v) = (
+            self.training.after.eval.feasible(),
+            self.validation.after.eval.feasible(),
+        );
+        let verdict = match (t, v) {
+            (true, true) => "The tuned point meets every constraint on the training and the held-out validation runs.",
+            (true, false) => "**The tuned point is feasible in training but not in validation**: it violates a constraint on the held-out runs.",
+            (false, _) => "**No feasible point was found**: the tuned point is the one of least total violation (exit status 3).",
+        };
+        let _ = writeln!(s, "\n## Constraints\n\n{verdict}\n");
+        let _ = writeln!(s, "Value: the figure aggregated over the runs; margin: how far inside the bound (negative = violated).\n");
+        let _ = writeln!(
+            s,
+            "| runs | constraint | PID | paper (before) | tuned (after) | margin (after) | holds |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+        let value = |c: &crate::constraint::ConstraintCheck| match c.value {
+            Some(v) => format!("{v:.4}"),
+            None => format!("undefined on {} of {} runs", c.undefined, c.runs),
+        };
+        for (name, c) in [
+            ("training", &self.training),
+            ("validation", &self.validation),
+        ] {
+            let e = (
+                &c.pid.eval.constraints,
+                &c.before.eval.constraints,
+                &c.after.eval.constraints,
+            );
+            for ((p, b), a) in e.0.iter().zip(e.1).zip(e.2) {
+                let _ = writeln!(
+                    s,
+                    "| {name} | `{}` | {} | {} | {} | {} | {} |",
+                    a.constraint,
+                    value(p),
+                    value(b),
+                    value(a),
+                    a.margin.map_or("-".into(), |m| format!("{m:+.4}")),
+                    if a.holds() { "yes" } else { "**no**" }
+                );
+            }
+        }
     }
 
     /// `tuned.toml`: the job's base patch and the best parameters, as a patch over `paper`.
@@ -374,6 +453,9 @@ impl Report<'_> {
                     a.rmse.z
                 );
             }
+        }
+        if !j.constraints.is_empty() {
+            self.constraints_markdown(&mut s);
         }
         let _ = writeln!(s, "\n## Parameters\n");
         let _ = writeln!(s, "| key | paper | tuned |");

@@ -18,6 +18,7 @@ use quadform_model::Scenario;
 use quadform_output::{DirLock, LockError};
 
 use crate::checkpoint::{self, JobFiles, ResumePolicy, SearchStatus};
+use crate::constraint::merit;
 use crate::error::{Refusal, TuneError};
 use crate::identity::job_hash;
 use crate::job::Job;
@@ -89,6 +90,23 @@ pub struct TuneSummary {
     pub report_json: String,
     /// The tuned FMU, when one was asked for.
     pub fmu: Option<PathBuf>,
+    /// With constraints: whether the chosen point meets every one on the training and on the
+    /// validation runs (`None`: the job has no constraints).
+    pub feasible: Option<Feasibility>,
+}
+
+/// Whether a constrained job's chosen point meets its constraints.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Feasibility {
+    pub training: bool,
+    pub validation: bool,
+}
+
+impl Feasibility {
+    /// Every constraint holds on every run set.
+    pub fn met(self) -> bool {
+        self.training && self.validation
+    }
 }
 
 fn costs(c: &Comparison) -> Costs {
@@ -265,6 +283,10 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
         validation_seeds: job.validation.seeds.clone(),
         report_json: text,
         fmu: fmu_out.map(|t| t.path),
+        feasible: (!job.constraints.is_empty()).then(|| Feasibility {
+            training: report.training.after.eval.feasible(),
+            validation: report.validation.after.eval.feasible(),
+        }),
     })
 }
 
@@ -299,8 +321,14 @@ pub fn tune_with(
             detail.insert("scenarios".into(), serde_json::Value::Object(m));
         }
         detail.insert("failures".into(), e.failures.into());
+        let violation = e.violation();
+        if !e.constraints.is_empty() {
+            // The trace's `cost` is the merit the search ranks by; the objective beside it.
+            detail.insert("objective".into(), e.cost.into());
+            detail.insert("violation".into(), violation.into());
+        }
         PointCost {
-            cost: e.cost,
+            cost: merit(e.cost, violation, job.cost.penalty),
             detail,
         }
     };

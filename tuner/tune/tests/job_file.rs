@@ -269,6 +269,7 @@ fn sample_jobs() -> Vec<(&'static str, String)> {
     vec![
         ("default", String::new()),
         ("golden", GOLDEN_JOB.to_string()),
+
         ("pid", "controller = \"pid\"".into()),
         (
             "zti",
@@ -289,6 +290,13 @@ fn sample_jobs() -> Vec<(&'static str, String)> {
             "backend = \"fmu:/no/such.fmu\"\nseed = 9\nmax_evals = 77\n[cost]\nmetric = \"itae\"\n\
              aggregate = \"max\"\npenalty = 50\n[training]\nscenarios = [\"wind-strong\"]\n\
              seeds = [3]\nduration = 2\n"
+                .into(),
+        ),
+        (
+            "constraints",
+            "[[constraints]]\nfigure = \"aggregate.step.z.overshoot_pct\"\nmax = 10\n\
+             [[constraints]]\nfigure = \"formation.min_distance\"\nmin = 0.5\naggregate = \"mean\"\n\
+             scenarios = [\"noise\"]\n"
                 .into(),
         ),
     ]
@@ -388,4 +396,130 @@ fn named_choices_are_their_serde_spellings() {
     check::<Group>();
     check::<Param>();
     check::<CenterMode>();
+}
+
+const OVERSHOOT: &str = "[[constraints]]\nfigure = \"aggregate.step.z.overshoot_pct\"\n";
+
+/// Every key of a `[[constraints]]` entry refused with its field, the value as written and
+/// what is allowed.
+#[test]
+fn bad_constraints_name_the_field_value_and_allowed_range() {
+    let cases: Vec<(String, &str, &str, &str)> = vec![
+        (
+            "[[constraints]]\nfigure = \"aggregate.step.z.overshoot\"\nmax = 10".into(),
+            "constraints[0].figure",
+            "\"aggregate.step.z.overshoot\"",
+            "no `overshoot`",
+        ),
+        (
+            "[[constraints]]\nfigure = \"aggregate.step.z\"\nmax = 10".into(),
+            "constraints[0].figure",
+            "\"aggregate.step.z\"",
+            "name one",
+        ),
+        (
+            "[[constraints]]\nfigure = \"uavs[3].rmse.x\"\nmax = 1".into(),
+            "constraints[0].figure",
+            "\"uavs[3].rmse.x\"",
+            "has 3 entries",
+        ),
+        (
+            format!("{OVERSHOOT}max = 10\nmin = 0"),
+            "constraints[0]",
+            "",
+            "exactly one of `max` and `min`",
+        ),
+        (
+            format!("{OVERSHOOT}aggregate = \"max\""),
+            "constraints[0]",
+            "",
+            "exactly one of `max` and `min`",
+        ),
+        (
+            format!("{OVERSHOOT}max = nan"),
+            "constraints[0].max",
+            "NaN",
+            "finite",
+        ),
+        (
+            format!("{OVERSHOOT}min = -inf"),
+            "constraints[0].min",
+            "-inf",
+            "finite",
+        ),
+        (
+            format!("{OVERSHOOT}max = \"ten\""),
+            "constraints[0].max",
+            "\"ten\"",
+            "must be a number",
+        ),
+        (
+            format!("{OVERSHOOT}max = 10\naggregate = \"median\""),
+            "constraints[0].aggregate",
+            "\"median\"",
+            "\"mean\" or \"max\"",
+        ),
+        (
+            format!("{OVERSHOOT}max = 10\nscenarios = [\"storm\"]"),
+            "constraints[0].scenarios[0]",
+            "\"storm\"",
+            "\"nominal\"",
+        ),
+        (
+            format!("[training]\nscenarios = [\"nominal\"]\n{OVERSHOOT}max = 10\nscenarios = [\"wind\"]"),
+            "constraints[0].scenarios[0]",
+            "\"wind\"",
+            "training cases",
+        ),
+        (
+            format!("{OVERSHOOT}max = 10\nscenarios = [\"noise\", \"noise\"]"),
+            "constraints[0].scenarios[1]",
+            "\"noise\"",
+            "twice",
+        ),
+        (
+            format!("{OVERSHOOT}max = 10\nbound = 3"),
+            "constraints[0].bound",
+            "3",
+            "allowed: figure, max, min, aggregate, scenarios",
+        ),
+        (
+            format!("backend = \"fmu:/x.fmu\"\n{OVERSHOOT}max = 10"),
+            "constraints",
+            "(1 entries)",
+            "backend = \"native\"",
+        ),
+        (
+            "[constraints]\nfigure = \"effort.energy\"".into(),
+            "constraints",
+            "",
+            "list of tables",
+        ),
+    ];
+    for (text, field, value, allowed) in &cases {
+        match Job::from_toml_str(text) {
+            Err(e) => {
+                assert_eq!(&e.field, field, "job {text:?}: {e}");
+                if !value.is_empty() {
+                    assert_eq!(&e.value, value, "job {text:?}: {e}");
+                }
+                assert!(e.allowed.contains(allowed), "job {text:?}: {e}");
+            }
+            Ok(_) => panic!("job {text:?} was accepted"),
+        }
+    }
+}
+
+/// A job without constraints hashes as before constraints existed (the golden job's hash is
+/// held above); one with constraints is another job.
+#[test]
+fn constraints_are_part_of_the_job_identity() {
+    let plain = Job::from_toml_str("").unwrap();
+    let constrained = Job::from_toml_str(&format!("{OVERSHOOT}max = 10")).unwrap();
+    let (a, b) = (
+        search_base(&plain).unwrap(),
+        search_base(&constrained).unwrap(),
+    );
+    assert_ne!(job_hash(&plain, &a), job_hash(&constrained, &b));
+    assert!(!plain.to_toml().contains("constraints"));
 }

@@ -136,3 +136,35 @@ fn a_directory_another_process_holds_is_refused_untouched() {
     drop(held);
     assert!(run(&dir, false).is_ok());
 }
+
+/// A constrained job stopped mid-search (the test hook panics as a kill would stop the process,
+/// after the trace line, before the checkpoint) and resumed ends on the uninterrupted run's
+/// result: the merit is a pure function of the point, so the checkpoint restores it exactly.
+#[test]
+fn a_constrained_job_resumed_after_a_kill_equals_the_uninterrupted_run() {
+    let job = Job::from_toml_str(&format!(
+        "{}\n[[constraints]]\nfigure = \"aggregate.step.z.overshoot_pct\"\nmax = 5.0\n\
+         [[constraints]]\nfigure = \"formation.min_distance\"\nmin = 0.3\n",
+        JOB.replace("max_evals = 6", "max_evals = 9")
+    ))
+    .unwrap();
+    let whole_dir = scratch("constrained-whole");
+    let whole = tune(&job, &request(&whole_dir, false)).unwrap();
+    let dir = scratch("constrained-killed");
+    let mut killed = request(&dir, false);
+    killed.options.kill_after = Some(5);
+    let stopped = std::panic::catch_unwind(|| tune(&job, &killed));
+    assert!(stopped.is_err(), "the hook stops the run");
+    let resumed = tune(&job, &request(&dir, true)).unwrap();
+    assert_eq!(resumed.evaluations, whole.evaluations);
+    assert_eq!(resumed.feasible, whole.feasible);
+    assert_eq!(resumed.training, whole.training);
+    assert_eq!(resumed.validation, whole.validation);
+    let (a, b) = (report(&whole_dir), report(&dir));
+    for key in ["best", "constraints", "history"] {
+        assert_eq!(a[key], b[key], "{key}");
+    }
+    let trace =
+        |d: &Path| std::fs::read(d.join(format!("trace-{}.jsonl", whole.job_hash))).unwrap();
+    assert_eq!(trace(&dir), trace(&whole_dir));
+}

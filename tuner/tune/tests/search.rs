@@ -71,8 +71,7 @@ impl Objective for Bowl {
             .sum();
         Evaluation {
             cost,
-            failures: 0,
-            scenarios: Vec::new(),
+            ..Evaluation::default()
         }
     }
 }
