@@ -14,7 +14,8 @@ use crate::{ConfigError, Scenario};
 pub const TUNED_TOML: &str = include_str!("../presets/tuned.toml");
 
 /// A named parameter set.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Preset {
     /// The values of the specification (untuned).
     Paper,

@@ -217,6 +217,17 @@ pub fn run(args: &TuneArgs) -> CliResult<()> {
             v.pid,
             seeds_text(&done.validation_seeds)
         )?;
+        if let Some(r) = &done.robust {
+            let (b, a) = (&r.validation.before, &r.validation.after);
+            crate::outln!(
+                "robust validation ({} fresh plants): mean {:.4} -> {:.4}, worst {:.4} -> {:.4}",
+                r.validation_samples.len(),
+                b.mean,
+                a.mean,
+                b.worst,
+                a.worst
+            )?;
+        }
         crate::outln!("reports in {}", args.out.display())?;
     }
     match done.feasible {

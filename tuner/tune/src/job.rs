@@ -10,11 +10,13 @@ use std::path::PathBuf;
 use quadform_model::control::ControllerKind;
 use quadform_model::disturbance::DisturbanceKind;
 use quadform_model::names::Choice;
+use quadform_model::preset::Preset;
 use quadform_model::{ConfigError, Named, Scenario};
 use serde::{Deserialize, Serialize};
 
 use crate::constraint::Constraint;
 use crate::space::{GroupSpec, Space};
+use crate::uncertainty::UncertaintySettings;
 
 /// Where candidates are simulated.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -241,7 +243,10 @@ pub struct Job {
     #[serde(skip)]
     pub time_limit: Option<f64>,
     pub backend: Backend,
-    /// Scenario patch over the paper preset.
+    /// The preset every run starts from (default `paper`); the search starts at its values.
+    #[serde(skip_serializing_if = "is_paper")]
+    pub preset: Preset,
+    /// Scenario patch over the preset.
     pub base: toml::Table,
     pub cost: CostSettings,
     pub training: RunSet,
@@ -253,12 +258,19 @@ pub struct Job {
     /// what it was before constraints existed).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub constraints: Vec<Constraint>,
+    /// Sampled plants every candidate runs on (none: the base plant only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<UncertaintySettings>,
+}
+
+fn is_paper(p: &Preset) -> bool {
+    *p == Preset::Paper
 }
 
 impl Job {
-    /// The scenario every run starts from: the paper preset with `[base]` applied.
+    /// The scenario every run starts from: the job's preset with `[base]` applied.
     pub fn base_scenario(&self) -> Result<Scenario, ConfigError> {
-        Scenario::from_table_over(&Scenario::default(), self.base.clone())
+        Scenario::from_table_over(&self.preset.scenario()?, self.base.clone())
             .map_err(|e| e.within("base"))
     }
 

@@ -23,6 +23,8 @@ use crate::job::{
     Aggregation, Backend, CostSettings, Job, Metric, Range, RunSet, SolverSettings, RANGES,
 };
 use crate::space::{CenterMode, Group, GroupSpec, Param};
+use crate::uncertainty::{RobustAggregate, UncertaintySettings};
+use quadform_model::preset::Preset;
 
 /// The built-in job: `quadform tune` alone runs it.
 pub const DEFAULT_JOB: &str = include_str!("default_job.toml");
@@ -53,6 +55,8 @@ struct JobFile {
     /// s; 0 = none.
     time_limit: f64,
     backend: Backend,
+    #[serde(default = "paper", skip_serializing_if = "is_paper")]
+    preset: Preset,
     base: Table,
     cost: CostSettings,
     training: RunSet,
@@ -61,6 +65,16 @@ struct JobFile {
     params: BTreeMap<String, GroupFile>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     constraints: Vec<Constraint>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    uncertainty: Option<UncertaintySettings>,
+}
+
+fn paper() -> Preset {
+    Preset::Paper
+}
+
+fn is_paper(p: &Preset) -> bool {
+    *p == Preset::Paper
 }
 
 /// One `[params.<group>]` table as written: every key any controller or Ki law accepts.
@@ -238,6 +252,7 @@ impl Job {
             max_evals: self.max_evals,
             time_limit: self.time_limit.unwrap_or(0.0),
             backend: self.backend.clone(),
+            preset: self.preset,
             base: self.base.clone(),
             cost: self.cost.clone(),
             training: self.training.clone(),
@@ -249,6 +264,7 @@ impl Job {
                 .map(|g| (g.group.name().into(), GroupFile::of(g, self.controller)))
                 .collect(),
             constraints: self.constraints.clone(),
+            uncertainty: self.uncertainty.clone(),
         };
         match Table::try_from(file) {
             Ok(t) => t,
@@ -372,6 +388,22 @@ fn expected(raw: &Table, path: &str) -> Option<(String, String)> {
         // An entry serde refused as a whole (both bounds, neither): its own message.
         ["constraints"] if indexed => return None,
         ["constraints"] => CONSTRAINT_SHAPE.into(),
+        ["preset"] => one_of::<Preset>(),
+        ["uncertainty"] => "must be a table".into(),
+        ["uncertainty", "aggregate"] => one_of::<RobustAggregate>(),
+        ["uncertainty", "samples" | "validation_samples"] => {
+            "must be an integer in [1, 1000]".into()
+        }
+        ["uncertainty", "seed"] => "must be an integer >= 0".into(),
+        ["uncertainty", "level"] => "must be a number in (0, 1]".into(),
+        ["uncertainty", "parameters"] => {
+            "must be a table of spreads: \"plant.m\" = { relative = 0.1 }".into()
+        }
+        ["uncertainty", "parameters", _] => {
+            "must be { relative = r } or { range = [lower, upper] } or { sd_relative = s }".into()
+        }
+        ["uncertainty", "parameters", _, "range"] => BOUNDS_SHAPE.into(),
+        ["uncertainty", "parameters", _, _] => "must be a number".into(),
         ["constraints", "figure"] => "must be a dotted path (a string)".into(),
         ["constraints", "max" | "min"] => "must be a number".into(),
         ["constraints", "aggregate"] => one_of::<Aggregation>(),
@@ -451,8 +483,9 @@ impl JobFile {
                 "is set per run by the tuner (use training.scenarios)",
             ));
         }
-        let base = Scenario::from_table_over(&Scenario::default(), self.base.clone())
-            .map_err(|e| e.within("base"))?;
+        let preset = self.preset.scenario().map_err(|e| e.within("preset"))?;
+        let base =
+            Scenario::from_table_over(&preset, self.base.clone()).map_err(|e| e.within("base"))?;
         check_runs(raw, "training", &self.training)?;
         check_runs(raw, "validation", &self.validation)?;
         if self.max_evals < self.solver.particles as u64 {
@@ -477,6 +510,7 @@ impl JobFile {
             max_evals: self.max_evals,
             time_limit: (self.time_limit > 0.0).then_some(self.time_limit),
             backend: self.backend,
+            preset: self.preset,
             base: self.base,
             cost: self.cost,
             training: self.training,
@@ -484,7 +518,11 @@ impl JobFile {
             solver: self.solver,
             params,
             constraints: self.constraints,
+            uncertainty: self.uncertainty,
         };
+        if let Some(u) = &job.uncertainty {
+            u.validate(&base)?;
+        }
         constraint::validate(&job.constraints, &base, &job.training.scenarios)?;
         if !job.constraints.is_empty() && job.backend != Backend::Native {
             return Err(ConfigError::new(

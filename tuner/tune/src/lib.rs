@@ -6,6 +6,7 @@
 //! - [`space`]: the free-set vocabulary and normalised points ↔ scenarios; [`form`]: the
 //!   ordering-free reparameterisation of one channel.
 //! - [`constraint`]: requirements on per-run figures and the feasibility-first merit.
+//! - [`uncertainty`]: sampled plants and the robust cost (mean, worst case, CVaR).
 //! - [`objective`]: run sets, normalisation, penalties; [`figures`]: per-run figures (rmse,
 //!   iae, ise, itae) shared by both backends; [`fmu_backend`]: the `fmu:PATH` backend.
 //! - [`search`]: the search loop (argmin particle swarm + Nelder–Mead, budget, time limit);
@@ -37,6 +38,7 @@ pub mod run;
 pub mod search;
 pub mod space;
 pub mod trace;
+pub mod uncertainty;
 pub mod write_fmu;
 
 pub use checkpoint::SearchStatus;

@@ -78,6 +78,8 @@ pub struct Report<'a> {
     pub threads: usize,
     /// Wall time of the whole command (baselines, search, validation), s.
     pub wall_time: f64,
+    /// With `[uncertainty]`: the start and the result on the sampled plants.
+    pub robust: Option<crate::uncertainty::RobustReport>,
 }
 
 fn scen_map(a: &Assessment) -> Value {
@@ -180,11 +182,11 @@ impl Report<'_> {
                 "evaluation": o.best_index,
             },
             "baseline": {
-                "preset": "paper",
+                "preset": self.job.preset.name(),
                 "params": before,
                 "cost": self.training.before.eval.cost,
             },
-            "normalised_by": {"preset": "paper", "controller": "pid"},
+            "normalised_by": {"preset": self.job.preset.name(), "controller": "pid"},
             "training": side(&self.training),
             "validation": side(&self.validation),
             "evaluations": o.evaluations,
@@ -205,6 +207,9 @@ impl Report<'_> {
             "command": self.command,
             "files": {"trace": o.trace, "checkpoint": o.checkpoint},
         });
+        if let Some(r) = &self.robust {
+            report["robustness"] = json!(r);
+        }
         if !self.job.constraints.is_empty() {
             // With constraints, `best.cost` is the merit the search ranked by (design §11).
             report["best"]["objective"] = json!(self.training.after.eval.cost);
@@ -318,9 +323,10 @@ impl Report<'_> {
             "# The `tuned` preset (design §13): the tuner's result for the {} controller,",
             self.job.controller.name()
         );
+        let preset = self.job.preset.name();
         let _ = writeln!(
             s,
-            "# a patch over the `paper` preset: run it with `quadform simulate --preset paper --config <this file>`."
+            "# a patch over the `{preset}` preset: run it with `quadform simulate --preset {preset} --config <this file>`."
         );
         let _ = writeln!(s, "# Reproduce it with:");
         let _ = writeln!(s, "#   {}", self.command);
@@ -453,6 +459,9 @@ impl Report<'_> {
                     a.rmse.z
                 );
             }
+        }
+        if let Some(r) = &self.robust {
+            r.markdown(&mut s);
         }
         if !j.constraints.is_empty() {
             self.constraints_markdown(&mut s);

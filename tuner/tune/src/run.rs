@@ -27,6 +27,7 @@ use crate::phases::Phase;
 use crate::report::{self, Comparison, Report};
 use crate::search::{optimize, Outcome, PointCost, RunOptions, Search, SearchPlan};
 use crate::space::Space;
+use crate::uncertainty::{RobustObjective, RobustReport, Stream};
 use crate::write_fmu::FmuTarget;
 
 /// What a tuning run needs besides its job.
@@ -93,6 +94,8 @@ pub struct TuneSummary {
     /// With constraints: whether the chosen point meets every one on the training and on the
     /// validation runs (`None`: the job has no constraints).
     pub feasible: Option<Feasibility>,
+    /// With `[uncertainty]`: the start and the result on the sampled plants.
+    pub robust: Option<RobustReport>,
 }
 
 /// Whether a constrained job's chosen point meets its constraints.
@@ -224,9 +227,21 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
         None => None,
     };
     let training = SimObjective::new(job, &engine, &base, &job.training)?;
-    let (space, outcome) = tune_with(job, &training, &options)?;
+    let robust = RobustObjective::new(job, &engine, &base, &job.training, Stream::Training)?;
+    let objective: &dyn Objective = match &robust {
+        Some(r) => r,
+        None => &training,
+    };
+    let (space, outcome) = tune_with(job, objective, &options)?;
     let tuned = space.apply(&base, &outcome.best_u);
     let validation = SimObjective::new(job, &engine, &base, &job.validation)?;
+    let robust = match robust {
+        Some(t) => {
+            let v = RobustObjective::new(job, &engine, &base, &job.validation, Stream::Validation)?;
+            v.map(|v| RobustReport::of(&t, &v, &base, &tuned))
+        }
+        None => None,
+    };
     let report = Report {
         job,
         job_hash: &hash,
@@ -235,6 +250,7 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
         outcome: &outcome,
         training: Comparison::of(&training, &base, &tuned),
         validation: Comparison::of(&validation, &base, &tuned),
+        robust: robust.clone(),
         command: request.command.clone(),
         threads: request.threads,
         wall_time: request.began.elapsed().as_secs_f64(),
@@ -287,6 +303,7 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
             training: report.training.after.eval.feasible(),
             validation: report.validation.after.eval.feasible(),
         }),
+        robust,
     })
 }
 

@@ -299,6 +299,13 @@ fn sample_jobs() -> Vec<(&'static str, String)> {
              scenarios = [\"noise\"]\n"
                 .into(),
         ),
+        (
+            "robust",
+            "preset = \"tuned\"\n[uncertainty]\nsamples = 3\naggregate = \"cvar\"\nlevel = 0.5\n\
+             [uncertainty.parameters]\n\"plant.m\" = { relative = 0.1 }\n\
+             \"plant.k\" = { sd_relative = 0.05 }\n\"plant.ixx\" = { range = [0.004, 0.006] }\n"
+                .into(),
+        ),
     ]
 }
 
