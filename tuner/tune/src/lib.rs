@@ -7,6 +7,7 @@
 //!   ordering-free reparameterisation of one channel.
 //! - [`constraint`]: requirements on per-run figures and the feasibility-first merit.
 //! - [`uncertainty`]: sampled plants and the robust cost (mean, worst case, CVaR).
+//! - [`pareto`]: NSGA-II as an argmin solver, dominance, fronts and the hypervolume.
 //! - [`objective`]: run sets, normalisation, penalties; [`figures`]: per-run figures (rmse,
 //!   iae, ise, itae) shared by both backends; [`fmu_backend`]: the `fmu:PATH` backend.
 //! - [`search`]: the search loop (argmin particle swarm + Nelder–Mead, budget, time limit);
@@ -31,6 +32,7 @@ pub mod job;
 pub mod job_file;
 pub mod objective;
 pub mod observe;
+pub mod pareto;
 mod phases;
 pub mod progress;
 pub mod report;
