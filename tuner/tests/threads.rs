@@ -185,6 +185,7 @@ fn tuning_is_identical_on_1_2_3_and_8_threads() {
                 threads,
                 began: Instant::now(),
                 notify: |_| {},
+                pick: quadform_tune::front::Pick::Knee,
             };
             let summary = in_pool(threads, || tune(&job, &request)).expect("tune");
             assert_eq!(summary.evaluations, 10);

@@ -3,6 +3,7 @@
 
 pub mod bars;
 pub mod convergence;
+pub mod pareto;
 pub mod surface;
 
 use std::path::Path;

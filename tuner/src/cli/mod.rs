@@ -341,6 +341,15 @@ pub struct TuneArgs {
     /// Print the job as TOML and exit (the commented built-in job when nothing overrides it).
     #[arg(long)]
     pub print_job: bool,
+    /// With `objectives` in the job: the point of the Pareto front packaged as tuned.toml and
+    /// --write-fmu: `knee` (closest to the ideal point, objectives scaled over the front) or
+    /// `weights:w1,w2[,w3]` (least weighted sum of the scaled objectives).
+    #[arg(long, default_value = "knee", value_parser = parse_pick, value_name = "knee|weights:W1,W2")]
+    pub pick: quadform_tune::front::Pick,
+}
+
+fn parse_pick(s: &str) -> Result<quadform_tune::front::Pick, String> {
+    quadform_tune::front::Pick::parse(s)
 }
 
 /// Runs the parsed command.

@@ -180,6 +180,7 @@ pub fn run(args: &TuneArgs) -> CliResult<()> {
         threads,
         began,
         notify: note,
+        pick: args.pick.clone(),
     };
     let done = pool
         .install(|| tune(&job, &request))
@@ -217,6 +218,21 @@ pub fn run(args: &TuneArgs) -> CliResult<()> {
             v.pid,
             seeds_text(&done.validation_seeds)
         )?;
+        if let Some(f) = &done.front {
+            let picked = &f.population[f.picked];
+            let values: Vec<String> = f
+                .objectives
+                .iter()
+                .zip(&picked.objectives)
+                .map(|(n, v)| format!("{n} = {}", v.map_or("-".into(), |x| format!("{x:.6}"))))
+                .collect();
+            crate::outln!(
+                "Pareto front: {} points (pareto.json, pareto.png); picked by {}: {}",
+                f.front.len(),
+                f.pick,
+                values.join(", ")
+            )?;
+        }
         if let Some(r) = &done.robust {
             let (b, a) = (&r.validation.before, &r.validation.after);
             crate::outln!(

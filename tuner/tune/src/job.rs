@@ -258,6 +258,10 @@ pub struct Job {
     /// what it was before constraints existed).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub constraints: Vec<Constraint>,
+    /// Two or three objectives for a Pareto front (`cost` or a run-report figure); empty: one
+    /// objective, the cost.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub objectives: Vec<String>,
     /// Sampled plants every candidate runs on (none: the base plant only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub uncertainty: Option<UncertaintySettings>,

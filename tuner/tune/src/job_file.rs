@@ -65,6 +65,8 @@ struct JobFile {
     params: BTreeMap<String, GroupFile>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     constraints: Vec<Constraint>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    objectives: Vec<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     uncertainty: Option<UncertaintySettings>,
 }
@@ -264,6 +266,7 @@ impl Job {
                 .map(|g| (g.group.name().into(), GroupFile::of(g, self.controller)))
                 .collect(),
             constraints: self.constraints.clone(),
+            objectives: self.objectives.clone(),
             uncertainty: self.uncertainty.clone(),
         };
         match Table::try_from(file) {
@@ -389,6 +392,8 @@ fn expected(raw: &Table, path: &str) -> Option<(String, String)> {
         ["constraints"] if indexed => return None,
         ["constraints"] => CONSTRAINT_SHAPE.into(),
         ["preset"] => one_of::<Preset>(),
+        ["objectives"] if indexed => "must be a string: \"cost\" or a dotted figure path".into(),
+        ["objectives"] => "must be a list of two or three objectives".into(),
         ["uncertainty"] => "must be a table".into(),
         ["uncertainty", "aggregate"] => one_of::<RobustAggregate>(),
         ["uncertainty", "samples" | "validation_samples"] => {
@@ -518,11 +523,13 @@ impl JobFile {
             solver: self.solver,
             params,
             constraints: self.constraints,
+            objectives: self.objectives,
             uncertainty: self.uncertainty,
         };
         if let Some(u) = &job.uncertainty {
             u.validate(&base)?;
         }
+        check_objectives(&job, &base)?;
         constraint::validate(&job.constraints, &base, &job.training.scenarios)?;
         if !job.constraints.is_empty() && job.backend != Backend::Native {
             return Err(ConfigError::new(
@@ -540,6 +547,64 @@ impl JobFile {
         }
         Ok(job)
     }
+}
+
+/// Two or three distinct objectives, each the cost or a run-report figure; not with
+/// `[uncertainty]` or the `fmu:` backend (whose runs give no run report).
+fn check_objectives(job: &Job, base: &Scenario) -> Result<(), ConfigError> {
+    let o = &job.objectives;
+    if o.is_empty() {
+        return Ok(());
+    }
+    let shown = format!("{o:?}");
+    if !(2..=3).contains(&o.len()) {
+        return Err(ConfigError::new(
+            "objectives",
+            shown,
+            "must list two or three objectives (or be left out for one)",
+        ));
+    }
+    for (i, name) in o.iter().enumerate() {
+        let field = format!("objectives[{i}]");
+        if o[..i].iter().any(|p| {
+            p == name || (crate::front::is_cost(job, p) && crate::front::is_cost(job, name))
+        }) {
+            return Err(ConfigError::new(
+                &field,
+                format!("{name:?}"),
+                "is listed twice",
+            ));
+        }
+        if !crate::front::is_cost(job, name) {
+            quadform_model::report::check_figure(base, name).map_err(|e| {
+                ConfigError::new(
+                    &field,
+                    format!("{name:?}"),
+                    format!(
+                        "must be \"cost\" (or \"{}\") or a number of `quadform simulate --json` \
+                         by dotted path: {}",
+                        job.cost.metric.name(),
+                        e.allowed
+                    ),
+                )
+            })?;
+        }
+    }
+    if job.uncertainty.is_some() {
+        return Err(ConfigError::new(
+            "objectives",
+            shown,
+            "cannot be combined with [uncertainty] (a front over sampled plants is not built)",
+        ));
+    }
+    if job.backend != Backend::Native {
+        return Err(ConfigError::new(
+            "objectives",
+            shown,
+            "need backend = \"native\" (an FMU's outputs give no run report)",
+        ));
+    }
+    Ok(())
 }
 
 fn check_runs(raw: &Table, name: &str, set: &RunSet) -> Result<(), ConfigError> {

@@ -7,6 +7,7 @@
 //!   ordering-free reparameterisation of one channel.
 //! - [`constraint`]: requirements on per-run figures and the feasibility-first merit.
 //! - [`uncertainty`]: sampled plants and the robust cost (mean, worst case, CVaR).
+//! - [`front`]: a job with `objectives`: the NSGA-II search, its checkpoint, the picked point.
 //! - [`pareto`]: NSGA-II as an argmin solver, dominance, fronts and the hypervolume.
 //! - [`objective`]: run sets, normalisation, penalties; [`figures`]: per-run figures (rmse,
 //!   iae, ise, itae) shared by both backends; [`fmu_backend`]: the `fmu:PATH` backend.
@@ -27,6 +28,7 @@ pub mod error;
 pub mod figures;
 pub mod fmu_backend;
 pub mod form;
+pub mod front;
 pub mod identity;
 pub mod job;
 pub mod job_file;

@@ -300,7 +300,18 @@ impl SimObjective {
     ) -> Result<SimObjective, TuneError> {
         let mut pid = base.clone();
         pid.controller = ControllerKind::Pid;
-        let paths: Vec<String> = job.constraints.iter().map(|c| c.figure.clone()).collect();
+        // The constraints' figures, then the figures a multi-objective job optimises.
+        let paths: Vec<String> = job
+            .constraints
+            .iter()
+            .map(|c| c.figure.clone())
+            .chain(
+                job.objectives
+                    .iter()
+                    .filter(|o| !crate::front::is_cost(job, o))
+                    .cloned(),
+            )
+            .collect();
         let runs = run_set(engine, &pid, set, job.cost.metric, &paths);
         if let Some(bad) = runs.iter().find(|r| r.figure.is_none_or(|f| f <= 0.0)) {
             return Err(TuneError::Runtime(format!(
@@ -327,11 +338,20 @@ impl SimObjective {
 
     /// Summaries and cost of one candidate.
     pub fn assess(&self, candidate: &Scenario) -> (Vec<ScenarioSummary>, Evaluation) {
+        let (summary, eval, _) = self.assess_runs(candidate);
+        (summary, eval)
+    }
+
+    /// Summaries, cost and the runs themselves (with every figure the job names).
+    pub fn assess_runs(
+        &self,
+        candidate: &Scenario,
+    ) -> (Vec<ScenarioSummary>, Evaluation, Vec<RunOutcome>) {
         let runs = run_set(&self.engine, candidate, &self.set, self.metric, &self.paths);
         let summary = summarise(&self.set, &runs);
         let mut eval = normalised_cost(&summary, &self.baseline, self.aggregation, self.penalty);
         eval.constraints = check_constraints(&self.constraints, &runs);
-        (summary, eval)
+        (summary, eval, runs)
     }
 }
 

@@ -7,7 +7,10 @@
 //! parallel (bit-identical on any thread count, results in population order), and it needs no
 //! prior range of the second objective to place the ε bounds.
 //!
-//! Every objective is minimised. Variation: binary tournament on (rank, crowding distance),
+//! Every objective is minimised. Constraints enter through each point's violation (Deb's
+//! constrained domination): a feasible point dominates an infeasible one, of two infeasible
+//! points the smaller violation dominates, feasible points compare by Pareto dominance.
+//! Variation: binary tournament on (rank, crowding distance),
 //! simulated binary crossover (SBX, distribution index `eta_crossover`) and polynomial
 //! mutation (`eta_mutation`, per variable with probability 1/n), both bounded to the box.
 //! Survival: the merged parents and offspring sorted into fronts, filled front by front, the
@@ -19,12 +22,27 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-/// One member of the population: its point, its objective values, its front (0 = the
-/// non-dominated one) and its crowding distance within that front.
+/// What a point scores: its objective values and its constraint violation (0 = feasible).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Objectives {
+    pub f: Vec<f64>,
+    pub violation: f64,
+}
+
+impl Objectives {
+    /// Unconstrained objective values.
+    pub fn free(f: Vec<f64>) -> Objectives {
+        Objectives { f, violation: 0.0 }
+    }
+}
+
+/// One member of the population: its point, its scores, its front (0 = the non-dominated one)
+/// and its crowding distance within that front.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Individual {
     pub x: Vec<f64>,
     pub f: Vec<f64>,
+    pub violation: f64,
     pub rank: usize,
     pub crowding: f64,
 }
@@ -43,6 +61,9 @@ pub struct Nsga2 {
     /// Polynomial-mutation distribution index (default 20).
     pub eta_mutation: f64,
     rng: ChaCha8Rng,
+    /// The members the last `init` or `next_iter` evaluated, in evaluation order.
+    #[serde(skip)]
+    pub evaluated: Vec<Individual>,
 }
 
 impl Nsga2 {
@@ -56,6 +77,7 @@ impl Nsga2 {
             eta_crossover: 15.0,
             eta_mutation: 20.0,
             rng: ChaCha8Rng::seed_from_u64(seed),
+            evaluated: Vec::new(),
         }
     }
 
@@ -159,17 +181,33 @@ pub fn dominates(a: &[f64], b: &[f64]) -> bool {
     better
 }
 
-/// The fronts of `points` (indices, front 0 first), by fast non-dominated sorting.
+/// Deb's constrained domination of `b` by `a`.
+pub fn c_dominates(a: &Objectives, b: &Objectives) -> bool {
+    match (a.violation > 0.0, b.violation > 0.0) {
+        (false, true) => true,
+        (true, false) => false,
+        (true, true) => a.violation < b.violation,
+        (false, false) => dominates(&a.f, &b.f),
+    }
+}
+
+/// The fronts of unconstrained `points` (indices, front 0 first).
 pub fn fronts(points: &[Vec<f64>]) -> Vec<Vec<usize>> {
+    let scored: Vec<Objectives> = points.iter().map(|p| Objectives::free(p.clone())).collect();
+    constrained_fronts(&scored)
+}
+
+/// The fronts of `points` under constrained domination, by fast non-dominated sorting.
+pub fn constrained_fronts(points: &[Objectives]) -> Vec<Vec<usize>> {
     let n = points.len();
     let mut dominated_by_count = vec![0usize; n];
     let mut dominates_list: Vec<Vec<usize>> = vec![Vec::new(); n];
     for i in 0..n {
         for j in (i + 1)..n {
-            if dominates(&points[i], &points[j]) {
+            if c_dominates(&points[i], &points[j]) {
                 dominates_list[i].push(j);
                 dominated_by_count[j] += 1;
-            } else if dominates(&points[j], &points[i]) {
+            } else if c_dominates(&points[j], &points[i]) {
                 dominates_list[j].push(i);
                 dominated_by_count[i] += 1;
             }
@@ -224,9 +262,16 @@ fn crowding(points: &[Vec<f64>], front: &[usize]) -> Vec<f64> {
 
 /// The `keep` survivors of `pool`, ranked and with their crowding distances.
 fn survive(pool: Vec<Individual>, keep: usize) -> Vec<Individual> {
+    let scored: Vec<Objectives> = pool
+        .iter()
+        .map(|p| Objectives {
+            f: p.f.clone(),
+            violation: p.violation,
+        })
+        .collect();
     let points: Vec<Vec<f64>> = pool.iter().map(|p| p.f.clone()).collect();
     let mut next = Vec::with_capacity(keep);
-    for (rank, front) in fronts(&points).into_iter().enumerate() {
+    for (rank, front) in constrained_fronts(&scored).into_iter().enumerate() {
         if next.len() >= keep {
             break;
         }
@@ -302,20 +347,22 @@ fn hv2(mut pts: Vec<(f64, f64)>, r0: f64, r1: f64) -> f64 {
     area
 }
 
-type State = PopulationState<Individual, f64>;
+/// The argmin state NSGA-II runs on: the population, ranked.
+pub type State = PopulationState<Individual, f64>;
 
 impl Nsga2 {
     fn evaluate<O>(problem: &mut Problem<O>, xs: Vec<Vec<f64>>) -> Result<Vec<Individual>, Error>
     where
-        O: CostFunction<Param = Vec<f64>, Output = Vec<f64>> + SyncAlias,
+        O: CostFunction<Param = Vec<f64>, Output = Objectives> + SyncAlias,
     {
         let fs = problem.bulk_cost(&xs)?;
         Ok(xs
             .into_iter()
             .zip(fs)
-            .map(|(x, f)| Individual {
+            .map(|(x, o)| Individual {
                 x,
-                f,
+                f: o.f,
+                violation: o.violation,
                 rank: 0,
                 crowding: 0.0,
             })
@@ -325,7 +372,7 @@ impl Nsga2 {
 
 impl<O> Solver<O, State> for Nsga2
 where
-    O: CostFunction<Param = Vec<f64>, Output = Vec<f64>> + SyncAlias,
+    O: CostFunction<Param = Vec<f64>, Output = Objectives> + SyncAlias,
 {
     fn name(&self) -> &str {
         "NSGA-II"
@@ -345,7 +392,8 @@ where
                     .collect()
             })
             .collect();
-        let pop = survive(Self::evaluate(problem, xs)?, self.population);
+        self.evaluated = Self::evaluate(problem, xs)?;
+        let pop = survive(self.evaluated.clone(), self.population);
         Ok((state.population(pop).cost(0.0), None))
     }
 
@@ -365,8 +413,9 @@ where
             xs.push(c1);
             xs.push(c2);
         }
+        self.evaluated = Self::evaluate(problem, xs)?;
         let mut pool = pop;
-        pool.extend(Self::evaluate(problem, xs)?);
+        pool.extend(self.evaluated.iter().cloned());
         let next = survive(pool, self.population);
         Ok((state.population(next).cost(0.0), None))
     }
@@ -392,6 +441,26 @@ mod tests {
         // Two boxes in 3-D: 0.5·0.5·1 + 1·1·0.5 − overlap 0.5·0.5·0.5 = 0.625.
         let two = [vec![0.5, 0.5, 0.0], vec![0.0, 0.0, 0.5]];
         assert!((hypervolume(&two, &[1.0; 3]) - 0.625).abs() < 1e-15);
+    }
+
+    #[test]
+    fn constrained_domination_puts_feasibility_first() {
+        let feasible = Objectives::free(vec![9.0, 9.0]);
+        let slightly = Objectives {
+            f: vec![0.0, 0.0],
+            violation: 0.1,
+        };
+        let badly = Objectives {
+            f: vec![0.0, 0.0],
+            violation: 0.2,
+        };
+        assert!(c_dominates(&feasible, &slightly));
+        assert!(c_dominates(&slightly, &badly));
+        assert!(!c_dominates(&badly, &slightly));
+        assert_eq!(
+            constrained_fronts(&[badly, feasible, slightly]),
+            vec![vec![1], vec![2], vec![0]]
+        );
     }
 
     #[test]

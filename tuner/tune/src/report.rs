@@ -80,6 +80,8 @@ pub struct Report<'a> {
     pub wall_time: f64,
     /// With `[uncertainty]`: the start and the result on the sampled plants.
     pub robust: Option<crate::uncertainty::RobustReport>,
+    /// With `objectives`: the front the result was picked from.
+    pub front: Option<crate::front::Front>,
 }
 
 fn scen_map(a: &Assessment) -> Value {
@@ -209,6 +211,17 @@ impl Report<'_> {
         });
         if let Some(r) = &self.robust {
             report["robustness"] = json!(r);
+        }
+        if let Some(f) = &self.front {
+            report["pareto"] = json!({
+                "objectives": f.objectives,
+                "front_size": f.front.len(),
+                "population": f.population.len(),
+                "generations": f.generations,
+                "pick": f.pick,
+                "picked": f.population[f.picked],
+                "file": "pareto.json",
+            });
         }
         if !self.job.constraints.is_empty() {
             // With constraints, `best.cost` is the merit the search ranked by (design §11).
@@ -463,6 +476,9 @@ impl Report<'_> {
         if let Some(r) = &self.robust {
             r.markdown(&mut s);
         }
+        if let Some(f) = &self.front {
+            front_markdown(f, &mut s);
+        }
         if !j.constraints.is_empty() {
             self.constraints_markdown(&mut s);
         }
@@ -496,6 +512,35 @@ impl Report<'_> {
             o.checkpoint.display()
         );
         s
+    }
+}
+
+/// The Pareto section of `report.md`: the front sorted by its first objective.
+fn front_markdown(f: &crate::front::Front, s: &mut String) {
+    let _ = writeln!(
+        s,
+        "\n## Pareto front ({} feasible non-dominated of {} members, {} generations; picked by {})\n",
+        f.front.len(),
+        f.population.len(),
+        f.generations,
+        f.pick
+    );
+    let head: Vec<String> = f.objectives.iter().map(|o| format!("`{o}`")).collect();
+    let _ = writeln!(s, "| | {} |", head.join(" | "));
+    let _ = writeln!(s, "|---|{}", "---|".repeat(head.len()));
+    let mut order = f.front.clone();
+    order.sort_by(|&a, &b| {
+        let key = |i: usize| f.population[i].objectives[0].unwrap_or(f64::INFINITY);
+        key(a).total_cmp(&key(b)).then(a.cmp(&b))
+    });
+    for i in order {
+        let cells: Vec<String> = f.population[i]
+            .objectives
+            .iter()
+            .map(|v| v.map_or("-".into(), |x| format!("{x:.6}")))
+            .collect();
+        let mark = if i == f.picked { "**picked**" } else { "" };
+        let _ = writeln!(s, "| {mark} | {} |", cells.join(" | "));
     }
 }
 

@@ -20,6 +20,7 @@ use quadform_output::{DirLock, LockError};
 use crate::checkpoint::{self, JobFiles, ResumePolicy, SearchStatus};
 use crate::constraint::merit;
 use crate::error::{Refusal, TuneError};
+use crate::front::{self, Front, Pick};
 use crate::identity::job_hash;
 use crate::job::Job;
 use crate::objective::{Engine, Objective, SimObjective};
@@ -45,6 +46,8 @@ pub struct TuneRequest {
     pub began: Instant,
     /// Shows a [`Notice`] (called before the work it announces).
     pub notify: fn(&Notice),
+    /// Which point of a multi-objective job's front is packaged (ignored otherwise).
+    pub pick: Pick,
 }
 
 /// What a run tells its front end to show before it works.
@@ -96,6 +99,8 @@ pub struct TuneSummary {
     pub feasible: Option<Feasibility>,
     /// With `[uncertainty]`: the start and the result on the sampled plants.
     pub robust: Option<RobustReport>,
+    /// With `objectives`: the front the result was picked from.
+    pub front: Option<Front>,
 }
 
 /// Whether a constrained job's chosen point meets its constraints.
@@ -164,14 +169,62 @@ const REPORT_JSON: &str = "report.json";
 /// The rest of a run's report, written before `report.json`.
 const REPORT_FILES: [&str; 3] = ["report.md", "tuned.toml", "convergence.png"];
 
+/// The front files of a multi-objective job, written before `report.json`.
+const FRONT_FILES: [&str; 2] = ["pareto.json", "pareto.png"];
+
 /// Whether `out` holds the whole report of job `hash`: its `report.json` (written last) and the
 /// files written before it.
-fn reported(out: &Path, hash: &str) -> bool {
+fn reported(out: &Path, hash: &str, front_job: bool) -> bool {
     let json = std::fs::read(out.join(REPORT_JSON))
         .ok()
         .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok());
+    let extra: &[&str] = if front_job { &FRONT_FILES } else { &[] };
     json.is_some_and(|v| v["job_hash"] == hash)
-        && REPORT_FILES.iter().all(|f| out.join(f).is_file())
+        && REPORT_FILES
+            .iter()
+            .chain(extra)
+            .all(|f| out.join(f).is_file())
+}
+
+/// The resume policy of a front job's checkpoint (the single-objective search applies its own
+/// in [`checkpoint::survey`]): the same refusals and the same notice.
+fn survey_front(
+    out: &Path,
+    hash: &str,
+    done: bool,
+    options: &RunOptions,
+    notify: fn(&Notice),
+) -> Result<(), TuneError> {
+    let checkpoint = front::checkpoint_path(out, hash);
+    match front::recorded(out, hash)? {
+        _ if options.fresh => Ok(()),
+        Some((SearchStatus::Finished, evaluations)) if done && !options.reopen_finished => {
+            Err(Refusal::Finished {
+                job: hash.into(),
+                evaluations,
+                checkpoint,
+                dir: out.to_path_buf(),
+            }
+            .into())
+        }
+        Some((SearchStatus::Finished, evaluations)) if !options.resume => {
+            Err(Refusal::Unreported {
+                job: hash.into(),
+                evaluations,
+                checkpoint,
+                dir: out.to_path_buf(),
+            }
+            .into())
+        }
+        None if options.resume => {
+            notify(&Notice::NothingToResume {
+                job: hash.into(),
+                dir: out.to_path_buf(),
+            });
+            Ok(())
+        }
+        _ => Ok(()),
+    }
 }
 
 /// Runs (or resumes) `job` as `request` says and writes `report.md`, `tuned.toml`,
@@ -188,7 +241,8 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
     };
     let base = search_base(job)?;
     let hash = job_hash(job, &base);
-    let done = reported(out, &hash);
+    let front_job = !job.objectives.is_empty();
+    let done = reported(out, &hash, front_job);
     let mut options = request.options.clone();
     options.reopen_finished |= request.write_fmu.is_some() || !done;
     let policy = ResumePolicy {
@@ -196,7 +250,13 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
         fresh: options.fresh,
         reopen_finished: options.reopen_finished,
     };
-    match checkpoint::survey::<Phase>(&JobFiles::new(out, &hash), out, &hash, policy) {
+    let survey = if front_job {
+        survey_front(out, &hash, done, &options, request.notify)
+            .map(|()| Some((SearchStatus::Running, 0)))
+    } else {
+        checkpoint::survey::<Phase>(&JobFiles::new(out, &hash), out, &hash, policy)
+    };
+    match survey {
         Err(TuneError::Refused(Refusal::Finished {
             job,
             evaluations,
@@ -212,7 +272,7 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
             .into())
         }
         Err(e) => return Err(e),
-        Ok(None) if options.resume && !options.fresh => {
+        Ok(None) if options.resume && !options.fresh && !front_job => {
             (request.notify)(&Notice::NothingToResume {
                 job: hash.clone(),
                 dir: out.clone(),
@@ -232,7 +292,22 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
         Some(r) => r,
         None => &training,
     };
-    let (space, outcome) = tune_with(job, objective, &options)?;
+    let (space, outcome, front) = if front_job {
+        let space = job.space(&base)?;
+        let (outcome, front) = front::search_front(
+            job,
+            &hash,
+            &space,
+            &base,
+            &training,
+            &options,
+            &request.pick,
+        )?;
+        (space, outcome, Some(front))
+    } else {
+        let (space, outcome) = tune_with(job, objective, &options)?;
+        (space, outcome, None)
+    };
     let tuned = space.apply(&base, &outcome.best_u);
     let validation = SimObjective::new(job, &engine, &base, &job.validation)?;
     let robust = match robust {
@@ -251,6 +326,7 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
         training: Comparison::of(&training, &base, &tuned),
         validation: Comparison::of(&validation, &base, &tuned),
         robust: robust.clone(),
+        front: front.clone(),
         command: request.command.clone(),
         threads: request.threads,
         wall_time: request.began.elapsed().as_secs_f64(),
@@ -273,6 +349,9 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
         hash, outcome.evaluations
     );
     report::convergence_png(&png, &outcome, &title).map_err(|e| TuneError::io(&png, e))?;
+    if let Some(f) = &front {
+        write_front(out, f, &title)?;
+    }
     if let Some(target) = &fmu_out {
         let v = &report.validation;
         let origin = format!(
@@ -304,7 +383,32 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
             validation: report.validation.after.eval.feasible(),
         }),
         robust,
+        front,
     })
+}
+
+/// `pareto.json` and `pareto.png` of a front.
+fn write_front(out: &Path, f: &Front, title: &str) -> Result<(), TuneError> {
+    let json = out.join(FRONT_FILES[0]);
+    let text = serde_json::to_string_pretty(f).map_err(|e| TuneError::io(&json, e))?;
+    write(&json, &text)?;
+    let png = out.join(FRONT_FILES[1]);
+    let xy = |i: usize| {
+        let o = &f.population[i].objectives;
+        (o[0].unwrap_or(f64::INFINITY), o[1].unwrap_or(f64::INFINITY))
+    };
+    let population: Vec<(f64, f64)> = (0..f.population.len()).map(xy).collect();
+    let members: Vec<(f64, f64)> = f.front.iter().map(|&i| xy(i)).collect();
+    let picked = f.front.contains(&f.picked).then(|| xy(f.picked));
+    quadform_plot::pareto::pareto(
+        &png,
+        &population,
+        &members,
+        picked,
+        (&f.objectives[0], &f.objectives[1]),
+        &format!("{title}: Pareto front, picked by {}", f.pick),
+    )
+    .map_err(|e| TuneError::io(&png, e))
 }
 
 /// The scenario the search perturbs: the job's base with its controller.

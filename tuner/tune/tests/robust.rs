@@ -84,6 +84,7 @@ fn a_robust_job_reports_mean_and_worst_case_and_keeps_the_worst_case() {
         threads: 2,
         began: Instant::now(),
         notify: ignore,
+        pick: quadform_tune::front::Pick::Knee,
     };
     let done = tune(&job, &request).unwrap();
     let r = done.robust.expect("a robust job reports its samples");

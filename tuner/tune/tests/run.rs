@@ -59,6 +59,7 @@ fn request(dir: &Path, resume: bool) -> TuneRequest {
         threads: 1,
         began: Instant::now(),
         notify: count,
+        pick: quadform_tune::front::Pick::Knee,
     }
 }
 

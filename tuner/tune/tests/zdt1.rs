@@ -5,18 +5,18 @@
 //! evaluations, the initial population included), run through argmin's executor.
 
 use argmin::core::{CostFunction, Error, Executor};
-use quadform_tune::pareto::{dominates, hypervolume, non_dominated, Nsga2};
+use quadform_tune::pareto::{dominates, hypervolume, non_dominated, Nsga2, Objectives};
 
 struct Zdt1;
 
 impl CostFunction for Zdt1 {
     type Param = Vec<f64>;
-    type Output = Vec<f64>;
+    type Output = Objectives;
 
-    fn cost(&self, x: &Vec<f64>) -> Result<Vec<f64>, Error> {
+    fn cost(&self, x: &Vec<f64>) -> Result<Objectives, Error> {
         let f1 = x[0];
         let g = 1.0 + 9.0 * x[1..].iter().sum::<f64>() / (x.len() - 1) as f64;
-        Ok(vec![f1, g * (1.0 - (f1 / g).sqrt())])
+        Ok(Objectives::free(vec![f1, g * (1.0 - (f1 / g).sqrt())]))
     }
 }
 
