@@ -37,6 +37,10 @@ pub enum SimError {
 /// Distance from the origin beyond which a vehicle counts as lost, m.
 const LOST_DISTANCE: f64 = 1.0e4;
 
+/// The largest step counter a restored snapshot may have: 2^40 steps (35 years of simulated
+/// time at the default 1 ms), well below where k·dt stops telling grid points apart.
+pub const MAX_RESTORED_STEPS: u64 = 1 << 40;
+
 /// One vehicle's dynamic state.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct VehicleState {
@@ -255,16 +259,61 @@ impl Simulation {
         self.state.clone()
     }
 
-    /// Restores a snapshot taken from a simulation of the same scenario.
+    /// Restores a snapshot taken from a simulation of the same scenario, once
+    /// [`Simulation::check_snapshot`] has found it to be one.
     pub fn restore(&mut self, snap: &Snapshot) -> Result<(), ConfigError> {
-        if snap.vehicles.len() != self.vehicles() {
+        self.check_snapshot(snap)?;
+        self.state = snap.clone();
+        Ok(())
+    }
+
+    /// Checks that `snap` is a state this simulation could have reached (design §10.4): a
+    /// snapshot read from an FMU state may be corrupt or crafted, and a length or index that
+    /// does not fit the scenario would end in a panic, a NaN would spread through every
+    /// output. Checked: the vehicle count and every length against the scenario, the time (on
+    /// the grid: `t_off` within one step, `k` at most [`MAX_RESTORED_STEPS`]), every number
+    /// the state keeps finite (a state saved after a diverged step is not restorable), the
+    /// disturbance processes and the metrics recorder against fresh ones of the scenario, and
+    /// the recorder's last sample at the snapshot's time. The error names the field.
+    pub fn check_snapshot(&self, snap: &Snapshot) -> Result<(), ConfigError> {
+        let n = self.vehicles();
+        if snap.vehicles.len() != n {
             return Err(ConfigError::new(
                 "snapshot.vehicles",
                 snap.vehicles.len(),
-                format!("must be {} (the formation's size)", self.vehicles()),
+                format!("must be {n} (the formation's size)"),
             ));
         }
-        self.state = snap.clone();
+        if snap.k > MAX_RESTORED_STEPS {
+            return Err(ConfigError::new(
+                "snapshot.k",
+                snap.k,
+                format!("must be at most {MAX_RESTORED_STEPS} steps"),
+            ));
+        }
+        if !(snap.t_off.is_finite() && snap.t_off >= 0.0 && snap.t_off < self.dt) {
+            return Err(ConfigError::new(
+                "snapshot.t_off",
+                snap.t_off,
+                format!(
+                    "must be in [0, {}) s: the time past the last grid step (sim.dt)",
+                    self.dt
+                ),
+            ));
+        }
+        for (i, v) in snap.vehicles.iter().enumerate() {
+            check_vehicle(v).map_err(|e| e.within(&format!("snapshot.vehicles[{i}]")))?;
+        }
+        check::finite_all("snapshot.external.position", &snap.external.position)?;
+        check::finite("snapshot.external.yaw", snap.external.yaw)?;
+        check::finite_all("snapshot.extra_wind", &snap.extra_wind)?;
+        snap.disturbances
+            .check_restored(&self.initial.disturbances)
+            .map_err(|e| e.within("snapshot.disturbances"))?;
+        let t = snap.k as f64 * self.dt + snap.t_off;
+        snap.recorder
+            .check_restored(&self.initial.recorder, t)
+            .map_err(|e| e.within("snapshot.recorder"))?;
         Ok(())
     }
 
@@ -465,6 +514,113 @@ impl Simulation {
         self.state
             .recorder
             .set_qp_fallbacks(self.state.qp_fallbacks);
+    }
+}
+
+/// One vehicle's state: every number finite, every saturation direction −1, 0 or +1.
+fn check_vehicle(v: &VehicleState) -> Result<(), ConfigError> {
+    let p = &v.plant;
+    check::finite_all("plant.position", &p.position)?;
+    check::finite_all("plant.euler", &p.euler)?;
+    check::finite_all("plant.velocity", &p.velocity)?;
+    check::finite_all("plant.euler_rates", &p.euler_rates)?;
+    check::finite_all("plant.motors", &p.motors)?;
+    let c = &v.control;
+    for (k, m) in c.channels.iter().enumerate() {
+        let f = |name: &str| format!("control.channels[{k}].{name}");
+        check::finite(&f("integral"), m.integral)?;
+        check::finite(&f("derivative"), m.derivative)?;
+        check::finite(&f("prev_error"), m.prev_error)?;
+    }
+    for (k, d) in c.report.dir.iter().enumerate() {
+        check::direction(&format!("control.report.dir[{k}]"), *d)?;
+    }
+    let o = &c.output;
+    check::finite_all("control.output.motors", &o.motors)?;
+    check::finite_all("control.output.command", &o.command)?;
+    check::finite("control.output.roll_d", o.roll_d)?;
+    check::finite("control.output.pitch_d", o.pitch_d)?;
+    check::finite_all("control.output.gains", o.gains.iter().flatten())?;
+    check::finite_all("control.output.allocation.omega", &o.allocation.omega)?;
+    check::finite_all("control.output.allocation.achieved", &o.allocation.achieved)?;
+    for (k, d) in o.allocation.unmet.iter().enumerate() {
+        check::direction(&format!("control.output.allocation.unmet[{k}]"), *d)?;
+    }
+    check::finite_all("setpoint.position", &v.setpoint.position)?;
+    check::finite("setpoint.yaw", v.setpoint.yaw)?;
+    check::finite_all("target.position", &v.target.position)?;
+    check::finite("target.yaw", v.target.yaw)?;
+    Ok(())
+}
+
+/// The checks of a restored snapshot ([`Simulation::check_snapshot`]), shared with the
+/// metrics recorder and the disturbance processes, whose fields are their own.
+pub(crate) mod check {
+    use std::fmt::Debug;
+
+    use crate::error::ConfigError;
+
+    pub(crate) fn finite(field: &str, v: f64) -> Result<(), ConfigError> {
+        if v.is_finite() {
+            Ok(())
+        } else {
+            Err(ConfigError::new(field, v, "must be finite"))
+        }
+    }
+
+    pub(crate) fn finite_all<'a>(
+        field: &str,
+        values: impl IntoIterator<Item = &'a f64>,
+    ) -> Result<(), ConfigError> {
+        for (i, v) in values.into_iter().enumerate() {
+            finite(&format!("{field}[{i}]"), *v)?;
+        }
+        Ok(())
+    }
+
+    pub(crate) fn nonnegative(field: &str, v: f64) -> Result<(), ConfigError> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(())
+        } else {
+            Err(ConfigError::new(field, v, "must be finite and >= 0"))
+        }
+    }
+
+    /// A value fixed by the scenario: it must be what a fresh simulation has.
+    pub(crate) fn same<T: PartialEq + Debug>(
+        field: &str,
+        got: &T,
+        fresh: &T,
+    ) -> Result<(), ConfigError> {
+        if got == fresh {
+            Ok(())
+        } else {
+            Err(ConfigError::new(
+                field,
+                format!("{got:?}"),
+                format!("must be {fresh:?} (the scenario's)"),
+            ))
+        }
+    }
+
+    pub(crate) fn direction(field: &str, d: i8) -> Result<(), ConfigError> {
+        if (-1..=1).contains(&d) {
+            Ok(())
+        } else {
+            Err(ConfigError::new(field, d, "must be -1, 0 or 1"))
+        }
+    }
+
+    pub(crate) fn count(field: &str, got: usize, fresh: usize) -> Result<(), ConfigError> {
+        if got == fresh {
+            Ok(())
+        } else {
+            Err(ConfigError::new(
+                format!("{field} (length)"),
+                got,
+                format!("must be {fresh} (the scenario's)"),
+            ))
+        }
     }
 }
 

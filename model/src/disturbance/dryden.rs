@@ -34,6 +34,9 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
+use crate::error::ConfigError;
+use crate::sim::check;
+
 use crate::rng::Stream;
 
 /// One foot, m.
@@ -262,6 +265,48 @@ impl Turbulence {
             second_order_output(self.w),
         );
         self.params.sigma.component_mul(&y)
+    }
+}
+
+impl Turbulence {
+    /// Checks a turbulence process restored from a snapshot (design §10.4): finite filter
+    /// states, step coefficients that are the ones of their step, usable parameters.
+    pub(crate) fn check_restored(&self) -> Result<(), ConfigError> {
+        check::finite("u", self.u)?;
+        check::finite_all("v", &self.v)?;
+        check::finite_all("w", &self.w)?;
+        let coefficients = |name: &str, delta: f64, ok: bool| {
+            if delta.is_finite() && delta >= 0.0 && ok {
+                Ok(())
+            } else {
+                Err(ConfigError::new(
+                    name,
+                    delta,
+                    "must be the step coefficients of a finite step >= 0",
+                ))
+            }
+        };
+        let u = self.u_step.delta;
+        coefficients("u_step", u, self.u_step == FirstOrderStep::new(u))?;
+        let v = self.v_step.delta;
+        coefficients("v_step", v, self.v_step == SecondOrderStep::new(v))?;
+        let w = self.w_step.delta;
+        coefficients("w_step", w, self.w_step == SecondOrderStep::new(w))?;
+        let p = &self.params;
+        let usable = p.altitude.is_finite()
+            && p.altitude > 0.0
+            && p.airspeed.is_finite()
+            && p.airspeed >= 1.0
+            && p.sigma.iter().all(|s| s.is_finite() && *s >= 0.0)
+            && p.length.iter().all(|l| l.is_finite() && *l > 0.0);
+        if !usable {
+            return Err(ConfigError::new(
+                "params",
+                format!("{p:?}"),
+                "must be Dryden parameters: finite, airspeed >= 1 m/s, lengths > 0",
+            ));
+        }
+        Ok(())
     }
 }
 

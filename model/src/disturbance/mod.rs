@@ -25,6 +25,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{check_nonnegative, check_range, ConfigError};
 use crate::names::{Choice, Named};
+use crate::sim::check;
 use dryden::Turbulence;
 use noise::VehicleNoise;
 
@@ -462,5 +463,55 @@ impl Disturbances {
     /// Start time of the current step, s.
     pub fn time(&self) -> f64 {
         self.t
+    }
+}
+
+impl Disturbances {
+    /// Checks processes restored from a snapshot (design §10.4) against `fresh`, those of a
+    /// new simulation of the same scenario: the same case (every σ, switch, wind and gust
+    /// setting), one process set per vehicle, step coefficients that are the ones of their
+    /// step, finite states. The error names the field.
+    pub fn check_restored(&self, fresh: &Self) -> Result<(), ConfigError> {
+        check::same("sensor_sigma", &self.sensor_sigma, &fresh.sensor_sigma)?;
+        check::same("sensor_on", &self.sensor_on, &fresh.sensor_on)?;
+        check::same("sigma_force", &self.sigma_force, &fresh.sigma_force)?;
+        check::same("sigma_torque", &self.sigma_torque, &fresh.sigma_torque)?;
+        check::same("force_on", &self.force_on, &fresh.force_on)?;
+        check::same("cutoff", &self.cutoff, &fresh.cutoff)?;
+        check::same("wind_on", &self.wind_on, &fresh.wind_on)?;
+        check::same("turbulence_on", &self.turbulence_on, &fresh.turbulence_on)?;
+        check::same("w20", &self.w20, &fresh.w20)?;
+        check::same("downwind", &self.downwind, &fresh.downwind)?;
+        check::same("crosswind", &self.crosswind, &fresh.crosswind)?;
+        check::same("gust", &self.gust, &fresh.gust)?;
+        check::same(
+            "gust_direction",
+            &self.gust_direction,
+            &fresh.gust_direction,
+        )?;
+        let step = self.ar1.step;
+        if !(step.is_finite() && step > 0.0) || self.ar1 != Ar1::new(self.cutoff, step) {
+            return Err(ConfigError::new(
+                "ar1",
+                format!("{:?}", self.ar1),
+                "must be the AR(1) coefficients of its step for the force cutoff",
+            ));
+        }
+        check::nonnegative("t", self.t)?;
+        if !(self.step.is_finite() && self.step > 0.0) {
+            return Err(ConfigError::new(
+                "step",
+                self.step,
+                "must be finite and > 0",
+            ));
+        }
+        check::count("vehicles", self.vehicles.len(), fresh.vehicles.len())?;
+        for (i, v) in self.vehicles.iter().enumerate() {
+            v.check_restored()
+                .map_err(|e| e.within(&format!("vehicles[{i}]")))?;
+        }
+        self.turbulence
+            .check_restored()
+            .map_err(|e| e.within("turbulence"))
     }
 }

@@ -13,7 +13,9 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
+use crate::error::ConfigError;
 use crate::rng::{Stream, VehicleChannel};
+use crate::sim::check;
 
 /// Sensor noise added to one vehicle's measured state at one control update.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -122,5 +124,13 @@ impl VehicleNoise {
             velocity: sigma[2] * normal3(&mut self.velocity),
             rates: sigma[3] * normal3(&mut self.rates),
         }
+    }
+}
+
+impl VehicleNoise {
+    /// Checks a vehicle's processes restored from a snapshot (design §10.4): finite states.
+    pub(crate) fn check_restored(&self) -> Result<(), ConfigError> {
+        check::finite_all("force", &self.force)?;
+        check::finite_all("torque", &self.torque)
     }
 }

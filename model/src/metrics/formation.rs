@@ -4,6 +4,8 @@ use nalgebra::{Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
 use super::integral::TrapezoidIntegral;
+use crate::error::ConfigError;
+use crate::sim::check;
 
 /// One vehicle pair (i < j, 0-based) with its nominal distance |ΔP_i − ΔP_j| (m) and the
 /// trapezoid integral of its squared distance error (m²·s).
@@ -161,5 +163,74 @@ impl EffortAccumulator {
 
     pub(crate) fn energy(&self) -> f64 {
         self.energy
+    }
+}
+
+impl FormationAccumulator {
+    /// Checks an accumulator restored from a snapshot (design §10.4) against a fresh one of
+    /// the same formation, its last sample at `t` (s): the formation's pairs, finite sums.
+    pub(crate) fn check_restored(&self, fresh: &Self, t: f64) -> Result<(), ConfigError> {
+        check::count("pairs", self.pairs.len(), fresh.pairs.len())?;
+        for (k, (p, f)) in self.pairs.iter().zip(&fresh.pairs).enumerate() {
+            let field = |name: &str| format!("pairs[{k}].{name}");
+            check::same(&field("i"), &p.i, &f.i)?;
+            check::same(&field("j"), &p.j, &f.j)?;
+            check::same(&field("nominal"), &p.nominal, &f.nominal)?;
+            p.squared_error
+                .check_restored(t, true)
+                .map_err(|e| e.within(&field("squared_error")))?;
+        }
+        check::nonnegative("max_error", self.max_error)?;
+        match (self.min_distance, self.pairs.is_empty()) {
+            (None, true) => {}
+            (Some(d), false) => check::nonnegative("min_distance", d)?,
+            (d, _) => {
+                return Err(ConfigError::new(
+                    "min_distance",
+                    format!("{d:?}"),
+                    "must be set exactly when there are pairs",
+                ))
+            }
+        }
+        check::count(
+            "keeping_sum",
+            self.keeping_sum.len(),
+            fresh.keeping_sum.len(),
+        )?;
+        for (k, s) in self.keeping_sum.iter().enumerate() {
+            check::nonnegative(&format!("keeping_sum[{k}]"), *s)?;
+        }
+        if self.samples == 0 {
+            return Err(ConfigError::new("samples", 0, "must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
+impl EffortAccumulator {
+    /// Checks an accumulator restored from a snapshot (design §10.4) against a fresh one of
+    /// the same scenario, its last sample at `t` (s).
+    pub(crate) fn check_restored(&self, fresh: &Self, t: f64) -> Result<(), ConfigError> {
+        check::same("w_min", &self.w_min, &fresh.w_min)?;
+        check::same("w_max", &self.w_max, &fresh.w_max)?;
+        match self.held {
+            Some((th, squares)) if th == t && squares.is_finite() && squares >= 0.0 => {}
+            other => {
+                return Err(ConfigError::new(
+                    "held",
+                    format!("{other:?}"),
+                    format!("must be the sample at t = {t} s, finite and >= 0"),
+                ))
+            }
+        }
+        check::nonnegative("energy", self.energy)?;
+        if self.samples == 0 || self.saturated_samples > self.samples {
+            return Err(ConfigError::new(
+                "saturated_samples",
+                format!("{} of {}", self.saturated_samples, self.samples),
+                "must be at most the samples, of which there is at least one",
+            ));
+        }
+        Ok(())
     }
 }

@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::ConfigError;
+
 /// Streaming ∫ v dt by the trapezoid rule on the pushed samples (variable spacing allowed).
 ///
 /// Samples must come in non-decreasing time order; a repeated time adds nothing but replaces
@@ -59,6 +61,35 @@ impl TrapezoidIntegral {
                     v
                 }
             }
+        }
+    }
+}
+
+impl TrapezoidIntegral {
+    /// Checks an integral restored from a snapshot (design §10.4) that was given a sample at
+    /// t = 0 and at every sample since, the latest at `t` (s): it spans [0, t] with finite
+    /// values (not negative ones when `nonnegative`, for an integral of squares).
+    pub fn check_restored(&self, t: f64, nonnegative: bool) -> Result<(), ConfigError> {
+        let sign_ok = |v: f64| !nonnegative || v >= 0.0;
+        match self.state {
+            Some((t0, last, v))
+                if t0 == 0.0
+                    && last == t
+                    && v.is_finite()
+                    && self.integral.is_finite()
+                    && sign_ok(v)
+                    && sign_ok(self.integral) =>
+            {
+                Ok(())
+            }
+            other => Err(ConfigError::new(
+                "state",
+                format!("{other:?}, integral {}", self.integral),
+                format!(
+                    "must span [0, {t}] s with finite{} values",
+                    if nonnegative { ", non-negative" } else { "" }
+                ),
+            )),
         }
     }
 }

@@ -7,6 +7,8 @@ use super::formation::{EffortAccumulator, FormationAccumulator};
 use super::integral::TrapezoidIntegral;
 use super::record::{Aggregate, Axes, Effort, FormationMetrics, Metrics, StepAxes, UavMetrics};
 use super::step::{self, StepAccumulator, StepInfo, TIME_TOLERANCE};
+use crate::error::ConfigError;
+use crate::sim::check;
 
 /// What the simulation gives the recorder at every physics sample t_k (k = 0..K, t_0 = 0,
 /// t_K = T). Every slice has one entry per vehicle, in vehicle order (vehicle 1 = leader).
@@ -266,5 +268,65 @@ impl MetricsRecorder {
             formation,
             effort,
         }
+    }
+}
+
+impl MetricsRecorder {
+    /// Checks a recorder restored from a snapshot (design §10.4) against `fresh`, the
+    /// recorder of a new simulation of the same scenario, its last sample at `t` (s): the
+    /// scenario's segments, vehicles, pairs and motor bounds, accumulators that end at `t`
+    /// with finite values. The error names the field.
+    pub fn check_restored(&self, fresh: &Self, t: f64) -> Result<(), ConfigError> {
+        check::same("segments", &self.segments, &fresh.segments)?;
+        check::same("duration", &self.duration, &fresh.duration)?;
+        if self.last_t != Some(t) {
+            return Err(ConfigError::new(
+                "last_t",
+                format!("{:?}", self.last_t),
+                format!("must be the snapshot's time, {t} s"),
+            ));
+        }
+        let open = self
+            .segments
+            .iter()
+            .take_while(|&&(_, end)| t > end + TIME_TOLERANCE)
+            .count();
+        if self.open_segment != open {
+            return Err(ConfigError::new(
+                "open_segment",
+                self.open_segment,
+                format!("must be {open}: the segments ended by t = {t} s"),
+            ));
+        }
+        check::count("vehicles", self.vehicles.len(), fresh.vehicles.len())?;
+        for (i, v) in self.vehicles.iter().enumerate() {
+            let field = |name: String| format!("vehicles[{i}].{name}");
+            for (a, acc) in v.squared_error.iter().enumerate() {
+                acc.check_restored(t, true)
+                    .map_err(|e| e.within(&field(format!("squared_error[{a}]"))))?;
+            }
+            check::count(&field("steps".into()), v.steps.len(), self.segments.len())?;
+            for (j, axes) in v.steps.iter().enumerate() {
+                let (start, end) = self.segments[j];
+                let Some(axes) = axes else { continue };
+                if t < start - TIME_TOLERANCE {
+                    return Err(ConfigError::new(
+                        field(format!("steps[{j}]")),
+                        "started",
+                        format!("must be empty: segment {j} starts at {start} s, after t = {t} s"),
+                    ));
+                }
+                for (a, acc) in axes.iter().enumerate() {
+                    acc.check_restored(start, end, t)
+                        .map_err(|e| e.within(&field(format!("steps[{j}][{a}]"))))?;
+                }
+            }
+        }
+        self.formation
+            .check_restored(&fresh.formation, t)
+            .map_err(|e| e.within("formation"))?;
+        self.effort
+            .check_restored(&fresh.effort, t)
+            .map_err(|e| e.within("effort"))
     }
 }

@@ -8,6 +8,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::ConfigError;
+use crate::sim::check;
+
 /// Below this |r − y0| (in the axis' unit, m) a segment is "no move": all metrics are `None`.
 pub const NO_MOVE_THRESHOLD: f64 = 1e-6;
 /// Settling band: |(y − y0)/(r − y0) − 1| < 2 % is inside.
@@ -231,5 +234,47 @@ pub fn average(infos: &[StepInfo]) -> StepInfo {
         steady_state_error: mean(|i| i.steady_state_error),
         settled,
         settled_fraction: mean(|i| i.settled_fraction),
+    }
+}
+
+impl StepAccumulator {
+    /// Checks an accumulator restored from a snapshot (design §10.4): it is the one of the
+    /// segment [start, end] (s), its first sample lies in the segment at or before the last
+    /// one, `t` (s), and every number it keeps is finite.
+    pub fn check_restored(&self, start: f64, end: f64, t: f64) -> Result<(), ConfigError> {
+        check::same("t_start", &self.t_start, &start)?;
+        check::same("t_end", &self.t_end, &end)?;
+        check::finite("r", self.r)?;
+        let Some((t0, y0)) = self.first else {
+            return Err(ConfigError::new(
+                "first",
+                "None",
+                "must be the segment's first sample",
+            ));
+        };
+        if !(self.contains(t0) && t0 <= t && y0.is_finite()) {
+            return Err(ConfigError::new(
+                "first",
+                format!("({t0}, {y0})"),
+                format!("must be a finite sample in [{start}, {t}] s"),
+            ));
+        }
+        for (name, v) in [
+            ("t_lower", self.t_lower),
+            ("t_upper", self.t_upper),
+            ("settle_candidate", self.settle_candidate),
+        ] {
+            if let Some(v) = v {
+                if !(v >= t0 && v <= t) {
+                    return Err(ConfigError::new(
+                        name,
+                        v,
+                        format!("must be a sample time in [{t0}, {t}] s"),
+                    ));
+                }
+            }
+        }
+        check::finite("peak", self.peak)?;
+        check::nonnegative("sse_sum", self.sse_sum)
     }
 }
