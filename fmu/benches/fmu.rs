@@ -22,8 +22,21 @@ unsafe extern "C" fn quiet_logger(
 ) {
 }
 
-fn instantiate(table: &VariableTable) -> Fmi2Component {
+/// A resources directory holding `start` as start.toml (every FMU of the library has one,
+/// design §10.1); returns its file URI.
+fn resources(name: &str, start: &str) -> CString {
+    let dir = std::env::temp_dir().join(format!(
+        "quadform-fmu-bench-{}-{name}/resources",
+        std::process::id()
+    ));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("start.toml"), start).unwrap();
+    CString::new(quadform_fmi_import::file_uri(&dir)).unwrap()
+}
+
+fn instantiate(table: &VariableTable, start: &str) -> Fmi2Component {
     let guid = CString::new(table.guid()).unwrap();
+    let uri = resources(table.info.name, start);
     let name = CString::new("bench").unwrap();
     // SAFETY: the logger ignores its arguments, so the fixed signature is harmless.
     let logger = unsafe {
@@ -54,7 +67,7 @@ fn instantiate(table: &VariableTable) -> Fmi2Component {
         component_environment: std::ptr::null_mut(),
     };
     unsafe {
-        let c = fmi2Instantiate(name.as_ptr(), 1, guid.as_ptr(), std::ptr::null(), &cb, 0, 0);
+        let c = fmi2Instantiate(name.as_ptr(), 1, guid.as_ptr(), uri.as_ptr(), &cb, 0, 0);
         assert!(!c.is_null());
         assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), Fmi2Status::Ok);
         assert_eq!(fmi2EnterInitializationMode(c), Fmi2Status::Ok);
@@ -71,14 +84,21 @@ fn outputs(table: &VariableTable) -> Vec<u32> {
 
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("fmu_10ms_step");
-    for (label, table) in [
+    let canonical = formation::canonical_scenario(3);
+    let plant_table = plant::default_table();
+    for (label, table, start) in [
         (
             "QuadFormation_default",
             formation::table(3, &Scenario::default()).unwrap(),
+            formation::start_toml_of(&canonical, "the benchmark"),
         ),
-        ("QuadPlant_cs", plant::default_table()),
+        (
+            "QuadPlant_cs",
+            plant_table.clone(),
+            plant::variables::start_toml(&plant_table).unwrap(),
+        ),
     ] {
-        let comp = instantiate(&table);
+        let comp = instantiate(&table, &start);
         let vrs = outputs(&table);
         let mut out = vec![0.0; vrs.len()];
         let mut t = 0.0;
@@ -98,7 +118,7 @@ fn bench(c: &mut Criterion) {
         unsafe { fmi2FreeInstance(comp) };
     }
     // The FMU's own start values (the default preset), so the two rows compare like for like.
-    let mut sim = Simulation::new(&formation::canonical_scenario(3)).unwrap();
+    let mut sim = Simulation::new(&canonical).unwrap();
     let mut n: u64 = 0;
     g.bench_function("Simulation_step_to_baseline", |b| {
         b.iter(|| {
@@ -107,6 +127,14 @@ fn bench(c: &mut Criterion) {
         })
     });
     g.finish();
+    let _ = std::fs::remove_dir_all(std::env::temp_dir().join(format!(
+        "quadform-fmu-bench-{}-QuadFormation",
+        std::process::id()
+    )));
+    let _ = std::fs::remove_dir_all(std::env::temp_dir().join(format!(
+        "quadform-fmu-bench-{}-QuadPlant",
+        std::process::id()
+    )));
 }
 
 criterion_group!(benches, bench);

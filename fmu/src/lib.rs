@@ -9,8 +9,13 @@
 //! variable table of a model), [`model_description`] (XML from the table), [`instance`] (the
 //! FMI state machine), [`fmi2`] (the `extern "C"` shims, `catch_unwind` at every entry),
 //! [`state`] (FMU state serialisation), [`package`] (writing the .fmu archives).
-//! No threads, no thread-locals, no global mutable state: instances are independent and the
-//! library may be unloaded right after the last fmi2FreeInstance.
+//! No threads and no thread-locals. The one piece of global state is the registry of the
+//! handles the library handed out ([`fmi2::handles`], design §10.1): a process-global
+//! `Mutex` over the live instances and FMU states, keyed by opaque numbers that are never
+//! reused. Every entry point looks its handles up there first, so a freed, foreign or garbage
+//! handle is refused and never read; fmi2FreeInstance frees the instance's states too.
+//! Instances are otherwise independent, and the library may be unloaded right after the last
+//! fmi2FreeInstance: the registry then holds no memory.
 
 pub mod ffi;
 pub mod fmi2;

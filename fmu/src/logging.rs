@@ -45,6 +45,12 @@ pub struct Logger {
     enabled: [bool; N],
 }
 
+// SAFETY: `env` is the importer's componentEnvironment: the library never reads it, it only
+// hands it back to the importer's own logger, from the thread the importer called on. FMI 2.0
+// lets an importer call an instance from any thread (one call at a time, which the instance's
+// lock in fmi2/handles.rs enforces).
+unsafe impl Send for Logger {}
+
 /// Text with interior NULs replaced, as a C string.
 pub fn c_text(s: &str) -> CString {
     CString::new(s.replace('\0', "\\0")).unwrap_or_default()

@@ -78,7 +78,9 @@ impl fmt::Display for Unsupported {
 /// Slices handed to the Model Exchange hooks have the lengths the table declares
 /// (`VariableTable::states`, `ModelInfo::number_of_event_indicators`); the instance checks
 /// them, and that values are finite, before calling.
-pub trait FmuModel {
+///
+/// `Send`: an importer may call an instance from any thread, one call at a time (FMI 2.0).
+pub trait FmuModel: Send {
     /// Current model time on the importer's clock, s.
     fn time(&self, interface: Interface) -> f64;
 
@@ -168,15 +170,15 @@ pub trait FmuModel {
 }
 
 /// A model's saved dynamic state: cloned by fmi2GetFMUstate, postcard-encoded when serialised.
-/// Implemented for every `Clone + Serialize` type.
-pub trait ModelSnapshot: Any + fmt::Debug {
+/// Implemented for every `Clone + Serialize + Send + Sync` type (plain data).
+pub trait ModelSnapshot: Any + fmt::Debug + Send + Sync {
     fn clone_box(&self) -> Box<dyn ModelSnapshot>;
     /// Appends the postcard encoding to `out`.
     fn encode(&self, out: Vec<u8>) -> Result<Vec<u8>, postcard::Error>;
     fn as_any(&self) -> &dyn Any;
 }
 
-impl<T: Any + fmt::Debug + Clone + Serialize> ModelSnapshot for T {
+impl<T: Any + fmt::Debug + Clone + Serialize + Send + Sync> ModelSnapshot for T {
     fn clone_box(&self) -> Box<dyn ModelSnapshot> {
         Box::new(self.clone())
     }

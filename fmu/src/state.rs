@@ -1,4 +1,5 @@
-//! FMU states (fmi2Get/Set/FreeFMUstate) and their serialised form.
+//! The serialised form of FMU states (fmi2SerializeFMUstate, fmi2DeSerializeFMUstate); live
+//! states are kept by `fmi2/handles.rs`.
 //!
 //! Serialised layout (little-endian), all of it checked on load:
 //! ```text
@@ -19,20 +20,11 @@ use sha2::{Digest, Sha256};
 use crate::instance::fmu_state::{SavedInstance, SavedModel};
 use crate::registry::ModelId;
 
-/// Magic value at the start of every live FMUstate allocation.
-pub const LIVE_MAGIC: u64 = 0x5146_4d55_5354_4154;
 const FILE_MAGIC: &[u8; 8] = b"QFMUSTAT";
 /// Version of the serialised layout.
 pub const FORMAT_VERSION: u32 = 1;
 const GUID_LEN: usize = 38;
 const HEADER: usize = 8 + 4 + GUID_LEN + 8 + 8;
-
-/// A heap FMUstate as handed to the importer.
-#[repr(C)]
-pub struct StateBox {
-    pub magic: u64,
-    pub state: SavedInstance,
-}
 
 /// Errors decoding a serialised state.
 #[derive(Debug, thiserror::Error, PartialEq)]

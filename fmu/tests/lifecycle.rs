@@ -301,21 +301,20 @@ fn instantiate_checks_guid_type_and_name() {
         false,
     );
     assert!(empty.is_err());
-    // Without resources the compiled defaults apply.
-    let mut i = Instance::new(
+    // Without resources it is refused: its start values live there (design §10.1).
+    let nores = Instance::new(
         api,
         "nores",
         Interface::CoSimulation,
         &fmu.description.guid,
         None,
         false,
-    )
-    .unwrap();
-    let z0 = fmu.vr("initial.z").unwrap();
-    assert_eq!(i.enter_initialization_mode(), Status::Ok);
-    let mut out = [0.0];
-    assert_eq!(i.get_real(&[z0], &mut out), Status::Ok);
-    assert_eq!(out[0], 1.0);
+    );
+    let e = nores
+        .err()
+        .expect("instantiated without resources")
+        .to_string();
+    assert!(e.contains("fmuResourceLocation is NULL"), "{e}");
 }
 
 #[test]

@@ -88,14 +88,14 @@ fn xml_guid_is_the_one_the_binary_accepts_and_start_values_move_with_start_toml(
     let mut out = [0];
     assert_eq!(i.get_integer(&[seed], &mut out), Status::Ok);
     assert_eq!(out[0], 42);
-    // No start.toml: the compiled defaults.
+    // No start.toml: refused, naming the file (the compiled defaults would be other values
+    // than the ones the FMU declares).
     std::fs::remove_file(&start).unwrap();
-    let mut j = fmu
+    let e = fmu
         .instantiate("defaults", Interface::CoSimulation, false)
-        .unwrap();
-    assert_eq!(j.enter_initialization_mode(), Status::Ok);
-    assert_eq!(j.get_integer(&[seed], &mut out), Status::Ok);
-    assert_eq!(out[0], 1);
+        .err()
+        .expect("instantiated without start.toml");
+    assert!(e.to_string().contains(&start.display().to_string()), "{e}");
     // A broken start.toml is reported at instantiation.
     std::fs::write(&start, "seed = \"many\"").unwrap();
     let e = fmu

@@ -1,17 +1,38 @@
-//! Getting, setting and serialising the complete FMU state (FMI 2.0 §2.1.8).
+//! Getting, setting and serialising the complete FMU state (FMI 2.0 §2.1.8). FMU states live
+//! in the registry of [`super::handles`]: a state argument is looked up there, with the model
+//! it must belong to, before it is used (design §10.1, §10.4).
 
 use super::guard::{null_arg, slice, with};
+use super::handles::{self, StateProblem};
 use crate::ffi::*;
-use crate::instance::mask;
-use crate::state::{self, StateBox, LIVE_MAGIC};
+use crate::instance::{mask, ModelInstance};
+use crate::state;
 
-/// The live state behind an FMUstate pointer, if it is one of ours.
-unsafe fn live_state<'a>(p: Fmi2FmuState) -> Option<&'a mut StateBox> {
-    if p.is_null() {
-        return None;
+/// The refusal of a state argument that is no live state of this instance's model.
+fn bad_state(inst: &mut ModelInstance, func: &str, what: &str, p: StateProblem) -> Fmi2Status {
+    inst.fail(func, &format!("{what} is {p}"))
+}
+
+/// Stores `saved` in the state `*s` names: a new state when `*s` is NULL, else the live state
+/// of this model it names (FMI 2.0: a non-NULL `*FMUstate` is one to reuse).
+unsafe fn store(
+    inst: &mut ModelInstance,
+    func: &str,
+    s: *mut Fmi2FmuState,
+    saved: crate::instance::fmu_state::SavedInstance,
+) -> Fmi2Status {
+    if (*s).is_null() {
+        let h = handles::add_state(inst.handle, inst.model, saved);
+        if h.is_null() {
+            return inst.fail(func, handles::EXHAUSTED);
+        }
+        *s = h;
+        return Fmi2Status::Ok;
     }
-    let b = p as *mut StateBox;
-    ((*b).magic == LIVE_MAGIC).then(|| &mut *b)
+    match handles::replace_state(*s, inst.model, saved) {
+        Ok(()) => Fmi2Status::Ok,
+        Err(p) => bad_state(inst, func, "*FMUstate (the state to reuse)", p),
+    }
 }
 
 #[no_mangle]
@@ -25,16 +46,7 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, s: *mut Fmi2FmuState)
             return inst.fail(F, "FMUstate pointer is NULL");
         }
         let saved = inst.save();
-        match live_state(*s) {
-            Some(b) => b.state = saved,
-            None => {
-                *s = Box::into_raw(Box::new(StateBox {
-                    magic: LIVE_MAGIC,
-                    state: saved,
-                })) as Fmi2FmuState
-            }
-        }
-        Fmi2Status::Ok
+        store(inst, F, s, saved)
     })
 }
 
@@ -45,12 +57,12 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, s: Fmi2FmuState) -> F
         if let Err(st) = inst.allowed(F, mask::ANY) {
             return st;
         }
-        match live_state(s) {
-            Some(b) => {
-                let saved = b.state.clone();
-                inst.restore(F, &saved)
-            }
-            None => inst.fail(F, "FMUstate is NULL or was not made by this FMU"),
+        if s.is_null() {
+            return inst.fail(F, "FMUstate is NULL");
+        }
+        match handles::state(s, inst.model) {
+            Ok(saved) => inst.restore(F, &saved),
+            Err(p) => bad_state(inst, F, "FMUstate", p),
         }
     })
 }
@@ -62,17 +74,16 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(c: Fmi2Component, s: *mut Fmi2FmuState
         if let Err(st) = inst.allowed(F, mask::ANY) {
             return st;
         }
+        // FMI 2.0: a null pointer is ignored.
         if s.is_null() || (*s).is_null() {
             return Fmi2Status::Ok;
         }
-        match live_state(*s) {
-            Some(b) => {
-                b.magic = 0;
-                drop(Box::from_raw(b as *mut StateBox));
+        match handles::remove_state(*s, inst.model) {
+            Ok(()) => {
                 *s = std::ptr::null_mut();
                 Fmi2Status::Ok
             }
-            None => inst.fail(F, "FMUstate was not made by this FMU"),
+            Err(p) => bad_state(inst, F, "FMUstate", p),
         }
     })
 }
@@ -88,13 +99,14 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
         if let Err(st) = inst.allowed(F, mask::ANY) {
             return st;
         }
-        let Some(b) = live_state(s) else {
-            return inst.fail(F, "FMUstate is NULL or was not made by this FMU");
+        let saved = match handles::state(s, inst.model) {
+            Ok(saved) => saved,
+            Err(p) => return bad_state(inst, F, "FMUstate", p),
         };
         if size.is_null() {
             return inst.fail(F, "size pointer is NULL");
         }
-        match state::serialize(&b.state, &inst.guid) {
+        match state::serialize(&saved, &inst.guid) {
             Ok(bytes) => {
                 *size = bytes.len();
                 Fmi2Status::Ok
@@ -116,10 +128,11 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
         if let Err(st) = inst.allowed(F, mask::ANY) {
             return st;
         }
-        let Some(b) = live_state(s) else {
-            return inst.fail(F, "FMUstate is NULL or was not made by this FMU");
+        let saved = match handles::state(s, inst.model) {
+            Ok(saved) => saved,
+            Err(p) => return bad_state(inst, F, "FMUstate", p),
         };
-        let bytes = match state::serialize(&b.state, &inst.guid) {
+        let bytes = match state::serialize(&saved, &inst.guid) {
             Ok(v) => v,
             Err(e) => return inst.fail(F, &e.to_string()),
         };
@@ -160,16 +173,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
                 if st.model != inst.model || st.values.len() != inst.table.vars.len() {
                     return inst.fail(F, "the serialized state does not belong to this model");
                 }
-                match live_state(*s) {
-                    Some(b) => b.state = st,
-                    None => {
-                        *s = Box::into_raw(Box::new(StateBox {
-                            magic: LIVE_MAGIC,
-                            state: st,
-                        })) as Fmi2FmuState
-                    }
-                }
-                Fmi2Status::Ok
+                store(inst, F, s, st)
             }
             Err(e) => inst.fail(F, &e.to_string()),
         }

@@ -1,22 +1,15 @@
-//! What every shim shares: the instance handle behind `fmi2Component`, the `catch_unwind`
-//! guard (no panic crosses the FFI: every entry point runs through [`new_handle`], [`with`]
-//! or [`free_handle`]) and the checks of array arguments.
+//! What every shim shares: the `catch_unwind` guard around the instance behind an
+//! `fmi2Component` (no panic crosses the FFI: every entry point runs through [`new_handle`],
+//! [`with`] or [`free_handle`]) and the checks of array arguments. Handles are looked up in
+//! the registry of [`super::handles`] before anything else: one the library did not hand
+//! out, or has freed, is refused without being read.
 
 use std::any::Any;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
+use super::handles;
 use crate::ffi::*;
 use crate::instance::ModelInstance;
-
-/// Magic of a live instance handle.
-const INSTANCE_MAGIC: u64 = 0x5146_4d55_494e_5354;
-
-/// What `fmi2Component` points to.
-#[repr(C)]
-struct Handle {
-    magic: u64,
-    inst: ModelInstance,
-}
 
 fn panic_text(p: &(dyn Any + Send)) -> String {
     if let Some(s) = p.downcast_ref::<&str>() {
@@ -28,30 +21,27 @@ fn panic_text(p: &(dyn Any + Send)) -> String {
     }
 }
 
-/// Runs `f` on the instance behind `c`; NULL or foreign handles give fmi2Error, a panic is
-/// caught, logged and leaves the instance in the Error state.
-///
-/// # Safety
-/// `c` is NULL or a pointer the importer got from fmi2Instantiate and has not freed.
-pub unsafe fn with(
+/// Runs `f` on the instance behind `c`. A handle that is no live instance of this library
+/// (NULL, freed, foreign) gives fmi2Error, as does an instance another call is using; a
+/// panic is caught, logged and leaves the instance in the Error state.
+pub fn with(
     c: Fmi2Component,
     func: &str,
     f: impl FnOnce(&mut ModelInstance) -> Fmi2Status,
 ) -> Fmi2Status {
-    if c.is_null() {
+    let Some(shared) = handles::instance(c) else {
         return Fmi2Status::Error;
-    }
-    let h = c as *mut Handle;
-    if (*h).magic != INSTANCE_MAGIC {
+    };
+    let Some(mut guard) = handles::lock(&shared) else {
         return Fmi2Status::Error;
-    }
-    let inst: *mut ModelInstance = &mut (*h).inst;
-    match catch_unwind(AssertUnwindSafe(|| f(&mut *inst))) {
+    };
+    let inst: &mut ModelInstance = &mut guard;
+    match catch_unwind(AssertUnwindSafe(|| f(inst))) {
         Ok(s) => s,
         Err(p) => {
             let text = panic_text(&*p);
             let _ = catch_unwind(AssertUnwindSafe(|| {
-                (*inst).fail(func, &format!("internal error (please report): {text}"))
+                inst.fail(func, &format!("internal error (please report): {text}"))
             }));
             Fmi2Status::Error
         }
@@ -91,33 +81,26 @@ pub fn null_arg(inst: &mut ModelInstance, func: &str) -> Fmi2Status {
     inst.fail(func, "NULL array argument with a nonzero size")
 }
 
-/// fmi2Instantiate: a new handle owning the instance `make` creates; NULL when it refuses or
+/// fmi2Instantiate: the handle of the instance `make` creates; NULL when it refuses or
 /// panics.
 pub fn new_handle(make: impl FnOnce() -> Option<Box<ModelInstance>>) -> Fmi2Component {
     match catch_unwind(AssertUnwindSafe(make)) {
-        Ok(Some(inst)) => Box::into_raw(Box::new(Handle {
-            magic: INSTANCE_MAGIC,
-            inst: *inst,
-        })) as Fmi2Component,
+        Ok(Some(inst)) => catch_unwind(AssertUnwindSafe(|| handles::add_instance(*inst)))
+            .unwrap_or(std::ptr::null_mut()),
         _ => std::ptr::null_mut(),
     }
 }
 
-/// fmi2FreeInstance: frees a handle of ours (NULL and foreign pointers are ignored).
-///
-/// # Safety
-/// `c` is NULL or a pointer the importer got from fmi2Instantiate.
-pub unsafe fn free_handle(c: Fmi2Component) {
-    if c.is_null() {
-        return;
-    }
-    let h = c as *mut Handle;
-    if (*h).magic != INSTANCE_MAGIC {
-        return;
-    }
+/// fmi2FreeInstance: frees an instance of this library and the FMU states it made; any other
+/// handle (NULL, freed, foreign) is ignored.
+pub fn free_handle(c: Fmi2Component) {
     let _ = catch_unwind(AssertUnwindSafe(|| {
-        (*h).inst.logger.call(|| "fmi2FreeInstance".to_string());
-        (*h).magic = 0;
-        drop(Box::from_raw(h));
+        let Some(shared) = handles::remove_instance(c) else {
+            return;
+        };
+        if let Some(inst) = handles::lock(&shared) {
+            inst.logger.call(|| "fmi2FreeInstance".to_string());
+        }
+        drop(shared);
     }));
 }

@@ -4,6 +4,7 @@ use super::phase::{mask, Phase};
 use super::ModelInstance;
 use crate::ffi::*;
 use crate::logging::*;
+use crate::variables::{DEFAULT_MAX_STEP, MAX_STEP};
 
 impl ModelInstance {
     /// fmi2DoStep.
@@ -20,9 +21,19 @@ impl ModelInstance {
         if !(h.is_finite() && h > 0.0) {
             return self.fail(F, &format!("communicationStepSize = {h}: must be > 0"));
         }
+        // Bounded work per call (design §10.1): a step covers at most fmu.max_step seconds.
+        let limit = self.max_step();
+        if h > limit {
+            return self.fail(
+                F,
+                &format!(
+                    "communicationStepSize = {h} s is longer than one fmi2DoStep may cover: {limit} s (parameter {MAX_STEP}; raise it for longer steps)"
+                ),
+            );
+        }
         let t = self.time();
         let tol = 1e-9 * t.abs().max(1.0);
-        if !cp.is_finite() || (cp - t).abs() > tol {
+        if !(cp.is_finite() && (cp - t).abs() <= tol) {
             return self.fail(
                 F,
                 &format!("currentCommunicationPoint = {cp} but the FMU is at t = {t} (tolerance {tol:e})"),
@@ -60,6 +71,13 @@ impl ModelInstance {
                 Fmi2Status::Discard
             }
         }
+    }
+
+    /// The longest step one fmi2DoStep may take, s (`fmu.max_step`, design §10.1).
+    pub fn max_step(&self) -> f64 {
+        self.max_step_at
+            .and_then(|i| self.values[i].as_real())
+            .unwrap_or(DEFAULT_MAX_STEP)
     }
 
     /// Status queries: `kind` and the requested type decide; unsupported kinds give fmi2Discard

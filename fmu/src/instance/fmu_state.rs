@@ -34,6 +34,39 @@ pub struct SavedModel {
     pub snapshot: Box<dyn ModelSnapshot>,
 }
 
+/// The instance fields of a saved state an importer may have crafted (design §10.4): finite
+/// times, a stop time not before the start, and a model wherever the phase needs one.
+fn check_times(s: &SavedInstance) -> Result<(), String> {
+    if !s.start_time.is_finite() {
+        return Err(format!("start_time = {}: must be finite", s.start_time));
+    }
+    if let Some(stop) = s.stop_time {
+        if !(stop.is_finite() && stop >= s.start_time) {
+            return Err(format!(
+                "stop_time = {stop}: must be finite and >= start_time = {}",
+                s.start_time
+            ));
+        }
+    }
+    if !s.last_successful_time.is_finite() {
+        return Err(format!(
+            "last_successful_time = {}: must be finite",
+            s.last_successful_time
+        ));
+    }
+    let needs_model = !matches!(
+        s.phase,
+        Phase::Instantiated | Phase::InitializationMode | Phase::Error
+    );
+    if needs_model && s.model_state.is_none() {
+        return Err(format!(
+            "phase {} without a model: the model is built at initialisation",
+            s.phase.name()
+        ));
+    }
+    Ok(())
+}
+
 impl ModelInstance {
     /// Copies the complete instance state.
     pub fn save(&self) -> SavedInstance {
@@ -77,6 +110,9 @@ impl ModelInstance {
                 func,
                 "the FMU state was saved by an instance of the other interface (ME vs CS)",
             );
+        }
+        if let Err(e) = check_times(s) {
+            return self.fail(func, &format!("the FMU state cannot be restored: {e}"));
         }
         // Same parameters as the live model: restore in place (no rebuild).
         let same = self.live.is_some()

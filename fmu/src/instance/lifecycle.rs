@@ -9,6 +9,7 @@ use crate::ffi::*;
 use crate::logging::*;
 use crate::registry;
 use crate::runtime::Interface;
+use crate::variables::MAX_STEP;
 
 impl ModelInstance {
     /// fmi2Instantiate: checks the GUID, callbacks and interface, reads start.toml.
@@ -72,29 +73,26 @@ impl ModelInstance {
         let Ok(guid) = CStr::from_ptr(guid).to_str() else {
             return fail("fmuGUID is not UTF-8");
         };
-        let resource_dir = if resource_location.is_null() {
-            None
-        } else {
-            match CStr::from_ptr(resource_location).to_str() {
-                Ok(uri) => {
-                    let p = resource_path(uri);
-                    if p.is_none() {
-                        logger.log(
-                            Fmi2Status::Warning,
-                            CAT_WARNING,
-                            &format!("fmi2Instantiate: fmuResourceLocation '{uri}' is not a local file URI; compiled defaults apply"),
-                        );
-                    }
-                    p
-                }
-                Err(_) => return fail("fmuResourceLocation is not UTF-8"),
-            }
+        // Every FMU of this library keeps its start values in resources/start.toml (design
+        // §10.1): without them an instance would run other values than the ones it declares.
+        if resource_location.is_null() {
+            return fail(
+                "fmuResourceLocation is NULL: this FMU's start values live in resources/start.toml, so it needs the URI of the unpacked FMU's resources directory (FMI 2.0: a file:// URI)",
+            );
+        }
+        let Ok(uri) = CStr::from_ptr(resource_location).to_str() else {
+            return fail("fmuResourceLocation is not UTF-8");
         };
-        let start = match read_start(resource_dir.as_deref()) {
+        let Some(resource_dir) = resource_path(uri) else {
+            return fail(&format!(
+                "fmuResourceLocation '{uri}' is not a local file URI (file:///path/to/resources): the start values in resources/start.toml cannot be read"
+            ));
+        };
+        let (start, start_path) = match read_start(&resource_dir) {
             Ok(s) => s,
             Err(e) => return fail(&e),
         };
-        let (model, found) = match registry::find(guid, start.as_deref()) {
+        let (model, found) = match registry::find(guid, Some(&start)) {
             Ok(Some(m)) => m,
             Ok(None) => return fail(&registry::unknown_guid(guid)),
             Err(e) => return fail(&e),
@@ -106,10 +104,20 @@ impl ModelInstance {
                 table.info.name
             ));
         }
+        let max_step_at = table.position(MAX_STEP);
+        if let Some(i) = max_step_at {
+            let limit = table.vars[i].start.as_ref().and_then(|v| v.as_real());
+            if !limit.is_some_and(|x| x.is_finite() && x > 0.0) {
+                return fail(&format!(
+                    "start.toml: {MAX_STEP} must be a positive, finite number of seconds"
+                ));
+            }
+        }
         let guid = table.guid();
         let start_values = table.start_values();
         let n = start_values.len();
         let inst = ModelInstance {
+            handle: 0,
             logger,
             interface,
             model,
@@ -126,6 +134,7 @@ impl ModelInstance {
             last_successful_time: 0.0,
             strings: Vec::new(),
             base_config,
+            max_step_at,
             table,
         };
         inst.logger.log(
@@ -136,11 +145,7 @@ impl ModelInstance {
                 inst.table.info.name,
                 interface,
                 n,
-                if start.is_some() {
-                    "resources/start.toml"
-                } else {
-                    "the compiled defaults"
-                }
+                start_path.display()
             ),
         );
         Some(Box::new(inst))

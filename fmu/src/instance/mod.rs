@@ -33,6 +33,8 @@ pub type Check = Result<(), Fmi2Status>;
 
 /// One FMU instance.
 pub struct ModelInstance {
+    /// The number of this instance's handle (design §10.1), set when it is registered.
+    pub handle: u64,
     pub logger: Logger,
     pub interface: Interface,
     pub model: ModelId,
@@ -54,6 +56,8 @@ pub struct ModelInstance {
     strings: Vec<CString>,
     /// Configuration text the model keeps (QuadFormation: start.toml or the defaults).
     base_config: Option<String>,
+    /// Table position of `fmu.max_step` (design §10.1).
+    max_step_at: Option<usize>,
 }
 
 impl ModelInstance {

@@ -81,7 +81,9 @@ pub mod mask {
     pub const NEW_DISCRETE: u16 = EventMode.bit();
     pub const ENTER_CT: u16 = EventMode.bit();
     pub const COMPLETED_STEP: u16 = ContinuousTimeMode.bit();
-    pub const SET_TIME: u16 = EventMode.bit() | ContinuousTimeMode.bit();
+    /// Continuous-Time Mode only: in Event Mode only for a pure discrete-time FMU (FMI 2.0
+    /// §3.2.3, condition 8), which QuadPlant is not.
+    pub const SET_TIME: u16 = ContinuousTimeMode.bit();
     pub const SET_STATES: u16 = ContinuousTimeMode.bit();
     pub const GET_ME: u16 = InitializationMode.bit()
         | EventMode.bit()

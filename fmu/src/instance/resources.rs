@@ -1,4 +1,5 @@
-//! Where an instance's resources are: the resource location URI and resources/start.toml.
+//! Where an instance's resources are: the resource location URI and resources/start.toml,
+//! which every FMU of this library has (design §10.1).
 
 use std::path::{Path, PathBuf};
 
@@ -33,14 +34,16 @@ pub fn resource_path(uri: &str) -> Option<PathBuf> {
     Some(PathBuf::from(s))
 }
 
-/// Reads `start.toml` from a resource directory: `Ok(None)` when absent.
-pub fn read_start(dir: Option<&Path>) -> Result<Option<String>, String> {
-    let Some(dir) = dir else { return Ok(None) };
+/// Reads `start.toml` from a resource directory, with its path. Every FMU of this library has
+/// one (design §10.1), so a missing or unreadable file is an error naming the path.
+pub fn read_start(dir: &Path) -> Result<(String, PathBuf), String> {
     let path = dir.join("start.toml");
     match std::fs::read_to_string(&path) {
-        Ok(text) => Ok(Some(text)),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-        Err(e) => Err(format!("cannot read {}: {e}", path.display())),
+        Ok(text) => Ok((text, path)),
+        Err(e) => Err(format!(
+            "cannot read {}: {e} (the FMU's start values; is fmuResourceLocation the resources directory of the unpacked FMU?)",
+            path.display()
+        )),
     }
 }
 

@@ -13,7 +13,7 @@ impl ModelInstance {
     fn get_value(&mut self, func: &str, i: usize) -> Result<ScalarValue, Fmi2Status> {
         let access = self.table.vars[i].access;
         match access {
-            Access::Parameter | Access::Input(_) => Ok(self.values[i].clone()),
+            Access::Parameter | Access::Input(_) | Access::Instance => Ok(self.values[i].clone()),
             Access::Model(id) => {
                 let ty = self.table.vars[i].ty;
                 let m = self.built(func)?;
@@ -159,6 +159,13 @@ impl ModelInstance {
         if let ScalarValue::Real(x) = value {
             if v.causality == Causality::Input && !x.is_finite() {
                 let msg = format!("{} = {x}: an input must be finite", v.name);
+                return Err(self.fail(func, &msg));
+            }
+            if v.access == Access::Instance && !(x.is_finite() && x > 0.0) {
+                let msg = format!(
+                    "{} = {x}: must be a positive, finite number of seconds",
+                    v.name
+                );
                 return Err(self.fail(func, &msg));
             }
         }

@@ -90,6 +90,31 @@ pub enum Access {
     Input(u32),
     /// Computed by the model; the number identifies the quantity to the model.
     Model(u32),
+    /// A setting of the FMI layer itself ([`fmi_settings`]): held in the instance's value
+    /// vector and read by the instance; no model sees it.
+    Instance,
+}
+
+/// The longest communication step one fmi2DoStep may take (design §10.1): simulated time, so
+/// the work of a call is bounded and results never depend on the machine.
+pub const MAX_STEP: &str = "fmu.max_step";
+
+/// Its default, s.
+pub const DEFAULT_MAX_STEP: f64 = 3600.0;
+
+/// The variables of the FMI layer that end every model's table (design §10.1, §17).
+pub fn fmi_settings() -> Vec<ScalarVariable> {
+    let mut v = ScalarVariable::parameter(
+        MAX_STEP,
+        ScalarValue::Real(DEFAULT_MAX_STEP),
+        Variability::Tunable,
+    )
+    .with_unit(Some("s"))
+    .with_description(
+        "Longest communicationStepSize one fmi2DoStep may take, in simulated time; a longer step is refused with fmi2Error. Raise it to take longer steps in one call (the work of a call grows with the step)",
+    );
+    v.access = Access::Instance;
+    vec![v]
 }
 
 /// One scalar variable.

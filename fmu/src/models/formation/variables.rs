@@ -10,7 +10,8 @@ use quadform_model::Scenario;
 
 use crate::runtime::Found;
 use crate::variables::{
-    Causality, Initial, ModelInfo, ScalarValue, ScalarVariable, VarType, Variability, VariableTable,
+    fmi_settings, Causality, Initial, ModelInfo, ScalarValue, ScalarVariable, VarType, Variability,
+    VariableTable,
 };
 
 /// Largest formation a QuadFormation FMU is built for (`build-fmu --vehicles`).
@@ -192,6 +193,7 @@ pub fn table(n: usize, start: &Scenario) -> Result<VariableTable, String> {
             .with_description(desc),
         );
     }
+    vars.extend(fmi_settings());
     let t = VariableTable {
         info: ModelInfo {
             name: NAME,

@@ -12,6 +12,10 @@ use crate::runtime::{
 };
 use crate::variables::ScalarValue;
 
+/// The shortest internal step, s: with `fmu.max_step` it bounds the work of one fmi2DoStep
+/// (design §10.1); the formation's sim.dt has the same floor.
+pub const MIN_DT: f64 = 1e-5;
+
 /// The live plant of one QuadPlant instance.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct QuadPlant {
@@ -40,8 +44,10 @@ impl QuadPlant {
         let params = params_from(values)?;
         let ground_contact = values[pos::GROUND].as_bool().unwrap_or(false);
         let dt = values[pos::DT].as_real().unwrap_or(f64::NAN);
-        if !(dt.is_finite() && dt > 0.0 && dt <= 1.0) {
-            return Err(format!("sim.dt = {dt}: must be in (0, 1] s"));
+        if !(MIN_DT..=1.0).contains(&dt) {
+            return Err(format!(
+                "sim.dt = {dt}: must be in [{MIN_DT:e}, 1] s (the work of a step is its length over sim.dt)"
+            ));
         }
         let mut x = [0.0; 12];
         for (i, xi) in x.iter_mut().enumerate() {
@@ -241,19 +247,67 @@ pub fn build(p: &Parameters) -> Built {
     Ok(Box::new(QuadPlant::build(p.values, p.start_time)?))
 }
 
-/// The registry's restore: the saved plant itself (it holds its parameters).
-pub fn restore(_: &Parameters, snapshot: &dyn ModelSnapshot) -> Built {
+/// The registry's restore: the saved plant, once checked against the plant its saved
+/// parameters build.
+pub fn restore(p: &Parameters, snapshot: &dyn ModelSnapshot) -> Built {
     let saved = snapshot_as::<QuadPlant>(snapshot)?;
-    check(saved)?;
+    let fresh = QuadPlant::build(p.values, p.start_time)?;
+    saved.check_restored(&fresh)?;
     Ok(Box::new(saved.clone()))
 }
 
-/// A saved plant must have a usable step and valid parameters.
-fn check(p: &QuadPlant) -> Result<(), String> {
-    if !(p.dt.is_finite() && p.dt > 0.0) || p.plant.params.validate().is_err() {
-        return Err("corrupt plant state".into());
+/// The most internal steps a restored plant may have taken: 2^40 (35 years of simulated time
+/// at the default 1 ms), well below where steps·dt stops telling grid points apart.
+pub const MAX_RESTORED_STEPS: u64 = 1 << 40;
+
+impl QuadPlant {
+    /// Checks a plant restored from an FMU state (design §10.4) against `fresh`, the plant
+    /// the instance's parameters build: the same parameters, equations, contact switch,
+    /// internal step and start; a finite state and inputs; a time on the grid (`frac` within
+    /// one step); grounded only with ground contact on. The error names the field.
+    pub fn check_restored(&self, fresh: &QuadPlant) -> Result<(), String> {
+        let corrupt = |what: String| Err(format!("corrupt plant state: {what}"));
+        if self.plant != fresh.plant {
+            return corrupt("plant: its parameters are not the instance's plant.* values".into());
+        }
+        for (name, ok) in [
+            (
+                "ground_contact",
+                self.ground_contact == fresh.ground_contact,
+            ),
+            ("dt", self.dt == fresh.dt),
+            ("start_time", self.start_time == fresh.start_time),
+        ] {
+            if !ok {
+                return corrupt(format!("{name} is not the instance's"));
+            }
+        }
+        if !self.state.is_finite() {
+            return corrupt("state: not finite (a diverged plant is not restorable)".into());
+        }
+        if let Some(i) = self.inputs.iter().position(|u| !u.is_finite()) {
+            return corrupt(format!("inputs[{i}] = {}: must be finite", self.inputs[i]));
+        }
+        if self.steps > MAX_RESTORED_STEPS {
+            return corrupt(format!(
+                "steps = {}: at most {MAX_RESTORED_STEPS}",
+                self.steps
+            ));
+        }
+        if !(self.frac.is_finite() && self.frac >= 0.0 && self.frac < self.dt) {
+            return corrupt(format!(
+                "frac = {}: must be in [0, {}) s (sim.dt)",
+                self.frac, self.dt
+            ));
+        }
+        if !self.me_time.is_finite() {
+            return corrupt(format!("me_time = {}: must be finite", self.me_time));
+        }
+        if self.grounded && !self.ground_contact {
+            return corrupt("grounded with ground contact off".into());
+        }
+        Ok(())
     }
-    Ok(())
 }
 
 impl FmuModel for QuadPlant {
@@ -325,7 +379,7 @@ impl FmuModel for QuadPlant {
 
     fn restore(&mut self, snapshot: &dyn ModelSnapshot) -> Result<(), String> {
         let saved = snapshot_as::<QuadPlant>(snapshot)?;
-        check(saved)?;
+        saved.check_restored(self)?;
         *self = saved.clone();
         Ok(())
     }

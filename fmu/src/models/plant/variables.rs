@@ -7,7 +7,8 @@ use quadform_model::PlantParams;
 
 use crate::runtime::Found;
 use crate::variables::{
-    Causality, ModelInfo, ScalarValue, ScalarVariable, VarType, Variability, VariableTable,
+    fmi_settings, Causality, ModelInfo, ScalarValue, ScalarVariable, VarType, Variability,
+    VariableTable,
 };
 
 /// Model identifier and model name.
@@ -110,7 +111,9 @@ pub mod pos {
     pub const INPUTS: usize = 32;
     pub const STATES: usize = 39;
     pub const DERIVATIVES: usize = 51;
-    pub const COUNT: usize = 63;
+    /// `fmu.max_step` (design §10.1).
+    pub const MAX_STEP: usize = 63;
+    pub const COUNT: usize = 64;
 }
 
 /// The QuadPlant table with compiled defaults.
@@ -149,7 +152,7 @@ pub fn default_table() -> VariableTable {
     vars.push(
         ScalarVariable::parameter("sim.dt", ScalarValue::Real(1e-3), Variability::Fixed)
             .with_unit(Some("s"))
-            .with_description("Internal fixed RK4 step of Co-Simulation"),
+            .with_description("Internal fixed RK4 step of Co-Simulation, 1e-5 to 1 s"),
     );
     for (name, unit, desc) in STATES.iter() {
         let start = if *name == "z" { 1.0 } else { 0.0 };
@@ -192,6 +195,7 @@ pub fn default_table() -> VariableTable {
         v.derivative_of = Some(pos::STATES + i);
         vars.push(v);
     }
+    vars.extend(fmi_settings());
     debug_assert_eq!(vars.len(), pos::COUNT);
     VariableTable {
         info: ModelInfo {
