@@ -1,7 +1,7 @@
 //! quadform-model: the physics and control of a leader–follower quadcopter formation.
 //!
 //! Pure and deterministic: no I/O, no FFI, no threads. The FMU, the CLI and the tuner all drive
-//! [`sim::Simulation`]; none of them re-implements physics. See SPEC.md for the behaviour.
+//! [`sim::Simulation`]; none of them re-implements physics. See docs/design.md for the behaviour.
 
 pub mod allocation;
 pub mod channel;
@@ -18,6 +18,7 @@ pub mod params;
 pub mod plant;
 pub mod preset;
 pub mod reference;
+pub mod report;
 pub mod rng;
 pub mod scenario;
 pub mod signals;
@@ -29,5 +30,6 @@ pub use error::ConfigError;
 pub use names::Named;
 pub use params::PlantParams;
 pub use preset::Preset;
+pub use report::RunReport;
 pub use scenario::Scenario;
 pub use sim::{SimError, Simulation, Snapshot};
