@@ -1229,8 +1229,9 @@ impl<'a> Sequence<'a> {
                         b.bytes[k] ^= 1 << self.rng.below(8);
                         b.valid = false;
                     }
-                    1 => {
-                        let k = self.rng.below(b.bytes.len() + 1);
+                    // Cut short (a cut at the full length would leave valid bytes).
+                    1 if !b.bytes.is_empty() => {
+                        let k = self.rng.below(b.bytes.len());
                         b.bytes.truncate(k);
                         b.valid = false;
                     }
