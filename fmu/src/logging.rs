@@ -5,7 +5,11 @@ use std::ffi::{c_int, CString};
 
 use crate::ffi::{Fmi2CallbackLogger, Fmi2ComponentEnvironment, Fmi2Status};
 
-/// Log categories declared in the XML; `fmi2SetDebugLogging` accepts exactly these.
+/// Log categories declared in the XML; `fmi2SetDebugLogging` accepts exactly these. The first
+/// ten are the standard's (FMI 2.0 §2.2.4), `logCalls` is the library's own. Categories for
+/// what this library never does (singular and nonlinear systems, dynamic state selection,
+/// pending and fatal statuses) are declared so that an importer's standard settings work;
+/// nothing is logged under them.
 pub const LOG_CATEGORIES: &[(&str, &str)] = &[
     (
         "logStatusError",
@@ -21,6 +25,27 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
         "Mode changes and events: initialisation, touch-down, lift-off, termination",
     ),
     ("logCalls", "Every FMI function call with its arguments"),
+    (
+        "logSingularLinearSystems",
+        "Singular linear systems (none: the models solve no implicit system)",
+    ),
+    (
+        "logNonlinearSystems",
+        "Nonlinear systems (none: the models solve no implicit system)",
+    ),
+    (
+        "logDynamicStateSelection",
+        "Dynamic state selection (none: the states are fixed)",
+    ),
+    (
+        "logStatusPending",
+        "Pending asynchronous steps (none: canRunAsynchronuously is false)",
+    ),
+    (
+        "logStatusFatal",
+        "Fatal errors (none: an error leaves other instances usable)",
+    ),
+    ("logAll", "Every category above"),
 ];
 
 /// Index of a category in [`LOG_CATEGORIES`].
@@ -34,6 +59,8 @@ pub const CAT_DISCARD: usize = 1;
 pub const CAT_WARNING: usize = 2;
 pub const CAT_EVENTS: usize = 3;
 pub const CAT_CALLS: usize = 4;
+/// `logAll`: fmi2SetDebugLogging with it switches every category.
+pub const CAT_ALL: usize = 10;
 
 const N: usize = LOG_CATEGORIES.len();
 
@@ -84,7 +111,7 @@ impl Logger {
     /// Switches one category (or all when `None`).
     pub fn set(&mut self, category: Option<usize>, on: bool) {
         match category {
-            Some(c) if c < N => self.enabled[c] = on,
+            Some(c) if c < N && c != CAT_ALL => self.enabled[c] = on,
             _ => self.enabled = [on; N],
         }
     }
@@ -116,5 +143,46 @@ impl Logger {
         if self.enabled(CAT_CALLS) {
             self.log(Fmi2Status::Ok, CAT_CALLS, &f());
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Oracle: the list of standard log categories in FMI 2.0.4 §2.2.4 (copied from the
+    /// standard's text, not from this file).
+    #[test]
+    fn every_standard_category_is_declared() {
+        for name in [
+            "logEvents",
+            "logSingularLinearSystems",
+            "logNonlinearSystems",
+            "logDynamicStateSelection",
+            "logStatusWarning",
+            "logStatusDiscard",
+            "logStatusError",
+            "logStatusFatal",
+            "logStatusPending",
+            "logAll",
+        ] {
+            assert!(log_category(name).is_some(), "{name} missing");
+        }
+        assert_eq!(LOG_CATEGORIES[CAT_ALL].0, "logAll");
+        assert_eq!(LOG_CATEGORIES[CAT_CALLS].0, "logCalls");
+        assert_eq!(LOG_CATEGORIES[CAT_EVENTS].0, "logEvents");
+    }
+
+    #[test]
+    fn log_all_switches_every_category_and_others_only_themselves() {
+        let mut l = Logger::new(None, std::ptr::null_mut(), "t", false);
+        l.set(Some(CAT_CALLS), true);
+        assert!(l.enabled(CAT_CALLS) && !l.enabled(CAT_EVENTS));
+        l.set(Some(CAT_ALL), true);
+        assert!((0..N).all(|c| l.enabled(c)));
+        l.set(Some(CAT_ALL), false);
+        assert!((1..N).all(|c| !l.enabled(c)));
+        // Errors are reported whatever the settings.
+        assert!(l.enabled(CAT_ERROR));
     }
 }

@@ -4,7 +4,7 @@ use std::fmt::Write;
 
 use crate::logging::LOG_CATEGORIES;
 use crate::variables::{
-    format_real, unit, Causality, Initial, ScalarValue, VarType, VariableTable, UNITS,
+    display_unit, format_real, unit, Causality, Initial, ScalarValue, VarType, VariableTable, UNITS,
 };
 
 /// XML attribute escaping.
@@ -85,18 +85,30 @@ pub fn render(table: &VariableTable) -> String {
                     format_real(std::f64::consts::PI / 180.0)
                 );
             }
+            let display = display_unit(u.name)
+                .map(|(d, factor)| {
+                    format!(
+                        r#"<DisplayUnit name="{}" factor="{}"/>"#,
+                        escape(d),
+                        format_real(factor)
+                    )
+                })
+                .unwrap_or_default();
             let _ = writeln!(
                 x,
-                r#"    <Unit name="{}"><BaseUnit{base}/></Unit>"#,
+                r#"    <Unit name="{}"><BaseUnit{base}/>{display}</Unit>"#,
                 escape(u.name)
             );
         }
         x.push_str("  </UnitDefinitions>\n  <TypeDefinitions>\n");
         for name in &used {
             let u = unit(name).expect("unit from UNITS");
+            let display = display_unit(u.name)
+                .map(|(d, _)| format!(r#" displayUnit="{}""#, escape(d)))
+                .unwrap_or_default();
             let _ = writeln!(
                 x,
-                r#"    <SimpleType name="{}"><Real quantity="{}" unit="{}"/></SimpleType>"#,
+                r#"    <SimpleType name="{}"><Real quantity="{}" unit="{}"{display}/></SimpleType>"#,
                 u.type_name,
                 u.quantity,
                 escape(u.name)
@@ -157,6 +169,9 @@ pub fn render(table: &VariableTable) -> String {
                     u.type_name,
                     escape(u.name)
                 );
+                if let Some((d, _)) = display_unit(u.name) {
+                    let _ = write!(x, r#" displayUnit="{}""#, escape(d));
+                }
             }
         }
         if let Some(s) = &v.start {

@@ -37,7 +37,7 @@ fn archives_hold_what_spec_10_lists() {
         assert_eq!(d.cs_identifier.as_deref(), Some(id));
         assert_eq!(d.me_identifier.is_some(), id == "QuadPlant");
         assert!(d.can_get_and_set_state && d.can_serialize_state);
-        assert_eq!(d.log_categories.len(), 5);
+        assert_eq!(d.log_categories.len(), 11);
         let doc = std::fs::read_to_string(fmu.dir().join("documentation/index.html")).unwrap();
         assert!(doc.contains(&d.guid));
     }

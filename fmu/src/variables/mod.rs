@@ -12,7 +12,7 @@ pub mod value;
 
 use sha2::{Digest, Sha256};
 
-pub use units::{unit, Unit, UNITS};
+pub use units::{display_unit, unit, Unit, DEG_PER_RAD, UNITS};
 pub use value::{format_real, ScalarValue, VarType};
 
 /// FMI 2.0 causality.

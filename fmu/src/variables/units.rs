@@ -159,3 +159,16 @@ pub const UNITS: &[Unit] = &[
 pub fn unit(name: &str) -> Option<&'static Unit> {
     UNITS.iter().find(|u| u.name == name)
 }
+
+/// Degrees per radian: the display factor of the angle units (FMI 2.0 §2.2.2: a value in the
+/// display unit is `factor` times the value in the unit).
+pub const DEG_PER_RAD: f64 = 180.0 / std::f64::consts::PI;
+
+/// The display unit under which a unit is shown, with its factor: angles stay in rad in every
+/// interface and are displayed in degrees.
+pub fn display_unit(name: &str) -> Option<(&'static str, f64)> {
+    match name {
+        "rad" => Some(("deg", DEG_PER_RAD)),
+        _ => None,
+    }
+}
