@@ -518,3 +518,130 @@ channels = ["z"]
     }
     assert!(values[0] != values[2], "the shift changes the RMSE");
 }
+
+#[test]
+fn an_output_directory_or_shard_file_in_use_is_refused_with_exit_2() {
+    let dir = scratch("locked");
+    let out = dir.join("out");
+    // Another process holds the output directory.
+    let held = quadform_output::DirLock::acquire(&out).expect("lock");
+    let args = [
+        "sensitivity",
+        "--function",
+        "ishigami",
+        "--method",
+        "sobol",
+        "--samples",
+        "8",
+        "--out",
+        p(&out),
+    ];
+    let err = fails(&args, 2);
+    assert!(
+        err.contains("in use by another quadform process") && err.contains(".quadform.lock"),
+        "{err}"
+    );
+    assert!(
+        !out.join("report.json").exists(),
+        "a refused run wrote its report"
+    );
+    // analyze --out takes the same lock.
+    let job = dir.join("job.toml");
+    std::fs::write(&job, SHARD_JOB).expect("job");
+    let plan = dir.join("plan.json");
+    ok(&["sensitivity", "plan", p(&job), "--out", p(&plan)]);
+    let shard = dir.join("shard.jsonl");
+    ok(&[
+        "sensitivity",
+        "eval",
+        "--plan",
+        p(&plan),
+        "--out",
+        p(&shard),
+    ]);
+    let err = fails(
+        &[
+            "sensitivity",
+            "analyze",
+            "--plan",
+            p(&plan),
+            "--out",
+            p(&out),
+            p(&shard),
+        ],
+        2,
+    );
+    assert!(err.contains("in use by another quadform process"), "{err}");
+    drop(held);
+    ok(&args);
+    assert!(out.join("report.json").exists());
+
+    // A shard file another process is evaluating (it holds the file's lock).
+    let file = std::fs::File::options()
+        .read(true)
+        .write(true)
+        .open(&shard)
+        .expect("shard");
+    file.lock().expect("lock the shard file");
+    let err = fails(
+        &[
+            "sensitivity",
+            "eval",
+            "--plan",
+            p(&plan),
+            "--out",
+            p(&shard),
+        ],
+        2,
+    );
+    assert!(
+        err.contains("shard.jsonl") && err.contains("another process"),
+        "{err}"
+    );
+}
+
+#[test]
+fn plan_out_replaces_the_file_whole() {
+    // A hard link of the old plan keeps the old content: the new plan was written beside and
+    // renamed into place, not rewritten in place.
+    let dir = scratch("plan-whole");
+    let job = dir.join("job.toml");
+    std::fs::write(&job, SHARD_JOB).expect("job");
+    let plan = dir.join("plan.json");
+    std::fs::write(&plan, "old").expect("old plan");
+    std::fs::hard_link(&plan, dir.join("witness")).expect("link");
+    ok(&["sensitivity", "plan", p(&job), "--out", p(&plan)]);
+    assert_eq!(
+        std::fs::read_to_string(dir.join("witness")).expect("witness"),
+        "old"
+    );
+    let text = std::fs::read_to_string(&plan).expect("plan");
+    assert!(text.starts_with('{') && text.ends_with("}\n"), "{text}");
+}
+
+#[test]
+fn a_design_too_large_for_memory_is_refused_at_plan_time() {
+    // The built-in job (9 factors, 4 outputs) with 10^6 Morris trajectories: 10^7 rows of 13
+    // numbers, above 2^26; refused before a row is made.
+    let dir = scratch("huge");
+    let err = fails(
+        &[
+            "sensitivity",
+            "plan",
+            "--method",
+            "morris",
+            "--samples",
+            "1000000",
+            "--out",
+            p(&dir.join("plan.json")),
+        ],
+        2,
+    );
+    assert!(
+        err.contains("trajectories = 1000000")
+            && err.contains("2^26")
+            && err.contains("must be in [2, 516222] with 9 factors and 4 outputs"),
+        "{err}"
+    );
+    assert!(!dir.join("plan.json").exists());
+}

@@ -61,6 +61,10 @@ pub enum SensitivityError {
     /// A plot could not be drawn or written.
     #[error("plotting {}: {message}", path.display())]
     Plot { path: PathBuf, message: String },
+    /// An output directory or shard file is in use by another process (the message names it
+    /// and its lock).
+    #[error("{0}")]
+    Busy(String),
     /// Merging shard files: these design rows were in none of them.
     #[error("{} design rows missing from the shard files: {}", rows.len(), row_list(rows))]
     MissingRows { rows: Vec<usize> },

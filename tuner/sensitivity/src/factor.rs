@@ -34,14 +34,14 @@ impl Factor {
             return Err(ConfigError::new(
                 format!("{field}.lo"),
                 self.lo,
-                "must be finite",
+                format!("must be a finite number below hi = {}", self.hi),
             ));
         }
         if !(self.hi.is_finite() && self.hi > self.lo) {
             return Err(ConfigError::new(
                 format!("{field}.hi"),
                 self.hi,
-                format!("must be finite and > lo = {}", self.lo),
+                format!("must be a finite number above lo = {}", self.lo),
             ));
         }
         Ok(())

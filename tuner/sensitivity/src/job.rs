@@ -28,7 +28,7 @@
 use std::collections::HashSet;
 use std::path::Path;
 
-use quadform_model::ConfigError;
+use quadform_model::{ConfigError, Named};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SensitivityError};
@@ -37,6 +37,12 @@ use crate::functions::TestFunction;
 use crate::methods::{Design, Key, Keys, Method};
 use crate::stats::Bootstrap;
 use crate::target::Target;
+
+/// The most numbers a plan may hold: rows × (factors + outputs) ≤ 2^26, 512 MiB as f64. The
+/// design rows, the outputs of every row and the analysis's columns are all in memory at once
+/// (with the per-row vectors and the plan's JSON text about twice that), so a design above
+/// this is refused when the job is read, naming its size key and the range that fits.
+pub const MAX_VALUES: u64 = 1 << 26;
 
 /// A sensitivity job as written in TOML. Optional settings get their defaults in
 /// [`Job::resolve`].
@@ -151,6 +157,7 @@ impl Job {
     pub fn resolve(&self) -> Result<Resolved> {
         let (factors, outputs) = self.resolve_space()?;
         let design = Design::from_keys(self.method, &self.keys(), &factors)?;
+        check_memory(&design, factors.len(), outputs.len())?;
         let resamples = self.bootstrap.unwrap_or(1000);
         if !(2..=100_000).contains(&resamples) {
             return Err(ConfigError::new("bootstrap", resamples, "must be in [2, 100000]").into());
@@ -206,4 +213,42 @@ impl Job {
         }
         Ok((factors, outputs))
     }
+}
+
+/// Refuses a design whose rows and outputs hold more than [`MAX_VALUES`] numbers, naming the
+/// method's size key, its value and the range that fits with these factors and outputs. Rows
+/// are proportional to the size, so the largest size that fits follows from one row count.
+fn check_memory(design: &Design, factors: usize, outputs: usize) -> Result<()> {
+    let size = design.size();
+    let rows = design.row_count(factors) as u128;
+    let width = (factors + outputs) as u128;
+    if rows * width <= u128::from(MAX_VALUES) {
+        return Ok(());
+    }
+    let rows_per_size = rows / size.max(1) as u128;
+    let fits = u128::from(MAX_VALUES) / width / rows_per_size.max(1);
+    let (min, max) = design.size_range();
+    let key = design.method().size_key().name();
+    let allowed = if fits < min as u128 {
+        format!(
+            "no {} design of {factors} factors and {outputs} outputs fits the limit: use fewer \
+             factors or outputs",
+            design.method().name()
+        )
+    } else {
+        format!(
+            "must be in [{min}, {}] with {factors} factors and {outputs} outputs",
+            fits.min(max as u128)
+        )
+    };
+    Err(ConfigError::new(
+        key,
+        size,
+        format!(
+            "the design would hold {rows} rows x ({factors} factors + {outputs} outputs) = {} \
+             numbers, above the limit of 2^26 = {MAX_VALUES} (512 MiB as f64); {allowed}",
+            rows * width
+        ),
+    )
+    .into())
 }

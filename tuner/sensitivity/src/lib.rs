@@ -54,7 +54,7 @@ pub use model::{
 };
 pub use plan::{plan, Plan, PLAN_FORMAT};
 pub use progress::{Progress, Silent};
-pub use report::{describe_plan, write_job, write_reports};
+pub use report::{describe_plan, lock_dir, write_job, write_reports};
 pub use request::{JobRequest, JobSource};
 pub use shard::{analyze_files, eval_shard, merge_shards, read_shard, Shard, ShardFile, ShardRun};
 pub use stats::Bootstrap;

@@ -1,6 +1,7 @@
 //! The plan of a job (design §12): its design rows, seed and job hash, stored as JSON
 //! (plan.json) so that shards on other machines evaluate the same rows.
 
+use std::io::Write;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
@@ -123,6 +124,14 @@ impl Plan {
     /// The plan as JSON: settings pretty-printed, then one design row per line (floats in
     /// shortest round-trip form, read back bit-identical).
     pub fn to_json(&self) -> String {
+        let mut text = Vec::new();
+        // Writing into memory cannot fail.
+        let _ = self.write_json(&mut text);
+        String::from_utf8(text).unwrap_or_default()
+    }
+
+    /// Streams [`Self::to_json`] into `w` row by row, so a large plan is never held as text.
+    pub fn write_json(&self, w: &mut dyn Write) -> std::io::Result<()> {
         let head = Plan {
             format: self.format,
             design: self.design.clone(),
@@ -136,20 +145,19 @@ impl Plan {
         };
         let head = serde_json::to_string_pretty(&head).unwrap_or_default();
         let Some(cut) = head.rfind("\"rows\": []") else {
-            return head;
+            return w.write_all(head.as_bytes());
         };
-        let mut text = head[..cut].to_string();
-        text.push_str("\"rows\": [");
+        w.write_all(&head.as_bytes()[..cut])?;
+        w.write_all(b"\"rows\": [")?;
         for (i, row) in self.rows.iter().enumerate() {
-            text.push_str(if i == 0 { "\n    " } else { ",\n    " });
-            text.push_str(&serde_json::to_string(row).unwrap_or_default());
+            w.write_all(if i == 0 { b"\n    " } else { b",\n    " })?;
+            serde_json::to_writer(&mut *w, row)?;
         }
-        text.push_str(if self.rows.is_empty() {
-            "]\n}"
+        w.write_all(if self.rows.is_empty() {
+            b"]\n}"
         } else {
-            "\n  ]\n}"
-        });
-        text
+            b"\n  ]\n}"
+        })
     }
 
     /// Parses and checks a plan from JSON text.
@@ -160,9 +168,14 @@ impl Plan {
         Ok(plan)
     }
 
-    /// Writes the plan as JSON.
+    /// Writes the plan as JSON, whole or not at all (streamed into a temporary file beside
+    /// `path`, renamed into place when complete).
     pub fn save(&self, path: &Path) -> Result<()> {
-        std::fs::write(path, self.to_json() + "\n").map_err(|e| SensitivityError::io(path, e))
+        quadform_output::write_with(path, |w| {
+            self.write_json(w)?;
+            w.write_all(b"\n")
+        })
+        .map_err(|e| SensitivityError::io(path, e))
     }
 
     /// Reads and checks a plan file.

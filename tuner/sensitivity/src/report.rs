@@ -1,5 +1,9 @@
 //! The files of a run (design §12): job.toml and plan.json before evaluating; report.json,
 //! report.md (what was analysed, then the method's tables) and the method's plot after.
+//!
+//! Every file is written whole or not at all (to a temporary file beside it, renamed into
+//! place: a killed run leaves the old file or the new one, never half of one), and a run holds
+//! the lock of its output directory ([`lock_dir`]) so that two processes never write one.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -17,7 +21,17 @@ fn create_dir(dir: &Path) -> Result<()> {
 }
 
 fn write(path: &Path, text: &str) -> Result<()> {
-    std::fs::write(path, text).map_err(|e| SensitivityError::io(path, e))
+    quadform_output::write(path, text).map_err(|e| SensitivityError::io(path, e))
+}
+
+/// Takes the output directory `dir` (created if missing) for this process until the lock is
+/// dropped, and removes the temporary files killed runs left there. A directory another
+/// process holds is refused ([`SensitivityError::Busy`], naming the directory and its lock).
+pub fn lock_dir(dir: &Path) -> Result<quadform_output::DirLock> {
+    quadform_output::DirLock::acquire(dir).map_err(|e| match e {
+        quadform_output::LockError::Busy(_) => SensitivityError::Busy(e.to_string()),
+        quadform_output::LockError::Io(path, source) => SensitivityError::io(path, source),
+    })
 }
 
 /// Writes `job.toml` (the job as run: running it again gives the same plan) and `plan.json`

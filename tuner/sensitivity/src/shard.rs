@@ -9,11 +9,16 @@
 //! on its file resumes it: rows already present are skipped, and a truncated last line (an
 //! interrupted write) is dropped and its row evaluated again. Merging checks that every row is
 //! present exactly once and gives the unsharded outputs bit for bit.
+//!
+//! One process evaluates a shard file at a time: [`eval_shard`] holds the file's own advisory
+//! lock (`flock`) while it reads and appends, and a second process on the same file is refused
+//! ([`SensitivityError::Busy`]) rather than evaluating the same rows twice. The lock is on the
+//! file, not its directory, so the shards of a job array can share one directory.
 
 use std::collections::HashSet;
 use std::fmt;
-use std::fs::{File, OpenOptions};
-use std::io::{BufWriter, Write};
+use std::fs::OpenOptions;
+use std::io::{BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
@@ -277,26 +282,41 @@ where
     Shard::new(shard.index, shard.count)?;
     let total = plan.rows.len();
     let io = |e| SensitivityError::io(out, e);
-    let existing = match std::fs::read(out) {
-        Ok(bytes) => parse(out, &bytes)?,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
-        Err(e) => return Err(io(e)),
-    };
+    // The file is opened (created if missing, never truncated here) and locked before it is
+    // read: a second process on the same shard file is refused instead of evaluating the same
+    // rows again, while shards in one directory do not exclude each other.
+    let mut file = OpenOptions::new()
+        .read(true)
+        .append(true)
+        .create(true)
+        .open(out)
+        .map_err(io)?;
+    match file.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => {
+            return Err(SensitivityError::Busy(format!(
+                "{}: shard {shard} is being evaluated by another process (it holds the file's \
+                 lock); wait for it to finish, or resume the shard when it has stopped",
+                out.display()
+            )))
+        }
+        Err(std::fs::TryLockError::Error(e)) => return Err(io(e)),
+    }
+    let mut bytes = Vec::new();
+    file.read_to_end(&mut bytes).map_err(io)?;
     let mut done = HashSet::new();
-    let file = match existing {
+    match parse(out, &bytes)? {
         Some(existing) => {
             check_against(out, &existing, plan, Some(shard))?;
             done.extend(existing.rows.iter().map(|r| r.0));
-            let file = OpenOptions::new().write(true).open(out).map_err(io)?;
             file.set_len(existing.valid_len).map_err(io)?;
-            let mut file = OpenOptions::new().append(true).open(out).map_err(io)?;
             if existing.needs_newline {
                 file.write_all(b"\n").map_err(io)?;
             }
-            file
         }
         None => {
-            let mut file = File::create(out).map_err(io)?;
+            // Empty, new, or not even a complete header: start the file afresh.
+            file.set_len(0).map_err(io)?;
             let header = Header {
                 job_hash: plan.job_hash.clone(),
                 shard: shard.index,
@@ -308,9 +328,8 @@ where
             file.write_all(line.as_bytes())
                 .and_then(|()| file.write_all(b"\n"))
                 .map_err(io)?;
-            file
         }
-    };
+    }
     let todo: Vec<usize> = shard.rows(total).filter(|r| !done.contains(r)).collect();
     let expected = plan.outputs.len();
     progress.start(shard.rows(total).count(), done.len());

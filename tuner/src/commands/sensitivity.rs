@@ -12,8 +12,8 @@ use anyhow::anyhow;
 use indicatif::{ProgressBar, ProgressStyle};
 use quadform_model::Named;
 use quadform_sensitivity::{
-    analyze, analyze_files, plan, write_job, write_reports, Evaluator, Job, JobRequest, JobSource,
-    Plan, Progress, SensitivityError, Shard, DIVERGED_RMSE,
+    analyze, analyze_files, lock_dir, plan, write_job, write_reports, Evaluator, Job, JobRequest,
+    JobSource, Plan, Progress, SensitivityError, Shard, DIVERGED_RMSE,
 };
 
 use crate::cli::{SensitivityArgs, SensitivityCommand, SensitivityJobArgs};
@@ -136,6 +136,8 @@ fn paths(written: &[PathBuf]) -> String {
 fn run_job(args: &SensitivityArgs) -> CliResult<()> {
     let job = job_from_args(&args.job)?;
     let plan = plan(&job).map_err(cli_error)?;
+    // One process per output directory, for the whole run.
+    let _lock = lock_dir(&args.out).map_err(cli_error)?;
     let [job_path, _] = write_job(&args.out, &job, &plan).map_err(cli_error)?;
     let start = Instant::now();
     let evaluator = Evaluator::new(&plan).map_err(cli_error)?;
@@ -209,7 +211,10 @@ fn analyze_command(
     let plan = Plan::load(plan_path).map_err(cli_error)?;
     let analysis = analyze_files(&plan, shards).map_err(cli_error)?;
     let written = match out {
-        Some(dir) => write_reports(dir, &plan, &analysis).map_err(cli_error)?,
+        Some(dir) => {
+            let _lock = lock_dir(dir).map_err(cli_error)?;
+            write_reports(dir, &plan, &analysis).map_err(cli_error)?
+        }
         None => Vec::new(),
     };
     if json {

@@ -119,6 +119,9 @@ pub trait SensitivityMethod:
     const KEYS: &'static [Key];
     /// The key a front end's single "design size" setting writes.
     const SIZE: Key;
+    /// The values [`Self::SIZE`] may take, inclusive (before the memory limit of a plan,
+    /// [`crate::job::MAX_VALUES`], which may lower the upper end).
+    const SIZE_RANGE: (usize, usize);
 
     /// The settings from a job's keys: defaults filled in and checked (errors name the key).
     /// Only keys of [`Self::KEYS`] are ever set.
@@ -128,7 +131,10 @@ pub trait SensitivityMethod:
     /// point of the built-in factors (design §12).
     fn builtin_settings(point: &[f64]) -> String;
 
-    /// Number of design rows for `factors` factors.
+    /// The value of the design's size key [`Self::SIZE`].
+    fn size(&self) -> usize;
+
+    /// Number of design rows for `factors` factors; proportional to [`Self::size`].
     fn row_count(&self, factors: usize) -> usize;
 
     /// The design rows: factor values, [`Self::row_count`] rows of `factors.len()` values, drawn

@@ -134,6 +134,20 @@ macro_rules! methods {
                 }
             }
 
+            /// The value of the method's size key ([`Method::size_key`]).
+            pub fn size(&self) -> usize {
+                match self {
+                    $(Design::$variant(d) => d.size(),)+
+                }
+            }
+
+            /// The values the method's size key may take (before the memory limit).
+            pub fn size_range(&self) -> (usize, usize) {
+                match self {
+                    $(Design::$variant(_) => <$ty as SensitivityMethod>::SIZE_RANGE,)+
+                }
+            }
+
             /// Number of design rows for `factors` factors.
             pub fn row_count(&self, factors: usize) -> usize {
                 match self {

@@ -74,13 +74,18 @@ impl SensitivityMethod for Morris {
         Key::Confidence,
     ];
     const SIZE: Key = Key::Trajectories;
+    const SIZE_RANGE: (usize, usize) = (2, 1_000_000);
 
     fn from_keys(keys: &Keys, _factors: &[Factor]) -> Result<Morris> {
         let trajectories = keys.trajectories.unwrap_or(10);
-        if !(2..=1_000_000).contains(&trajectories) {
-            return Err(
-                ConfigError::new("trajectories", trajectories, "must be in [2, 1000000]").into(),
-            );
+        let (min, max) = Self::SIZE_RANGE;
+        if !(min..=max).contains(&trajectories) {
+            return Err(ConfigError::new(
+                "trajectories",
+                trajectories,
+                format!("must be in [{min}, {max}]"),
+            )
+            .into());
         }
         let levels = keys.levels.unwrap_or(4);
         if levels < 2 || !levels.is_multiple_of(2) || levels > 1000 {
@@ -96,6 +101,10 @@ impl SensitivityMethod for Morris {
 
     fn builtin_settings(_point: &[f64]) -> String {
         "trajectories = 20\nlevels = 4\n".to_string()
+    }
+
+    fn size(&self) -> usize {
+        self.trajectories
     }
 
     fn row_count(&self, factors: usize) -> usize {

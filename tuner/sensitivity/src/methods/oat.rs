@@ -54,11 +54,15 @@ impl SensitivityMethod for Oat {
     const HELP: &'static str = "One-at-a-time sweeps around a point";
     const KEYS: &'static [Key] = &[Key::Levels, Key::Nominal];
     const SIZE: Key = Key::Levels;
+    const SIZE_RANGE: (usize, usize) = (2, 100_000);
 
     fn from_keys(keys: &Keys, factors: &[Factor]) -> Result<Oat> {
         let levels = keys.levels.unwrap_or(5);
-        if !(2..=100_000).contains(&levels) {
-            return Err(ConfigError::new("levels", levels, "must be in [2, 100000]").into());
+        let (min, max) = Self::SIZE_RANGE;
+        if !(min..=max).contains(&levels) {
+            return Err(
+                ConfigError::new("levels", levels, format!("must be in [{min}, {max}]")).into(),
+            );
         }
         let nominal = match keys.nominal {
             None => factors.iter().map(|f| f.value(0.5)).collect(),
@@ -83,6 +87,10 @@ impl SensitivityMethod for Oat {
     fn builtin_settings(point: &[f64]) -> String {
         let nominal: Vec<String> = point.iter().map(|v| format!("{v:?}")).collect();
         format!("levels = 5\nnominal = [{}]\n", nominal.join(", "))
+    }
+
+    fn size(&self) -> usize {
+        self.levels
     }
 
     fn row_count(&self, factors: usize) -> usize {

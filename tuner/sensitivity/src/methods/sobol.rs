@@ -80,6 +80,7 @@ impl SensitivityMethod for Sobol {
     const HELP: &'static str = "Sobol first-order and total indices (Saltelli design)";
     const KEYS: &'static [Key] = &[Key::Samples, Key::Bootstrap, Key::Confidence];
     const SIZE: Key = Key::Samples;
+    const SIZE_RANGE: (usize, usize) = (2, MAX_SAMPLES);
 
     fn from_keys(keys: &Keys, factors: &[Factor]) -> Result<Sobol> {
         let samples = keys.samples.unwrap_or(1024);
@@ -105,6 +106,10 @@ impl SensitivityMethod for Sobol {
 
     fn builtin_settings(_point: &[f64]) -> String {
         "samples = 64\n".to_string()
+    }
+
+    fn size(&self) -> usize {
+        self.samples
     }
 
     fn row_count(&self, factors: usize) -> usize {

@@ -11,4 +11,5 @@ mod fixtures;
 mod jobs;
 mod methods;
 mod model;
+mod reliability;
 mod shards;
