@@ -284,6 +284,10 @@ pub enum SensitivityCommand {
         /// Print report.json to standard output instead of the tables.
         #[arg(long)]
         json: bool,
+        /// Analyse with this method instead of the plan's: a given-data method (delta) on the
+        /// plan's random sample (every row of a delta design, a Sobol design's A and B rows).
+        #[arg(long, value_parser = choice::<Method>())]
+        method: Option<Method>,
         /// The shard files.
         #[arg(required = true, value_name = "SHARD.jsonl")]
         shards: Vec<PathBuf>,

@@ -275,10 +275,48 @@ fn sharded_equals_one_process(name: &str, job_text: &str) {
     assert!(out_dir.join("report.md").exists());
 }
 
+/// A model job over scenario keys with non-uniform distributions: a normal mass (truncated
+/// to plant.m's valid range at plan time), a triangular mean wind, a discrete control period.
+const KEY_JOB: &str = r#"
+method = "sobol"
+samples = 4
+seed = 6
+bootstrap = 100
+[[factors]]
+name = "mass"
+distribution = "normal"
+mean = 0.468
+sd = 0.3
+[[factors]]
+name = "wind"
+distribution = "triangular"
+lo = 0.0
+mode = 2.0
+hi = 8.0
+[[factors]]
+name = "period"
+distribution = "discrete"
+values = [0.001, 0.002, 0.004]
+[target.model]
+scenarios = ["nominal", "wind"]
+seeds = [1]
+duration = 1.0
+[[target.model.factors]]
+factor = "mass"
+key = "plant.m"
+[[target.model.factors]]
+factor = "wind"
+key = "disturbance.wind.w20"
+[[target.model.factors]]
+factor = "period"
+key = "ctrl.period"
+"#;
+
 #[test]
 fn plan_eval_analyze_in_three_shards_equals_the_one_process_run() {
     sharded_equals_one_process("shards-ishigami", SHARD_JOB);
     sharded_equals_one_process("shards-model", MODEL_JOB);
+    sharded_equals_one_process("shards-keys", KEY_JOB);
 }
 
 #[test]
@@ -644,4 +682,93 @@ fn a_design_too_large_for_memory_is_refused_at_plan_time() {
         "{err}"
     );
     assert!(!dir.join("plan.json").exists());
+}
+
+#[test]
+fn analyze_with_delta_gives_a_second_opinion_on_a_sobol_plan() {
+    let dir = scratch("delta");
+    let job = dir.join("job.toml");
+    std::fs::write(&job, SHARD_JOB).expect("job");
+    let plan = dir.join("plan.json");
+    ok(&["sensitivity", "plan", p(&job), "--out", p(&plan)]);
+    let shards: Vec<PathBuf> = (1..=2).map(|k| dir.join(format!("s{k}.jsonl"))).collect();
+    for (k, s) in shards.iter().enumerate() {
+        let spec = format!("{}/2", k + 1);
+        ok(&[
+            "sensitivity",
+            "eval",
+            "--plan",
+            p(&plan),
+            "--shard",
+            &spec,
+            "--out",
+            p(s),
+        ]);
+    }
+    let out = dir.join("report");
+    let v = json(&ok(&[
+        "sensitivity",
+        "analyze",
+        "--method",
+        "delta",
+        "--plan",
+        p(&plan),
+        "--out",
+        p(&out),
+        "--json",
+        p(&shards[0]),
+        p(&shards[1]),
+    ]));
+    assert_eq!(v["method"], "delta");
+    assert_eq!(
+        (v["samples"].as_u64(), v["evaluations"].as_u64()),
+        (Some(512), Some(256 * 5))
+    );
+    for key in ["delta", "delta_conf", "delta_hat", "S1", "S1_conf"] {
+        assert_eq!(floats(&v, key).len(), 3, "{key}: {v}");
+    }
+    assert!(out.join("delta.png").exists());
+    let md = std::fs::read_to_string(out.join("report.md")).expect("report.md");
+    assert!(
+        md.starts_with("# Sensitivity analysis (delta)") && md.contains("as given data"),
+        "{md}"
+    );
+    // Without --method the plan's own analysis, unchanged.
+    let sobol = json(&ok(&[
+        "sensitivity",
+        "analyze",
+        "--plan",
+        p(&plan),
+        "--json",
+        p(&shards[0]),
+        p(&shards[1]),
+    ]));
+    assert_eq!(sobol["method"], "sobol");
+    // A Morris plan has no random sample: refused with exit 2, saying why.
+    let morris = dir.join("morris.toml");
+    std::fs::write(
+        &morris,
+        "method = \"morris\"\ntrajectories = 4\n[target]\nfunction = \"ishigami\"\n",
+    )
+    .expect("job");
+    let mplan = dir.join("mplan.json");
+    ok(&["sensitivity", "plan", p(&morris), "--out", p(&mplan)]);
+    let ms = dir.join("m.jsonl");
+    ok(&["sensitivity", "eval", "--plan", p(&mplan), "--out", p(&ms)]);
+    let err = fails(
+        &[
+            "sensitivity",
+            "analyze",
+            "--method",
+            "delta",
+            "--plan",
+            p(&mplan),
+            p(&ms),
+        ],
+        2,
+    );
+    assert!(
+        err.contains("cannot analyse this morris plan") && err.contains("grid"),
+        "{err}"
+    );
 }

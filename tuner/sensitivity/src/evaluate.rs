@@ -36,6 +36,8 @@ where
 }
 
 /// What evaluates the rows of a plan: its target.
+// One evaluator per process, built once: the size of the model variant does not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug)]
 pub enum Evaluator {
     /// A built-in function: one output per row.

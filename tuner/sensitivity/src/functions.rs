@@ -66,11 +66,7 @@ impl TestFunction {
             TestFunction::SobolG => (0.0, 1.0),
         };
         (1..=self.dimension())
-            .map(|i| Factor {
-                name: format!("x{i}"),
-                lo,
-                hi,
-            })
+            .map(|i| Factor::uniform(format!("x{i}"), lo, hi))
             .collect()
     }
 

@@ -66,6 +66,13 @@ pub struct Job {
     pub bootstrap: Option<usize>,
     /// Morris and Sobol: confidence level of the bootstrap half-widths; default 0.95, in (0, 1).
     pub confidence: Option<f64>,
+    /// Sobol: also second-order indices S2 (a design of N (2D + 2) rows); default false.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub second_order: Option<bool>,
+    /// Sobol: also the analysis at N/4 and N/2 from the same design, flagging indices that
+    /// still move (not hashed: the rows and outputs are the same); default false.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub convergence: Option<bool>,
     /// The factors with their ranges; default (and only allowed count) for a built-in function:
     /// its own factors.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -84,6 +91,8 @@ pub struct Resolved {
     pub design: Design,
     pub seed: u64,
     pub bootstrap: Bootstrap,
+    /// Analyse the first quarter and half of the design too (`convergence`).
+    pub convergence: bool,
     pub factors: Vec<Factor>,
     pub outputs: Vec<String>,
     pub target: Target,
@@ -101,6 +110,8 @@ impl Job {
             nominal: None,
             bootstrap: None,
             confidence: None,
+            second_order: None,
+            convergence: None,
             factors: Vec::new(),
             outputs: Vec::new(),
             target: Target::Function(function),
@@ -137,6 +148,8 @@ impl Job {
             nominal: self.nominal.as_deref(),
             bootstrap: self.bootstrap,
             confidence: self.confidence,
+            second_order: self.second_order,
+            convergence: self.convergence,
         }
     }
 
@@ -149,7 +162,7 @@ impl Job {
             Key::Levels => self.levels = Some(size),
             Key::Bootstrap => self.bootstrap = Some(size),
             // Not counts: no method names one as its size.
-            Key::Nominal | Key::Confidence => {}
+            Key::Nominal | Key::Confidence | Key::SecondOrder | Key::Convergence => {}
         }
     }
 
@@ -173,6 +186,7 @@ impl Job {
                 resamples,
                 confidence,
             },
+            convergence: self.convergence.unwrap_or(false),
             factors,
             outputs,
             target: self.target.clone(),

@@ -39,15 +39,16 @@ pub mod shard;
 pub mod stats;
 pub mod target;
 
-pub use analysis::{analyze, analyze_scalar};
+pub use analysis::{analyze, analyze_scalar, analyze_with};
 pub use error::{Result, SensitivityError};
 pub use evaluate::{evaluate, Evaluator};
-pub use factor::Factor;
+pub use factor::{Distribution, Factor};
 pub use functions::TestFunction;
 pub use job::{Job, Resolved};
+pub use methods::delta::{Delta, DeltaIndices};
 pub use methods::morris::{Morris, MorrisIndices};
 pub use methods::oat::{Oat, OatSweep};
-pub use methods::sobol::{Sobol, SobolIndices};
+pub use methods::sobol::{Sobol, SobolConvergence, SobolIndices};
 pub use methods::{Analysis, Design, Method, SensitivityMethod};
 pub use model::{
     MfInput, ModelEvaluator, ModelFactor, ModelParameter, ModelTarget, DIVERGED_RMSE, MEAN_OUTPUT,
@@ -56,6 +57,9 @@ pub use plan::{plan, Plan, PLAN_FORMAT};
 pub use progress::{Progress, Silent};
 pub use report::{describe_plan, lock_dir, write_job, write_reports};
 pub use request::{JobRequest, JobSource};
-pub use shard::{analyze_files, eval_shard, merge_shards, read_shard, Shard, ShardFile, ShardRun};
+pub use shard::{
+    analyze_files, analyze_files_with, eval_shard, merge_shards, read_shard, Shard, ShardFile,
+    ShardRun,
+};
 pub use stats::Bootstrap;
 pub use target::Target;

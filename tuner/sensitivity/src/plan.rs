@@ -4,6 +4,7 @@
 use std::io::Write;
 use std::path::Path;
 
+use quadform_model::{ConfigError, Named};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
@@ -35,6 +36,10 @@ pub struct Plan {
     pub seed: u64,
     /// Bootstrap settings for the analysis.
     pub bootstrap: Bootstrap,
+    /// Analyse the first quarter and half of the design as well (Sobol `convergence`). Like
+    /// the bootstrap, an analysis setting: not part of the job hash.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub convergence: bool,
     /// What is evaluated (a built-in function or the model specs).
     pub target: Target,
     /// SHA-256 (hex) of everything that fixes the rows and their outputs (format, design, seed,
@@ -45,13 +50,45 @@ pub struct Plan {
 }
 
 /// Makes the design of a job: the rows to evaluate, with seed and job hash. For the model
-/// target every row is checked to give a valid scenario first ([`crate::model`]; the error
-/// names the row and key).
+/// target the factors are first checked against the scenario and an unbounded distribution on
+/// a bounded key is truncated to the key's valid range
+/// ([`ModelEvaluator::resolve_factors`]: the plan stores the factors so resolved), and then
+/// every row is checked to give a valid scenario ([`crate::model`]; the error names the row
+/// and key). A method that needs bounded factors refuses an unbounded one.
 pub fn plan(job: &Job) -> Result<Plan> {
-    let r = job.resolve()?;
+    let mut r = job.resolve()?;
+    let evaluator = match &r.target {
+        Target::Model(m) => Some(ModelEvaluator::new(m, &r.factors, &r.outputs)?),
+        Target::Function(_) => None,
+    };
+    if let Some(ev) = &evaluator {
+        let resolved = ev.resolve_factors(&r.factors)?;
+        if resolved != r.factors {
+            // Settings that derive from the factors (the one-at-a-time nominal point: the
+            // medians) follow the truncated distributions.
+            r.design = Design::from_keys(r.design.method(), &job.keys(), &resolved)?;
+            r.factors = resolved;
+        }
+    }
+    if r.design.needs_bounds() {
+        if let Some((i, f)) = r.factors.iter().enumerate().find(|(_, f)| !f.is_bounded()) {
+            return Err(ConfigError::new(
+                format!("factors[{i}].distribution"),
+                f.distribution.name(),
+                format!(
+                    "factor `{}` is unbounded ({}); method = \"{}\" puts levels at both ends of \
+                     every factor: give lo and hi, or use a sampling method (sobol)",
+                    f.name,
+                    f.describe(),
+                    r.design.method().name()
+                ),
+            )
+            .into());
+        }
+    }
     let rows = r.design.rows(&r.factors, r.seed);
-    if let Target::Model(m) = &r.target {
-        ModelEvaluator::new(m, &r.factors, &r.outputs)?.check_rows(&rows)?;
+    if let Some(ev) = &evaluator {
+        ev.check_rows(&rows)?;
     }
     let job_hash = job_hash(&r.design, r.seed, &r.factors, &r.outputs, &r.target);
     Ok(Plan {
@@ -61,6 +98,7 @@ pub fn plan(job: &Job) -> Result<Plan> {
         outputs: r.outputs,
         seed: r.seed,
         bootstrap: r.bootstrap,
+        convergence: r.convergence,
         target: r.target,
         job_hash,
         rows,
@@ -139,6 +177,7 @@ impl Plan {
             outputs: self.outputs.clone(),
             seed: self.seed,
             bootstrap: self.bootstrap,
+            convergence: self.convergence,
             target: self.target.clone(),
             job_hash: self.job_hash.clone(),
             rows: Vec::new(),

@@ -51,7 +51,8 @@ pub fn write_reports(dir: &Path, plan: &Plan, analysis: &Analysis) -> Result<Vec
     create_dir(dir)?;
     let json = dir.join("report.json");
     write(&json, &(analysis.to_json_string() + "\n"))?;
-    let png = dir.join(format!("{}.png", plan.method().name()));
+    let method = analysis.method();
+    let png = dir.join(format!("{}.png", method.name()));
     analysis
         .plot(&png, plan.target.value_label())
         .map_err(|e| SensitivityError::Plot {
@@ -60,11 +61,25 @@ pub fn write_reports(dir: &Path, plan: &Plan, analysis: &Analysis) -> Result<Vec
         })?;
     let md = dir.join("report.md");
     let mut text = describe_plan(plan);
+    if method != plan.method() {
+        // A given-data method on another design's rows: say which rows.
+        text = text.replacen(
+            &format!("# Sensitivity analysis ({})", plan.method().name()),
+            &format!("# Sensitivity analysis ({})", method.name()),
+            1,
+        );
+        let _ = writeln!(
+            text,
+            "Analysed with `{}` as given data: the plan's random sample (every row of a random \
+             design, the A and B rows of a Sobol design), no new evaluations.\n",
+            method.name()
+        );
+    }
     text.push_str(&analysis.to_markdown());
     let _ = writeln!(
         text,
         "![{} plot]({})",
-        plan.method().name(),
+        method.name(),
         png.file_name().and_then(|n| n.to_str()).unwrap_or_default()
     );
     write(&md, &text)?;
@@ -118,7 +133,7 @@ pub fn describe_plan(plan: &Plan) -> String {
                 .collect::<Vec<_>>()
                 .join(", "),
         };
-        let _ = writeln!(s, "| {} | [{}, {}] | {} |", f.name, f.lo, f.hi, drives);
+        let _ = writeln!(s, "| {} | {} | {} |", f.name, f.describe(), drives);
     }
     s.push('\n');
     s

@@ -26,9 +26,9 @@ use quadform_model::ConfigError;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::analysis::analyze;
+use crate::analysis::{analyze, analyze_with};
 use crate::error::{Result, SensitivityError};
-use crate::methods::Analysis;
+use crate::methods::{Analysis, Method};
 use crate::plan::Plan;
 use crate::progress::Progress;
 
@@ -421,6 +421,16 @@ pub fn merge_shards<P: AsRef<Path>>(plan: &Plan, paths: &[P]) -> Result<Vec<Vec<
 /// Merges the shard files and analyses them ([`merge_shards`] then [`analyze`]).
 pub fn analyze_files<P: AsRef<Path>>(plan: &Plan, paths: &[P]) -> Result<Analysis> {
     analyze(plan, &merge_shards(plan, paths)?)
+}
+
+/// [`analyze_files`] with another method than the plan's ([`analyze_with`]: a given-data
+/// method on the plan's random sample).
+pub fn analyze_files_with<P: AsRef<Path>>(
+    plan: &Plan,
+    paths: &[P],
+    method: Option<Method>,
+) -> Result<Analysis> {
+    analyze_with(plan, &merge_shards(plan, paths)?, method)
 }
 
 /// The conventional file name of shard k in `dir`: `shard-k.jsonl`.

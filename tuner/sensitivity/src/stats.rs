@@ -53,6 +53,118 @@ pub fn normal_quantile(p: f64) -> f64 {
     }
 }
 
+/// Standard normal quantile Φ⁻¹(p) in closed form: Wichura's algorithm AS 241 (PPND16, Applied
+/// Statistics 37, 1988), relative error about 1e-16 over (0, 1); ±∞ at 0 and 1, NaN outside.
+/// Used to map design points through normal and lognormal distributions, where the bisection
+/// of [`normal_quantile`] would cost a hundred erfc calls per value.
+// The coefficients are AS 241's as published (more digits than an f64 holds).
+#[allow(clippy::excessive_precision)]
+pub fn inverse_normal_cdf(p: f64) -> f64 {
+    if p.is_nan() || !(0.0..=1.0).contains(&p) {
+        return f64::NAN;
+    }
+    if p == 0.0 {
+        return f64::NEG_INFINITY;
+    }
+    if p == 1.0 {
+        return f64::INFINITY;
+    }
+    let q = p - 0.5;
+    if q.abs() <= 0.425 {
+        let r = 0.180625 - q * q;
+        return q
+            * (((((((2509.0809287301226727 * r + 33430.575583588128105) * r
+                + 67265.770927008700853)
+                * r
+                + 45921.953931549871457)
+                * r
+                + 13731.693765509461125)
+                * r
+                + 1971.5909503065514427)
+                * r
+                + 133.14166789178437745)
+                * r
+                + 3.387132872796366608)
+            / (((((((5226.495278852545925 * r + 28729.085735721942674) * r
+                + 39307.89580009271061)
+                * r
+                + 21213.794301586595867)
+                * r
+                + 5394.1960214247511077)
+                * r
+                + 687.1870074920579083)
+                * r
+                + 42.313330701600911252)
+                * r
+                + 1.0);
+    }
+    let tail = if q < 0.0 { p } else { 1.0 - p };
+    let r = (-tail.ln()).sqrt();
+    let x = if r <= 5.0 {
+        let r = r - 1.6;
+        (((((((7.7454501427834140764e-4 * r + 0.0227238449892691845833) * r
+            + 0.24178072517745061177)
+            * r
+            + 1.27045825245236838258)
+            * r
+            + 3.64784832476320460504)
+            * r
+            + 5.7694972214606914055)
+            * r
+            + 4.6303378461565452959)
+            * r
+            + 1.42343711074968357734)
+            / (((((((1.05075007164441684324e-9 * r + 5.475938084995344946e-4) * r
+                + 0.0151986665636164571966)
+                * r
+                + 0.14810397642748007459)
+                * r
+                + 0.68976733498510000455)
+                * r
+                + 1.6763848301838038494)
+                * r
+                + 2.05319162663775882187)
+                * r
+                + 1.0)
+    } else {
+        let r = r - 5.0;
+        (((((((2.01033439929228813265e-7 * r + 2.71155556874348757815e-5) * r
+            + 0.0012426609473880784386)
+            * r
+            + 0.026532189526576123093)
+            * r
+            + 0.29656057182850489123)
+            * r
+            + 1.7848265399172913358)
+            * r
+            + 5.4637849111641143699)
+            * r
+            + 6.6579046435011037772)
+            / (((((((2.04426310338993978564e-15 * r + 1.4215117583164458887e-7) * r
+                + 1.8463183175100546818e-5)
+                * r
+                + 7.868691311456132591e-4)
+                * r
+                + 0.0148753612908506148525)
+                * r
+                + 0.13692988092273580531)
+                * r
+                + 0.59983220655588793769)
+                * r
+                + 1.0)
+    };
+    if q < 0.0 {
+        -x
+    } else {
+        x
+    }
+}
+
+/// Standard normal upper tail 1 − Φ(z) = erfc(z/√2)/2, accurate far into the tail.
+pub fn normal_sf(z: f64) -> f64 {
+    0.5 * libm::erfc(z / std::f64::consts::SQRT_2)
+}
+
 /// The z of a two-sided confidence level, Φ⁻¹(0.5 + level/2) (1.959964 for 0.95).
 pub fn z_value(level: f64) -> f64 {
     normal_quantile(0.5 + 0.5 * level)
@@ -91,6 +203,27 @@ mod tests {
         assert!(normal_quantile(0.5).abs() < 1e-15);
         assert!((z_value(0.90) - 1.6448536269514722).abs() < 1e-12);
         assert!(normal_quantile(1.0).is_nan());
+    }
+
+    #[test]
+    fn closed_form_quantile_agrees_with_the_bisection_on_erfc() {
+        // AS 241 against the bisection on libm's erfc, from the far tails to the centre.
+        for k in 1..2000 {
+            let p = k as f64 / 2000.0;
+            for p in [p, p * 1e-10] {
+                let (a, b) = (inverse_normal_cdf(p), normal_quantile(p));
+                assert!(
+                    (a - b).abs() <= 1e-14 * b.abs().max(1.0),
+                    "p = {p}: {a} vs {b}"
+                );
+            }
+            // The upper half mirrors the lower (up to the rounding of 1 - p).
+            assert!((inverse_normal_cdf(1.0 - p) + inverse_normal_cdf(p)).abs() < 1e-12);
+        }
+        assert_eq!(inverse_normal_cdf(0.0), f64::NEG_INFINITY);
+        assert_eq!(inverse_normal_cdf(1.0), f64::INFINITY);
+        assert!(inverse_normal_cdf(1.5).is_nan());
+        assert!((normal_sf(3.0) - (1.0 - normal_cdf(3.0))).abs() < 1e-15);
     }
 
     #[test]

@@ -12,8 +12,8 @@ use anyhow::anyhow;
 use indicatif::{ProgressBar, ProgressStyle};
 use quadform_model::Named;
 use quadform_sensitivity::{
-    analyze, analyze_files, lock_dir, plan, write_job, write_reports, Evaluator, Job, JobRequest,
-    JobSource, Plan, Progress, SensitivityError, Shard, DIVERGED_RMSE,
+    analyze, analyze_files_with, lock_dir, plan, write_job, write_reports, Evaluator, Job,
+    JobRequest, JobSource, Method, Plan, Progress, SensitivityError, Shard, DIVERGED_RMSE,
 };
 
 use crate::cli::{SensitivityArgs, SensitivityCommand, SensitivityJobArgs};
@@ -28,8 +28,9 @@ pub fn run(args: &SensitivityArgs) -> CliResult<()> {
             plan,
             out,
             json,
+            method,
             shards,
-        }) => analyze_command(plan, out.as_deref(), *json, shards),
+        }) => analyze_command(plan, out.as_deref(), *json, shards, *method),
     }
 }
 
@@ -201,15 +202,17 @@ fn eval_command(plan_path: &Path, shard: &str, out: &Path) -> CliResult<()> {
     Ok(())
 }
 
-/// `quadform sensitivity analyze`: merges the shards and reports.
+/// `quadform sensitivity analyze`: merges the shards and reports, with the plan's method or
+/// `method` (a given-data method on the plan's random sample).
 fn analyze_command(
     plan_path: &Path,
     out: Option<&Path>,
     json: bool,
     shards: &[PathBuf],
+    method: Option<Method>,
 ) -> CliResult<()> {
     let plan = Plan::load(plan_path).map_err(cli_error)?;
-    let analysis = analyze_files(&plan, shards).map_err(cli_error)?;
+    let analysis = analyze_files_with(&plan, shards, method).map_err(cli_error)?;
     let written = match out {
         Some(dir) => {
             let _lock = lock_dir(dir).map_err(cli_error)?;

@@ -28,17 +28,23 @@ pub enum Key {
     Bootstrap,
     /// `confidence`: the confidence level of the half-widths.
     Confidence,
+    /// `second_order`: second-order indices (a larger design).
+    SecondOrder,
+    /// `convergence`: the analysis at a quarter and half of the design as well.
+    Convergence,
 }
 
 impl Key {
     /// Every key, in the job's order (the order in which keys that do not apply are reported).
-    pub const ALL: [Key; 6] = [
+    pub const ALL: [Key; 8] = [
         Key::Samples,
         Key::Trajectories,
         Key::Levels,
         Key::Nominal,
         Key::Bootstrap,
         Key::Confidence,
+        Key::SecondOrder,
+        Key::Convergence,
     ];
 
     /// The key as written in a job.
@@ -50,6 +56,8 @@ impl Key {
             Key::Nominal => "nominal",
             Key::Bootstrap => "bootstrap",
             Key::Confidence => "confidence",
+            Key::SecondOrder => "second_order",
+            Key::Convergence => "convergence",
         }
     }
 }
@@ -63,6 +71,8 @@ pub struct Keys<'a> {
     pub nominal: Option<&'a [f64]>,
     pub bootstrap: Option<usize>,
     pub confidence: Option<f64>,
+    pub second_order: Option<bool>,
+    pub convergence: Option<bool>,
 }
 
 impl Keys<'_> {
@@ -75,6 +85,8 @@ impl Keys<'_> {
             Key::Nominal => self.nominal.map(|v| format!("{v:?}")),
             Key::Bootstrap => self.bootstrap.map(|v| v.to_string()),
             Key::Confidence => self.confidence.map(|v| v.to_string()),
+            Key::SecondOrder => self.second_order.map(|v| v.to_string()),
+            Key::Convergence => self.convergence.map(|v| v.to_string()),
         }
     }
 }
@@ -87,14 +99,20 @@ pub struct AnalysisInput<'a> {
     pub factors: &'a [Factor],
     /// Output names, one per column.
     pub outputs: &'a [String],
-    /// The design rows (factor values).
+    /// The design rows (factor values): the plan's, or the sample a given-data method
+    /// analyses.
     pub rows: &'a [Vec<f64>],
+    /// Rows of the plan (model evaluations), also when `rows` is a sample of them.
+    pub evaluations: usize,
     /// `columns[k][i]`: output k of row i, every value finite.
     pub columns: &'a [Vec<f64>],
     /// Seed of the design and of the bootstrap streams.
     pub seed: u64,
     /// Bootstrap settings of the confidence half-widths.
     pub bootstrap: Bootstrap,
+    /// Also analyse the first quarter and half of the design (`convergence`; methods that
+    /// read the key).
+    pub convergence: bool,
 }
 
 impl AnalysisInput<'_> {
@@ -119,6 +137,9 @@ pub trait SensitivityMethod:
     const KEYS: &'static [Key];
     /// The key a front end's single "design size" setting writes.
     const SIZE: Key;
+    /// The design puts levels at both ends (u = 0 and 1) of every factor, so factors must be
+    /// bounded (a grid or a sweep); a sampling design needs no bounds.
+    const NEEDS_BOUNDS: bool;
     /// The values [`Self::SIZE`] may take, inclusive (before the memory limit of a plan,
     /// [`crate::job::MAX_VALUES`], which may lower the upper end).
     const SIZE_RANGE: (usize, usize);
@@ -146,6 +167,25 @@ pub trait SensitivityMethod:
 
     /// Analyses every output column; checks that the rows have the design's structure.
     fn analyze(&self, input: &AnalysisInput) -> Result<Vec<Self::Indices>>;
+
+    /// The rows of this design that form a random sample of the inputs (independent points
+    /// of their joint distribution), which a given-data method can analyse; `Err` says why
+    /// the design has none.
+    fn sample_rows(&self, factors: usize) -> std::result::Result<Vec<usize>, String> {
+        let _ = factors;
+        Err(format!(
+            "the rows of a `{}` design are not a random sample",
+            self.describe()
+        ))
+    }
+
+    /// A given-data method: its settings for analysing `rows` rows of another design's
+    /// random sample ([`Self::sample_rows`]). `None` (the default): the method needs its own
+    /// design.
+    fn from_sample(rows: usize) -> Option<Self> {
+        let _ = rows;
+        None
+    }
 
     /// The Markdown tables of report.md: per output a heading and a table, factors ranked by
     /// importance.

@@ -7,6 +7,7 @@
 //! and every dispatch between them. Adding a method: write `methods/<name>.rs`, add
 //! `pub mod <name>;` and one line to the registration.
 
+pub mod delta;
 mod format;
 mod method;
 pub mod morris;
@@ -134,6 +135,13 @@ macro_rules! methods {
                 }
             }
 
+            /// Whether the design needs bounded factors ([`SensitivityMethod::NEEDS_BOUNDS`]).
+            pub fn needs_bounds(&self) -> bool {
+                match self {
+                    $(Design::$variant(_) => <$ty as SensitivityMethod>::NEEDS_BOUNDS,)+
+                }
+            }
+
             /// The value of the method's size key ([`Method::size_key`]).
             pub fn size(&self) -> usize {
                 match self {
@@ -166,6 +174,22 @@ macro_rules! methods {
             pub fn describe(&self) -> String {
                 match self {
                     $(Design::$variant(d) => d.describe(),)+
+                }
+            }
+
+            /// The rows that form a random sample of the inputs, for a given-data method; `Err`
+            /// says why the design has none.
+            pub fn sample_rows(&self, factors: usize) -> std::result::Result<Vec<usize>, String> {
+                match self {
+                    $(Design::$variant(d) => d.sample_rows(factors),)+
+                }
+            }
+
+            /// The design of given-data method `method` over `rows` rows of another design's
+            /// sample; `None` when `method` needs its own design.
+            pub fn given_data(method: Method, rows: usize) -> Option<Design> {
+                match method {
+                    $(Method::$variant => <$ty as SensitivityMethod>::from_sample(rows).map(Design::$variant),)+
                 }
             }
 
@@ -241,6 +265,8 @@ methods! {
     Morris = "morris" => morris::Morris,
     /// Sobol first-order and total indices from a Saltelli design.
     Sobol = "sobol" => sobol::Sobol,
+    /// Borgonovo's δ from given data (a random design or another plan's random sample).
+    Delta = "delta" => delta::Delta,
 }
 
 quadform_model::named_str!(Method);

@@ -74,6 +74,7 @@ impl SensitivityMethod for Morris {
         Key::Confidence,
     ];
     const SIZE: Key = Key::Trajectories;
+    const NEEDS_BOUNDS: bool = true;
     const SIZE_RANGE: (usize, usize) = (2, 1_000_000);
 
     fn from_keys(keys: &Keys, _factors: &[Factor]) -> Result<Morris> {
@@ -151,6 +152,15 @@ impl SensitivityMethod for Morris {
         )
     }
 
+    fn sample_rows(&self, _factors: usize) -> std::result::Result<Vec<usize>, String> {
+        Err(format!(
+            "its rows are trajectories on a grid of {} levels (each factor takes {} values and \
+             consecutive rows differ in one factor), on which the class densities of a \
+             given-data method are degenerate; use a sobol or delta design",
+            self.levels, self.levels
+        ))
+    }
+
     fn analyze(&self, input: &AnalysisInput) -> Result<Vec<MorrisIndices>> {
         let d = input.factors.len();
         let r = input.rows.len() / (d + 1);
@@ -216,7 +226,7 @@ impl SensitivityMethod for Morris {
                     sigma,
                     mu_star_conf: half_widths(&reps, d, z),
                     confidence: input.bootstrap.confidence,
-                    evaluations: input.rows.len(),
+                    evaluations: input.evaluations,
                 }
             })
             .collect())

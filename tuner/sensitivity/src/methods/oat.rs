@@ -54,6 +54,7 @@ impl SensitivityMethod for Oat {
     const HELP: &'static str = "One-at-a-time sweeps around a point";
     const KEYS: &'static [Key] = &[Key::Levels, Key::Nominal];
     const SIZE: Key = Key::Levels;
+    const NEEDS_BOUNDS: bool = true;
     const SIZE_RANGE: (usize, usize) = (2, 100_000);
 
     fn from_keys(keys: &Keys, factors: &[Factor]) -> Result<Oat> {
@@ -76,7 +77,8 @@ impl SensitivityMethod for Oat {
                     .into());
                 }
                 for (i, (x, f)) in v.iter().zip(factors).enumerate() {
-                    check_range(&format!("nominal[{i}]"), *x, f.lo, f.hi, "")?;
+                    let (lo, hi) = f.support();
+                    check_range(&format!("nominal[{i}]"), *x, lo, hi, "")?;
                 }
                 v.to_vec()
             }
@@ -111,6 +113,14 @@ impl SensitivityMethod for Oat {
 
     fn describe(&self) -> String {
         format!("one-at-a-time, {} levels per factor", self.levels)
+    }
+
+    fn sample_rows(&self, _factors: usize) -> std::result::Result<Vec<usize>, String> {
+        Err(
+            "its rows sweep one factor at a time around a point, not a random sample of the \
+             inputs; use a sobol or delta design"
+                .to_string(),
+        )
     }
 
     fn analyze(&self, input: &AnalysisInput) -> Result<Vec<OatSweep>> {
@@ -155,7 +165,7 @@ impl SensitivityMethod for Oat {
                     levels: level_values.clone(),
                     values,
                     swing,
-                    evaluations: input.rows.len(),
+                    evaluations: input.evaluations,
                 }
             })
             .collect())

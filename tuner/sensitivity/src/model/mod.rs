@@ -40,9 +40,11 @@ use quadform_model::{
 use rayon::prelude::*;
 
 use crate::error::{Result, SensitivityError};
-use crate::factor::Factor;
+use crate::factor::{Distribution, Factor};
 pub use builtin::{default_job, default_job_toml};
-pub use target::{case_output, MfInput, ModelFactor, ModelParameter, ModelTarget, MEAN_OUTPUT};
+pub use target::{
+    case_output, MfInput, ModelFactor, ModelParameter, ModelTarget, MEAN_OUTPUT, TIME_GRID_KEYS,
+};
 
 /// Formation RMSE (m) given to a run that diverged or gave non-finite metrics: about 200 times
 /// the paper system's typical value (≈ 0.5 m), finite so that the analysis stays defined.
@@ -54,6 +56,16 @@ pub const DIVERGED_RMSE: f64 = 100.0;
 struct Run {
     case: usize,
     base: Scenario,
+}
+
+/// A numeric scenario key a factor writes (a `key` spec).
+#[derive(Debug, Clone)]
+struct KeySetting {
+    /// Index of the job factor whose value is written.
+    factor: usize,
+    key: String,
+    /// The key holds an integer: the value is written as one (and must be integral).
+    integer: bool,
 }
 
 /// One scenario field a factor writes.
@@ -71,8 +83,13 @@ struct Setting {
 pub struct ModelEvaluator {
     runs: Vec<Run>,
     cases: Vec<DisturbanceKind>,
-    /// Every field a spec sets, in spec order.
+    /// Every field a `parameter` spec sets, in spec order.
     settings: Vec<Setting>,
+    /// Every key a `key` spec sets, in spec order (written after the parameters, as one patch
+    /// with them, validated once).
+    key_settings: Vec<KeySetting>,
+    /// Per factor: the scenario keys it drives (for messages).
+    factor_keys: Vec<Vec<String>>,
     /// Per output: `None` = mean over the cases, `Some(c)` = case c.
     outputs: Vec<Option<usize>>,
     factor_names: Vec<String>,
@@ -113,7 +130,9 @@ impl ModelEvaluator {
             }
         }
         let mut settings = Vec::new();
-        for spec in &target.factors {
+        let mut key_settings = Vec::new();
+        let mut factor_keys = vec![Vec::new(); factors.len()];
+        for (i, spec) in target.factors.iter().enumerate() {
             let Some(factor) = factors.iter().position(|f| f.name == spec.factor) else {
                 return Err(ConfigError::new(
                     "target.model.factors",
@@ -122,12 +141,37 @@ impl ModelEvaluator {
                 )
                 .into());
             };
-            settings.extend(spec.targets().into_iter().map(|(channel, input)| Setting {
-                factor,
-                parameter: spec.parameter,
-                channel,
-                input,
-            }));
+            factor_keys[factor].extend(spec.keys());
+            if let Some(key) = &spec.key {
+                let integer = match with_set.get(key) {
+                    None | Some(toml::Value::Float(_)) => false,
+                    Some(toml::Value::Integer(_)) => true,
+                    Some(other) => {
+                        return Err(ConfigError::new(
+                            format!("target.model.factors[{i}].key"),
+                            key,
+                            format!(
+                                "holds {} ({other}); a factor drives a numeric key",
+                                keypath::type_name(&other)
+                            ),
+                        )
+                        .into())
+                    }
+                };
+                key_settings.push(KeySetting {
+                    factor,
+                    key: key.clone(),
+                    integer,
+                });
+            }
+            if let Some(parameter) = spec.parameter {
+                settings.extend(spec.targets().into_iter().map(|(channel, input)| Setting {
+                    factor,
+                    parameter,
+                    channel,
+                    input,
+                }));
+            }
         }
         let mut outs = Vec::with_capacity(outputs.len());
         for (i, name) in outputs.iter().enumerate() {
@@ -152,6 +196,8 @@ impl ModelEvaluator {
             runs,
             cases: target.scenarios.clone(),
             settings,
+            key_settings,
+            factor_keys,
             outputs: outs,
             factor_names: factors.iter().map(|f| f.name.clone()).collect(),
             diverged: AtomicUsize::new(0),
@@ -172,9 +218,8 @@ impl ModelEvaluator {
 
     /// `base` with every factor field of the row written and the result validated.
     fn apply(&self, base: &Scenario, row: &[f64]) -> std::result::Result<Scenario, ConfigError> {
-        let mut s = base.clone();
-        for set in &self.settings {
-            let value = row.get(set.factor).copied().ok_or_else(|| {
+        let value = |factor: usize| {
+            row.get(factor).copied().ok_or_else(|| {
                 ConfigError::new(
                     "row",
                     format!("{} values", row.len()),
@@ -183,11 +228,147 @@ impl ModelEvaluator {
                         self.factor_names.len()
                     ),
                 )
-            })?;
+            })
+        };
+        let mut s = base.clone();
+        for set in &self.settings {
+            set.parameter
+                .set(&mut s, set.channel, set.input, value(set.factor)?);
+        }
+        if self.key_settings.is_empty() {
+            s.validate()?;
+            return Ok(s);
+        }
+        let keys = self
+            .key_settings
+            .iter()
+            .map(|k| Ok((k.key.clone(), key_value(k, value(k.factor)?)?)))
+            .collect::<std::result::Result<Vec<_>, ConfigError>>()?;
+        s.with_settings(&keys)
+    }
+
+    /// Checks that factor `factor` alone at `value` (the others at the preset and
+    /// `target.model.set`) gives a valid scenario.
+    fn validate_one(&self, factor: usize, value: f64) -> std::result::Result<(), ConfigError> {
+        let Some(run) = self.runs.first() else {
+            return Ok(());
+        };
+        let mut s = run.base.clone();
+        for set in self.settings.iter().filter(|k| k.factor == factor) {
             set.parameter.set(&mut s, set.channel, set.input, value);
         }
-        s.validate()?;
-        Ok(s)
+        let keys = self
+            .key_settings
+            .iter()
+            .filter(|k| k.factor == factor)
+            .map(|k| Ok((k.key.clone(), key_value(k, value)?)))
+            .collect::<std::result::Result<Vec<_>, ConfigError>>()?;
+        if keys.is_empty() {
+            s.validate()
+        } else {
+            s.with_settings(&keys).map(|_| ())
+        }
+    }
+
+    /// The job's factors as the plan uses them, checked against the scenario. Each factor is
+    /// tried alone (the others at the preset and `target.model.set`):
+    /// - a factor driving a key tied to the time grid ([`TIME_GRID_KEYS`]) or an integer key
+    ///   must be `discrete`;
+    /// - a uniform or triangular factor driving a `key` must be valid at both ends, a discrete
+    ///   factor at every value (MF parameters and gain bounds of uniform factors are left to the
+    ///   row check, as they always were);
+    /// - a normal or lognormal factor is valid at its median and at any bound it is given; at
+    ///   an open end it is tried at the design's extreme value (u = 2^-25 or 1 − 2^-25), and if
+    ///   that is invalid it is truncated to the key's valid range there, whose end is found by
+    ///   bisection to the last valid number.
+    ///
+    /// Errors name the factor, its keys and the value.
+    pub fn resolve_factors(&self, factors: &[Factor]) -> Result<Vec<Factor>> {
+        factors
+            .iter()
+            .enumerate()
+            .map(|(i, f)| self.resolve_factor(i, f))
+            .collect()
+    }
+
+    fn resolve_factor(&self, i: usize, f: &Factor) -> Result<Factor> {
+        let keys = &self.factor_keys[i];
+        let drives_key = self.key_settings.iter().any(|k| k.factor == i);
+        let fail = |what: &str, v: f64, e: ConfigError| -> SensitivityError {
+            ConfigError::new(
+                format!("factors[{i}]"),
+                v,
+                format!(
+                    "factor `{}` ({}) at {what} gives an invalid scenario: {e}",
+                    f.name,
+                    keys.join(", ")
+                ),
+            )
+            .into()
+        };
+        let grid = self
+            .key_settings
+            .iter()
+            .find(|k| k.factor == i && (k.integer || TIME_GRID_KEYS.contains(&k.key.as_str())));
+        if let Some(k) = grid {
+            if f.distribution != Distribution::Discrete {
+                let why = if k.integer {
+                    "holds an integer"
+                } else {
+                    "is tied to the time grid (ctrl.period must be an integer multiple of sim.dt)"
+                };
+                return Err(ConfigError::new(
+                    format!("factors[{i}].distribution"),
+                    f.distribution.name(),
+                    format!(
+                        "factor `{}` drives {}, which {why}: use distribution = \"discrete\" \
+                         with valid values",
+                        f.name, k.key
+                    ),
+                )
+                .into());
+            }
+        }
+        match f.distribution {
+            Distribution::Uniform | Distribution::Triangular => {
+                if drives_key || f.distribution == Distribution::Triangular {
+                    let (lo, hi) = f.support();
+                    self.validate_one(i, lo).map_err(|e| fail("lo", lo, e))?;
+                    self.validate_one(i, hi).map_err(|e| fail("hi", hi, e))?;
+                }
+                Ok(f.clone())
+            }
+            Distribution::Discrete => {
+                for (k, &v) in f.values.iter().flatten().enumerate() {
+                    self.validate_one(i, v)
+                        .map_err(|e| fail(&format!("values[{k}]"), v, e))?;
+                }
+                Ok(f.clone())
+            }
+            Distribution::Normal | Distribution::Lognormal => {
+                let median = f.value(0.5);
+                self.validate_one(i, median)
+                    .map_err(|e| fail("its median", median, e))?;
+                let end = |given: Option<f64>, u: f64, what: &str| -> Result<Option<f64>> {
+                    if let Some(b) = given {
+                        self.validate_one(i, b).map_err(|e| fail(what, b, e))?;
+                        return Ok(None);
+                    }
+                    let extreme = f.value(u);
+                    if self.validate_one(i, extreme).is_ok() {
+                        return Ok(None);
+                    }
+                    Ok(Some(last_valid(median, extreme, |v| {
+                        self.validate_one(i, v).is_ok()
+                    })))
+                };
+                let lo = end(f.lo, 0.0, "lo")?;
+                let hi = end(f.hi, 1.0, "hi")?;
+                let t = f.truncated(lo, hi);
+                t.check(&format!("factors[{i}]"))?;
+                Ok(t)
+            }
+        }
     }
 
     /// The scenarios of every run of a row, in run order (cases in job order, seeds within).
@@ -335,4 +516,41 @@ fn check_seed(seed: u64) -> std::result::Result<(), ConfigError> {
         ));
     }
     Ok(())
+}
+
+/// The TOML value a key setting writes: a float, or an integer for an integer key.
+fn key_value(k: &KeySetting, v: f64) -> std::result::Result<toml::Value, ConfigError> {
+    if !k.integer {
+        return Ok(toml::Value::Float(v));
+    }
+    if v.fract() != 0.0 || v.is_nan() || v.abs() >= 9.0e15 {
+        return Err(ConfigError::new(k.key.as_str(), v, "must be an integer"));
+    }
+    Ok(toml::Value::Integer(v as i64))
+}
+
+/// The number `x` as an integer in the order of the numbers (-0 just below +0), so that
+/// bisection on it visits every double between two ends in at most 64 steps.
+fn ordered(x: f64) -> i64 {
+    let b = x.to_bits() as i64;
+    b ^ (((b >> 63) as u64) >> 1) as i64
+}
+
+fn from_ordered(k: i64) -> f64 {
+    f64::from_bits((k ^ (((k >> 63) as u64) >> 1) as i64) as u64)
+}
+
+/// The last number from `good` toward `bad` (valid and invalid ends) for which `valid` holds,
+/// assuming one boundary between them: bisection over the doubles.
+fn last_valid(good: f64, bad: f64, valid: impl Fn(f64) -> bool) -> f64 {
+    let (mut g, mut b) = (i128::from(ordered(good)), i128::from(ordered(bad)));
+    while (b - g).abs() > 1 {
+        let mid = g + (b - g) / 2;
+        if valid(from_ordered(mid as i64)) {
+            g = mid;
+        } else {
+            b = mid;
+        }
+    }
+    from_ordered(g as i64)
 }

@@ -7,7 +7,7 @@ use quadform_model::control::FuzzyConfig;
 use quadform_model::disturbance::DisturbanceKind;
 use quadform_model::error::ConfigError;
 use quadform_model::fuzzy::terms::InputMf;
-use quadform_model::{Channel, Named, Scenario};
+use quadform_model::{keypath, Channel, Named, Scenario};
 use serde::{Deserialize, Serialize};
 
 use crate::factor::Factor;
@@ -86,21 +86,38 @@ pub fn case_output(kind: DisturbanceKind) -> String {
     format!("rmse.{}", kind.name())
 }
 
-/// A model parameter driven by a job factor, over a group of channels.
+/// What a job factor drives: a model parameter over a group of channels (`parameter`,
+/// `channels`, `inputs`), or any numeric scenario key (`key`, a dotted path such as `plant.m`,
+/// `disturbance.wind.w20`, `formation.d`, `fuzzy.z.kp_max` or `disturbance.wind.gust.direction[1]`).
+/// Exactly one of `parameter` and `key` is set.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ModelFactor {
-    /// The job factor whose value sets the parameter.
+    /// The job factor whose value sets the parameter or key.
     pub factor: String,
-    /// Which parameter.
-    pub parameter: ModelParameter,
-    /// The channel group the parameter is set on (non-empty, no repeats).
+    /// Which parameter (with `channels`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parameter: Option<ModelParameter>,
+    /// The channel group the parameter is set on (non-empty, no repeats; `parameter` only).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub channels: Vec<Channel>,
     /// MF parameters only: the inputs whose membership functions change (default both `e` and
     /// `de`: the paper uses one set of terms for both inputs, so one factor moves both).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub inputs: Option<Vec<MfInput>>,
+    /// A numeric scenario key the factor's value is written to (instead of `parameter`). An
+    /// integer key takes integral values only (a `discrete` factor); keys tied to the time grid
+    /// ([`TIME_GRID_KEYS`]) take a `discrete` factor of valid values only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub key: Option<String>,
 }
+
+/// Keys tied to the time grid (the control period is an integer multiple of the physics
+/// step): a factor driving one must be `discrete`, listing valid values.
+pub const TIME_GRID_KEYS: [&str; 2] = ["sim.dt", "ctrl.period"];
+
+/// Keys the target sets itself (from `seeds`, `duration` and `scenarios`).
+const RESERVED_KEYS: [&str; 4] = ["seed", "duration", "disturbance.kind", "disturbance"];
 
 /// An input of a channel's fuzzy system.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -221,7 +238,10 @@ impl ModelFactor {
     /// The (channel, input) pairs this spec sets, channel-major (`e` before `de`); the input
     /// is `e` for parameters that are not per input.
     pub fn targets(&self) -> Vec<(Channel, MfInput)> {
-        let inputs: &[MfInput] = match (&self.inputs, self.parameter.is_mf()) {
+        let Some(parameter) = self.parameter else {
+            return Vec::new();
+        };
+        let inputs: &[MfInput] = match (&self.inputs, parameter.is_mf()) {
             (Some(v), true) => v,
             (_, true) => &[MfInput::E, MfInput::De],
             (_, false) => &[MfInput::E],
@@ -232,12 +252,17 @@ impl ModelFactor {
             .collect()
     }
 
-    /// The dotted scenario keys this spec sets, in [`Self::targets`] order.
+    /// The dotted scenario keys this spec sets, in [`Self::targets`] order (or its `key`).
     pub fn keys(&self) -> Vec<String> {
-        self.targets()
-            .into_iter()
-            .map(|(ch, i)| self.parameter.key(ch, i))
-            .collect()
+        match (&self.key, self.parameter) {
+            (Some(key), _) => vec![key.clone()],
+            (None, Some(p)) => self
+                .targets()
+                .into_iter()
+                .map(|(ch, i)| p.key(ch, i))
+                .collect(),
+            (None, None) => Vec::new(),
+        }
     }
 }
 
@@ -313,30 +338,24 @@ impl ModelTarget {
                     "must name one of the job's [[factors]]",
                 ));
             }
-            let mut seen = HashSet::new();
-            if spec.channels.is_empty() || !spec.channels.iter().all(|c| seen.insert(*c)) {
-                return Err(ConfigError::new(
-                    format!("{field}.channels"),
-                    format!("{:?}", spec.channels),
-                    "must list at least one channel, each once",
-                ));
-            }
-            if let Some(inputs) = &spec.inputs {
-                if !spec.parameter.is_mf() {
+            match (spec.parameter, &spec.key) {
+                (Some(_), Some(key)) => {
                     return Err(ConfigError::new(
-                        format!("{field}.inputs"),
-                        format!("{inputs:?}"),
-                        "applies to the MF parameters (center_shift, width_scale, overlap_ratio) only",
-                    ));
+                        format!("{field}.key"),
+                        key,
+                        "a spec sets either `parameter` (over `channels`) or `key`, not both",
+                    ))
                 }
-                let mut seen = HashSet::new();
-                if inputs.is_empty() || !inputs.iter().all(|c| seen.insert(*c)) {
+                (None, None) => {
                     return Err(ConfigError::new(
-                        format!("{field}.inputs"),
-                        format!("{inputs:?}"),
-                        "must list \"e\", \"de\" or both, each once",
-                    ));
+                        field.clone(),
+                        format!("factor = \"{}\"", spec.factor),
+                        "must set `parameter` (an MF shape or gain bound over `channels`) or \
+                         `key` (a dotted scenario key such as \"plant.m\")",
+                    ))
                 }
+                (None, Some(key)) => check_key(&field, spec, key)?,
+                (Some(parameter), None) => check_parameter(&field, spec, parameter)?,
             }
             for key in spec.keys() {
                 let clash = keys.iter().find(|(k, _)| {
@@ -397,4 +416,68 @@ impl ModelTarget {
             })
             .sum()
     }
+}
+
+/// A `key` spec: no channels or inputs; a well-formed dotted key (array elements as `key[i]`)
+/// that the target does not set itself.
+fn check_key(field: &str, spec: &ModelFactor, key: &str) -> Result<(), ConfigError> {
+    if !spec.channels.is_empty() || spec.inputs.is_some() {
+        return Err(ConfigError::new(
+            format!("{field}.channels"),
+            format!("{:?}", spec.channels),
+            "`channels` and `inputs` apply to `parameter` specs only (a key names its channel)",
+        ));
+    }
+    if keypath::segments(key).is_err() || key.split('.').any(|p| p.trim() != p) {
+        return Err(ConfigError::new(
+            format!("{field}.key"),
+            key,
+            "must be a dotted scenario key (`plant.m`, `disturbance.wind.w20`, `a.b[2]`)",
+        ));
+    }
+    if RESERVED_KEYS
+        .iter()
+        .any(|r| key == *r || (key.starts_with(&format!("{r}.")) && *r != "disturbance"))
+    {
+        return Err(ConfigError::new(
+            format!("{field}.key"),
+            key,
+            "is set from target.model.seeds, duration and scenarios",
+        ));
+    }
+    Ok(())
+}
+
+/// A `parameter` spec: a channel group without repeats; `inputs` for MF parameters only.
+fn check_parameter(
+    field: &str,
+    spec: &ModelFactor,
+    parameter: ModelParameter,
+) -> Result<(), ConfigError> {
+    let mut seen = HashSet::new();
+    if spec.channels.is_empty() || !spec.channels.iter().all(|c| seen.insert(*c)) {
+        return Err(ConfigError::new(
+            format!("{field}.channels"),
+            format!("{:?}", spec.channels),
+            "must list at least one channel, each once",
+        ));
+    }
+    if let Some(inputs) = &spec.inputs {
+        if !parameter.is_mf() {
+            return Err(ConfigError::new(
+                format!("{field}.inputs"),
+                format!("{inputs:?}"),
+                "applies to the MF parameters (center_shift, width_scale, overlap_ratio) only",
+            ));
+        }
+        let mut seen = HashSet::new();
+        if inputs.is_empty() || !inputs.iter().all(|c| seen.insert(*c)) {
+            return Err(ConfigError::new(
+                format!("{field}.inputs"),
+                format!("{inputs:?}"),
+                "must list \"e\", \"de\" or both, each once",
+            ));
+        }
+    }
+    Ok(())
 }

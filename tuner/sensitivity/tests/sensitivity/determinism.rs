@@ -4,7 +4,8 @@
 use quadform_sensitivity::{eval_shard, merge_shards, Shard, Silent};
 
 use crate::fixtures::{
-    analysis_bits, bits2, builtin, morris_job, plan_of, run_builtin, scratch, sobol_job,
+    analysis_bits, bits2, builtin, distributions_job, morris_job, plan_of, run_builtin, scratch,
+    sobol_job,
 };
 
 /// (analysis, design rows, merged shard outputs) as bit patterns.
@@ -16,6 +17,7 @@ fn same_seed_gives_identical_results_on_one_and_two_threads() {
     for toml in [
         sobol_job("ishigami", 512, 31),
         morris_job("sobol_g", 30, 6, 31),
+        distributions_job(256, 31),
     ] {
         let results: Vec<RunBits> = [1, 2]
             .iter()

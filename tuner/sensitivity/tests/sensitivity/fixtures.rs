@@ -56,3 +56,13 @@ pub fn bits2(v: &[Vec<f64>]) -> Vec<Vec<u64>> {
 pub fn analysis_bits(a: &Analysis) -> String {
     serde_json::to_string(&a.to_json()).expect("json")
 }
+
+/// A Sobol job of Ishigami with a normal, a triangular and a discrete factor.
+pub fn distributions_job(samples: usize, seed: u64) -> String {
+    format!(
+        "{}[[factors]]\nname = \"n\"\ndistribution = \"normal\"\nmean = 0.5\nsd = 1.0\n\
+         [[factors]]\nname = \"t\"\ndistribution = \"triangular\"\nlo = -3.0\nmode = 1.0\nhi = 3.0\n\
+         [[factors]]\nname = \"d\"\ndistribution = \"discrete\"\nvalues = [-2.0, -0.5, 1.0, 2.5]\n",
+        sobol_job("ishigami", samples, seed)
+    )
+}

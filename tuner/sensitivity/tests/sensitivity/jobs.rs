@@ -85,7 +85,7 @@ fn model_target_parses_into_factor_specs() {
     };
     assert_eq!(model.preset, "paper");
     assert_eq!(model.factors.len(), 2);
-    assert_eq!(model.factors[1].parameter, ModelParameter::WidthScale);
+    assert_eq!(model.factors[1].parameter, Some(ModelParameter::WidthScale));
     assert_eq!(model.factors[1].channels.len(), 3);
     let plan = plan(&job).expect("plan");
     assert!(
@@ -134,7 +134,13 @@ fn plan_round_trips_through_json_and_refuses_edits() {
     let dir = scratch("plan");
     let plan = plan_of(&sobol_job("ishigami", 32, 77));
     assert_eq!(plan.method(), Method::Sobol);
-    assert!(matches!(plan.design, Design::Sobol(Sobol { samples: 32 })));
+    assert!(matches!(
+        plan.design,
+        Design::Sobol(Sobol {
+            samples: 32,
+            second_order: false
+        })
+    ));
     let path = dir.join("plan.json");
     plan.save(&path).expect("save");
     let back = Plan::load(&path).expect("load");
@@ -200,7 +206,7 @@ fn every_registered_method_plans_analyses_and_writes_its_reports() {
     for choice in Method::CHOICES {
         let method = choice.value;
         let mut job = Job::function(method, TestFunction::Ishigami);
-        job.set_design_size(4);
+        job.set_design_size(16);
         let plan = plan(&job).expect("plan");
         assert_eq!(plan.method(), method);
         assert_eq!(plan.rows.len(), plan.design.row_count(3), "{}", choice.name);

@@ -8,7 +8,9 @@
 
 mod determinism;
 mod fixtures;
+mod given;
 mod jobs;
+mod keys;
 mod methods;
 mod model;
 mod reliability;

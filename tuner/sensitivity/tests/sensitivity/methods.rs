@@ -269,7 +269,8 @@ hi = 2.0
     // Every row is on the 6-level grid of its factor.
     for row in &plan.rows {
         for (x, f) in row.iter().zip(&plan.factors) {
-            let level = (x - f.lo) / (f.hi - f.lo) * 5.0;
+            let (lo, hi) = f.support();
+            let level = (x - lo) / (hi - lo) * 5.0;
             assert!(
                 (level - level.round()).abs() < 1e-9,
                 "{x} is off the grid of {}",
@@ -307,4 +308,163 @@ fn oat_sweeps_follow_the_function() {
     let want =
         s2.iter().copied().fold(f64::MIN, f64::max) - s2.iter().copied().fold(f64::MAX, f64::min);
     assert!((r[0].swing[1] - want).abs() < 1e-12);
+}
+
+// ---------------------------------------------------------------- Sobol second order
+
+/// The Ishigami function's variances in closed form (a = 7, b = 0.1; x uniform on [−π, π]³):
+/// V = a²/8 + b π⁴/5 + b² π⁸/18 + 1/2 and V13 = 8 b² π⁸/225.
+fn ishigami_s13() -> f64 {
+    let (a, b, pi) = (7.0f64, 0.1f64, std::f64::consts::PI);
+    let v = a * a / 8.0 + b * pi.powi(4) / 5.0 + b * b * pi.powi(8) / 18.0 + 0.5;
+    8.0 * b * b * pi.powi(8) / 225.0 / v
+}
+
+#[test]
+fn ishigami_second_order_indices_match_the_closed_form() {
+    let text = sobol_job("ishigami", 1 << 14, 2024).replacen(
+        "[target]",
+        "second_order = true\n[target]",
+        1,
+    );
+    let plan = plan_of(&text);
+    assert_eq!(plan.rows.len(), (1 << 14) * (2 * 3 + 2), "N (2D + 2) rows");
+    let Analysis::Sobol(r) = run_builtin(&plan) else {
+        panic!("sobol")
+    };
+    let r = &r[0];
+    let (s2, conf) = (
+        r.s2.as_ref().expect("S2"),
+        r.s2_conf.as_ref().expect("S2_conf"),
+    );
+    let want = [[f64::NAN, 0.0, ishigami_s13()], [f64::NAN, f64::NAN, 0.0]];
+    assert!((ishigami_s13() - 0.2437).abs() < 5e-5);
+    for (i, k) in [(0, 1), (0, 2), (1, 2)] {
+        let (got, half) = (s2[i][k], conf[i][k]);
+        assert!(
+            (got - want[i][k]).abs() <= half && half > 0.0 && half < 0.1,
+            "S2[{i}][{k}] = {got} ± {half}, closed form {}",
+            want[i][k]
+        );
+    }
+    // Only the upper triangle is defined; S1 and ST still match their closed forms.
+    assert!(s2[1][0].is_nan() && s2[0][0].is_nan() && conf[2][1].is_nan());
+    for (i, (s1, st)) in [(0.3139, 0.5576), (0.4424, 0.4424), (0.0, 0.2437)]
+        .into_iter()
+        .enumerate()
+    {
+        assert!(
+            (r.s1[i] - s1).abs() < 0.01 && (r.st[i] - st).abs() < 0.01,
+            "{r:?}"
+        );
+    }
+    // The JSON has S2 with nulls off the upper triangle; a first-order job has no S2 at all.
+    let json = Analysis::Sobol(vec![r.clone()]).to_json();
+    assert!(json["S2"][0][0].is_null() && json["S2"][0][2].is_number());
+    let plain = run_builtin(&plan_of(&sobol_job("ishigami", 64, 1))).to_json();
+    assert!(plain.get("S2").is_none() && plain.get("convergence").is_none());
+}
+
+#[test]
+fn g_function_indices_match_the_closed_forms_to_second_order() {
+    // G = ∏ g_i with g_i = (|4x − 2| + a_i)/(1 + a_i): V_i = 1/(3 (1 + a_i)²), V = ∏(1 + V_i) − 1,
+    // S1_i = V_i/V, ST_i = V_i ∏_{k≠i}(1 + V_k)/V, and the second-order V_ik = V_i V_k.
+    let a = functions::SOBOL_G_A;
+    let vi: Vec<f64> = a.iter().map(|x| 1.0 / (3.0 * (1.0 + x).powi(2))).collect();
+    let v = vi.iter().map(|x| 1.0 + x).product::<f64>() - 1.0;
+    let text =
+        sobol_job("sobol_g", 1 << 14, 17).replacen("[target]", "second_order = true\n[target]", 1);
+    let plan = plan_of(&text);
+    let Analysis::Sobol(r) = run_builtin(&plan) else {
+        panic!("sobol")
+    };
+    let r = &r[0];
+    for i in 0..8 {
+        let st = vi[i]
+            * (0..8)
+                .filter(|&k| k != i)
+                .map(|k| 1.0 + vi[k])
+                .product::<f64>()
+            / v;
+        assert!((r.s1[i] - vi[i] / v).abs() < 0.02, "S1[{i}] = {}", r.s1[i]);
+        assert!((r.st[i] - st).abs() < 0.02, "ST[{i}] = {}", r.st[i]);
+    }
+    // S12 = V1 V2 / V = (1/3)(1/12)/V ≈ 0.0598, the largest pair.
+    let (s2, conf) = (
+        r.s2.as_ref().expect("S2"),
+        r.s2_conf.as_ref().expect("conf"),
+    );
+    let s12 = vi[0] * vi[1] / v;
+    assert!((s12 - 0.0598).abs() < 5e-4, "{s12}");
+    assert!(
+        (s2[0][1] - s12).abs() <= conf[0][1],
+        "S2[0][1] = {} ± {} vs {s12}",
+        s2[0][1],
+        conf[0][1]
+    );
+    // And an inert pair is zero within its half-width.
+    assert!(
+        s2[5][6].abs() <= conf[5][6],
+        "S2[5][6] = {} ± {}",
+        s2[5][6],
+        conf[5][6]
+    );
+}
+
+#[test]
+fn convergence_reports_the_same_design_at_a_quarter_and_a_half() {
+    let text =
+        sobol_job("ishigami", 4096, 12).replacen("[target]", "convergence = true\n[target]", 1);
+    let plan = plan_of(&text);
+    assert!(plan.convergence);
+    // convergence is an analysis setting: the rows and the job hash are those without it.
+    let plain = plan_of(&sobol_job("ishigami", 4096, 12));
+    assert_eq!((&plan.rows, &plan.job_hash), (&plain.rows, &plain.job_hash));
+    let Analysis::Sobol(r) = run_builtin(&plan) else {
+        panic!("sobol")
+    };
+    let c = r[0].convergence.as_ref().expect("convergence");
+    assert_eq!(c.samples, [1024, 2048, 4096]);
+    // Each column is what a plan of that size and seed gives (the same first points).
+    for (s, n) in c.samples.iter().enumerate() {
+        let Analysis::Sobol(small) = run_builtin(&plan_of(&sobol_job("ishigami", *n, 12))) else {
+            panic!("sobol")
+        };
+        assert_eq!(
+            crate::fixtures::bits(&c.s1[s]),
+            crate::fixtures::bits(&small[0].s1),
+            "N = {n}"
+        );
+        assert_eq!(
+            crate::fixtures::bits(&c.st[s]),
+            crate::fixtures::bits(&small[0].st)
+        );
+    }
+    // A model whose second half of points behaves differently is flagged as unsettled: the
+    // outputs of blocks 2048.. are x2-driven, of the first half x1-driven.
+    let block = 5;
+    let y: Vec<Vec<f64>> = plan
+        .rows
+        .iter()
+        .enumerate()
+        .map(|(row, x)| vec![if row / block < 2048 { x[0] } else { x[1] }])
+        .collect();
+    let Analysis::Sobol(moved) = analyze(&plan, &y).expect("analyze") else {
+        panic!("sobol")
+    };
+    let c = moved[0].convergence.as_ref().expect("convergence");
+    for what in ["S1[x1]", "S1[x2]", "ST[x1]", "ST[x2]"] {
+        assert!(
+            c.unsettled.contains(&what.to_string()),
+            "{what}: {:?}",
+            c.unsettled
+        );
+    }
+    let md = Analysis::Sobol(moved.clone()).to_markdown();
+    assert!(
+        md.contains("Convergence of `y`") && md.contains("**no**"),
+        "{md}"
+    );
+    // The settled Ishigami run flags fewer of its six indices.
+    assert!(r[0].convergence.as_ref().expect("c").unsettled.len() < 4);
 }

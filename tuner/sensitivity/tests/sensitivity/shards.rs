@@ -12,7 +12,9 @@ use quadform_sensitivity::{
     SensitivityError, Shard, Silent,
 };
 
-use crate::fixtures::{analysis_bits, bits2, builtin, morris_job, plan_of, scratch, sobol_job};
+use crate::fixtures::{
+    analysis_bits, bits2, builtin, distributions_job, morris_job, plan_of, scratch, sobol_job,
+};
 
 #[test]
 fn shard_and_merge_equal_the_unsharded_run_exactly() {
@@ -20,6 +22,7 @@ fn shard_and_merge_equal_the_unsharded_run_exactly() {
     for toml in [
         sobol_job("ishigami", 256, 9),
         morris_job("sobol_g", 20, 4, 9),
+        distributions_job(128, 9),
     ] {
         let plan = plan_of(&toml);
         let f = builtin(&plan);
@@ -27,7 +30,13 @@ fn shard_and_merge_equal_the_unsharded_run_exactly() {
         let reference = analyze(&plan, &whole).expect("analyze");
         let n = 3;
         let paths: Vec<PathBuf> = (1..=n)
-            .map(|k| dir.join(format!("{}-{k}.jsonl", plan.method().name())))
+            .map(|k| {
+                dir.join(format!(
+                    "{}-{}-{k}.jsonl",
+                    plan.method().name(),
+                    &plan.job_hash[..8]
+                ))
+            })
             .collect();
         for (k, path) in (1..=n).zip(&paths) {
             let run = eval_shard(&plan, Shard::new(k, n).expect("shard"), path, &f, &Silent)
