@@ -1,7 +1,8 @@
 """tools/dask/run_shards.py driving the real `quadform sensitivity` on Dask clusters of two worker
 processes on 127.0.0.1. Checks: the indices from the sharded cluster run are identical to the
-single-machine run (`quadform sensitivity JOB --json`), every row lands in its shard exactly
-once, a shard that fails half-way is retried and resumes from its file (keeping the rows it had
+single-machine run (`quadform sensitivity JOB --json`), for a built-in function, MF factors of
+the model and factors over scenario keys with non-uniform distributions; every row lands in its
+shard exactly once, a shard that fails half-way is retried and resumes from its file (keeping the rows it had
 written), and failures are reported.
 
 quadform is `$QUADFORM_BIN` (tests/run exports the release binary), else `cargo run --release`."""
@@ -61,6 +62,53 @@ channels = ["roll", "pitch", "yaw"]
 """
 
 
+# Real simulations over scenario keys with non-uniform distributions: a normal mass (truncated
+# to plant.m's valid range when the plan is made), a triangular mean wind, a discrete control
+# period, and an MF factor beside them.
+KEY_JOB = """\
+method = "sobol"
+samples = 4
+seed = 3
+bootstrap = 100
+[[factors]]
+name = "mass"
+distribution = "normal"
+mean = 0.468
+sd = 0.3
+[[factors]]
+name = "wind"
+distribution = "triangular"
+lo = 0.0
+mode = 2.0
+hi = 8.0
+[[factors]]
+name = "period"
+distribution = "discrete"
+values = [0.001, 0.002, 0.004]
+[[factors]]
+name = "shift_z"
+lo = -1.0
+hi = 1.0
+[target.model]
+scenarios = ["nominal", "wind"]
+seeds = [1]
+duration = 1.0
+[[target.model.factors]]
+factor = "mass"
+key = "plant.m"
+[[target.model.factors]]
+factor = "wind"
+key = "disturbance.wind.w20"
+[[target.model.factors]]
+factor = "period"
+key = "ctrl.period"
+[[target.model.factors]]
+factor = "shift_z"
+parameter = "center_shift"
+channels = ["z"]
+"""
+
+
 def quadform(*args: str) -> str:
     done = subprocess.run([*QUADFORM, *args], capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, f"quadform {args} failed: {done.stderr}"
@@ -92,7 +140,9 @@ def check_shards(paths: list[Path], n: int, total: int) -> None:
         assert len(rows) == len(set(rows)), f"shard {k} repeats a row"
 
 
-@pytest.mark.parametrize("job_text", [ISHIGAMI_JOB, MODEL_JOB], ids=["ishigami", "model"])
+@pytest.mark.parametrize(
+    "job_text", [ISHIGAMI_JOB, MODEL_JOB, KEY_JOB], ids=["ishigami", "model", "keys"]
+)
 def test_local_cluster_gives_the_single_machine_indices(tmp_path: Path, job_text: str) -> None:
     job, plan_path, plan = make_plan(tmp_path, job_text)
     paths, merged = run_shards.run_shards(
@@ -103,6 +153,11 @@ def test_local_cluster_gives_the_single_machine_indices(tmp_path: Path, job_text
     # Identical, not close: the merge is exact and the analysis deterministic.
     assert merged == single_machine(job, tmp_path)
     assert json.loads((tmp_path / "report" / "report.json").read_text()) == merged
+    if job_text is KEY_JOB:
+        # The plan holds the mass truncated to plant.m's valid range, every row inside it.
+        mass = plan["factors"][0]
+        assert mass["distribution"] == "normal" and mass["lo"] == 0.001 and 1.2 < mass["hi"] < 1.22
+        assert all(mass["lo"] <= row[0] <= mass["hi"] for row in plan["rows"])
     if job_text is ISHIGAMI_JOB:
         # And the indices are Ishigami's (the analytic total indices), within 1.5 bootstrap
         # half-widths (N = 512 is small).

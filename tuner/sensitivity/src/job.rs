@@ -1,11 +1,13 @@
 //! The TOML job format of a sensitivity analysis (design §18).
 //!
 //! ```toml
-//! method = "sobol"          # "oat" | "morris" | "sobol"
+//! method = "sobol"          # "oat" | "morris" | "sobol" | "delta"
 //! samples = 1024            # sobol: Saltelli base size N (evaluations N (D + 2)), [2, 65536]
+//! second_order = true       # sobol: also S2 (evaluations N (2D + 2)); default false
+//! convergence = true        # sobol: also the indices at N/4 and N/2 (needs N >= 8)
 //! seed = 1                  # design and bootstrap seed (default 1)
-//! bootstrap = 1000          # morris/sobol: bootstrap resamples for the confidence half-widths
-//! confidence = 0.95         # morris/sobol: confidence level of the half-widths, (0, 1)
+//! bootstrap = 1000          # morris/sobol/delta: bootstrap resamples of the half-widths
+//! confidence = 0.95         # morris/sobol/delta: confidence level of the half-widths, (0, 1)
 //! outputs = ["y"]           # names of the model outputs (one or several metrics)
 //!
 //! [target]                  # what is evaluated: a built-in function ...
@@ -17,11 +19,90 @@
 //! hi = 3.141592653589793
 //! ```
 //!
-//! The design keys (`samples`, `trajectories`, `levels`, `nominal`, `bootstrap`, `confidence`)
-//! belong to the methods: each method's file says which it reads, their defaults and ranges
-//! (Morris `trajectories` and `levels`, one-at-a-time `levels` and `nominal`, Sobol
-//! `samples`). A key that does not apply to the method is an error, as is any unknown key. The
-//! quadcopter model is the other target, `[target.model]` ([`ModelTarget`]).
+//! The design keys (`samples`, `trajectories`, `levels`, `nominal`, `second_order`,
+//! `convergence`, `bootstrap`, `confidence`) belong to the methods: each method's file says
+//! which it reads, their defaults and ranges (Morris `trajectories` and `levels`,
+//! one-at-a-time `levels` and `nominal`, Sobol `samples`, `second_order` and `convergence`,
+//! delta `samples`). A key that does not apply to the method is an error, as is any unknown
+//! key. `convergence`, like the bootstrap, is an analysis setting: it changes neither the rows
+//! nor the job hash. A design whose rows and outputs would hold more than [`MAX_VALUES`]
+//! (2^26) numbers is refused, naming its size key and the range that fits.
+//!
+//! # Factors and their distributions
+//!
+//! Each `[[factors]]` entry has a `name` and a `distribution` (default `uniform`); designs are
+//! drawn in the unit cube and mapped through the distribution's inverse CDF
+//! ([`crate::factor`]):
+//!
+//! ```toml
+//! [[factors]]                 # uniform on [lo, hi] (as every earlier job)
+//! name = "shift_att"
+//! lo = -1.0
+//! hi = 1.0
+//! [[factors]]                 # normal; optional lo and/or hi truncate it
+//! name = "mass"
+//! distribution = "normal"
+//! mean = 0.468
+//! sd = 0.05
+//! [[factors]]                 # lognormal: ln x ~ normal(log_mean, log_sd); optional lo, hi
+//! name = "drag"
+//! distribution = "lognormal"
+//! log_mean = -1.386
+//! log_sd = 0.2
+//! [[factors]]                 # triangular on [lo, hi], peak at mode
+//! name = "wind"
+//! distribution = "triangular"
+//! lo = 0.0
+//! mode = 2.0
+//! hi = 8.0
+//! [[factors]]                 # equally likely values, strictly increasing
+//! name = "period"
+//! distribution = "discrete"
+//! values = [0.001, 0.002, 0.004]
+//! ```
+//!
+//! Morris and one-at-a-time put levels at both ends of every factor, so they refuse an
+//! unbounded factor (a normal or lognormal left open); Sobol and delta sample and take any.
+//!
+//! # The model target: factors over scenario keys
+//!
+//! With `[target.model]` ([`ModelTarget`]) every factor drives one or more scenario fields, one
+//! `[[target.model.factors]]` entry each: an MF parameter or gain bound over a channel group
+//! (`parameter`, `channels`, `inputs`), or any numeric scenario key by its dotted path (`key`;
+//! array elements as `a.b[1]`):
+//!
+//! ```toml
+//! method = "sobol"
+//! samples = 256
+//! [target.model]
+//! scenarios = ["nominal", "wind"]
+//! [[target.model.factors]]
+//! factor = "mass"
+//! key = "plant.m"
+//! [[target.model.factors]]
+//! factor = "wind"
+//! key = "disturbance.wind.w20"
+//! [[target.model.factors]]
+//! factor = "period"
+//! key = "ctrl.period"
+//! [[target.model.factors]]
+//! factor = "shift_att"
+//! parameter = "center_shift"
+//! channels = ["roll", "pitch", "yaw"]
+//! ```
+//!
+//! A row's keys and parameters are one patch over the preset and `target.model.set`,
+//! validated once ([`quadform_model::Scenario::with_settings`]). When the plan is made each
+//! factor is tried alone ([`crate::model::ModelEvaluator::resolve_factors`]): a uniform or
+//! triangular factor on a key must be valid at both ends and a discrete one at every value; a
+//! normal or lognormal on a bounded key is truncated to the key's valid range (found by
+//! bisection where the design's extreme value is invalid; `plant.m` becomes [0.001, 1.2151] kg,
+//! the upper end the heaviest vehicle the motors lift), and the plan stores the factor so
+//! truncated. Keys of the time grid (`sim.dt`, `ctrl.period`) and integer keys
+//! (`formation.vehicles`) take discrete factors only. Keys the target sets itself (`seed`,
+//! `duration`, `disturbance.kind`), keys of `target.model.set` and keys another factor drives
+//! are refused, as is a non-numeric key; every error names the factor, key and value. Then every
+//! design row is checked as before.
 //!
 //! [`ModelTarget`]: crate::model::ModelTarget
 

@@ -1,5 +1,8 @@
-//! Sensitivity analysis (SPEC §12): one-at-a-time sweeps, Morris elementary effects and Sobol
-//! indices with bootstrap confidence half-widths.
+//! Sensitivity analysis (SPEC §12): one-at-a-time sweeps, Morris elementary effects, Sobol
+//! indices (first order, total and second order, with a convergence check) and Borgonovo's
+//! moment-independent δ from given data, with bootstrap confidence half-widths. Factors have
+//! distributions ([`factor`]) and, on the model, drive MF parameters or any numeric scenario
+//! key ([`job`] documents the job keys).
 //!
 //! The flow is independent of what is evaluated and of the method:
 //! 1. a TOML [`Job`] is parsed and checked ([`Job::from_toml`]; [`JobRequest`] picks a file, a
@@ -13,7 +16,10 @@
 //!    with i mod N = k − 1, writes JSONL, resumes, and any job array or Dask cluster can run
 //!    the shards), reporting to a [`Progress`] observer;
 //! 4. [`analyze`] (or [`analyze_files`], which merges shard files exactly) gives an
-//!    [`Analysis`], written with [`write_reports`] (report.json, report.md, the method's plot).
+//!    [`Analysis`], written with [`write_reports`] (report.json, report.md, the method's plot,
+//!    each written whole or not at all; [`lock_dir`] keeps other processes out of the output
+//!    directory). [`analyze_with`] analyses a plan's random sample with a given-data method
+//!    (δ on a finished Sobol design's A and B rows).
 //!
 //! Each method is one file of [`methods`] implementing [`SensitivityMethod`] (job keys,
 //! design, analysis, report), registered once in `methods/mod.rs`.

@@ -11,7 +11,9 @@
 //!    ([`ModelFactor::keys`]): `fuzzy.<ch>.{e_mf,de_mf}.{shift,width,overlap}` for the MF
 //!    parameters (both inputs unless the spec's `inputs` says otherwise: the paper uses one set
 //!    of input terms, so a shape factor moves the e and ė terms together), `fuzzy.<ch>.<bound>`
-//!    for gain bounds and normalisation ranges. A row's fields are all written, then the
+//!    for gain bounds and normalisation ranges; a `key` spec writes its factor's value to that
+//!    scenario key (a float, or an integer for an integer key), applied with the others through
+//!    [`Scenario::with_settings`]. A row's fields are all written, then the
 //!    scenario is validated once, so the result does not depend on their order (kp_min may
 //!    move above the preset's kp_max when kp_max moves too).
 //! 3. A run's formation RMSE is the mean over x, y, z of `metrics.aggregate.rmse` (m); a case's

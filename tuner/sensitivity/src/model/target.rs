@@ -30,6 +30,9 @@ use crate::factor::Factor;
 /// parameter = "center_shift"              # see ModelParameter
 /// channels = ["x", "y"]                   # the channel group it applies to
 /// inputs = ["e", "de"]                    # MF parameters: which inputs (default both)
+/// [[target.model.factors]]
+/// factor = "mass"                         # or any numeric scenario key by its dotted path
+/// key = "plant.m"
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
