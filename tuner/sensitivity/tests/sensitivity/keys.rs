@@ -105,6 +105,10 @@ fn key_factors_write_their_keys_as_one_patch() {
     assert_eq!(got, [by_hand("nominal"), by_hand("wind")]);
     assert_eq!(got[1].disturbance.wind.w20, Some(3.25));
     assert_eq!(got[0].formation.vehicles, 4);
+    // job.toml (the job as run) reads back to the same job.
+    let text = job.to_toml().expect("toml");
+    assert!(text.contains("key = \"plant.m\"") && text.contains("distribution = \"normal\""));
+    assert_eq!(Job::from_toml(&text).expect("job.toml reads back"), job);
     // The factors' keys are listed in the report's table of the plan.
     let p = plan(&job).expect("plan");
     let md = quadform_sensitivity::describe_plan(&p);
