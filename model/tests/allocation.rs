@@ -1,224 +1,19 @@
-//! Motor allocation (SPEC §4) against independent references: closed forms, nalgebra's LU of the
-//! mixer, and a brute-force active-set enumeration of the QP.
+//! Motor allocation (design §4) against independent references: closed forms, nalgebra's LU of
+//! the mixer, the unmet-row flags, absurd and non-finite commands, and no allocation on the
+//! feasible path. The QP optimum itself is checked in allocation_qp.rs.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
-use nalgebra::{DMatrix, DVector, Matrix4, Vector4};
+use nalgebra::Vector4;
 use quadform_model::allocation::{AllocMethod, Allocation, Allocator};
 use quadform_model::PlantParams;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-// ---------------------------------------------------------------------------------------------
-// Heap-allocation counter (per thread, so parallel tests do not disturb each other).
-
-struct CountingAlloc;
-
-thread_local! {
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+mod common {
+    pub mod alloc_counter;
+    pub mod qp_reference;
 }
-
-unsafe impl GlobalAlloc for CountingAlloc {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: CountingAlloc = CountingAlloc;
-
-fn allocations() -> u64 {
-    ALLOCATIONS.with(|c| c.get())
-}
-
-// ---------------------------------------------------------------------------------------------
-// The QP of SPEC §4, written out here from the SPEC text (not from the allocator's internals).
-
-const W: [f64; 4] = [100.0, 10.0, 10.0, 1.0];
-const LAMBDA: f64 = 1e-6;
-
-struct Reference {
-    p: PlantParams,
-    b: Matrix4<f64>,
-    /// B̃: rows of B divided by their norms.
-    b_scaled: Matrix4<f64>,
-    row_norm: Vector4<f64>,
-    lower: f64,
-    hover: f64,
-}
-
-impl Reference {
-    fn new(p: PlantParams) -> Self {
-        let b = p.mixer();
-        let row_norm = Vector4::from_fn(|i, _| b.row(i).norm());
-        let b_scaled = Matrix4::from_fn(|i, j| b[(i, j)] / row_norm[i]);
-        let w2 = p.w_max * p.w_max;
-        let lower = p.w_min * p.w_min / w2;
-        let hover = p.m * p.g / (4.0 * p.k * w2);
-        Self {
-            p,
-            b,
-            b_scaled,
-            row_norm,
-            lower,
-            hover,
-        }
-    }
-
-    /// Ũ.
-    fn scaled_command(&self, command: &Vector4<f64>) -> Vector4<f64> {
-        let w2 = self.p.w_max * self.p.w_max;
-        Vector4::from_fn(|i, _| command[i] / (self.row_norm[i] * w2))
-    }
-
-    /// The SPEC objective Σ W_i ((B̃ũ − Ũ)_i)² + λ‖ũ − ũ_hover‖².
-    fn objective(&self, x: &Vector4<f64>, command: &Vector4<f64>) -> f64 {
-        let r = self.b_scaled * x - self.scaled_command(command);
-        (0..4).map(|i| W[i] * r[i] * r[i]).sum::<f64>()
-            + LAMBDA * x.iter().map(|v| (v - self.hover).powi(2)).sum::<f64>()
-    }
-
-    /// Scaled residuals of rows (thrust, roll, pitch, yaw) at ũ.
-    fn residual(&self, x: &Vector4<f64>, command: &Vector4<f64>) -> Vector4<f64> {
-        self.b_scaled * x - self.scaled_command(command)
-    }
-
-    /// Brute force: every one of the 3⁴ active sets (each ũ_j at its lower bound, its upper
-    /// bound, or free); the free ones solve the equality-constrained stationarity system
-    /// M_FF ũ_F = c_F − M_FX ũ_X with nalgebra's LU; feasible candidates only; the least
-    /// objective wins. The QP is strictly convex (M ⪰ I), so this is the global minimum.
-    fn brute_force(&self, command: &Vector4<f64>) -> (Vector4<f64>, f64) {
-        let wm = Matrix4::from_diagonal(&Vector4::from(W));
-        let m = self.b_scaled.transpose() * wm * self.b_scaled + Matrix4::identity() * LAMBDA;
-        let c = self.b_scaled.transpose() * wm * self.scaled_command(command)
-            + Vector4::repeat(LAMBDA * self.hover);
-        let mut best: Option<(Vector4<f64>, f64)> = None;
-        for code in 0..81u32 {
-            // state per motor: 0 lower, 1 upper, 2 free
-            let state: [u32; 4] = [code % 3, (code / 3) % 3, (code / 9) % 3, (code / 27) % 3];
-            let free: Vec<usize> = (0..4).filter(|&j| state[j] == 2).collect();
-            let mut x = Vector4::zeros();
-            for j in 0..4 {
-                x[j] = match state[j] {
-                    0 => self.lower,
-                    1 => 1.0,
-                    _ => 0.0,
-                };
-            }
-            if !free.is_empty() {
-                let n = free.len();
-                let mut mff = DMatrix::zeros(n, n);
-                let mut rhs = DVector::zeros(n);
-                for (a, &i) in free.iter().enumerate() {
-                    rhs[a] = c[i];
-                    for j in 0..4 {
-                        if state[j] != 2 {
-                            rhs[a] -= m[(i, j)] * x[j];
-                        }
-                    }
-                    for (bcol, &j) in free.iter().enumerate() {
-                        mff[(a, bcol)] = m[(i, j)];
-                    }
-                }
-                let Some(sol) = mff.lu().solve(&rhs) else {
-                    continue;
-                };
-                for (a, &i) in free.iter().enumerate() {
-                    x[i] = sol[a];
-                }
-            }
-            if x.iter().any(|&v| v < self.lower - 1e-12 || v > 1.0 + 1e-12) {
-                continue;
-            }
-            let f = self.objective(&x, command);
-            if best.is_none_or(|(_, fb)| f < fb) {
-                best = Some((x, f));
-            }
-        }
-        best.expect("the box is non-empty, so some active set is feasible")
-    }
-
-    /// ũ of an allocation.
-    fn scaled_u(&self, a: &Allocation) -> Vector4<f64> {
-        let w2 = self.p.w_max * self.p.w_max;
-        a.omega.map(|w| w * w / w2)
-    }
-
-    /// Unclipped inverse via nalgebra's LU (independent of the allocator's stored inverse).
-    fn inverse(&self, command: &Vector4<f64>) -> Vector4<f64> {
-        self.b.lu().solve(command).expect("B is invertible")
-    }
-
-    fn feasible(&self, u: &Vector4<f64>) -> bool {
-        let (lo, hi) = (self.p.w_min * self.p.w_min, self.p.w_max * self.p.w_max);
-        u.iter().all(|&v| v >= lo && v <= hi)
-    }
-
-    /// Largest |U_i| achievable per row: thrust 4 k ω_max², roll/pitch l k Δ, yaw 2 b Δ with
-    /// Δ = ω_max² − ω_min².
-    fn row_max(&self) -> Vector4<f64> {
-        let p = &self.p;
-        let d = p.w_max * p.w_max - p.w_min * p.w_min;
-        Vector4::new(
-            4.0 * p.k * p.w_max * p.w_max,
-            p.l * p.k * d,
-            p.l * p.k * d,
-            2.0 * p.b * d,
-        )
-    }
-}
-
-fn unmet_expected(r: &Vector4<f64>) -> [i8; 4] {
-    let mut out = [0i8; 4];
-    for i in 0..4 {
-        out[i] = if r[i] < -1e-6 {
-            1
-        } else if r[i] > 1e-6 {
-            -1
-        } else {
-            0
-        };
-    }
-    out
-}
-
-fn in_bounds(p: &PlantParams, a: &Allocation) -> bool {
-    a.omega
-        .iter()
-        .all(|&w| w.is_finite() && w >= p.w_min && w <= p.w_max)
-        && a.achieved.iter().all(|v| v.is_finite())
-}
-
-/// Random saturating commands: each row drawn over 1.5× its achievable range, kept only when
-/// the unclipped inverse is out of bounds.
-fn saturating_commands(r: &Reference, n: usize, seed: u64) -> Vec<Vector4<f64>> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let max = r.row_max();
-    let mut out = Vec::with_capacity(n);
-    while out.len() < n {
-        let u = Vector4::new(
-            rng.random_range(-0.2..1.5) * max[0],
-            rng.random_range(-1.5..1.5) * max[1],
-            rng.random_range(-1.5..1.5) * max[2],
-            rng.random_range(-1.5..1.5) * max[3],
-        );
-        if !r.feasible(&r.inverse(&u)) {
-            out.push(u);
-        }
-    }
-    out
-}
-
-// ---------------------------------------------------------------------------------------------
+use common::alloc_counter::allocations;
+use common::qp_reference::{in_bounds, saturating_commands, unmet_expected, Reference};
 
 #[test]
 fn hover_command_gives_hover_speeds() {
@@ -292,157 +87,6 @@ fn inverse_method_is_the_clipped_inverse() {
         assert!(!a.used_qp && !a.fallback);
         let res = r.residual(&r.scaled_u(&a), &command);
         assert_eq!(a.unmet, unmet_expected(&res));
-    }
-}
-
-#[test]
-fn qp_objective_matches_brute_force_on_saturating_commands() {
-    let p = PlantParams::default();
-    let r = Reference::new(p.clone());
-    let mut qp = Allocator::new(&p, AllocMethod::Qp);
-    let mut worst: f64 = 0.0;
-    let mut worst_x: f64 = 0.0;
-    for command in saturating_commands(&r, 1200, 2024) {
-        let a = qp.allocate(&command);
-        assert!(a.used_qp && !a.fallback, "{command:?}");
-        assert!(in_bounds(&p, &a));
-        let x = r.scaled_u(&a);
-        let f = r.objective(&x, &command);
-        let (x_ref, f_ref) = r.brute_force(&command);
-        let rel = (f - f_ref) / f_ref;
-        assert!(
-            rel.abs() <= 1e-6,
-            "objective {f} vs brute force {f_ref} (rel {rel:e}) for {command:?}"
-        );
-        worst = worst.max(rel.abs());
-        worst_x = worst_x.max((x - x_ref).amax());
-        // The flags agree with the residual of the answer.
-        assert_eq!(a.unmet, unmet_expected(&r.residual(&x, &command)));
-    }
-    assert_eq!(qp.fallbacks(), 0);
-    eprintln!("worst relative objective error {worst:e}, worst |ũ − ũ_ref| {worst_x:e}");
-}
-
-#[test]
-fn yaw_gives_way_first_at_the_yaw_vertex() {
-    // Thrust, roll and pitch of the vertex u = (max, min, max, min): the largest yaw of the
-    // whole box. Asking for more yaw than that leaves rows 1–3 exactly achievable at the
-    // vertex, and no move away from it can increase yaw, so the optimum is the vertex itself:
-    // rows 1–3 met (scaled residual < 1e-6), only yaw unmet.
-    let p = PlantParams::default();
-    let r = Reference::new(p.clone());
-    let (lo, hi) = (p.w_min * p.w_min, p.w_max * p.w_max);
-    let mut qp = Allocator::new(&p, AllocMethod::Qp);
-    for sign in [1.0, -1.0] {
-        let vertex = if sign > 0.0 {
-            Vector4::new(hi, lo, hi, lo)
-        } else {
-            Vector4::new(lo, hi, lo, hi)
-        };
-        let mut command = r.b * vertex;
-        command[3] *= 3.0;
-        let a = qp.allocate(&command);
-        assert!(a.used_qp && !a.fallback);
-        let expected_unmet = if sign > 0.0 { 1 } else { -1 };
-        assert_eq!(a.unmet, [0, 0, 0, expected_unmet], "{a:?}");
-        for j in 0..4 {
-            // ũ is accurate to ~1e-9 (see the brute-force test): ω to ~1e-5 rad/s at ω_min.
-            assert!(
-                (a.omega[j] - vertex[j].sqrt()).abs() < 1e-4,
-                "{:?}",
-                a.omega
-            );
-        }
-    }
-}
-
-#[test]
-fn yaw_gives_way_first_closed_form_at_hover_thrust() {
-    // Hover thrust, no roll or pitch, yaw beyond the maximum. By the 1↔3 and 2↔4 symmetry the
-    // optimum is ũ = (a, lo, a, lo) (roll and pitch exactly met), with the yaw-reducing pair at
-    // its lower bound and a from the one-dimensional stationarity condition
-    //   a = [W1 (T̃ − lo) + W4 (Ỹ + lo) + 2λh] / (W1 + W4 + 2λ)   (z1 = a + lo, z4 = a − lo).
-    // The thrust row then keeps the residual r1 = −(W4 r4 + 2λ(a − h)) / W1: yaw gives way
-    // 100× more than thrust.
-    let p = PlantParams::default();
-    let r = Reference::new(p.clone());
-    let mut qp = Allocator::new(&p, AllocMethod::Qp);
-    for yaw_factor in [1.2, 2.0, 5.0] {
-        for sign in [1.0, -1.0] {
-            let command = Vector4::new(p.m * p.g, 0.0, 0.0, sign * yaw_factor * r.row_max()[3]);
-            let s = r.scaled_command(&command);
-            let (t, y, lo, h) = (s[0], sign * s[3], r.lower, r.hover);
-            let a_free = (W[0] * (t - lo) + W[3] * (y + lo) + 2.0 * LAMBDA * h)
-                / (W[0] + W[3] + 2.0 * LAMBDA);
-            assert!(a_free > lo && a_free < 1.0);
-            let x_ref = if sign > 0.0 {
-                Vector4::new(a_free, lo, a_free, lo)
-            } else {
-                Vector4::new(lo, a_free, lo, a_free)
-            };
-            // KKT sign for the pair at its lower bound: raising it must not lower the cost.
-            let res_ref = r.residual(&x_ref, &command);
-            let wm = Matrix4::from_diagonal(&Vector4::from(W));
-            let grad =
-                2.0 * r.b_scaled.transpose() * wm * res_ref + 2.0 * LAMBDA * x_ref.map(|v| v - h);
-            let at_lower = if sign > 0.0 { [1, 3] } else { [0, 2] };
-            for j in at_lower {
-                assert!(grad[j] > 0.0);
-            }
-            // Cross-check the closed form with the brute force.
-            let (x_bf, _) = r.brute_force(&command);
-            assert!((x_bf - x_ref).amax() < 1e-12);
-
-            let a = qp.allocate(&command);
-            assert!(a.used_qp && !a.fallback);
-            let x = r.scaled_u(&a);
-            // 1e-6 = the unmet threshold; the QP is accurate to ~1e-9 in ũ.
-            assert!((x - x_ref).amax() < 1e-6, "{x:?} vs {x_ref:?}");
-            let res = r.residual(&x, &command);
-            // Roll and pitch met; yaw unmet in the right direction; thrust only a 1/100 share.
-            assert_eq!(a.unmet[1], 0);
-            assert_eq!(a.unmet[2], 0);
-            assert_eq!(a.unmet[3], if sign > 0.0 { 1 } else { -1 });
-            let thrust_share = -(sign * W[3] * res_ref[3] + 2.0 * LAMBDA * (a_free - h)) / W[0];
-            assert!((res_ref[0] - thrust_share).abs() < 1e-12);
-            assert!((res[0] - thrust_share).abs() < 1e-6);
-            assert!(res[0].abs() < 0.011 * res[3].abs());
-        }
-    }
-}
-
-#[test]
-fn yaw_gives_way_first_for_random_achievable_thrust_roll_pitch() {
-    // Thrust, roll and pitch from a random point of the box (jointly achievable), yaw far
-    // beyond the maximum. Justified tolerance: with z = B̃ũ (B̃ is orthogonal for the '+'
-    // mixer) and ỹ(z1..3) the largest feasible yaw, which is concave and √3-Lipschitz
-    // (each bounding plane has slope ‖B̃_{1:3,j}‖ / |B̃_{4j}| = (√3/2)/(1/2)), optimality of
-    // the QP against the point that meets rows 1–3 exactly gives
-    //   Σ_{i≤3} W_i r_i² ≤ √3 W4 |r4| ‖r_{1:3}‖ + 8λ,
-    // i.e. ‖r_{1:3}‖ ≤ √3 |r4| W4 / min(W1..3) (+ the λ term): rows 1–3 are met up to the
-    // weight ratio while yaw absorbs the shortfall.
-    let p = PlantParams::default();
-    let r = Reference::new(p.clone());
-    let (lo, hi) = (p.w_min * p.w_min, p.w_max * p.w_max);
-    let mut qp = Allocator::new(&p, AllocMethod::Qp);
-    let mut rng = ChaCha8Rng::seed_from_u64(99);
-    for _ in 0..300 {
-        let u = Vector4::from_fn(|_, _| rng.random_range(lo..hi));
-        let sign = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
-        let mut command = r.b * u;
-        command[3] = sign * rng.random_range(1.5..4.0) * r.row_max()[3];
-        let a = qp.allocate(&command);
-        assert!(a.used_qp && !a.fallback);
-        let res = r.residual(&r.scaled_u(&a), &command);
-        assert_eq!(a.unmet[3], if sign > 0.0 { 1 } else { -1 });
-        let r13 = (res[0].powi(2) + res[1].powi(2) + res[2].powi(2)).sqrt();
-        let lhs: f64 = (0..3).map(|i| W[i] * res[i] * res[i]).sum();
-        let rhs = 3f64.sqrt() * W[3] * res[3].abs() * r13 + 8.0 * LAMBDA;
-        assert!(
-            lhs <= rhs * (1.0 + 1e-6) + 1e-9,
-            "{lhs} > {rhs} for {command:?}"
-        );
-        assert!(r13 <= 3f64.sqrt() * res[3].abs() * W[3] / W[1] + 1e-3);
     }
 }
 
@@ -581,29 +225,6 @@ fn results_independent_of_history_and_clone() {
 }
 
 #[test]
-fn other_parameters_still_match_brute_force() {
-    // A heavier vehicle with a wider speed range, w_min = 0 and stronger yaw.
-    let p = PlantParams {
-        m: 0.9,
-        w_min: 0.0,
-        w_max: 1400.0,
-        b: 3e-7,
-        l: 0.3,
-        ..Default::default()
-    };
-    assert!(p.validate().is_ok());
-    let r = Reference::new(p.clone());
-    let mut qp = Allocator::new(&p, AllocMethod::Qp);
-    for command in saturating_commands(&r, 200, 31) {
-        let a = qp.allocate(&command);
-        assert!(in_bounds(&p, &a));
-        let f = r.objective(&r.scaled_u(&a), &command);
-        let (_, f_ref) = r.brute_force(&command);
-        assert!(((f - f_ref) / f_ref).abs() <= 1e-6, "{f} vs {f_ref}");
-    }
-}
-
-#[test]
 fn invalid_parameters_are_rejected() {
     let p = PlantParams {
         w_max: 50.0,
@@ -635,17 +256,21 @@ fn feasible_path_does_not_allocate() {
         assert_eq!(allocations() - before, 0, "{method:?}");
         assert!(sink > 0.0);
     }
-    // The QP path: report what clarabel allocates per solve (not asserted; informational).
+    // The QP path: design §4 documents one allocation per solve inside clarabel (its timer
+    // map). A fresh allocator's first solve makes two, so count after one. If this ever drops
+    // to 0, tighten it here and in step_allocations.rs.
     let mut alloc = Allocator::new(&p, AllocMethod::Qp);
     alloc.allocate(&saturating[0]);
     let before = allocations();
     for c in &saturating {
-        alloc.allocate(c);
+        assert!(alloc.allocate(c).used_qp);
     }
+    let made = allocations() - before;
     eprintln!(
         "QP path: {} heap allocations per solve",
-        (allocations() - before) as f64 / saturating.len() as f64
+        made as f64 / saturating.len() as f64
     );
+    assert_eq!(made, saturating.len() as u64);
 }
 
 #[test]

@@ -4,9 +4,9 @@ use nalgebra::{Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
 use super::formation::{EffortAccumulator, FormationAccumulator};
-use super::integral::Trapezoid;
+use super::integral::TrapezoidIntegral;
+use super::record::{Aggregate, Axes, Effort, FormationMetrics, Metrics, StepAxes, UavMetrics};
 use super::step::{self, StepAccumulator, StepInfo, TIME_TOLERANCE};
-use super::{Aggregate, Axes, Effort, FormationMetrics, Metrics, StepAxes, UavMetrics};
 
 /// What the simulation gives the recorder at every physics sample t_k (k = 0..K, t_0 = 0,
 /// t_K = T). Every slice has one entry per vehicle, in vehicle order (vehicle 1 = leader).
@@ -28,7 +28,7 @@ pub struct Sample<'a> {
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 struct VehicleAccumulator {
     /// Trapezoid integrals of e_a² = (target − position)_a², a = x, y, z (m²·s).
-    squared_error: [Trapezoid; 3],
+    squared_error: [TrapezoidIntegral; 3],
     /// Step accumulators per reference segment and axis, started at the segment's first sample.
     steps: Vec<Option<[StepAccumulator; 3]>>,
 }
@@ -90,7 +90,7 @@ impl MetricsRecorder {
             previous_end = end;
         }
         let vehicle = VehicleAccumulator {
-            squared_error: [Trapezoid::new(); 3],
+            squared_error: [TrapezoidIntegral::new(); 3],
             steps: vec![None; segments.len()],
         };
         Self {

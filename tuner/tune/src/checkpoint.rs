@@ -5,9 +5,10 @@
 //! postcard: format version, job hash, status, the loop's phase with its solver state, the
 //! number of evaluations, the swarm's share and the trace length), `evaluations-<hash>.bin`
 //! (every evaluation as little-endian f64s, cost then u: exact on resume) and the JSONL trace
-//! `trace-<hash>.jsonl` ([`crate::trace`]). The checkpoint is written atomically (temporary
-//! file, fsync, rename) after the records and the trace are on disk, so a resume truncates both
-//! to what it recorded and continues bit for bit. The phase is opaque here: the search loop
+//! `trace-<hash>.jsonl` ([`crate::trace`]). The checkpoint is written whole or not at all
+//! (temporary file in the same directory, fsync, rename, fsync of the directory) after the
+//! records and the trace are on disk, so a resume truncates both to what it recorded (a torn
+//! last trace line of a killed run included) and continues bit for bit. The phase is opaque here: the search loop
 //! ([`crate::search`]) owns it.
 
 use std::fs::{self, File, OpenOptions};
@@ -72,7 +73,8 @@ pub struct Checkpoint<P> {
 /// How a search may start from what its directory holds.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct ResumePolicy {
-    /// Continue from the job's checkpoint (required when an unfinished one exists).
+    /// Continue from the job's checkpoint (required when an unfinished one exists; without
+    /// one, the search starts from the beginning).
     pub resume: bool,
     /// Delete the job's checkpoint, records and trace first.
     pub fresh: bool,
@@ -82,9 +84,8 @@ pub struct ResumePolicy {
 }
 
 /// The checkpoint a search starts from: the job's own when resuming, else a new one at
-/// `init` (with no evaluation). Applies [`ResumePolicy`]: a checkpoint of another job is an
-/// error, a finished job is refused unless reopened, an unfinished one needs `resume`, and
-/// `resume` needs a checkpoint.
+/// `init` (with no evaluation). Applies [`ResumePolicy`] (see [`admit`]); `fresh` first deletes
+/// the job's files.
 pub fn start<P: DeserializeOwned>(
     files: &JobFiles,
     dir: &Path,
@@ -102,45 +103,73 @@ pub fn start<P: DeserializeOwned>(
             }
         }
     }
+    let ck = read::<P>(&files.checkpoint)?;
+    admit(ck.as_ref(), files, dir, job_hash, policy)?;
+    Ok(ck.unwrap_or_else(|| Checkpoint {
+        version: CHECKPOINT_VERSION,
+        job_hash: job_hash.into(),
+        status: SearchStatus::Running,
+        phase: init,
+        rows: 0,
+        swarm_evaluations: 0,
+        trace_bytes: 0,
+    }))
+}
+
+/// What [`start`] would start from, without changing anything: the recorded checkpoint's status
+/// and evaluation count, or `None` when the search starts from the beginning (no checkpoint,
+/// or `fresh`); the refusal `start` would return.
+pub fn survey<P: DeserializeOwned>(
+    files: &JobFiles,
+    dir: &Path,
+    job_hash: &str,
+    policy: ResumePolicy,
+) -> Result<Option<(SearchStatus, u64)>, TuneError> {
+    if policy.fresh {
+        return Ok(None);
+    }
+    let ck = read::<P>(&files.checkpoint)?;
+    admit(ck.as_ref(), files, dir, job_hash, policy)?;
+    Ok(ck.map(|c| (c.status, c.rows)))
+}
+
+/// Whether `policy` may start from the recorded checkpoint `ck`: a checkpoint of another job is
+/// an error, a finished job is refused unless reopened, and an unfinished one needs `resume`.
+/// `resume` without a checkpoint (none was written yet) starts from the beginning.
+fn admit<P>(
+    ck: Option<&Checkpoint<P>>,
+    files: &JobFiles,
+    dir: &Path,
+    job_hash: &str,
+    policy: ResumePolicy,
+) -> Result<(), TuneError> {
     let path = &files.checkpoint;
-    match (read(path)?, policy.resume) {
-        (Some(ck), _) if ck.job_hash != job_hash => Err(TuneError::io(
+    match ck {
+        None => Ok(()),
+        Some(ck) if ck.job_hash != job_hash => Err(TuneError::io(
             path,
             format!("belongs to job {}, not {job_hash}", ck.job_hash),
         )),
-        (Some(ck), _)
-            if ck.status == SearchStatus::Finished
-                && !(policy.resume && policy.reopen_finished) =>
-        {
-            Err(Refusal::Finished {
-                job: job_hash.into(),
-                evaluations: ck.rows,
-                checkpoint: path.clone(),
-                dir: dir.to_path_buf(),
+        Some(ck) if ck.status == SearchStatus::Finished => {
+            if policy.resume && policy.reopen_finished {
+                Ok(())
+            } else {
+                Err(Refusal::Finished {
+                    job: job_hash.into(),
+                    evaluations: ck.rows,
+                    checkpoint: path.clone(),
+                    dir: dir.to_path_buf(),
+                }
+                .into())
             }
-            .into())
         }
-        (Some(ck), false) => Err(Refusal::Unfinished {
+        Some(_) if policy.resume => Ok(()),
+        Some(ck) => Err(Refusal::Unfinished {
             job: job_hash.into(),
             evaluations: ck.rows,
             checkpoint: path.clone(),
         }
         .into()),
-        (None, true) => Err(Refusal::NoCheckpoint {
-            job: job_hash.into(),
-            dir: dir.to_path_buf(),
-        }
-        .into()),
-        (Some(ck), true) => Ok(ck),
-        (None, false) => Ok(Checkpoint {
-            version: CHECKPOINT_VERSION,
-            job_hash: job_hash.into(),
-            status: SearchStatus::Running,
-            phase: init,
-            rows: 0,
-            swarm_evaluations: 0,
-            trace_bytes: 0,
-        }),
     }
 }
 
@@ -167,25 +196,22 @@ fn read<P: DeserializeOwned>(path: &Path) -> Result<Option<Checkpoint<P>>, TuneE
     Ok(Some(ck))
 }
 
-/// Writes the checkpoint `ck` to `path` atomically.
+/// Writes the checkpoint `ck` to `path` whole or not at all: a temporary file in the same
+/// directory, fsync, rename ([`quadform_output::write`]), then an fsync of the directory so
+/// that the rename itself is on disk before the search goes on.
 pub fn save<P: Serialize>(path: &Path, ck: &Checkpoint<P>) -> Result<(), TuneError> {
     let mut bytes = MAGIC.to_vec();
     bytes.extend(
         postcard::to_stdvec(ck)
             .map_err(|e| TuneError::io(path, format!("encoding checkpoint: {e}")))?,
     );
-    write_atomic(path, &bytes)
-}
-
-/// Writes `bytes` to `path` atomically: a temporary file in the same directory, fsync, rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), TuneError> {
-    let tmp = path.with_extension("tmp");
-    let mut f = File::create(&tmp).map_err(|e| TuneError::io(&tmp, e))?;
-    f.write_all(bytes).map_err(|e| TuneError::io(&tmp, e))?;
-    f.sync_all().map_err(|e| TuneError::io(&tmp, e))?;
-    drop(f);
-    fs::rename(&tmp, path).map_err(|e| TuneError::io(path, e))?;
+    quadform_output::write(path, &bytes).map_err(|e| TuneError::io(path, e))?;
     if let Some(dir) = path.parent() {
+        let dir = if dir.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            dir
+        };
         if let Ok(d) = File::open(dir) {
             let _ = d.sync_all();
         }

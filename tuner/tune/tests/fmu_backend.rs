@@ -158,7 +158,7 @@ fn fmu_backend_refuses_an_fmu_whose_start_toml_would_leak_into_the_runs() {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("Leaky.fmu");
     with_start_toml(
-        &quadform_fmu::formation_fmu::start_toml_of(&leaky, "a test"),
+        &quadform_fmu::models::formation::start_toml_of(&leaky, "a test"),
         &path,
     );
     let engine = Engine::open(&Backend::Fmu(path)).unwrap();
