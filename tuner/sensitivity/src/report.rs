@@ -1,5 +1,9 @@
 //! The files of a run (design §12): job.toml and plan.json before evaluating; report.json,
 //! report.md (what was analysed, then the method's tables) and the method's plot after.
+//!
+//! Every file is written whole or not at all (to a temporary file beside it, renamed into
+//! place: a killed run leaves the old file or the new one, never half of one), and a run holds
+//! the lock of its output directory ([`lock_dir`]) so that two processes never write one.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -17,7 +21,17 @@ fn create_dir(dir: &Path) -> Result<()> {
 }
 
 fn write(path: &Path, text: &str) -> Result<()> {
-    std::fs::write(path, text).map_err(|e| SensitivityError::io(path, e))
+    quadform_output::write(path, text).map_err(|e| SensitivityError::io(path, e))
+}
+
+/// Takes the output directory `dir` (created if missing) for this process until the lock is
+/// dropped, and removes the temporary files killed runs left there. A directory another
+/// process holds is refused ([`SensitivityError::Busy`], naming the directory and its lock).
+pub fn lock_dir(dir: &Path) -> Result<quadform_output::DirLock> {
+    quadform_output::DirLock::acquire(dir).map_err(|e| match e {
+        quadform_output::LockError::Busy(_) => SensitivityError::Busy(e.to_string()),
+        quadform_output::LockError::Io(path, source) => SensitivityError::io(path, source),
+    })
 }
 
 /// Writes `job.toml` (the job as run: running it again gives the same plan) and `plan.json`
@@ -37,7 +51,8 @@ pub fn write_reports(dir: &Path, plan: &Plan, analysis: &Analysis) -> Result<Vec
     create_dir(dir)?;
     let json = dir.join("report.json");
     write(&json, &(analysis.to_json_string() + "\n"))?;
-    let png = dir.join(format!("{}.png", plan.method().name()));
+    let method = analysis.method();
+    let png = dir.join(format!("{}.png", method.name()));
     analysis
         .plot(&png, plan.target.value_label())
         .map_err(|e| SensitivityError::Plot {
@@ -46,11 +61,25 @@ pub fn write_reports(dir: &Path, plan: &Plan, analysis: &Analysis) -> Result<Vec
         })?;
     let md = dir.join("report.md");
     let mut text = describe_plan(plan);
+    if method != plan.method() {
+        // A given-data method on another design's rows: say which rows.
+        text = text.replacen(
+            &format!("# Sensitivity analysis ({})", plan.method().name()),
+            &format!("# Sensitivity analysis ({})", method.name()),
+            1,
+        );
+        let _ = writeln!(
+            text,
+            "Analysed with `{}` as given data: the plan's random sample (every row of a random \
+             design, the A and B rows of a Sobol design), no new evaluations.\n",
+            method.name()
+        );
+    }
     text.push_str(&analysis.to_markdown());
     let _ = writeln!(
         text,
         "![{} plot]({})",
-        plan.method().name(),
+        method.name(),
         png.file_name().and_then(|n| n.to_str()).unwrap_or_default()
     );
     write(&md, &text)?;
@@ -104,7 +133,7 @@ pub fn describe_plan(plan: &Plan) -> String {
                 .collect::<Vec<_>>()
                 .join(", "),
         };
-        let _ = writeln!(s, "| {} | [{}, {}] | {} |", f.name, f.lo, f.hi, drives);
+        let _ = writeln!(s, "| {} | {} | {} |", f.name, f.describe(), drives);
     }
     s.push('\n');
     s

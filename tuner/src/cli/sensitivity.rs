@@ -12,8 +12,8 @@ use anyhow::anyhow;
 use indicatif::{ProgressBar, ProgressStyle};
 use quadform_model::Named;
 use quadform_sensitivity::{
-    analyze, analyze_files, plan, write_job, write_reports, Evaluator, Job, JobRequest, JobSource,
-    Plan, Progress, SensitivityError, Shard, DIVERGED_RMSE,
+    analyze, analyze_files_with, lock_dir, plan, write_job, write_reports, Evaluator, Job,
+    JobRequest, JobSource, Method, Plan, Progress, SensitivityError, Shard, DIVERGED_RMSE,
 };
 
 use crate::cli::exit::{CliError, CliResult};
@@ -28,8 +28,9 @@ pub fn run(args: &SensitivityArgs) -> CliResult<()> {
             plan,
             out,
             json,
+            method,
             shards,
-        }) => analyze_command(plan, out.as_deref(), *json, shards),
+        }) => analyze_command(plan, out.as_deref(), *json, shards, *method),
     }
 }
 
@@ -136,6 +137,8 @@ fn paths(written: &[PathBuf]) -> String {
 fn run_job(args: &SensitivityArgs) -> CliResult<()> {
     let job = job_from_args(&args.job)?;
     let plan = plan(&job).map_err(cli_error)?;
+    // One process per output directory, for the whole run.
+    let _lock = lock_dir(&args.out).map_err(cli_error)?;
     let [job_path, _] = write_job(&args.out, &job, &plan).map_err(cli_error)?;
     let start = Instant::now();
     let evaluator = Evaluator::new(&plan).map_err(cli_error)?;
@@ -199,17 +202,22 @@ fn eval_command(plan_path: &Path, shard: &str, out: &Path) -> CliResult<()> {
     Ok(())
 }
 
-/// `quadform sensitivity analyze`: merges the shards and reports.
+/// `quadform sensitivity analyze`: merges the shards and reports, with the plan's method or
+/// `method` (a given-data method on the plan's random sample).
 fn analyze_command(
     plan_path: &Path,
     out: Option<&Path>,
     json: bool,
     shards: &[PathBuf],
+    method: Option<Method>,
 ) -> CliResult<()> {
     let plan = Plan::load(plan_path).map_err(cli_error)?;
-    let analysis = analyze_files(&plan, shards).map_err(cli_error)?;
+    let analysis = analyze_files_with(&plan, shards, method).map_err(cli_error)?;
     let written = match out {
-        Some(dir) => write_reports(dir, &plan, &analysis).map_err(cli_error)?,
+        Some(dir) => {
+            let _lock = lock_dir(dir).map_err(cli_error)?;
+            write_reports(dir, &plan, &analysis).map_err(cli_error)?
+        }
         None => Vec::new(),
     };
     if json {

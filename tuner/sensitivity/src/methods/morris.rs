@@ -74,13 +74,19 @@ impl SensitivityMethod for Morris {
         Key::Confidence,
     ];
     const SIZE: Key = Key::Trajectories;
+    const NEEDS_BOUNDS: bool = true;
+    const SIZE_RANGE: (usize, usize) = (2, 1_000_000);
 
     fn from_keys(keys: &Keys, _factors: &[Factor]) -> Result<Morris> {
         let trajectories = keys.trajectories.unwrap_or(10);
-        if !(2..=1_000_000).contains(&trajectories) {
-            return Err(
-                ConfigError::new("trajectories", trajectories, "must be in [2, 1000000]").into(),
-            );
+        let (min, max) = Self::SIZE_RANGE;
+        if !(min..=max).contains(&trajectories) {
+            return Err(ConfigError::new(
+                "trajectories",
+                trajectories,
+                format!("must be in [{min}, {max}]"),
+            )
+            .into());
         }
         let levels = keys.levels.unwrap_or(4);
         if levels < 2 || !levels.is_multiple_of(2) || levels > 1000 {
@@ -96,6 +102,10 @@ impl SensitivityMethod for Morris {
 
     fn builtin_settings(_point: &[f64]) -> String {
         "trajectories = 20\nlevels = 4\n".to_string()
+    }
+
+    fn size(&self) -> usize {
+        self.trajectories
     }
 
     fn row_count(&self, factors: usize) -> usize {
@@ -140,6 +150,15 @@ impl SensitivityMethod for Morris {
             "Morris, r = {} trajectories, p = {} levels",
             self.trajectories, self.levels
         )
+    }
+
+    fn sample_rows(&self, _factors: usize) -> std::result::Result<Vec<usize>, String> {
+        Err(format!(
+            "its rows are trajectories on a grid of {} levels (each factor takes {} values and \
+             consecutive rows differ in one factor), on which the class densities of a \
+             given-data method are degenerate; use a sobol or delta design",
+            self.levels, self.levels
+        ))
     }
 
     fn analyze(&self, input: &AnalysisInput) -> Result<Vec<MorrisIndices>> {
@@ -207,7 +226,7 @@ impl SensitivityMethod for Morris {
                     sigma,
                     mu_star_conf: half_widths(&reps, d, z),
                     confidence: input.bootstrap.confidence,
-                    evaluations: input.rows.len(),
+                    evaluations: input.evaluations,
                 }
             })
             .collect())

@@ -8,7 +8,10 @@
 
 mod determinism;
 mod fixtures;
+mod given;
 mod jobs;
+mod keys;
 mod methods;
 mod model;
+mod reliability;
 mod shards;
