@@ -37,7 +37,7 @@ fn archives_hold_what_spec_10_lists() {
         assert_eq!(d.cs_identifier.as_deref(), Some(id));
         assert_eq!(d.me_identifier.is_some(), id == "QuadPlant");
         assert!(d.can_get_and_set_state && d.can_serialize_state);
-        assert_eq!(d.log_categories.len(), 5);
+        assert_eq!(d.log_categories.len(), 11);
         let doc = std::fs::read_to_string(fmu.dir().join("documentation/index.html")).unwrap();
         assert!(doc.contains(&d.guid));
     }
@@ -88,14 +88,14 @@ fn xml_guid_is_the_one_the_binary_accepts_and_start_values_move_with_start_toml(
     let mut out = [0];
     assert_eq!(i.get_integer(&[seed], &mut out), Status::Ok);
     assert_eq!(out[0], 42);
-    // No start.toml: the compiled defaults.
+    // No start.toml: refused, naming the file (the compiled defaults would be other values
+    // than the ones the FMU declares).
     std::fs::remove_file(&start).unwrap();
-    let mut j = fmu
+    let e = fmu
         .instantiate("defaults", Interface::CoSimulation, false)
-        .unwrap();
-    assert_eq!(j.enter_initialization_mode(), Status::Ok);
-    assert_eq!(j.get_integer(&[seed], &mut out), Status::Ok);
-    assert_eq!(out[0], 1);
+        .err()
+        .expect("instantiated without start.toml");
+    assert!(e.to_string().contains(&start.display().to_string()), "{e}");
     // A broken start.toml is reported at instantiation.
     std::fs::write(&start, "seed = \"many\"").unwrap();
     let e = fmu
