@@ -1,14 +1,16 @@
-//! Writes .fmu archives: modelDescription.xml, `binaries/linux64/<id>.so`, resources/start.toml,
-//! documentation/index.html and extra/ with a reference result of the default experiment.
-//! Knows no model: each model's `package` (models/) fills the [`FmuContents`].
+//! Writes .fmu archives: modelDescription.xml, `binaries/<platform>/<id>.so`,
+//! resources/start.toml, documentation/index.html and, in extra/, a small reference result of
+//! the default experiment in the layout of FMI-LS-REF ([`LS_REF_VERSION`], a layered-standard
+//! draft, as the Reference FMUs ship it). Knows no model: each model's `package` (models/)
+//! fills the [`FmuContents`].
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use zip::write::SimpleFileOptions;
 
 use crate::model_description::{escape, render};
-use crate::variables::{format_real, VariableTable};
+use crate::variables::{format_real, Causality, VariableTable};
 
 /// Errors while packaging.
 #[derive(Debug, thiserror::Error)]
@@ -32,14 +34,51 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> PackageError + '_ {
     }
 }
 
+/// The platform folder of the binaries this crate builds (FMI 2.0 §2.3). Only linux64 can be
+/// built here; the archive keeps one folder per platform, so more can be added.
+pub const PLATFORM: &str = "linux64";
+
+/// The FMI-LS-REF version whose layout extra/ follows (a draft: 1.0.0-alpha.1, the version
+/// the Reference FMUs declare).
+pub const LS_REF_VERSION: &str = "1.0.0-alpha.1";
+
+/// The folder of FMI-LS-REF in the archive.
+pub const LS_REF_DIR: &str = "extra/org.fmi-standard.fmi-ls-ref";
+
+/// At most this many variables in the shipped reference result (besides time).
+pub const LS_REF_MAX_VARIABLES: usize = 10;
+
+/// The reference result shipped in [`LS_REF_DIR`]: a few outputs of the default experiment.
+pub struct LsRef {
+    /// The full result at every default step: a CSV with a `time` column and every output
+    /// (the test artefact; only [`LsRef::variables`] of it are shipped).
+    pub full_csv: String,
+    /// The outputs shipped, at most [`LS_REF_MAX_VARIABLES`].
+    pub variables: Vec<String>,
+    /// Every how many default steps a row is shipped (the output interval over the step).
+    pub stride: usize,
+}
+
+/// The inputs of the default experiment: every input at its start value.
+fn default_inputs(t: &VariableTable) -> Vec<(String, f64)> {
+    t.vars
+        .iter()
+        .filter(|v| v.causality == Causality::Input)
+        .map(|v| {
+            let x = v.start.as_ref().and_then(|s| s.as_real()).unwrap_or(0.0);
+            (v.name.clone(), x)
+        })
+        .collect()
+}
+
 /// Everything that goes into one FMU.
 pub struct FmuContents<'a> {
     pub table: &'a VariableTable,
     pub start_toml: String,
     /// The shared library (the one cdylib).
     pub library: &'a Path,
-    /// CSV of the default experiment (header + rows).
-    pub reference_csv: String,
+    /// The reference result of the default experiment.
+    pub reference: LsRef,
     /// Extra lines for the documentation page (HTML).
     pub doc_notes: String,
 }
@@ -72,15 +111,25 @@ fn write_archive(c: &FmuContents, name: &str, lib: &[u8], path: &Path) -> Result
     let opts = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
     let xml = render(c.table);
     let doc = documentation(c);
-    let entries: [(String, &[u8]); 5] = [
+    let r = &c.reference;
+    let (out, input, options, manifest) = (
+        ls_ref_result(r, name)?,
+        ls_ref_inputs(c.table),
+        ls_ref_options(c.table, r),
+        ls_ref_manifest(name),
+    );
+    let entries: [(String, &[u8]); 8] = [
         ("modelDescription.xml".into(), xml.as_bytes()),
-        (format!("binaries/linux64/{name}.so"), lib),
+        (format!("binaries/{PLATFORM}/{name}.so"), lib),
         ("resources/start.toml".into(), c.start_toml.as_bytes()),
         ("documentation/index.html".into(), doc.as_bytes()),
         (
-            format!("extra/{name}_reference.csv"),
-            c.reference_csv.as_bytes(),
+            format!("{LS_REF_DIR}/fmi-ls-manifest.xml"),
+            manifest.as_bytes(),
         ),
+        (format!("{LS_REF_DIR}/{name}_out.csv"), out.as_bytes()),
+        (format!("{LS_REF_DIR}/{name}_in.csv"), input.as_bytes()),
+        (format!("{LS_REF_DIR}/{name}_ref.opt"), options.as_bytes()),
     ];
     for (entry, data) in entries {
         z.start_file(entry, opts)?;
@@ -88,6 +137,92 @@ fn write_archive(c: &FmuContents, name: &str, lib: &[u8], path: &Path) -> Result
     }
     z.finish()?;
     Ok(())
+}
+
+/// A CSV header field, quoted (FMI-LS-REF results quote their variable names).
+fn quoted(name: &str) -> String {
+    format!("\"{}\"", name.replace('"', "\"\""))
+}
+
+/// `<Model>_out.csv`: the shipped variables of the full result, every `stride`-th row.
+fn ls_ref_result(r: &LsRef, name: &str) -> Result<String, PackageError> {
+    if r.variables.is_empty() || r.variables.len() > LS_REF_MAX_VARIABLES || r.stride == 0 {
+        return Err(PackageError::Model(format!(
+            "{name}: the reference result ships 1 to {LS_REF_MAX_VARIABLES} variables every n >= 1 rows"
+        )));
+    }
+    let mut lines = r.full_csv.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let mut columns = vec![0];
+    for v in &r.variables {
+        let Some(j) = header.iter().position(|h| h == v) else {
+            return Err(PackageError::Model(format!(
+                "{name}: {v} is not in the reference result"
+            )));
+        };
+        columns.push(j);
+    }
+    let mut csv: Vec<String> = vec![columns
+        .iter()
+        .map(|&j| quoted(header[j]))
+        .collect::<Vec<_>>()
+        .join(",")];
+    for line in lines.step_by(r.stride) {
+        let fields: Vec<&str> = line.split(',').collect();
+        csv.push(
+            columns
+                .iter()
+                .map(|&j| fields.get(j).copied().unwrap_or(""))
+                .collect::<Vec<_>>()
+                .join(","),
+        );
+    }
+    Ok(csv.join("\n") + "\n")
+}
+
+/// `<Model>_in.csv`: the inputs of the default experiment (held constant), at its start and
+/// stop time.
+fn ls_ref_inputs(t: &VariableTable) -> String {
+    let inputs = default_inputs(t);
+    let mut header = vec![quoted("time")];
+    header.extend(inputs.iter().map(|(n, _)| quoted(n)));
+    let mut csv = header.join(",") + "\n";
+    for time in [t.info.default_start, t.info.default_stop] {
+        let mut row = vec![csv_real(time)];
+        row.extend(inputs.iter().map(|(_, v)| csv_real(*v)));
+        csv.push_str(&(row.join(",") + "\n"));
+    }
+    csv
+}
+
+/// `<Model>_ref.opt`: the default experiment's options, in the Reference FMUs' format.
+fn ls_ref_options(t: &VariableTable, r: &LsRef) -> String {
+    let i = &t.info;
+    format!(
+        "StartTime,      {}\nStopTime,       {}\nStepSize,       {}\nRelTol,         {}\nOutputInterval, {}\n",
+        csv_real(i.default_start),
+        csv_real(i.default_stop),
+        csv_real(i.default_step),
+        csv_real(i.default_tolerance.unwrap_or(1e-4)),
+        csv_real(i.default_step * r.stride as f64)
+    )
+}
+
+/// fmi-ls-manifest.xml of FMI-LS-REF [`LS_REF_VERSION`].
+fn ls_ref_manifest(name: &str) -> String {
+    format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiReferences
+    xmlns:fmi-ls="http://fmi-standard.org/fmi-ls-manifest"
+    fmi-ls:fmi-ls-name="org.fmi-standard.fmi-ls-ref"
+    fmi-ls:fmi-ls-version="{LS_REF_VERSION}"
+    fmi-ls:fmi-ls-description="Layered Standard providing information on related files included in an FMU.">
+    <Related type="text/csv" source="{name}_out.csv" role="result" description="Output of the default experiment (a few outputs; the options are in {name}_ref.opt, the inputs in {name}_in.csv)"/>
+    <Related type="text/csv" source="{name}_in.csv" role="other" description="Inputs of the default experiment, held constant"/>
+    <Related type="text/plain" source="{name}_ref.opt" role="other" description="Options of the default experiment: start, stop, step, tolerance, output interval"/>
+</fmiReferences>
+"#
+    )
 }
 
 /// documentation/index.html: what the FMU is and every variable.
@@ -116,8 +251,10 @@ pub fn documentation(c: &FmuContents) -> String {
 <p>{desc}</p>
 <p>FMI 2.0, generated by quadform-fmu {version}; GUID <code>{guid}</code>.
 Start values live in <code>resources/start.toml</code>, read at fmi2Instantiate (an instance
-whose fmuResourceLocation does not lead to it is refused). The reference result of the default experiment
-({start} to {stop} s, step {step} s) is in <code>extra/</code>.</p>
+whose fmuResourceLocation does not lead to it is refused). A reference result of the default
+experiment ({start} to {stop} s, step {step} s: {shipped}) is in
+<code>{ls_ref}/</code>, in the layout of FMI-LS-REF {ls_version} (a layered-standard draft).
+Binaries: <code>binaries/{platform}</code> only.</p>
 {notes}
 <h2>Variables</h2>
 <table><tr><th>name</th><th>vr</th><th>type</th><th>causality</th><th>variability</th><th>unit</th><th>start</th><th>description</th></tr>
@@ -132,7 +269,28 @@ whose fmuResourceLocation does not lead to it is refused). The reference result 
         stop = t.info.default_stop,
         step = t.info.default_step,
         notes = c.doc_notes,
+        shipped = escape(&c.reference.variables.join(", ")),
+        ls_ref = LS_REF_DIR,
+        ls_version = LS_REF_VERSION,
+        platform = PLATFORM,
     )
+}
+
+/// Writes the full reference result beside an FMU built by build-fmu, `<out>/<Model>_reference.csv`
+/// (a test artefact: the FMU ships only [`LsRef::variables`]), atomically.
+pub fn write_full_reference(out: &Path, name: &str, r: &LsRef) -> Result<PathBuf, String> {
+    let path = out.join(format!("{name}_reference.csv"));
+    let tmp = out.join(format!(
+        ".{name}_reference.csv.partial-{}",
+        std::process::id()
+    ));
+    std::fs::write(&tmp, &r.full_csv)
+        .and_then(|()| std::fs::rename(&tmp, &path))
+        .map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            format!("writing {}: {e}", path.display())
+        })?;
+    Ok(path)
 }
 
 /// Shortest round-trip CSV number (`1.0`, `0.468`, `1e-20`).

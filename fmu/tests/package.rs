@@ -1,5 +1,5 @@
-//! The packaged .fmu files: contents, dependencies, GUID agreement, start.toml and the
-//! reference results in extra/.
+//! The packaged .fmu files: contents, size, dependencies, GUID agreement, start.toml and the
+//! reference results (the FMI-LS-REF one in extra/, the full one beside the FMU).
 
 mod common;
 
@@ -27,10 +27,14 @@ fn archives_hold_what_spec_10_lists() {
             format!("binaries/linux64/{id}.so"),
             "resources/start.toml".into(),
             "documentation/index.html".into(),
-            format!("extra/{id}_reference.csv"),
+            "extra/org.fmi-standard.fmi-ls-ref/fmi-ls-manifest.xml".into(),
+            format!("extra/org.fmi-standard.fmi-ls-ref/{id}_out.csv"),
+            format!("extra/org.fmi-standard.fmi-ls-ref/{id}_in.csv"),
+            format!("extra/org.fmi-standard.fmi-ls-ref/{id}_ref.opt"),
         ] {
             assert!(e.contains(&want), "{id}: {want} missing from {e:?}");
         }
+        assert_eq!(e.len(), 8, "{id}: {e:?}");
         let fmu = Fmu::open(&path).unwrap();
         let d = &fmu.description;
         assert_eq!(d.fmi_version, "2.0");
@@ -105,15 +109,14 @@ fn xml_guid_is_the_one_the_binary_accepts_and_start_values_move_with_start_toml(
     assert!(e.to_string().contains("start.toml"), "{e}");
 }
 
-fn reference(fmu: &Fmu, id: &str) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text =
-        std::fs::read_to_string(fmu.dir().join(format!("extra/{id}_reference.csv"))).unwrap();
+/// A CSV with a header row: the (unquoted) names and the rows.
+fn parse_csv(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {
     let mut lines = text.lines();
     let header = lines
         .next()
         .unwrap()
         .split(',')
-        .map(str::to_string)
+        .map(|h| h.trim_matches('"').to_string())
         .collect();
     let rows = lines
         .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
@@ -121,17 +124,130 @@ fn reference(fmu: &Fmu, id: &str) -> (Vec<String>, Vec<Vec<f64>>) {
     (header, rows)
 }
 
+/// Runs the default experiment of `fmu` for `outputs` and checks every row of `rows` against
+/// the run's row at the same time (to 1e-12 relative).
+fn compare_with_a_run(fmu: &Fmu, id: &str, header: &[String], rows: &[Vec<f64>], what: &str) {
+    let mut e = Experiment::default_for(fmu);
+    e.outputs = header[1..].to_vec();
+    let trace = simulate_cs(fmu, &e).unwrap();
+    assert!(!rows.is_empty(), "{id}: {what} is empty");
+    for r in rows {
+        let k = trace
+            .time
+            .iter()
+            .position(|t| (t - r[0]).abs() < 1e-9)
+            .unwrap_or_else(|| panic!("{id} {what}: no step at t = {}", r[0]));
+        assert_close(
+            &trace.rows[k],
+            &r[1..],
+            1e-12,
+            &format!("{id} {what} t = {}", r[0]),
+        );
+    }
+    let last = rows.last().unwrap()[0];
+    assert!(
+        (last - trace.time.last().unwrap()).abs() < 1e-9,
+        "{id} {what} ends at {last}"
+    );
+}
+
+/// Oracle: a run of the packaged FMU through the importer (the reference results were computed
+/// through the Rust API while packaging).
 #[test]
-fn extra_reference_results_equal_a_run_of_the_fmu() {
+fn the_full_reference_beside_the_fmu_equals_a_run_of_it() {
     for (fmu, id) in [(plant(), "QuadPlant"), (formation(), "QuadFormation")] {
-        let (header, rows) = reference(&fmu, id);
-        let mut e = Experiment::default_for(&fmu);
-        e.outputs = header[1..].to_vec();
-        let trace = simulate_cs(&fmu, &e).unwrap();
-        assert_eq!(rows.len(), trace.time.len(), "{id}");
-        for (k, r) in rows.iter().enumerate() {
-            assert_eq!(r[0], trace.time[k]);
-            assert_close(&trace.rows[k], &r[1..], 1e-12, &format!("{id} row {k}"));
+        let text = std::fs::read_to_string(fmu_dir().join(format!("{id}_reference.csv"))).unwrap();
+        let (header, rows) = parse_csv(&text);
+        let outputs = fmu
+            .description
+            .variables
+            .iter()
+            .filter(|v| v.causality == quadform_fmi_import::Causality::Output)
+            .count();
+        assert_eq!(header.len(), outputs + 1, "{id}: every output");
+        let step = fmu.description.default_experiment.step_size.unwrap();
+        let stop = fmu.description.default_experiment.stop_time.unwrap();
+        assert_eq!(rows.len() as f64, (stop / step).round() + 1.0, "{id}");
+        compare_with_a_run(&fmu, id, &header, &rows, "full reference");
+    }
+}
+
+/// Oracle: FMI-LS-REF (the Reference FMUs' layout): a manifest naming the result, at most 10
+/// variables with quoted names, under 1 MB; the values are checked against a run of the FMU.
+#[test]
+fn the_shipped_ls_ref_result_is_small_quoted_and_equals_a_run() {
+    for (fmu, id) in [(plant(), "QuadPlant"), (formation(), "QuadFormation")] {
+        let dir = fmu.dir().join("extra/org.fmi-standard.fmi-ls-ref");
+        let manifest = std::fs::read_to_string(dir.join("fmi-ls-manifest.xml")).unwrap();
+        let doc = roxmltree::Document::parse(&manifest).unwrap();
+        let root = doc.root_element();
+        assert_eq!(root.tag_name().name(), "fmiReferences");
+        let ns = "http://fmi-standard.org/fmi-ls-manifest";
+        assert_eq!(
+            root.attribute((ns, "fmi-ls-name")),
+            Some("org.fmi-standard.fmi-ls-ref")
+        );
+        assert_eq!(
+            root.attribute((ns, "fmi-ls-version")),
+            Some("1.0.0-alpha.1")
+        );
+        let related: Vec<_> = root
+            .children()
+            .filter(|n| n.has_tag_name("Related"))
+            .collect();
+        let result = related
+            .iter()
+            .find(|n| n.attribute("role") == Some("result"))
+            .expect("a result");
+        let source = result.attribute("source").unwrap();
+        assert_eq!(source, format!("{id}_out.csv"));
+        for r in &related {
+            assert!(dir.join(r.attribute("source").unwrap()).is_file(), "{r:?}");
         }
+        let text = std::fs::read_to_string(dir.join(source)).unwrap();
+        assert!(text.len() < 1 << 20, "{id}: {} bytes", text.len());
+        let first = text.lines().next().unwrap();
+        assert!(first.starts_with("\"time\",\""), "{first}");
+        let (header, rows) = parse_csv(&text);
+        assert!(header.len() - 1 <= 10 && header.len() > 2, "{header:?}");
+        compare_with_a_run(&fmu, id, &header, &rows, "LS-REF result");
+        // The options name the default experiment; the inputs are the inputs' start values.
+        let opt = std::fs::read_to_string(dir.join(format!("{id}_ref.opt"))).unwrap();
+        let stop = fmu.description.default_experiment.stop_time.unwrap();
+        assert!(
+            opt.lines().any(
+                |l| l.starts_with("StopTime,") && l[9..].trim().parse::<f64>().unwrap() == stop
+            ),
+            "{opt}"
+        );
+        let (inputs, values) =
+            parse_csv(&std::fs::read_to_string(dir.join(format!("{id}_in.csv"))).unwrap());
+        assert_eq!(values.len(), 2);
+        for (j, name) in inputs.iter().enumerate().skip(1) {
+            assert_eq!(values[0][j], start_real(&fmu, name), "{name}");
+        }
+    }
+}
+
+/// Oracle: the archive's size on disk against issue 13's limit (3 MB, 3·10^6 bytes), and
+/// readelf's section list: no DWARF in the shipped library.
+#[test]
+fn each_fmu_is_under_3_mb_and_its_library_has_no_debug_information() {
+    for (path, fmu) in [(plant_path(), plant()), (formation_path(), formation())] {
+        let size = std::fs::metadata(&path).unwrap().len();
+        assert!(size < 3_000_000, "{}: {size} bytes", path.display());
+        let so = fmu.binary_path(Interface::CoSimulation).unwrap();
+        let out = Command::new("readelf")
+            .arg("-S")
+            .arg(&so)
+            .output()
+            .expect("readelf (binutils) is installed");
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(text.contains(".text"), "{text}");
+        assert!(
+            !text.contains(".debug_"),
+            "{}: debug sections",
+            so.display()
+        );
     }
 }

@@ -15,7 +15,6 @@ import json
 import subprocess
 import sys
 from pathlib import Path
-from zipfile import ZipFile
 
 import numpy as np
 import pytest
@@ -71,8 +70,9 @@ def test_fmpy_validate_finds_no_problems(fmu_dir, name):
 
 
 def reference(fmu_path, name):
-    with ZipFile(fmu_path) as z:
-        text = z.read(f"extra/{name}_reference.csv").decode()
+    """The full reference result build-fmu writes beside the FMU (a test artefact: the FMU
+    itself ships a few of its variables in extra/, FMI-LS-REF)."""
+    text = (Path(fmu_path).parent / f"{name}_reference.csv").read_text()
     rows = list(csv.reader(text.splitlines()))
     header, data = rows[0], np.array(rows[1:], dtype=float)
     return header, data
@@ -86,7 +86,7 @@ def test_default_experiment_runs_and_matches_the_reference_result(formation):
     # The leader reaches the step target (1, 1, 2).
     assert result["uav1.z"][-1] == pytest.approx(2.0, abs=0.05)
     assert result["uav1.x"][-1] == pytest.approx(1.0, abs=0.05)
-    # The reference result in extra/ was computed through the Rust API: same numbers.
+    # The reference result beside the FMU was computed through the Rust API: same numbers.
     header, data = reference(formation, "QuadFormation")
     times = data[:, 0]
     # The CSV has every 0.01 s (the default experiment's step); fmpy widens its output interval

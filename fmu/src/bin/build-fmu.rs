@@ -6,6 +6,11 @@
 //! builds only the rlib for a binary, so when started by cargo (the `CARGO` variable is set)
 //! this first runs `cargo build -p quadform-fmu --lib` in the same profile and target
 //! directory, which is a no-op when the library is up to date and never packages a stale one.
+//!
+//! The FMUs ship the library without debug information: it is copied through
+//! `strip --strip-debug` (binutils) first, so the release profile keeps `debug = 1` for
+//! profiling while each FMU stays under 3 MB. Beside each FMU goes its full reference result,
+//! `<Model>_reference.csv` (a test artefact; the FMU ships a few of its variables).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -108,18 +113,52 @@ fn build_library(cargo: &std::ffi::OsStr, exe_dir: &std::path::Path) -> Result<(
     Ok(())
 }
 
-/// Packages every registered model.
-fn run(p: &BuildPlan) -> Result<(), String> {
-    let target = PackageTarget {
-        out: &p.out,
-        library: &p.library,
-        vehicles: p.vehicles,
-    };
-    for model in MODELS {
-        let path = (model.package)(&target)?;
-        println!("wrote {}", path.display());
+/// A copy of `library` without debug information, at `copy`.
+fn strip_debug(library: &std::path::Path, copy: &std::path::Path) -> Result<(), String> {
+    let strip = std::env::var_os("STRIP").unwrap_or_else(|| "strip".into());
+    let status = std::process::Command::new(&strip)
+        .arg("--strip-debug")
+        .arg("-o")
+        .arg(copy)
+        .arg(library)
+        .status()
+        .map_err(|e| {
+            format!(
+                "cannot run {} to strip the library's debug information: {e} (install binutils)",
+                strip.to_string_lossy()
+            )
+        })?;
+    if !status.success() {
+        return Err(format!(
+            "{} --strip-debug {} failed",
+            strip.to_string_lossy(),
+            library.display()
+        ));
     }
     Ok(())
+}
+
+/// Packages every registered model with the stripped library.
+fn run(p: &BuildPlan) -> Result<(), String> {
+    std::fs::create_dir_all(&p.out).map_err(|e| format!("creating {}: {e}", p.out.display()))?;
+    let stripped = p.out.join(format!(
+        ".libquadform_fmu.stripped-{}.so",
+        std::process::id()
+    ));
+    let result = strip_debug(&p.library, &stripped).and_then(|()| {
+        let target = PackageTarget {
+            out: &p.out,
+            library: &stripped,
+            vehicles: p.vehicles,
+        };
+        for model in MODELS {
+            let path = (model.package)(&target)?;
+            println!("wrote {}", path.display());
+        }
+        Ok(())
+    });
+    let _ = std::fs::remove_file(&stripped);
+    result
 }
 
 fn main() -> ExitCode {

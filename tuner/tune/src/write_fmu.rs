@@ -4,8 +4,9 @@
 //! The shared library is the `fmu:` backend's (exactly what was evaluated), else
 //! `$QUADFORM_FMU_LIBRARY`, else the `libquadform_fmu.so` cargo built together with this
 //! `quadform`. Every archive is checked before it takes its name: opened with the importer, run
-//! for 1 s and compared with its own `extra/` reference result (computed by this process's
-//! model), so a stale or foreign library is reported here, not in the user's FMI tool. The
+//! for 1 s and compared, every output, with the reference result this process's model computed
+//! while packaging it, so a stale or foreign library is reported here, not in the user's FMI
+//! tool. The
 //! same write is tried once on the search base before the search starts.
 //!
 //! The archives are staged beside the target under [`quadform_output::TEMP_PREFIX`] names, so
@@ -66,9 +67,11 @@ impl FmuTarget {
         if let Some(dir) = self.path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|e| self.fail(e.to_string()))?;
         }
-        quadform_fmu::models::formation::package_scenario(s, origin, &self.library, file)
-            .map_err(|m| self.fail(m))?;
-        check(file).map_err(|m| self.fail(format!("{m} (library {})", self.library.display())))
+        let reference =
+            quadform_fmu::models::formation::package_scenario(s, origin, &self.library, file)
+                .map_err(|m| self.fail(m))?;
+        check(file, &reference.full_csv)
+            .map_err(|m| self.fail(format!("{m} (library {})", self.library.display())))
     }
 
     /// `<TEMP_PREFIX><OUT.fmu>.<what>-<pid>` beside the target.
@@ -122,13 +125,11 @@ fn library(out: &Path, engine: &Engine) -> Result<PathBuf, TuneError> {
 }
 
 /// Opens `file`, runs the first [`CHECK_SECONDS`] of its default experiment with no start
-/// value set and compares every output with its extra/ reference result.
-fn check(file: &Path) -> Result<(), String> {
+/// value set and compares every output with `reference` (CSV: time, then every output at
+/// every default step).
+fn check(file: &Path, reference: &str) -> Result<(), String> {
     let fmu = Fmu::open(file).map_err(|e| e.to_string())?;
-    let name = fmu.description.model_name.clone();
-    let text = std::fs::read_to_string(fmu.dir().join(format!("extra/{name}_reference.csv")))
-        .map_err(|e| format!("no reference result: {e}"))?;
-    let mut lines = text.lines();
+    let mut lines = reference.lines();
     let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
     let mut e = Experiment::default_for(&fmu);
     e.stop = CHECK_SECONDS.min(e.stop);

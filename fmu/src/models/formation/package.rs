@@ -8,7 +8,7 @@ use quadform_model::Scenario;
 
 use super::variables::{canonical_scenario, table, MAX_VEHICLES, NAME};
 use crate::model_description::escape;
-use crate::package::{csv_real, write_fmu, FmuContents};
+use crate::package::{csv_real, write_fmu, write_full_reference, FmuContents, LsRef};
 use crate::runtime::PackageTarget;
 
 /// Where the start values of a `build-fmu` FMU come from.
@@ -57,30 +57,47 @@ pub fn reference_csv(scenario: &Scenario, step: f64) -> Result<String, String> {
     Ok(csv)
 }
 
-/// Writes `<out>/QuadFormation.fmu` for `target.vehicles` vehicles with the compiled defaults.
+/// Every how many default steps (0.01 s) the shipped reference result has a row: 0.05 s.
+const REFERENCE_STRIDE: usize = 5;
+
+/// The outputs the shipped reference result holds: every vehicle's position (up to three
+/// vehicles) and the formation's z MSE.
+fn reference_variables(n: usize) -> Vec<String> {
+    let mut v: Vec<String> = (1..=n.min(3))
+        .flat_map(|i| ["x", "y", "z"].map(|a| format!("uav{i}.{a}")))
+        .collect();
+    v.push("mse.z".into());
+    v
+}
+
+/// Writes `<out>/QuadFormation.fmu` for `target.vehicles` vehicles with the compiled defaults,
+/// and the full reference result beside it (`<out>/QuadFormation_reference.csv`, every signal
+/// at every 0.01 s: a test artefact).
 pub fn package(target: &PackageTarget) -> Result<PathBuf, String> {
     let out = target.out;
     std::fs::create_dir_all(out).map_err(|e| format!("creating {}: {e}", out.display()))?;
     let path = out.join(format!("{NAME}.fmu"));
-    package_scenario(
+    let full = package_scenario(
         &canonical_scenario(target.vehicles),
         BUILT_ORIGIN,
         target.library,
         &path,
     )?;
+    write_full_reference(out, NAME, &full)?;
     Ok(path)
 }
 
 /// Writes a QuadFormation.fmu at `path` whose start values (resources/start.toml and the XML)
 /// are `scenario`: a tuned FMU (design §11). `origin` says where the values came from (it heads
 /// start.toml and the documentation page). The vehicle count is the scenario's; the GUID
-/// depends on it alone, so any scenario of that size maps to the binary's table.
+/// depends on it alone, so any scenario of that size maps to the binary's table. Returns the
+/// reference result, of which the FMU ships a few variables.
 pub fn package_scenario(
     scenario: &Scenario,
     origin: &str,
     library: &Path,
     path: &Path,
-) -> Result<(), String> {
+) -> Result<LsRef, String> {
     let n = scenario.formation.count();
     if !(1..=MAX_VEHICLES).contains(&n) {
         return Err(format!(
@@ -98,8 +115,13 @@ pub fn package_scenario(
         table: &t,
         start_toml: start_toml_of(scenario, origin),
         library,
-        reference_csv: csv,
+        reference: LsRef {
+            full_csv: csv,
+            variables: reference_variables(n),
+            stride: REFERENCE_STRIDE,
+        },
         doc_notes: notes,
     };
-    write_fmu(&contents, path).map_err(|e| e.to_string())
+    write_fmu(&contents, path).map_err(|e| e.to_string())?;
+    Ok(contents.reference)
 }

@@ -5,22 +5,34 @@ use std::path::PathBuf;
 
 use super::model::QuadPlant;
 use super::variables::{default_table, start_toml, NAME, STATES};
-use crate::package::{csv_real, write_fmu, FmuContents, PackageError};
+use crate::package::{csv_real, write_fmu, write_full_reference, FmuContents, LsRef, PackageError};
 use crate::runtime::{FmuModel, PackageTarget};
 use crate::variables::{Access, Causality, VariableTable};
 
-/// Writes `<out>/QuadPlant.fmu` with the compiled defaults.
+/// The outputs the shipped reference result holds: position, attitude, velocity, yaw rate.
+pub const REFERENCE_VARIABLES: [&str; 10] = [
+    "x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz", "yaw_rate",
+];
+
+/// Writes `<out>/QuadPlant.fmu` with the compiled defaults, and the full reference result
+/// beside it (`<out>/QuadPlant_reference.csv`, a test artefact).
 pub fn package(target: &PackageTarget) -> Result<PathBuf, String> {
     let table = default_table();
+    let reference = LsRef {
+        full_csv: reference_csv(&table).map_err(|e| e.to_string())?,
+        variables: REFERENCE_VARIABLES.iter().map(|s| s.to_string()).collect(),
+        stride: 1,
+    };
+    let out = target.out;
+    std::fs::create_dir_all(out).map_err(|e| format!("creating {}: {e}", out.display()))?;
+    write_full_reference(out, NAME, &reference)?;
     let contents = FmuContents {
         table: &table,
         start_toml: start_toml(&table)?,
         library: target.library,
-        reference_csv: reference_csv(&table).map_err(|e| e.to_string())?,
+        reference,
         doc_notes: notes(),
     };
-    let out = target.out;
-    std::fs::create_dir_all(out).map_err(|e| format!("creating {}: {e}", out.display()))?;
     let path = out.join(format!("{NAME}.fmu"));
     write_fmu(&contents, &path).map_err(|e| e.to_string())?;
     Ok(path)
