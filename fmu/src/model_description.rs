@@ -4,8 +4,24 @@ use std::fmt::Write;
 
 use crate::logging::LOG_CATEGORIES;
 use crate::variables::{
-    display_unit, format_real, unit, Causality, Initial, ScalarValue, VarType, VariableTable, UNITS,
+    display_unit, format_real, unit, Causality, Initial, ScalarValue, ScalarVariable, VarType,
+    VariableTable, UNITS,
 };
+
+/// ` dependencies="…" dependenciesKind="…"` of an unknown (1-based indices), or nothing when
+/// the variable declares none.
+fn dependencies(v: &ScalarVariable) -> String {
+    let Some(deps) = &v.dependencies else {
+        return String::new();
+    };
+    let indices: Vec<String> = deps.iter().map(|(i, _)| (i + 1).to_string()).collect();
+    let kinds: Vec<&str> = deps.iter().map(|(_, k)| k.xml_name()).collect();
+    format!(
+        r#" dependencies="{}" dependenciesKind="{}""#,
+        indices.join(" "),
+        kinds.join(" ")
+    )
+}
 
 /// XML attribute escaping.
 pub fn escape(s: &str) -> String {
@@ -191,7 +207,8 @@ pub fn render(table: &VariableTable) -> String {
     if !outputs.is_empty() {
         x.push_str("    <Outputs>\n");
         for i in &outputs {
-            let _ = writeln!(x, r#"      <Unknown index="{}"/>"#, i + 1);
+            let deps = dependencies(&table.vars[*i]);
+            let _ = writeln!(x, r#"      <Unknown index="{}"{deps}/>"#, i + 1);
         }
         x.push_str("    </Outputs>\n");
     }
@@ -199,7 +216,8 @@ pub fn render(table: &VariableTable) -> String {
     if !states.is_empty() {
         x.push_str("    <Derivatives>\n");
         for (_, d) in &states {
-            let _ = writeln!(x, r#"      <Unknown index="{}"/>"#, d + 1);
+            let deps = dependencies(&table.vars[*d]);
+            let _ = writeln!(x, r#"      <Unknown index="{}"{deps}/>"#, d + 1);
         }
         x.push_str("    </Derivatives>\n");
     }

@@ -231,14 +231,24 @@ pub fn documentation(c: &FmuContents) -> String {
     let mut rows = String::new();
     for (vr, v) in t.vars.iter().enumerate() {
         let start = v.start.as_ref().map(|s| s.to_text()).unwrap_or_default();
+        let depends = match &v.dependencies {
+            Some(d) if d.is_empty() => "no input".to_string(),
+            Some(d) => d
+                .iter()
+                .map(|(i, _)| t.vars[*i].name.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+            None => String::new(),
+        };
         rows.push_str(&format!(
-            "<tr><td><code>{}</code></td><td>{vr}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            "<tr><td><code>{}</code></td><td>{vr}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
             escape(&v.name),
             v.ty.xml_name(),
             v.causality.xml_name(),
             v.variability.xml_name(),
             v.unit.unwrap_or(""),
             escape(&start),
+            escape(&depends),
             escape(&v.description)
         ));
     }
@@ -257,7 +267,10 @@ experiment ({start} to {stop} s, step {step} s: {shipped}) is in
 Binaries: <code>binaries/{platform}</code> only.</p>
 {notes}
 <h2>Variables</h2>
-<table><tr><th>name</th><th>vr</th><th>type</th><th>causality</th><th>variability</th><th>unit</th><th>start</th><th>description</th></tr>
+<p>"Depends on" is the ModelStructure's dependencies of an output or a state derivative: the
+inputs and continuous states its value is computed from at a communication point or in
+Continuous-Time Mode.</p>
+<table><tr><th>name</th><th>vr</th><th>type</th><th>causality</th><th>variability</th><th>unit</th><th>start</th><th>depends on</th><th>description</th></tr>
 {rows}</table>
 </body></html>
 "#,

@@ -117,6 +117,24 @@ pub fn fmi_settings() -> Vec<ScalarVariable> {
     vec![v]
 }
 
+/// FMI 2.0 `dependenciesKind` (§2.2.8): how an unknown depends on one known.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DependencyKind {
+    /// No particular structure (any function of the known).
+    Dependent,
+    /// Linear with a constant factor (here always the identity).
+    Constant,
+}
+
+impl DependencyKind {
+    pub fn xml_name(self) -> &'static str {
+        match self {
+            DependencyKind::Dependent => "dependent",
+            DependencyKind::Constant => "constant",
+        }
+    }
+}
+
 /// One scalar variable.
 #[derive(Debug, Clone)]
 pub struct ScalarVariable {
@@ -133,6 +151,11 @@ pub struct ScalarVariable {
     pub description: String,
     /// For a state derivative: the table position of its state.
     pub derivative_of: Option<usize>,
+    /// For an output or a state derivative: the knowns (inputs, continuous states; table
+    /// positions, ascending) it depends on at a communication point or in Continuous-Time
+    /// Mode, as ModelStructure declares them (FMI 2.0 §2.2.8). `None` declares nothing (an
+    /// importer must assume every known).
+    pub dependencies: Option<Vec<(usize, DependencyKind)>>,
     pub access: Access,
 }
 
@@ -153,6 +176,7 @@ impl ScalarVariable {
             unit: None,
             description: String::new(),
             derivative_of: None,
+            dependencies: None,
             access: Access::Parameter,
         }
     }
@@ -169,6 +193,7 @@ impl ScalarVariable {
             unit: None,
             description: String::new(),
             derivative_of: None,
+            dependencies: None,
             access: Access::Input(id),
         }
     }
@@ -185,12 +210,20 @@ impl ScalarVariable {
             unit: None,
             description: String::new(),
             derivative_of: None,
+            dependencies: None,
             access: Access::Model(id),
         }
     }
 
     pub fn with_unit(mut self, unit: Option<&'static str>) -> Self {
         self.unit = unit;
+        self
+    }
+
+    /// Declares the knowns this output or derivative depends on (positions in any order).
+    pub fn with_dependencies(mut self, mut deps: Vec<(usize, DependencyKind)>) -> Self {
+        deps.sort_by_key(|d| d.0);
+        self.dependencies = Some(deps);
         self
     }
 

@@ -190,7 +190,11 @@ pub fn table(n: usize, start: &Scenario) -> Result<VariableTable, String> {
                 k as u32,
             )
             .with_unit(unit)
-            .with_description(desc),
+            .with_description(desc)
+            // Inputs set at a communication point take part in the next control update, so
+            // no output depends on them there; the one exception, the t = 0 update (design
+            // §10.2), is an initial-unknown dependency, declared by InitialUnknowns.
+            .with_dependencies(Vec::new()),
         );
     }
     vars.extend(fmi_settings());

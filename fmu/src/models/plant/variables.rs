@@ -7,8 +7,8 @@ use quadform_model::PlantParams;
 
 use crate::runtime::Found;
 use crate::variables::{
-    fmi_settings, Causality, ModelInfo, ScalarValue, ScalarVariable, VarType, Variability,
-    VariableTable,
+    fmi_settings, Causality, DependencyKind, ModelInfo, ScalarValue, ScalarVariable, VarType,
+    Variability, VariableTable,
 };
 
 /// Model identifier and model name.
@@ -98,6 +98,88 @@ pub const INPUTS: [(&str, &str, &str); 7] = [
     ("wind.z", "m/s", "Wind velocity z at the vehicle (world)"),
 ];
 
+/// What each state derivative depends on, in state order: states (`s:` position in
+/// [`STATES`]) and inputs (`i:` position in [`INPUTS`]), read off the equations of both plant
+/// models airborne (model/src/plant.rs): d(position)/dt = velocity and d(angles)/dt = rates
+/// (identities); the accelerations take the attitude, the thrust of all four motors and the
+/// drag on the airspeed along their own axis (d(vz)/dt has no yaw); the angular accelerations
+/// take the rates, the torques of all four motors (and the gyroscopic term) and, in the `full`
+/// model, roll and pitch. Position never enters; wind enters only its axis' acceleration.
+pub const DERIVATIVE_DEPENDENCIES: [&[Dep]; 12] = [
+    &[Dep::S(6)],
+    &[Dep::S(7)],
+    &[Dep::S(8)],
+    &[Dep::S(9)],
+    &[Dep::S(10)],
+    &[Dep::S(11)],
+    &[
+        ATT[0],
+        ATT[1],
+        ATT[2],
+        Dep::S(6),
+        MOT[0],
+        MOT[1],
+        MOT[2],
+        MOT[3],
+        Dep::I(4),
+    ],
+    &[
+        ATT[0],
+        ATT[1],
+        ATT[2],
+        Dep::S(7),
+        MOT[0],
+        MOT[1],
+        MOT[2],
+        MOT[3],
+        Dep::I(5),
+    ],
+    &[
+        ATT[0],
+        ATT[1],
+        Dep::S(8),
+        MOT[0],
+        MOT[1],
+        MOT[2],
+        MOT[3],
+        Dep::I(6),
+    ],
+    &ROTATION,
+    &ROTATION,
+    &ROTATION,
+];
+
+/// A known a derivative depends on: a state or an input, by position in its list.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Dep {
+    S(usize),
+    I(usize),
+}
+
+const ATT: [Dep; 3] = [Dep::S(3), Dep::S(4), Dep::S(5)];
+const MOT: [Dep; 4] = [Dep::I(0), Dep::I(1), Dep::I(2), Dep::I(3)];
+const ROTATION: [Dep; 9] = [
+    Dep::S(3),
+    Dep::S(4),
+    Dep::S(9),
+    Dep::S(10),
+    Dep::S(11),
+    MOT[0],
+    MOT[1],
+    MOT[2],
+    MOT[3],
+];
+
+impl Dep {
+    /// The known's table position.
+    pub fn position(self) -> usize {
+        match self {
+            Dep::S(k) => pos::STATES + k,
+            Dep::I(k) => pos::INPUTS + k,
+        }
+    }
+}
+
 /// Number of event indicators declared (ground contact).
 pub const EVENT_INDICATORS: usize = 1;
 
@@ -175,11 +257,13 @@ pub fn default_table() -> VariableTable {
                 .with_description(*desc),
         );
     }
+    // An output is its own state: it depends on no input, and on itself as a state (ME).
     for (i, (name, unit, desc)) in STATES.iter().enumerate() {
         vars.push(
             ScalarVariable::output(*name, VarType::Real, Variability::Continuous, i as u32)
                 .with_unit(Some(unit))
-                .with_description(*desc),
+                .with_description(*desc)
+                .with_dependencies(vec![(pos::STATES + i, DependencyKind::Constant)]),
         );
     }
     for (i, (name, _, _)) in STATES.iter().enumerate() {
@@ -190,7 +274,20 @@ pub fn default_table() -> VariableTable {
             (12 + i) as u32,
         )
         .with_unit(Some(DER_UNITS[i]))
-        .with_description(format!("Time derivative of {name}"));
+        .with_description(format!("Time derivative of {name}"))
+        .with_dependencies(
+            DERIVATIVE_DEPENDENCIES[i]
+                .iter()
+                .map(|d| {
+                    let kind = if i < 6 {
+                        DependencyKind::Constant
+                    } else {
+                        DependencyKind::Dependent
+                    };
+                    (d.position(), kind)
+                })
+                .collect(),
+        );
         v.causality = Causality::Local;
         v.derivative_of = Some(pos::STATES + i);
         vars.push(v);
