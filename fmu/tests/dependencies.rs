@@ -177,7 +177,7 @@ fn quadplant_derivatives_depend_on_what_it_declares_at_random_airborne_states() 
 }
 
 #[test]
-fn quadplant_outputs_depend_on_no_input_and_each_on_its_own_state() {
+fn quadplant_outputs_depend_on_no_input_and_each_state_output_on_its_own_state() {
     let fmu = plant();
     let (outputs, _) = declared(&fmu);
     let out_vrs: Vec<u32> = STATES.iter().map(|n| fmu.vr(n).unwrap()).collect();
@@ -198,8 +198,16 @@ fn quadplant_outputs_depend_on_no_input_and_each_on_its_own_state() {
     assert_eq!(cs.get_real(&out_vrs, &mut base), Status::Ok);
     let mut measured: Declared = STATES
         .iter()
+        .chain(["grounded"].iter())
         .map(|s| (s.to_string(), BTreeSet::new()))
         .collect();
+    let grounded = fmu.vr("grounded").unwrap();
+    let read_grounded = |i: &mut Instance| {
+        let mut g = [false];
+        assert_eq!(i.get_boolean(&[grounded], &mut g), Status::Ok);
+        g[0]
+    };
+    let g0 = read_grounded(&mut cs);
     for (j, vr) in input_vrs.iter().enumerate() {
         assert_eq!(
             cs.set_real(&[*vr], &[[600.0, 600.0, 600.0, 600.0, 3.0, 3.0, 3.0][j]]),
@@ -212,12 +220,19 @@ fn quadplant_outputs_depend_on_no_input_and_each_on_its_own_state() {
                 measured.get_mut(*s).unwrap().insert(INPUTS[j].to_string());
             }
         }
+        if read_grounded(&mut cs) != g0 {
+            measured
+                .get_mut("grounded")
+                .unwrap()
+                .insert(INPUTS[j].to_string());
+        }
     }
     // Model Exchange: setting the states moves exactly the output of each state.
     let mut me = me_plant(&fmu, "paper");
     let x0: Vec<f64> = (0..12).map(|k| 0.1 * k as f64 + 1.0).collect();
     assert_eq!(me.set_continuous_states(&x0), Status::Ok);
     assert_eq!(me.get_real(&out_vrs, &mut base), Status::Ok);
+    let g0 = read_grounded(&mut me);
     for j in 0..12 {
         let mut x = x0.clone();
         x[j] += 0.5;
@@ -229,8 +244,14 @@ fn quadplant_outputs_depend_on_no_input_and_each_on_its_own_state() {
                 measured.get_mut(*s).unwrap().insert(STATES[j].to_string());
             }
         }
+        if read_grounded(&mut me) != g0 {
+            measured
+                .get_mut("grounded")
+                .unwrap()
+                .insert(STATES[j].to_string());
+        }
     }
-    assert_eq!(outputs.len(), 12);
+    assert_eq!(outputs.len(), 13);
     for (unknown, got) in &measured {
         assert_eq!(got, &outputs[unknown], "{unknown}: measured vs declared");
     }

@@ -162,9 +162,12 @@ fn the_full_reference_beside_the_fmu_equals_a_run_of_it() {
             .description
             .variables
             .iter()
-            .filter(|v| v.causality == quadform_fmi_import::Causality::Output)
+            .filter(|v| {
+                v.causality == quadform_fmi_import::Causality::Output
+                    && v.ty == quadform_fmi_import::VarType::Real
+            })
             .count();
-        assert_eq!(header.len(), outputs + 1, "{id}: every output");
+        assert_eq!(header.len(), outputs + 1, "{id}: every Real output");
         let step = fmu.description.default_experiment.step_size.unwrap();
         let stop = fmu.description.default_experiment.stop_time.unwrap();
         assert_eq!(rows.len() as f64, (stop / step).round() + 1.0, "{id}");

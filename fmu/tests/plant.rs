@@ -146,6 +146,68 @@ fn ground_contact_touch_down_and_lift_off_agree_in_cs_and_me() {
     }
 }
 
+/// The `grounded` output follows the contact (oracle: the trajectory itself, z = 0 and at rest
+/// while grounded, read through the same interface), in CS; off by default it stays false.
+#[test]
+fn the_grounded_output_is_true_exactly_while_the_vehicle_rests_on_the_ground() {
+    let fmu = plant();
+    let grounded = fmu.vr("grounded").unwrap();
+    let z = fmu.vr("z").unwrap();
+    let motors: Vec<u32> = (1..=4)
+        .map(|i| fmu.vr(&format!("motor.w{i}")).unwrap())
+        .collect();
+    let mut i = fmu
+        .instantiate("g", Interface::CoSimulation, false)
+        .unwrap();
+    assert_eq!(
+        i.set_boolean(&[fmu.vr("plant.ground_contact").unwrap()], &[true]),
+        Status::Ok
+    );
+    assert_eq!(
+        i.set_real(&[fmu.vr("initial.z").unwrap()], &[0.2]),
+        Status::Ok
+    );
+    assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
+    assert_eq!(i.enter_initialization_mode(), Status::Ok);
+    assert_eq!(i.exit_initialization_mode(), Status::Ok);
+    assert_eq!(i.set_real(&motors, &[300.0; 4]), Status::Ok);
+    let mut seen = (false, false);
+    let mut t = 0.0;
+    for k in 0..300 {
+        if k == 150 {
+            assert_eq!(i.set_real(&motors, &[700.0; 4]), Status::Ok);
+        }
+        assert_eq!(i.do_step(t, 0.01, true), Status::Ok);
+        t += 0.01;
+        let mut g = [false];
+        let mut h = [0.0];
+        assert_eq!(i.get_boolean(&[grounded], &mut g), Status::Ok);
+        assert_eq!(i.get_real(&[z], &mut h), Status::Ok);
+        // Grounded means on the ground; airborne means above it (touch-down sets z = 0).
+        assert_eq!(
+            g[0],
+            h[0] == 0.0,
+            "t = {t}: grounded {} at z = {}",
+            g[0],
+            h[0]
+        );
+        if g[0] {
+            seen.0 = true;
+        } else if seen.0 {
+            seen.1 = true;
+        }
+    }
+    assert!(seen.0 && seen.1, "touched down and lifted off: {seen:?}");
+    // Ground contact off (the default): never grounded, even below z = 0.
+    let mut j = cs_instance(&fmu);
+    assert_eq!(j.set_real(&motors, &[100.0; 4]), Status::Ok);
+    run(&mut j, 0.0, 1.0, 0.01);
+    let (mut g, mut h) = ([true], [0.0]);
+    assert_eq!(j.get_boolean(&[grounded], &mut g), Status::Ok);
+    assert_eq!(j.get_real(&[z], &mut h), Status::Ok);
+    assert!(!g[0] && h[0] < 0.0, "{g:?} {h:?}");
+}
+
 fn cs_instance(fmu: &Fmu) -> Instance {
     let mut i = fmu
         .instantiate("p", Interface::CoSimulation, false)

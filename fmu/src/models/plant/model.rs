@@ -368,6 +368,14 @@ impl FmuModel for QuadPlant {
         Ok(())
     }
 
+    /// `grounded` ([`super::variables::GROUNDED_ID`]).
+    fn get_boolean(&self, id: u32) -> Result<bool, Unsupported> {
+        match id {
+            super::variables::GROUNDED_ID => Ok(self.grounded),
+            _ => Err(Unsupported::Output(crate::variables::VarType::Boolean)),
+        }
+    }
+
     fn set_tunables(&mut self, values: &[ScalarValue]) -> Result<(), String> {
         self.set_params(params_from(values)?);
         Ok(())

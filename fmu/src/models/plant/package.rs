@@ -7,7 +7,7 @@ use super::model::QuadPlant;
 use super::variables::{default_table, start_toml, NAME, STATES};
 use crate::package::{csv_real, write_fmu, write_full_reference, FmuContents, LsRef, PackageError};
 use crate::runtime::{FmuModel, PackageTarget};
-use crate::variables::{Access, Causality, VariableTable};
+use crate::variables::{Access, Causality, VarType, VariableTable};
 
 /// The outputs the shipped reference result holds: position, attitude, velocity, yaw rate.
 pub const REFERENCE_VARIABLES: [&str; 10] = [
@@ -47,7 +47,7 @@ pub fn reference_csv(table: &VariableTable) -> Result<String, PackageError> {
     let outputs: Vec<(String, u32)> = table
         .vars
         .iter()
-        .filter(|v| v.causality == Causality::Output)
+        .filter(|v| v.causality == Causality::Output && v.ty == VarType::Real)
         .filter_map(|v| match v.access {
             Access::Model(id) => Some((v.name.clone(), id)),
             _ => None,
@@ -78,7 +78,7 @@ pub fn reference_csv(table: &VariableTable) -> Result<String, PackageError> {
 /// Notes on the QuadPlant documentation page.
 pub fn notes() -> String {
     format!(
-        "<h2>Use</h2><p>Inputs <code>motor.w1..w4</code> (rad/s; start at hover, clamped to [w_min, w_max]) and <code>wind.*</code>; outputs the 12 states. Co-Simulation integrates with classical RK4 at the fixed step <code>sim.dt</code> (any communication step; an off-grid point gets one shortened step). Model Exchange exposes the {n} continuous states for a variable-step solver. Ground contact (<code>plant.ground_contact</code>, off by default) makes z an event indicator (k&#931;&#969;&#178; &#8722; m g while grounded).</p>",
+        "<h2>Use</h2><p>Inputs <code>motor.w1..w4</code> (rad/s; start at hover, clamped to [w_min, w_max]) and <code>wind.*</code>; outputs the 12 states and <code>grounded</code>. Co-Simulation integrates with classical RK4 at the fixed step <code>sim.dt</code> (any communication step; an off-grid point gets one shortened step). Model Exchange exposes the {n} continuous states for a variable-step solver. Ground contact (<code>plant.ground_contact</code>, off by default) makes z an event indicator (k&#931;&#969;&#178; &#8722; m g while grounded).</p>",
         n = STATES.len()
     )
 }

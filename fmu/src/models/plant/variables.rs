@@ -180,6 +180,10 @@ impl Dep {
     }
 }
 
+/// The model's number for the `grounded` output (0..11 are the states, 12..23 the
+/// derivatives).
+pub const GROUNDED_ID: u32 = 24;
+
 /// Number of event indicators declared (ground contact).
 pub const EVENT_INDICATORS: usize = 1;
 
@@ -193,9 +197,11 @@ pub mod pos {
     pub const INPUTS: usize = 32;
     pub const STATES: usize = 39;
     pub const DERIVATIVES: usize = 51;
+    /// The Boolean output `grounded`.
+    pub const GROUNDED: usize = 63;
     /// `fmu.max_step` (design §10.1).
-    pub const MAX_STEP: usize = 63;
-    pub const COUNT: usize = 64;
+    pub const MAX_STEP: usize = 64;
+    pub const COUNT: usize = 65;
 }
 
 /// The QuadPlant table with compiled defaults.
@@ -292,6 +298,14 @@ pub fn default_table() -> VariableTable {
         v.derivative_of = Some(pos::STATES + i);
         vars.push(v);
     }
+    // Changes only at the touch-down and lift-off events; between them it depends on nothing.
+    vars.push(
+        ScalarVariable::output("grounded", VarType::Boolean, Variability::Discrete, GROUNDED_ID)
+            .with_description(
+                "True while the vehicle rests on the ground (plant.ground_contact on: from touch-down until the thrust exceeds the weight); always false with ground contact off",
+            )
+            .with_dependencies(Vec::new()),
+    );
     vars.extend(fmi_settings());
     debug_assert_eq!(vars.len(), pos::COUNT);
     VariableTable {
