@@ -87,3 +87,39 @@ fn the_standard_log_categories_are_declared() {
         );
     }
 }
+
+/// Issue 13, item 8: no description and no documentation page inside an FMU points to a
+/// document outside it. Oracle: the markers such pointers take in this project (design and
+/// specification sections, equation and table numbers of the paper, the README, web links).
+#[test]
+fn no_text_inside_an_fmu_points_to_a_document_outside_it() {
+    let markers = [
+        "design §",
+        "SPEC",
+        "README",
+        "docs/",
+        "Eq. ",
+        "Table ",
+        "http://",
+        "https://",
+    ];
+    for fmu in [plant(), formation()] {
+        for file in ["modelDescription.xml", "documentation/index.html"] {
+            let text = std::fs::read_to_string(fmu.dir().join(file)).unwrap();
+            for m in markers {
+                if let Some(at) = text.find(m) {
+                    let from = text[..at]
+                        .char_indices()
+                        .rev()
+                        .nth(60)
+                        .map_or(0, |(i, _)| i);
+                    panic!(
+                        "{} {file}: '{m}' in …{}…",
+                        fmu.description.model_name,
+                        &text[from..(at + 20).min(text.len())]
+                    );
+                }
+            }
+        }
+    }
+}

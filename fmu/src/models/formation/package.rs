@@ -12,7 +12,7 @@ use crate::package::{csv_real, write_fmu, write_full_reference, FmuContents, LsR
 use crate::runtime::PackageTarget;
 
 /// Where the start values of a `build-fmu` FMU come from.
-const BUILT_ORIGIN: &str = "the default preset (design §13), as built by build-fmu";
+const BUILT_ORIGIN: &str = "the default preset (nominal case, fuzzy controller, step reference, seed 1, 60 s), as built by build-fmu";
 
 /// `origin` as one line: control characters become spaces.
 fn one_line(origin: &str) -> String {
@@ -108,7 +108,7 @@ pub fn package_scenario(
     let t = table(n, scenario)?;
     let csv = reference_csv(scenario, t.info.default_step)?;
     let notes = format!(
-        "<h2>Use</h2><p>{n} vehicles (fixed when built). Every scalar scenario setting is a parameter (<code>controller</code>, <code>seed</code>, <code>disturbance.kind</code>, gains, fuzzy bounds, MF centers, <code>sim.dt</code>, <code>ctrl.period</code>, ...); <code>config</code> takes TOML for the rest. Any positive communication step works: the FMU steps its 1 ms RK4 grid and takes one shortened step to an off-grid point. A diverged run returns fmi2Discard; fmi2GetRealStatus(fmi2LastSuccessfulTime) tells how far it got.</p><p>Outputs after a step hold the state at that time and the controller outputs of the update there (design §15).</p><p>Start values: {}.</p>",
+        "<h2>Use</h2><p>{n} vehicles (fixed when built). Every scalar scenario setting is a parameter (<code>controller</code>, <code>seed</code>, <code>disturbance.kind</code>, gains, fuzzy bounds, MF centers, <code>sim.dt</code>, <code>ctrl.period</code>, ...); <code>config</code> takes TOML for the rest. Any positive communication step works: the FMU steps its 1 ms RK4 grid and takes one shortened step to an off-grid point. A diverged run returns fmi2Discard; fmi2GetRealStatus(fmi2LastSuccessfulTime) tells how far it got.</p><p>Outputs after a step hold the state at that time and the controller outputs of the update there (a control update at a control instant t uses the state at t).</p><p>Start values: {}.</p>",
         escape(&one_line(origin))
     );
     let contents = FmuContents {

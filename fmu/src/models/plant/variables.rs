@@ -227,7 +227,7 @@ pub fn default_table() -> VariableTable {
             ScalarValue::String("paper".into()),
             Variability::Fixed,
         )
-        .with_description("Equations of motion: paper (Eq. 2 as printed) or full (Newton-Euler)"),
+        .with_description("Equations of motion: paper (the published equations, Euler rates standing in for body rates) or full (Newton-Euler)"),
     );
     vars.push(
         ScalarVariable::parameter(
@@ -235,7 +235,7 @@ pub fn default_table() -> VariableTable {
             ScalarValue::Boolean(false),
             Variability::Fixed,
         )
-        .with_description("Ground contact at z = 0 (touch-down and lift-off, design §15)"),
+        .with_description("Ground contact at z = 0: touch-down holds the vehicle level at rest, lift-off when the thrust exceeds the weight"),
     );
     vars.push(
         ScalarVariable::parameter("sim.dt", ScalarValue::Real(1e-3), Variability::Fixed)
@@ -311,7 +311,7 @@ pub fn default_table() -> VariableTable {
     VariableTable {
         info: ModelInfo {
             name: NAME,
-            description: "One quadcopter's 6-DOF plant (design §2): motor speeds and wind in, 12 states out; Co-Simulation (fixed-step RK4) and Model Exchange".into(),
+            description: "One quadcopter's 6-DOF plant: motor speeds and wind in, 12 states and the ground contact out; Co-Simulation (fixed-step RK4) and Model Exchange".into(),
             model_exchange: true,
             number_of_event_indicators: EVENT_INDICATORS,
             default_start: 0.0,
