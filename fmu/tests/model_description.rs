@@ -123,3 +123,43 @@ fn no_text_inside_an_fmu_points_to_a_document_outside_it() {
         }
     }
 }
+
+/// The gains QuadFormation takes as parameters carry the units of the scheduled gains it
+/// outputs (oracle: the outputs' units, declared separately from the parameters'), and the
+/// normalisation ranges the unit of their channel's error (m or rad) and rate.
+#[test]
+fn gain_parameters_have_the_units_of_the_scheduled_gain_outputs() {
+    let fmu = formation();
+    let unit = |n: &str| {
+        fmu.variable(n)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .unit
+            .clone()
+            .unwrap_or_default()
+    };
+    for ch in ["x", "y", "z", "roll", "pitch", "yaw"] {
+        for g in ["kp", "ki", "kd"] {
+            assert_eq!(
+                unit(&format!("pid.{ch}.{g}")),
+                unit(&format!("uav1.gain.{ch}.{g}"))
+            );
+        }
+        assert_eq!(
+            unit(&format!("fuzzy.{ch}.kp_max")),
+            unit(&format!("uav1.gain.{ch}.kp"))
+        );
+        assert_eq!(
+            unit(&format!("fuzzy.{ch}.kd_min")),
+            unit(&format!("uav1.gain.{ch}.kd"))
+        );
+        let angle = matches!(ch, "roll" | "pitch" | "yaw");
+        assert_eq!(
+            unit(&format!("fuzzy.{ch}.e_max")),
+            if angle { "rad" } else { "m" }
+        );
+        assert_eq!(
+            unit(&format!("fuzzy.{ch}.de_max")),
+            if angle { "rad/s" } else { "m/s" }
+        );
+    }
+}

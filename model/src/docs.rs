@@ -13,7 +13,9 @@ pub struct KeyDoc {
     pub unit: &'static str,
 }
 
-/// (pattern, unit, text). `<ch>` stands for a channel name; `[]` for an array index.
+/// (pattern, unit, text). `<ch>` stands for a channel name; `[]` for an array index. A unit
+/// `a|b` depends on the channel: `a` for the position channels (x, y, z), `b` for the attitude
+/// channels (roll, pitch, yaw).
 const DOCS: &[(&str, &str, &str)] = &[
     ("seed", "", "seed of every random process; each process draws from its own stream"),
     ("duration", "s", "simulated time"),
@@ -43,21 +45,21 @@ const DOCS: &[(&str, &str, &str)] = &[
     ("ctrl.max_tilt_deg", "deg", "clamp on the desired roll and pitch"),
     ("ctrl.channel.<ch>", "", "law override for this channel (pid or fuzzy)"),
     ("alloc.method", "", "motor allocation: qp (weighted least squares, yaw gives way first) or inverse (clipped)"),
-    ("pid.<ch>.kp", "", "PID proportional gain (m/s2 per m, or rad/s2 per rad)"),
-    ("pid.<ch>.ki", "", "PID integral gain"),
-    ("pid.<ch>.kd", "", "PID derivative gain"),
-    ("pid.<ch>.u_min", "", "lower clamp of the channel output (m/s2 or rad/s2), PID and fuzzy"),
-    ("pid.<ch>.u_max", "", "upper clamp of the channel output (m/s2 or rad/s2), PID and fuzzy"),
-    ("pid.<ch>.i_max", "", "integrator bound |I| <= i_max (m.s or rad.s), PID and fuzzy"),
+    ("pid.<ch>.kp", "1/s2", "PID proportional gain (m/s2 per m, or rad/s2 per rad)"),
+    ("pid.<ch>.ki", "1/s3", "PID integral gain (m/s2 per m.s, or rad/s2 per rad.s)"),
+    ("pid.<ch>.kd", "1/s", "PID derivative gain (m/s2 per m/s, or rad/s2 per rad/s)"),
+    ("pid.<ch>.u_min", "m/s2|rad/s2", "lower clamp of the channel output (m/s2 or rad/s2), PID and fuzzy"),
+    ("pid.<ch>.u_max", "m/s2|rad/s2", "upper clamp of the channel output (m/s2 or rad/s2), PID and fuzzy"),
+    ("pid.<ch>.i_max", "m.s|rad.s", "integrator bound |I| <= i_max (m.s or rad.s), PID and fuzzy"),
     ("pid.<ch>.tf", "s", "derivative filter time constant, PID and fuzzy"),
-    ("fuzzy.<ch>.kp_min", "", "lower bound of the scheduled Kp"),
-    ("fuzzy.<ch>.kp_max", "", "upper bound of the scheduled Kp"),
-    ("fuzzy.<ch>.kd_min", "", "lower bound of the scheduled Kd"),
-    ("fuzzy.<ch>.kd_max", "", "upper bound of the scheduled Kd"),
+    ("fuzzy.<ch>.kp_min", "1/s2", "lower bound of the scheduled Kp"),
+    ("fuzzy.<ch>.kp_max", "1/s2", "upper bound of the scheduled Kp"),
+    ("fuzzy.<ch>.kd_min", "1/s", "lower bound of the scheduled Kd"),
+    ("fuzzy.<ch>.kd_max", "1/s", "upper bound of the scheduled Kd"),
     ("fuzzy.<ch>.alpha_min", "", "lower bound of alpha (Ki = alpha Kp^2 / Kd)"),
     ("fuzzy.<ch>.alpha_max", "", "upper bound of alpha; below 0.5 kd_min^2/kp_max (stability)"),
-    ("fuzzy.<ch>.e_max", "", "error mapped to the edge of the input universe, e_n = 2 e / e_max (m or rad)"),
-    ("fuzzy.<ch>.de_max", "", "error rate mapped to the edge, de_n = 2 D / de_max (m/s or rad/s)"),
+    ("fuzzy.<ch>.e_max", "m|rad", "error mapped to the edge of the input universe, e_n = 2 e / e_max (m or rad)"),
+    ("fuzzy.<ch>.de_max", "m/s|rad/s", "error rate mapped to the edge, de_n = 2 D / de_max (m/s or rad/s)"),
     ("fuzzy.<ch>.e_mf.centers", "", "centers of the error input's NL..PL terms on [-2, 2]"),
     ("fuzzy.<ch>.e_mf.width", "", "width scale of the error input's terms (1 = meet at the neighbours)"),
     ("fuzzy.<ch>.e_mf.overlap", "", "overlap ratio of the error input's terms in (0, 1] (1 = triangles)"),
@@ -120,12 +122,29 @@ fn normalise(key: &str) -> String {
         .join(".")
 }
 
-/// The documentation of a dotted key, if it has one.
+/// The documentation of a dotted key, if it has one; a channel-dependent unit is resolved
+/// for the key's channel.
 pub fn describe(key: &str) -> Option<KeyDoc> {
     let norm = normalise(key);
+    let attitude = key
+        .split('.')
+        .filter_map(Channel::from_name)
+        .any(|c| matches!(c, Channel::Roll | Channel::Pitch | Channel::Yaw));
     DOCS.iter()
         .find(|(p, _, _)| *p == norm)
-        .map(|&(_, unit, text)| KeyDoc { text, unit })
+        .map(|&(_, unit, text)| {
+            let unit = match unit.split_once('|') {
+                Some((position, angle)) => {
+                    if attitude {
+                        angle
+                    } else {
+                        position
+                    }
+                }
+                None => unit,
+            };
+            KeyDoc { text, unit }
+        })
 }
 
 /// TOML text with a `# doc (unit)` comment above every documented key.
@@ -155,4 +174,42 @@ pub fn commented(toml_text: &str) -> String {
         out.push('\n');
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Oracle: dimensional analysis of the channel law u = Kp e + Ki I + Kd D, with u an
+    /// acceleration (m/s2 on the position channels, rad/s2 on the attitude channels), e in m or
+    /// rad, I = sum of Ts e in m.s or rad.s, D in m/s or rad/s; Ki = alpha Kp^2 / Kd makes alpha
+    /// dimensionless.
+    #[test]
+    fn gains_and_ranges_carry_the_units_of_their_channel() {
+        let unit = |k: &str| describe(k).unwrap_or_else(|| panic!("{k}")).unit;
+        for ch in ["x", "y", "z", "roll", "pitch", "yaw"] {
+            let angle = matches!(ch, "roll" | "pitch" | "yaw");
+            let (len, rate, acc, int) = if angle {
+                ("rad", "rad/s", "rad/s2", "rad.s")
+            } else {
+                ("m", "m/s", "m/s2", "m.s")
+            };
+            assert_eq!(unit(&format!("pid.{ch}.kp")), "1/s2");
+            assert_eq!(unit(&format!("pid.{ch}.ki")), "1/s3");
+            assert_eq!(unit(&format!("pid.{ch}.kd")), "1/s");
+            assert_eq!(unit(&format!("pid.{ch}.u_min")), acc);
+            assert_eq!(unit(&format!("pid.{ch}.u_max")), acc);
+            assert_eq!(unit(&format!("pid.{ch}.i_max")), int);
+            assert_eq!(unit(&format!("fuzzy.{ch}.kp_min")), "1/s2");
+            assert_eq!(unit(&format!("fuzzy.{ch}.kd_max")), "1/s");
+            assert_eq!(unit(&format!("fuzzy.{ch}.alpha_max")), "");
+            assert_eq!(unit(&format!("fuzzy.{ch}.e_max")), len);
+            assert_eq!(unit(&format!("fuzzy.{ch}.de_max")), rate);
+        }
+        // No unit is left unresolved.
+        for (pattern, _, _) in DOCS {
+            let key = pattern.replace("<ch>", "roll");
+            assert!(!unit(&key).contains('|'), "{key}");
+        }
+    }
 }
