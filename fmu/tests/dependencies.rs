@@ -83,8 +83,9 @@ const STATES: [&str; 12] = [
     "pitch_rate",
     "yaw_rate",
 ];
-const INPUTS: [&str; 7] = [
-    "motor.w1", "motor.w2", "motor.w3", "motor.w4", "wind.x", "wind.y", "wind.z",
+const INPUTS: [&str; 13] = [
+    "motor.w1", "motor.w2", "motor.w3", "motor.w4", "wind.x", "wind.y", "wind.z", "force.x",
+    "force.y", "force.z", "torque.x", "torque.y", "torque.z",
 ];
 
 /// A QuadPlant Model Exchange instance of `model` in Continuous-Time Mode.
@@ -143,13 +144,11 @@ fn quadplant_derivatives_depend_on_what_it_declares_at_random_airborne_states() 
             .iter()
             .map(|&(lo, hi)| rng.uniform(lo, hi))
             .collect();
-            let u: Vec<f64> = (0..7)
-                .map(|k| {
-                    if k < 4 {
-                        rng.uniform(400.0, 900.0)
-                    } else {
-                        rng.uniform(-3.0, 3.0)
-                    }
+            let u: Vec<f64> = (0..INPUTS.len())
+                .map(|k| match k {
+                    0..=3 => rng.uniform(400.0, 900.0),
+                    4..=9 => rng.uniform(-3.0, 3.0),
+                    _ => rng.uniform(-0.05, 0.05),
                 })
                 .collect();
             let base = derivatives(&mut i, &input_vrs, &x, &u);
@@ -190,7 +189,10 @@ fn quadplant_outputs_depend_on_no_input_and_each_state_output_on_its_own_state()
     assert_eq!(cs.enter_initialization_mode(), Status::Ok);
     assert_eq!(cs.exit_initialization_mode(), Status::Ok);
     assert_eq!(
-        cs.set_real(&input_vrs, &[700.0, 650.0, 690.0, 640.0, 1.0, -2.0, 0.5]),
+        cs.set_real(
+            &input_vrs,
+            &[700.0, 650.0, 690.0, 640.0, 1.0, -2.0, 0.5, 0.3, -0.2, 0.1, 0.01, -0.02, 0.03]
+        ),
         Status::Ok
     );
     assert_eq!(cs.do_step(0.0, 0.25, true), Status::Ok);
@@ -209,10 +211,10 @@ fn quadplant_outputs_depend_on_no_input_and_each_state_output_on_its_own_state()
     };
     let g0 = read_grounded(&mut cs);
     for (j, vr) in input_vrs.iter().enumerate() {
-        assert_eq!(
-            cs.set_real(&[*vr], &[[600.0, 600.0, 600.0, 600.0, 3.0, 3.0, 3.0][j]]),
-            Status::Ok
-        );
+        let v = [
+            600.0, 600.0, 600.0, 600.0, 3.0, 3.0, 3.0, 1.0, 1.0, 1.0, 0.1, 0.1, 0.1,
+        ][j];
+        assert_eq!(cs.set_real(&[*vr], &[v]), Status::Ok);
         let mut out = vec![0.0; 12];
         assert_eq!(cs.get_real(&out_vrs, &mut out), Status::Ok);
         for (k, s) in STATES.iter().enumerate() {

@@ -366,3 +366,47 @@ fn model_exchange_interface_reports_states_derivatives_and_indicators() {
     let mut wrong = vec![0.0; 11];
     assert_eq!(i.get_derivatives(&mut wrong), Status::Error);
 }
+
+/// The disturbance inputs act as Newton's and Euler's laws say (oracle: a = F/m and
+/// dp/dt = τ/Ixx at a level hover at rest, where drag and gyroscopic terms vanish), in Model
+/// Exchange for both plant models, and in Co-Simulation (z after 0.5 s of a constant vertical
+/// force from hover: z0 + F t²/(2m) minus the drag's share, checked against the closed form
+/// with drag).
+#[test]
+fn force_and_torque_inputs_accelerate_the_vehicle_as_newton_and_euler_say() {
+    let fmu = plant();
+    let m = start_real(&fmu, "plant.m");
+    let ixx = start_real(&fmu, "plant.ixx");
+    let az = start_real(&fmu, "plant.az");
+    for model in ["paper", "full"] {
+        let mut i = fmu
+            .instantiate("dist", Interface::ModelExchange, false)
+            .unwrap();
+        assert_eq!(
+            i.set_string(&[fmu.vr("plant.model").unwrap()], &[model]),
+            Status::Ok
+        );
+        assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
+        assert_eq!(i.enter_initialization_mode(), Status::Ok);
+        assert_eq!(i.exit_initialization_mode(), Status::Ok);
+        assert_eq!(i.new_discrete_states().0, Status::Ok);
+        assert_eq!(i.enter_continuous_time_mode(), Status::Ok);
+        let f = fmu.vr("force.x").unwrap();
+        let tau = fmu.vr("torque.x").unwrap();
+        assert_eq!(i.set_real(&[f, tau], &[0.3, 0.01]), Status::Ok);
+        let mut dx = vec![0.0; 12];
+        assert_eq!(i.get_derivatives(&mut dx), Status::Ok);
+        assert!((dx[6] - 0.3 / m).abs() < 1e-12, "{model}: {}", dx[6]);
+        assert!((dx[9] - 0.01 / ixx).abs() < 1e-12, "{model}: {}", dx[9]);
+    }
+    // CS: a constant upward force F from hover: m v' = F − A_z v, so
+    // z(t) = z0 + (F/A_z)(t − τ(1 − e^(−t/τ))) with τ = m/A_z (RK4 at 1 ms: 1e-9).
+    let mut c = cs_instance(&fmu);
+    let fz = fmu.vr("force.z").unwrap();
+    assert_eq!(c.set_real(&[fz], &[0.2]), Status::Ok);
+    run(&mut c, 0.0, 0.5, 0.01);
+    let s = states(&fmu, &mut c);
+    let (t, tau) = (0.5f64, m / az);
+    let z = 1.0 + 0.2 / az * (t - tau * (1.0 - (-t / tau).exp()));
+    assert!((s[2] - z).abs() < 1e-9, "z = {} vs {z}", s[2]);
+}

@@ -6,7 +6,7 @@ use quadform_model::plant::{Plant, PlantInput, PlantState};
 use quadform_model::PlantParams;
 use serde::{Deserialize, Serialize};
 
-use super::variables::{params_from, pos, STATES};
+use super::variables::{input_position, params_from, pos, INPUT_COUNT, STATES};
 use crate::runtime::{
     snapshot_as, Built, Diverged, FmuModel, Interface, ModelSnapshot, Parameters, Unsupported,
 };
@@ -34,8 +34,8 @@ pub struct QuadPlant {
     pub frac: f64,
     /// ME: time set by fmi2SetTime, s.
     pub me_time: f64,
-    /// Inputs ω1..ω4 (rad/s, as given) and wind (m/s).
-    pub inputs: [f64; 7],
+    /// Inputs ω1..ω4 (rad/s, as given), wind (m/s), force (N, world) and torque (N·m, body).
+    pub inputs: [f64; INPUT_COUNT],
 }
 
 impl QuadPlant {
@@ -63,9 +63,9 @@ impl QuadPlant {
                 x[2]
             ));
         }
-        let mut inputs = [0.0; 7];
+        let mut inputs = [0.0; INPUT_COUNT];
         for (i, u) in inputs.iter_mut().enumerate() {
-            *u = values[pos::INPUTS + i].as_real().unwrap_or(0.0);
+            *u = values[input_position(i)].as_real().unwrap_or(0.0);
         }
         let mut rt = Self {
             plant: Plant::new(params),
@@ -94,7 +94,7 @@ impl QuadPlant {
         self.state.motors = self.motor_command();
     }
 
-    /// Sets input `id` (0..3 motor speeds, 4..6 wind).
+    /// Sets input `id` (0..3 motor speeds, 4..6 wind, 7..9 force, 10..12 torque).
     pub fn set_input(&mut self, id: usize, v: f64) {
         if let Some(u) = self.inputs.get_mut(id) {
             *u = v;
@@ -112,8 +112,8 @@ impl QuadPlant {
         PlantInput {
             motor_command: self.motor_command(),
             wind: Vector3::new(self.inputs[4], self.inputs[5], self.inputs[6]),
-            force: Vector3::zeros(),
-            torque: Vector3::zeros(),
+            force: Vector3::new(self.inputs[7], self.inputs[8], self.inputs[9]),
+            torque: Vector3::new(self.inputs[10], self.inputs[11], self.inputs[12]),
             grounded: self.grounded,
         }
     }

@@ -78,7 +78,7 @@ pub fn reference_csv(table: &VariableTable) -> Result<String, PackageError> {
 /// Notes on the QuadPlant documentation page.
 pub fn notes() -> String {
     format!(
-        "<h2>Use</h2><p>Inputs <code>motor.w1..w4</code> (rad/s; start at hover, clamped to [w_min, w_max]) and <code>wind.*</code>; outputs the 12 states and <code>grounded</code>. Co-Simulation integrates with classical RK4 at the fixed step <code>sim.dt</code> (any communication step; an off-grid point gets one shortened step). Model Exchange exposes the {n} continuous states for a variable-step solver. Ground contact (<code>plant.ground_contact</code>, off by default) makes z an event indicator (k&#931;&#969;&#178; &#8722; m g while grounded).</p>",
+        "<h2>Use</h2><p>Inputs <code>motor.w1..w4</code> (rad/s; start at hover, clamped to [w_min, w_max]) and <code>wind.*</code>, disturbance inputs <code>force.*</code> (N, world frame) and <code>torque.*</code> (N&#183;m, body frame), zero unless set; outputs the 12 states and <code>grounded</code>. Co-Simulation integrates with classical RK4 at the fixed step <code>sim.dt</code> (any communication step; an off-grid point gets one shortened step). Model Exchange exposes the {n} continuous states for a variable-step solver. Ground contact (<code>plant.ground_contact</code>, off by default) makes z an event indicator (k&#931;&#969;&#178; &#8722; m g while grounded).</p>",
         n = STATES.len()
     )
 }

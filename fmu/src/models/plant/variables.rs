@@ -98,13 +98,30 @@ pub const INPUTS: [(&str, &str, &str); 7] = [
     ("wind.z", "m/s", "Wind velocity z at the vehicle (world)"),
 ];
 
+/// Disturbance inputs (zero unless set): (name, unit, description). In the table after
+/// `grounded`, so the first seven inputs keep their value references; their numbers follow
+/// [`INPUTS`] (7..12).
+pub const DISTURBANCE_INPUTS: [(&str, &str, &str); 6] = [
+    ("force.x", "N", "External force x on the vehicle (world)"),
+    ("force.y", "N", "External force y on the vehicle (world)"),
+    ("force.z", "N", "External force z on the vehicle (world)"),
+    ("torque.x", "N.m", "External torque about the body x axis"),
+    ("torque.y", "N.m", "External torque about the body y axis"),
+    ("torque.z", "N.m", "External torque about the body z axis"),
+];
+
+/// Every input: [`INPUTS`] then [`DISTURBANCE_INPUTS`].
+pub const INPUT_COUNT: usize = INPUTS.len() + DISTURBANCE_INPUTS.len();
+
 /// What each state derivative depends on, in state order: states (`s:` position in
-/// [`STATES`]) and inputs (`i:` position in [`INPUTS`]), read off the equations of both plant
+/// [`STATES`]) and inputs (`i:` input number, [`INPUTS`] then [`DISTURBANCE_INPUTS`]), read off the equations of both plant
 /// models airborne (model/src/plant.rs): d(position)/dt = velocity and d(angles)/dt = rates
 /// (identities); the accelerations take the attitude, the thrust of all four motors and the
 /// drag on the airspeed along their own axis (d(vz)/dt has no yaw); the angular accelerations
 /// take the rates, the torques of all four motors (and the gyroscopic term) and, in the `full`
-/// model, roll and pitch. Position never enters; wind enters only its axis' acceleration.
+/// model, roll and pitch. Position never enters; wind and force enter only their axis'
+/// acceleration; the torque about x only roll's, the torques about y and z all three (the
+/// `full` model maps body to Euler rates through roll and pitch).
 pub const DERIVATIVE_DEPENDENCIES: [&[Dep]; 12] = [
     &[Dep::S(6)],
     &[Dep::S(7)],
@@ -122,6 +139,7 @@ pub const DERIVATIVE_DEPENDENCIES: [&[Dep]; 12] = [
         MOT[2],
         MOT[3],
         Dep::I(4),
+        Dep::I(7),
     ],
     &[
         ATT[0],
@@ -133,6 +151,7 @@ pub const DERIVATIVE_DEPENDENCIES: [&[Dep]; 12] = [
         MOT[2],
         MOT[3],
         Dep::I(5),
+        Dep::I(8),
     ],
     &[
         ATT[0],
@@ -143,10 +162,11 @@ pub const DERIVATIVE_DEPENDENCIES: [&[Dep]; 12] = [
         MOT[2],
         MOT[3],
         Dep::I(6),
+        Dep::I(9),
     ],
-    &ROTATION,
-    &ROTATION,
-    &ROTATION,
+    &ROLL_ACC,
+    &PITCH_YAW_ACC,
+    &PITCH_YAW_ACC,
 ];
 
 /// A known a derivative depends on: a state or an input, by position in its list.
@@ -158,7 +178,7 @@ pub enum Dep {
 
 const ATT: [Dep; 3] = [Dep::S(3), Dep::S(4), Dep::S(5)];
 const MOT: [Dep; 4] = [Dep::I(0), Dep::I(1), Dep::I(2), Dep::I(3)];
-const ROTATION: [Dep; 9] = [
+const ROLL_ACC: [Dep; 12] = [
     Dep::S(3),
     Dep::S(4),
     Dep::S(9),
@@ -168,6 +188,22 @@ const ROTATION: [Dep; 9] = [
     MOT[1],
     MOT[2],
     MOT[3],
+    Dep::I(10),
+    Dep::I(11),
+    Dep::I(12),
+];
+const PITCH_YAW_ACC: [Dep; 11] = [
+    Dep::S(3),
+    Dep::S(4),
+    Dep::S(9),
+    Dep::S(10),
+    Dep::S(11),
+    MOT[0],
+    MOT[1],
+    MOT[2],
+    MOT[3],
+    Dep::I(11),
+    Dep::I(12),
 ];
 
 impl Dep {
@@ -175,7 +211,7 @@ impl Dep {
     pub fn position(self) -> usize {
         match self {
             Dep::S(k) => pos::STATES + k,
-            Dep::I(k) => pos::INPUTS + k,
+            Dep::I(k) => input_position(k),
         }
     }
 }
@@ -183,6 +219,15 @@ impl Dep {
 /// The model's number for the `grounded` output (0..11 are the states, 12..23 the
 /// derivatives).
 pub const GROUNDED_ID: u32 = 24;
+
+/// The table position of input number `k` (0..[`INPUT_COUNT`]).
+pub fn input_position(k: usize) -> usize {
+    if k < INPUTS.len() {
+        pos::INPUTS + k
+    } else {
+        pos::DISTURBANCE + k - INPUTS.len()
+    }
+}
 
 /// Number of event indicators declared (ground contact).
 pub const EVENT_INDICATORS: usize = 1;
@@ -199,9 +244,11 @@ pub mod pos {
     pub const DERIVATIVES: usize = 51;
     /// The Boolean output `grounded`.
     pub const GROUNDED: usize = 63;
+    /// The disturbance inputs `force.*`, `torque.*`.
+    pub const DISTURBANCE: usize = 64;
     /// `fmu.max_step` (design §10.1).
-    pub const MAX_STEP: usize = 64;
-    pub const COUNT: usize = 65;
+    pub const MAX_STEP: usize = 70;
+    pub const COUNT: usize = 71;
 }
 
 /// The QuadPlant table with compiled defaults.
@@ -306,6 +353,13 @@ pub fn default_table() -> VariableTable {
             )
             .with_dependencies(Vec::new()),
     );
+    for (i, (name, unit, desc)) in DISTURBANCE_INPUTS.iter().enumerate() {
+        vars.push(
+            ScalarVariable::input(*name, 0.0, (INPUTS.len() + i) as u32)
+                .with_unit(Some(unit))
+                .with_description(*desc),
+        );
+    }
     vars.extend(fmi_settings());
     debug_assert_eq!(vars.len(), pos::COUNT);
     VariableTable {
