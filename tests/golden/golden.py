@@ -174,7 +174,9 @@ def plant_inputs():
     sig = np.zeros(len(t), dtype=[("time", np.float64), ("motor.w1", np.float64),
                                   ("motor.w2", np.float64), ("motor.w3", np.float64),
                                   ("motor.w4", np.float64), ("wind.x", np.float64),
-                                  ("wind.y", np.float64), ("wind.z", np.float64)])
+                                  ("wind.y", np.float64), ("wind.z", np.float64)]
+                   # QuadPlant's disturbance inputs, zero (given so fmpy does not warn).
+                   + [(f"{q}.{a}", np.float64) for q in ("force", "torque") for a in "xyz"])
     sig["time"] = t
     sig["motor.w1"] = base + 6.0 * np.sin(3.0 * t)
     sig["motor.w2"] = base - 4.0 * np.cos(2.5 * t)
