@@ -87,3 +87,79 @@ fn the_standard_log_categories_are_declared() {
         );
     }
 }
+
+/// Issue 13, item 8: no description and no documentation page inside an FMU points to a
+/// document outside it. Oracle: the markers such pointers take in this project (design and
+/// specification sections, equation and table numbers of the paper, the README, web links).
+#[test]
+fn no_text_inside_an_fmu_points_to_a_document_outside_it() {
+    let markers = [
+        "design §",
+        "SPEC",
+        "README",
+        "docs/",
+        "Eq. ",
+        "Table ",
+        "http://",
+        "https://",
+    ];
+    for fmu in [plant(), formation()] {
+        for file in ["modelDescription.xml", "documentation/index.html"] {
+            let text = std::fs::read_to_string(fmu.dir().join(file)).unwrap();
+            for m in markers {
+                if let Some(at) = text.find(m) {
+                    let from = text[..at]
+                        .char_indices()
+                        .rev()
+                        .nth(60)
+                        .map_or(0, |(i, _)| i);
+                    panic!(
+                        "{} {file}: '{m}' in …{}…",
+                        fmu.description.model_name,
+                        &text[from..(at + 20).min(text.len())]
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// The gains QuadFormation takes as parameters carry the units of the scheduled gains it
+/// outputs (oracle: the outputs' units, declared separately from the parameters'), and the
+/// normalisation ranges the unit of their channel's error (m or rad) and rate.
+#[test]
+fn gain_parameters_have_the_units_of_the_scheduled_gain_outputs() {
+    let fmu = formation();
+    let unit = |n: &str| {
+        fmu.variable(n)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .unit
+            .clone()
+            .unwrap_or_default()
+    };
+    for ch in ["x", "y", "z", "roll", "pitch", "yaw"] {
+        for g in ["kp", "ki", "kd"] {
+            assert_eq!(
+                unit(&format!("pid.{ch}.{g}")),
+                unit(&format!("uav1.gain.{ch}.{g}"))
+            );
+        }
+        assert_eq!(
+            unit(&format!("fuzzy.{ch}.kp_max")),
+            unit(&format!("uav1.gain.{ch}.kp"))
+        );
+        assert_eq!(
+            unit(&format!("fuzzy.{ch}.kd_min")),
+            unit(&format!("uav1.gain.{ch}.kd"))
+        );
+        let angle = matches!(ch, "roll" | "pitch" | "yaw");
+        assert_eq!(
+            unit(&format!("fuzzy.{ch}.e_max")),
+            if angle { "rad" } else { "m" }
+        );
+        assert_eq!(
+            unit(&format!("fuzzy.{ch}.de_max")),
+            if angle { "rad/s" } else { "m/s" }
+        );
+    }
+}

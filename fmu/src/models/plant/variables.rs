@@ -7,8 +7,8 @@ use quadform_model::PlantParams;
 
 use crate::runtime::Found;
 use crate::variables::{
-    fmi_settings, Causality, ModelInfo, ScalarValue, ScalarVariable, VarType, Variability,
-    VariableTable,
+    fmi_settings, Causality, DependencyKind, ModelInfo, ScalarValue, ScalarVariable, VarType,
+    Variability, VariableTable,
 };
 
 /// Model identifier and model name.
@@ -98,6 +98,137 @@ pub const INPUTS: [(&str, &str, &str); 7] = [
     ("wind.z", "m/s", "Wind velocity z at the vehicle (world)"),
 ];
 
+/// Disturbance inputs (zero unless set): (name, unit, description). In the table after
+/// `grounded`, so the first seven inputs keep their value references; their numbers follow
+/// [`INPUTS`] (7..12).
+pub const DISTURBANCE_INPUTS: [(&str, &str, &str); 6] = [
+    ("force.x", "N", "External force x on the vehicle (world)"),
+    ("force.y", "N", "External force y on the vehicle (world)"),
+    ("force.z", "N", "External force z on the vehicle (world)"),
+    ("torque.x", "N.m", "External torque about the body x axis"),
+    ("torque.y", "N.m", "External torque about the body y axis"),
+    ("torque.z", "N.m", "External torque about the body z axis"),
+];
+
+/// Every input: [`INPUTS`] then [`DISTURBANCE_INPUTS`].
+pub const INPUT_COUNT: usize = INPUTS.len() + DISTURBANCE_INPUTS.len();
+
+/// What each state derivative depends on, in state order: states (`s:` position in
+/// [`STATES`]) and inputs (`i:` input number, [`INPUTS`] then [`DISTURBANCE_INPUTS`]), read off the equations of both plant
+/// models airborne (model/src/plant.rs): d(position)/dt = velocity and d(angles)/dt = rates
+/// (identities); the accelerations take the attitude, the thrust of all four motors and the
+/// drag on the airspeed along their own axis (d(vz)/dt has no yaw); the angular accelerations
+/// take the rates, the torques of all four motors (and the gyroscopic term) and, in the `full`
+/// model, roll and pitch. Position never enters; wind and force enter only their axis'
+/// acceleration; the torque about x only roll's, the torques about y and z all three (the
+/// `full` model maps body to Euler rates through roll and pitch).
+pub const DERIVATIVE_DEPENDENCIES: [&[Dep]; 12] = [
+    &[Dep::S(6)],
+    &[Dep::S(7)],
+    &[Dep::S(8)],
+    &[Dep::S(9)],
+    &[Dep::S(10)],
+    &[Dep::S(11)],
+    &[
+        ATT[0],
+        ATT[1],
+        ATT[2],
+        Dep::S(6),
+        MOT[0],
+        MOT[1],
+        MOT[2],
+        MOT[3],
+        Dep::I(4),
+        Dep::I(7),
+    ],
+    &[
+        ATT[0],
+        ATT[1],
+        ATT[2],
+        Dep::S(7),
+        MOT[0],
+        MOT[1],
+        MOT[2],
+        MOT[3],
+        Dep::I(5),
+        Dep::I(8),
+    ],
+    &[
+        ATT[0],
+        ATT[1],
+        Dep::S(8),
+        MOT[0],
+        MOT[1],
+        MOT[2],
+        MOT[3],
+        Dep::I(6),
+        Dep::I(9),
+    ],
+    &ROLL_ACC,
+    &PITCH_YAW_ACC,
+    &PITCH_YAW_ACC,
+];
+
+/// A known a derivative depends on: a state or an input, by position in its list.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Dep {
+    S(usize),
+    I(usize),
+}
+
+const ATT: [Dep; 3] = [Dep::S(3), Dep::S(4), Dep::S(5)];
+const MOT: [Dep; 4] = [Dep::I(0), Dep::I(1), Dep::I(2), Dep::I(3)];
+const ROLL_ACC: [Dep; 12] = [
+    Dep::S(3),
+    Dep::S(4),
+    Dep::S(9),
+    Dep::S(10),
+    Dep::S(11),
+    MOT[0],
+    MOT[1],
+    MOT[2],
+    MOT[3],
+    Dep::I(10),
+    Dep::I(11),
+    Dep::I(12),
+];
+const PITCH_YAW_ACC: [Dep; 11] = [
+    Dep::S(3),
+    Dep::S(4),
+    Dep::S(9),
+    Dep::S(10),
+    Dep::S(11),
+    MOT[0],
+    MOT[1],
+    MOT[2],
+    MOT[3],
+    Dep::I(11),
+    Dep::I(12),
+];
+
+impl Dep {
+    /// The known's table position.
+    pub fn position(self) -> usize {
+        match self {
+            Dep::S(k) => pos::STATES + k,
+            Dep::I(k) => input_position(k),
+        }
+    }
+}
+
+/// The model's number for the `grounded` output (0..11 are the states, 12..23 the
+/// derivatives).
+pub const GROUNDED_ID: u32 = 24;
+
+/// The table position of input number `k` (0..[`INPUT_COUNT`]).
+pub fn input_position(k: usize) -> usize {
+    if k < INPUTS.len() {
+        pos::INPUTS + k
+    } else {
+        pos::DISTURBANCE + k - INPUTS.len()
+    }
+}
+
 /// Number of event indicators declared (ground contact).
 pub const EVENT_INDICATORS: usize = 1;
 
@@ -111,9 +242,13 @@ pub mod pos {
     pub const INPUTS: usize = 32;
     pub const STATES: usize = 39;
     pub const DERIVATIVES: usize = 51;
+    /// The Boolean output `grounded`.
+    pub const GROUNDED: usize = 63;
+    /// The disturbance inputs `force.*`, `torque.*`.
+    pub const DISTURBANCE: usize = 64;
     /// `fmu.max_step` (design §10.1).
-    pub const MAX_STEP: usize = 63;
-    pub const COUNT: usize = 64;
+    pub const MAX_STEP: usize = 70;
+    pub const COUNT: usize = 71;
 }
 
 /// The QuadPlant table with compiled defaults.
@@ -139,7 +274,7 @@ pub fn default_table() -> VariableTable {
             ScalarValue::String("paper".into()),
             Variability::Fixed,
         )
-        .with_description("Equations of motion: paper (Eq. 2 as printed) or full (Newton-Euler)"),
+        .with_description("Equations of motion: paper (the published equations, Euler rates standing in for body rates) or full (Newton-Euler)"),
     );
     vars.push(
         ScalarVariable::parameter(
@@ -147,7 +282,7 @@ pub fn default_table() -> VariableTable {
             ScalarValue::Boolean(false),
             Variability::Fixed,
         )
-        .with_description("Ground contact at z = 0 (touch-down and lift-off, design §15)"),
+        .with_description("Ground contact at z = 0: touch-down holds the vehicle level at rest, lift-off when the thrust exceeds the weight"),
     );
     vars.push(
         ScalarVariable::parameter("sim.dt", ScalarValue::Real(1e-3), Variability::Fixed)
@@ -175,11 +310,13 @@ pub fn default_table() -> VariableTable {
                 .with_description(*desc),
         );
     }
+    // An output is its own state: it depends on no input, and on itself as a state (ME).
     for (i, (name, unit, desc)) in STATES.iter().enumerate() {
         vars.push(
             ScalarVariable::output(*name, VarType::Real, Variability::Continuous, i as u32)
                 .with_unit(Some(unit))
-                .with_description(*desc),
+                .with_description(*desc)
+                .with_dependencies(vec![(pos::STATES + i, DependencyKind::Constant)]),
         );
     }
     for (i, (name, _, _)) in STATES.iter().enumerate() {
@@ -190,17 +327,45 @@ pub fn default_table() -> VariableTable {
             (12 + i) as u32,
         )
         .with_unit(Some(DER_UNITS[i]))
-        .with_description(format!("Time derivative of {name}"));
+        .with_description(format!("Time derivative of {name}"))
+        .with_dependencies(
+            DERIVATIVE_DEPENDENCIES[i]
+                .iter()
+                .map(|d| {
+                    let kind = if i < 6 {
+                        DependencyKind::Constant
+                    } else {
+                        DependencyKind::Dependent
+                    };
+                    (d.position(), kind)
+                })
+                .collect(),
+        );
         v.causality = Causality::Local;
         v.derivative_of = Some(pos::STATES + i);
         vars.push(v);
+    }
+    // Changes only at the touch-down and lift-off events; between them it depends on nothing.
+    vars.push(
+        ScalarVariable::output("grounded", VarType::Boolean, Variability::Discrete, GROUNDED_ID)
+            .with_description(
+                "True while the vehicle rests on the ground (plant.ground_contact on: from touch-down until the thrust exceeds the weight); always false with ground contact off",
+            )
+            .with_dependencies(Vec::new()),
+    );
+    for (i, (name, unit, desc)) in DISTURBANCE_INPUTS.iter().enumerate() {
+        vars.push(
+            ScalarVariable::input(*name, 0.0, (INPUTS.len() + i) as u32)
+                .with_unit(Some(unit))
+                .with_description(*desc),
+        );
     }
     vars.extend(fmi_settings());
     debug_assert_eq!(vars.len(), pos::COUNT);
     VariableTable {
         info: ModelInfo {
             name: NAME,
-            description: "One quadcopter's 6-DOF plant (design §2): motor speeds and wind in, 12 states out; Co-Simulation (fixed-step RK4) and Model Exchange".into(),
+            description: "One quadcopter's 6-DOF plant: motor speeds and wind in, 12 states and the ground contact out; Co-Simulation (fixed-step RK4) and Model Exchange".into(),
             model_exchange: true,
             number_of_event_indicators: EVENT_INDICATORS,
             default_start: 0.0,
