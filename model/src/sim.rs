@@ -352,7 +352,7 @@ impl Simulation {
                 euler: v.plant.euler,
             };
             if noisy {
-                let noise = self.state.disturbances.sample_sensor(i);
+                let noise = self.state.disturbances.sample_pose(i);
                 m.position += noise.position;
                 m.euler += noise.euler;
             }

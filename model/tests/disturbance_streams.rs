@@ -91,6 +91,34 @@ fn streams_are_reproducible_and_independent_of_vehicle_count() {
 }
 
 #[test]
+fn pose_samples_equal_the_full_sensor_samples() {
+    // The simulation draws only position and angle noise; those values must be the ones the
+    // full sample gives, update after update, with force, torque and wind unmoved.
+    let cfg = DisturbanceConfig::preset(DisturbanceKind::Wind);
+    let (mut full, mut pose) = (
+        Disturbances::new(&cfg, 3, 5, 1e-3),
+        Disturbances::new(&cfg, 3, 5, 1e-3),
+    );
+    for k in 0..400 {
+        let t = k as f64 * 1e-3;
+        full.advance(t, 2.0, 1e-3);
+        pose.advance(t, 2.0, 1e-3);
+        for v in 0..3 {
+            if k % 2 == 0 {
+                let (s, p) = (full.sample_sensor(v), pose.sample_pose(v));
+                assert_eq!((s.position, s.euler), (p.position, p.euler));
+            }
+            assert_eq!(full.force(v), pose.force(v));
+            assert_eq!(full.torque(v), pose.torque(v));
+        }
+        assert_eq!(full.wind(2.0), pose.wind(2.0));
+    }
+    let quiet = DisturbanceConfig::preset(DisturbanceKind::Nominal);
+    let mut d = Disturbances::new(&quiet, 1, 5, 1e-3);
+    assert_eq!(d.sample_pose(0), Default::default());
+}
+
+#[test]
 fn sensor_channels_and_vehicles_are_uncorrelated_with_the_configured_sigma() {
     let cfg = DisturbanceConfig::preset(DisturbanceKind::Noise);
     let mut d = Disturbances::new(&cfg, 2, 51, 1e-3);

@@ -10,7 +10,8 @@
 //! Calling protocol, per physics step starting at time t with length Δ:
 //! [`Disturbances::advance`]`(t, leader_z, Δ)` once, then [`Disturbances::wind`],
 //! [`Disturbances::force`], [`Disturbances::torque`] as often as needed (their values are held
-//! over the step). [`Disturbances::sample_sensor`] once per vehicle and control update.
+//! over the step). [`Disturbances::sample_pose`] (what the controllers measure) or
+//! [`Disturbances::sample_sensor`] (all four sensor channels) once per vehicle and control update.
 
 mod dryden;
 mod gust;
@@ -18,7 +19,7 @@ mod noise;
 
 pub use dryden::{mean_wind_speed, DrydenParams, FOOT, PROFILE_FLOOR, W20_HEIGHT};
 pub use gust::GustConfig;
-pub use noise::{Ar1, SensorNoise};
+pub use noise::{Ar1, PoseNoise, SensorNoise};
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -451,6 +452,19 @@ impl Disturbances {
             v.sample(self.sensor_sigma)
         } else {
             SensorNoise::default()
+        }
+    }
+
+    /// Position and angle noise for `vehicle` (0-based) at one control update: the part of
+    /// [`Disturbances::sample_sensor`] the controllers use, with the same values, without the
+    /// velocity and rate draws (their streams are separate, so skipping them changes nothing
+    /// else). Zero (and no draw) in the nominal case. Panics if `vehicle` is out of range.
+    pub fn sample_pose(&mut self, vehicle: usize) -> PoseNoise {
+        let v = &mut self.vehicles[vehicle];
+        if self.sensor_on {
+            v.sample_pose(self.sensor_sigma)
+        } else {
+            PoseNoise::default()
         }
     }
 

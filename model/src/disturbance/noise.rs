@@ -28,6 +28,15 @@ pub struct SensorNoise {
     pub rates: Vector3<f64>,
 }
 
+/// Sensor noise on the measured pose alone: what the controllers use (design §7.2).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct PoseNoise {
+    /// Position noise (x, y, z), m.
+    pub position: Vector3<f64>,
+    /// Euler angle noise (roll, pitch, yaw), rad.
+    pub euler: Vector3<f64>,
+}
+
 /// Three independent standard normal draws.
 pub(crate) fn normal3(rng: &mut ChaCha8Rng) -> Vector3<f64> {
     let x: f64 = rng.sample(StandardNormal);
@@ -113,14 +122,23 @@ impl VehicleNoise {
     }
 
     /// One sensor sample with standard deviations `sigma` = (position, angles, velocity, rates).
-    /// Every stream advances by three draws whatever the σ, so later samples do not depend on
-    /// which signals a controller uses.
+    /// Every stream advances by three draws whatever the σ.
     pub(crate) fn sample(&mut self, sigma: [f64; 4]) -> SensorNoise {
         SensorNoise {
             position: sigma[0] * normal3(&mut self.position),
             euler: sigma[1] * normal3(&mut self.angles),
             velocity: sigma[2] * normal3(&mut self.velocity),
             rates: sigma[3] * normal3(&mut self.rates),
+        }
+    }
+
+    /// Position and angle noise with standard deviations `sigma[0]` (m) and `sigma[1]` (rad):
+    /// three draws from each of those two streams. The velocity and rate streams are separate
+    /// ChaCha streams and do not move, so every draw here equals the one [`Self::sample`] makes.
+    pub(crate) fn sample_pose(&mut self, sigma: [f64; 4]) -> PoseNoise {
+        PoseNoise {
+            position: sigma[0] * normal3(&mut self.position),
+            euler: sigma[1] * normal3(&mut self.angles),
         }
     }
 }
