@@ -85,6 +85,9 @@ pub struct Simulation {
     targets: Vec<Vector3<f64>>,
     setpoints: Vec<Vector3<f64>>,
     motors: Vec<Vector4<f64>>,
+    /// The last reference yaw's bits and its (sin, cos): a step or waypoint reference holds its
+    /// yaw, so the sample at every physics step reuses one `sin_cos`.
+    ref_yaw_sc: (u64, (f64, f64)),
 }
 
 impl Simulation {
@@ -142,6 +145,7 @@ impl Simulation {
             targets: vec![Vector3::zeros(); n],
             setpoints: vec![Vector3::zeros(); n],
             motors: vec![Vector4::zeros(); n],
+            ref_yaw_sc: (f64::NAN.to_bits(), (f64::NAN, f64::NAN)),
             scenario: s,
         };
         sim.control_update();
@@ -335,13 +339,21 @@ impl Simulation {
         self.scenario.reference.at(t, &self.state.external)
     }
 
+    /// `yaw.sin_cos()` of the reference yaw (rad), computed again only when its bits change.
+    fn ref_yaw_sin_cos(&mut self, yaw: f64) -> (f64, f64) {
+        if yaw.to_bits() != self.ref_yaw_sc.0 {
+            self.ref_yaw_sc = (yaw.to_bits(), yaw.sin_cos());
+        }
+        self.ref_yaw_sc.1
+    }
+
     /// A control update at the current (grid) time, every vehicle from the same instant.
     fn control_update(&mut self) {
         let t = self.time();
         let r = self.reference(t);
         let n = self.vehicles();
         let noisy = self.scenario.disturbance.has_sensor_noise();
-        let ref_sc = r.yaw.sin_cos();
+        let ref_sc = self.ref_yaw_sin_cos(r.yaw);
         // Measurements: the leader's is what the followers receive.
         let mut leader = Measurement::default();
         let mut leader_sc = (0.0, 1.0);
@@ -441,7 +453,7 @@ impl Simulation {
     fn record(&mut self) {
         let t = self.time();
         let r = self.reference(t);
-        let sc = r.yaw.sin_cos();
+        let sc = self.ref_yaw_sin_cos(r.yaw);
         for i in 0..self.vehicles() {
             let target = RefPoint {
                 position: slot_sc(&r.position, sc, &self.offsets[i]),

@@ -28,6 +28,8 @@
 //! Q(δ)ᵢⱼ = ∫₀^δ s^{i+j} e^{−2s} ds (i, j ∈ {0, 1}), computed from regularised incomplete gamma
 //! functions without cancellation.
 
+use std::sync::LazyLock;
+
 use nalgebra::Vector3;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -45,9 +47,21 @@ pub const PROFILE_FLOOR: f64 = 10.0 * FOOT;
 
 /// Mean wind speed at height `h` (m) for the 20 ft wind `w20` (m/s):
 /// W(h) = W20 (max(h, 3.048 m)/6.096 m)^(1/7), m/s.
+#[inline]
 pub fn mean_wind_speed(w20: f64, h: f64) -> f64 {
-    w20 * (h.max(PROFILE_FLOOR) / W20_HEIGHT).powf(1.0 / 7.0)
+    // At or below the floor (and for NaN, as `max` treats it) the power is one constant,
+    // computed once by the same `powf` call, so the result is the same bits.
+    let profile = if h > PROFILE_FLOOR {
+        (h / W20_HEIGHT).powf(1.0 / 7.0)
+    } else {
+        *FLOOR_PROFILE
+    };
+    w20 * profile
 }
+
+/// (3.048 m / 6.096 m)^(1/7): the profile factor at and below the floor.
+static FLOOR_PROFILE: LazyLock<f64> =
+    LazyLock::new(|| (PROFILE_FLOOR / W20_HEIGHT).powf(1.0 / 7.0));
 
 /// Dryden parameters at one altitude.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -66,11 +80,20 @@ impl DrydenParams {
     /// Parameters for the 20 ft wind `w20` (m/s) at the leader's altitude `h` (m). A NaN
     /// altitude is treated as the floor.
     pub fn new(w20: f64, h: f64) -> Self {
-        let h_ft = if h.is_nan() {
+        Self::at_feet(w20, Self::feet(h))
+    }
+
+    /// The altitude the parameters use, in feet: `h` (m) clamped to [10, 1000] ft, NaN → 10.
+    #[inline]
+    fn feet(h: f64) -> f64 {
+        if h.is_nan() {
             10.0
         } else {
             (h / FOOT).clamp(10.0, 1000.0)
-        };
+        }
+    }
+
+    fn at_feet(w20: f64, h_ft: f64) -> Self {
         let altitude = h_ft * FOOT;
         let airspeed = mean_wind_speed(w20, altitude).max(1.0);
         let base = 0.177 + 0.000823 * h_ft;
@@ -244,9 +267,21 @@ impl Turbulence {
         ]
     }
 
-    /// Sets the parameters for the coming step (leader altitude `h`, m).
+    /// Sets the parameters for the coming step (leader altitude `h`, m). `w20` (m/s) must be
+    /// the value the field was built with ([`super::Disturbances`] holds it fixed).
+    ///
+    /// Below the 10 ft floor (where a formation at 2 m flies) the parameters do not depend on
+    /// `h`; when the floor's parameters are already in effect the three `powf` of
+    /// [`DrydenParams::new`] are skipped, which leaves the same values. The stored altitude
+    /// identifies the floor exactly: neighbouring doubles of 10 ft differ by 1.8e-15 ft, their
+    /// products with [`FOOT`] by 5.4e-16 m, more than one ulp of 3.048 m (4.4e-16 m).
     pub(crate) fn set_altitude(&mut self, w20: f64, h: f64) {
-        self.params = DrydenParams::new(w20, h);
+        let h_ft = DrydenParams::feet(h);
+        if h_ft == 10.0 && self.params.altitude == PROFILE_FLOOR {
+            debug_assert_eq!(self.params, DrydenParams::at_feet(w20, h_ft));
+            return;
+        }
+        self.params = DrydenParams::at_feet(w20, h_ft);
     }
 
     /// The parameters in effect.
