@@ -102,16 +102,23 @@ impl Plant {
 
     /// Time derivative of the state (SPEC §2). Allocation-free; 3 `sin_cos` calls.
     pub fn derivatives(&self, s: &PlantState, input: &PlantInput) -> PlantState {
+        let terms = MotorTerms::new(&self.params, &s.motors, input);
+        self.derivatives_with(s, input, &EulerTrig::new(&s.euler), &terms)
+    }
+
+    /// [`Plant::derivatives`] with the sines and cosines of `s.euler` and the motor terms of
+    /// `s.motors` given (the angles enter the equations only through them, the motor speeds
+    /// only through the terms).
+    #[inline]
+    fn derivatives_with(
+        &self,
+        s: &PlantState,
+        input: &PlantInput,
+        trig: &EulerTrig,
+        m: &MotorTerms,
+    ) -> PlantState {
         let p = &self.params;
-        let w = &s.motors;
-        let w2 = w.component_mul(w);
-        let thrust = p.k * (w2[0] + w2[1] + w2[2] + w2[3]);
-        let torque = Vector3::new(
-            p.l * p.k * (w2[3] - w2[1]) + input.torque.x,
-            p.l * p.k * (w2[2] - w2[0]) + input.torque.y,
-            p.b * (w2[0] - w2[1] + w2[2] - w2[3]) + input.torque.z,
-        );
-        let w_delta = w[0] - w[1] + w[2] - w[3];
+        let (thrust, torque, w_delta) = (m.thrust, m.torque, m.w_delta);
 
         let motors = if p.tau_m > 0.0 {
             (input.motor_command - s.motors) / p.tau_m
@@ -119,22 +126,19 @@ impl Plant {
             Vector4::zeros()
         };
 
-        let (sphi, cphi) = s.euler.x.sin_cos();
-        let (sth, cth) = s.euler.y.sin_cos();
-        let (spsi, cpsi) = s.euler.z.sin_cos();
+        let [sphi, sth, spsi] = trig.sin;
+        let [cphi, cth, cpsi] = trig.cos;
         let rates = &s.euler_rates;
 
         let euler_acc = match self.params.model {
+            // Eq. 2 term by term, left to right as printed; the rate-free factors come from
+            // `m` (the same operations, done once per step).
             PlantModel::Paper => Vector3::new(
-                (p.iyy - p.izz) / p.ixx * rates.y * rates.z - p.i_m * w_delta / p.ixx * rates.y
-                    + torque.x / p.ixx
+                m.coupling.x * rates.y * rates.z - m.gyro.x * rates.y + m.torque_acc.x
                     - p.a_roll * rates.x / p.ixx,
-                (p.izz - p.ixx) / p.iyy * rates.z * rates.x
-                    + p.i_m * w_delta / p.iyy * rates.x
-                    + torque.y / p.iyy
+                m.coupling.y * rates.z * rates.x + m.gyro.y * rates.x + m.torque_acc.y
                     - p.a_pitch * rates.y / p.iyy,
-                (p.ixx - p.iyy) / p.izz * rates.y * rates.x + torque.z / p.izz
-                    - p.a_yaw * rates.z / p.izz,
+                m.coupling.z * rates.y * rates.x + m.torque_acc.z - p.a_yaw * rates.z / p.izz,
             ),
             PlantModel::Full => full_euler_acc(p, sphi, cphi, sth, cth, rates, &torque, w_delta),
         };
@@ -179,10 +183,30 @@ impl Plant {
         if self.params.tau_m <= 0.0 {
             s0.motors = input.motor_command;
         }
-        let k1 = self.derivatives(&s0, input);
-        let k2 = self.derivatives(&s0.add_scaled(&k1, 0.5 * h), input);
-        let k3 = self.derivatives(&s0.add_scaled(&k2, 0.5 * h), input);
-        let k4 = self.derivatives(&s0.add_scaled(&k3, h), input);
+        let half = 0.5 * h;
+        let p = &self.params;
+        // With τ_m = 0 every stage has the commanded speeds (their derivative is zero), so the
+        // motor terms are computed once; with a motor lag each stage has its own.
+        let lag = p.tau_m > 0.0;
+        let terms = |st: &PlantState, once: &MotorTerms| {
+            if lag {
+                MotorTerms::new(p, &st.motors, input)
+            } else {
+                *once
+            }
+        };
+        let m0 = MotorTerms::new(p, &s0.motors, input);
+        let t0 = EulerTrig::new(&s0.euler);
+        let k1 = self.derivatives_with(&s0, input, &t0, &m0);
+        let s1 = s0.add_scaled(&k1, half);
+        let t1 = EulerTrig::new(&s1.euler);
+        let k2 = self.derivatives_with(&s1, input, &t1, &terms(&s1, &m0));
+        let s2 = s0.add_scaled(&k2, half);
+        let t2 = EulerTrig::new(&s2.euler);
+        let k3 = self.derivatives_with(&s2, input, &t2, &terms(&s2, &m0));
+        let s3 = s0.add_scaled(&k3, h);
+        let t3 = EulerTrig::new(&s3.euler);
+        let k4 = self.derivatives_with(&s3, input, &t3, &terms(&s3, &m0));
         let mut out = s0;
         let h6 = h / 6.0;
         out.position += (k1.position + 2.0 * (k2.position + k3.position) + k4.position) * h6;
@@ -192,6 +216,70 @@ impl Plant {
             (k1.euler_rates + 2.0 * (k2.euler_rates + k3.euler_rates) + k4.euler_rates) * h6;
         out.motors += (k1.motors + 2.0 * (k2.motors + k3.motors) + k4.motors) * h6;
         out
+    }
+}
+
+/// What the motor speeds (and the held external torque) contribute to the derivatives: the
+/// rate- and angle-free parts of Eq. 1 and Eq. 2.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct MotorTerms {
+    /// U1 = k Σ ω², N.
+    thrust: f64,
+    /// (U2, U3, U4) + τ_ext, N·m.
+    torque: Vector3<f64>,
+    /// ω_δ = ω1 − ω2 + ω3 − ω4, rad/s.
+    w_delta: f64,
+    /// `paper`: ((Iyy − Izz)/Ixx, (Izz − Ixx)/Iyy, (Ixx − Iyy)/Izz).
+    coupling: Vector3<f64>,
+    /// `paper`: (I_M ω_δ / Ixx, I_M ω_δ / Iyy, 0), 1/s.
+    gyro: Vector3<f64>,
+    /// `paper`: (τ_φ / Ixx, τ_θ / Iyy, τ_ψ / Izz), rad/s².
+    torque_acc: Vector3<f64>,
+}
+
+impl MotorTerms {
+    #[inline]
+    fn new(p: &PlantParams, w: &Vector4<f64>, input: &PlantInput) -> Self {
+        let w2 = w.component_mul(w);
+        let torque = Vector3::new(
+            p.l * p.k * (w2[3] - w2[1]) + input.torque.x,
+            p.l * p.k * (w2[2] - w2[0]) + input.torque.y,
+            p.b * (w2[0] - w2[1] + w2[2] - w2[3]) + input.torque.z,
+        );
+        let w_delta = w[0] - w[1] + w[2] - w[3];
+        Self {
+            thrust: p.k * (w2[0] + w2[1] + w2[2] + w2[3]),
+            torque,
+            w_delta,
+            coupling: Vector3::new(
+                (p.iyy - p.izz) / p.ixx,
+                (p.izz - p.ixx) / p.iyy,
+                (p.ixx - p.iyy) / p.izz,
+            ),
+            gyro: Vector3::new(p.i_m * w_delta / p.ixx, p.i_m * w_delta / p.iyy, 0.0),
+            torque_acc: Vector3::new(torque.x / p.ixx, torque.y / p.iyy, torque.z / p.izz),
+        }
+    }
+}
+
+/// Sines and cosines of the Euler angles (φ, θ, ψ) of one RK4 stage.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct EulerTrig {
+    sin: [f64; 3],
+    cos: [f64; 3],
+}
+
+impl EulerTrig {
+    /// From the angles (rad): three `sin_cos` calls.
+    #[inline]
+    fn new(euler: &Vector3<f64>) -> Self {
+        let (s0, c0) = euler.x.sin_cos();
+        let (s1, c1) = euler.y.sin_cos();
+        let (s2, c2) = euler.z.sin_cos();
+        Self {
+            sin: [s0, s1, s2],
+            cos: [c0, c1, c2],
+        }
     }
 }
 
