@@ -67,6 +67,9 @@ pub struct FuzzySystem {
     de_fast: [Ramp; 5],
     tables: [IndexTable; 3],
     shared: bool,
+    /// Per input (e, ė): the terms' left feet and right feet are both nondecreasing, so the
+    /// terms with non-zero membership at any x are consecutive and a scan can stop early.
+    ordered: [bool; 2],
 }
 
 /// A trapezoid as two ramps for branch-free evaluation:
@@ -111,6 +114,46 @@ impl Ramp {
     }
 }
 
+/// True when the ramps' feet `a` and `d` are both nondecreasing in the term index.
+fn feet_ordered(r: &[Ramp; 5]) -> bool {
+    r.windows(2).all(|w| w[0].a <= w[1].a && w[0].d <= w[1].d)
+}
+
+/// The terms of `ramps` with non-zero membership at `x`, in increasing order: their indices in
+/// `on[..n]` and memberships in `mu` (other entries of `mu` are left as they are). With
+/// `ordered` feet, only the terms from the first whose right foot lies beyond `x` up to the
+/// last whose left foot lies before it are evaluated; the selection is the same as testing all
+/// five (membership > 0 needs a < x < d).
+#[inline(always)]
+fn active_terms(
+    ramps: &[Ramp; 5],
+    ordered: bool,
+    x: f64,
+    mu: &mut [f64; 5],
+    on: &mut [usize; 5],
+) -> usize {
+    let mut n = 0;
+    let mut k = 0;
+    if ordered {
+        while k < 4 && x >= ramps[k].d {
+            k += 1;
+        }
+    }
+    while k < 5 {
+        if ordered && ramps[k].a >= x {
+            break;
+        }
+        let m = ramps[k].membership(x);
+        if m > 0.0 {
+            mu[k] = m;
+            on[n] = k;
+            n += 1;
+        }
+        k += 1;
+    }
+    n
+}
+
 fn ramps(shapes: &[Trapezoid; 5]) -> [Ramp; 5] {
     let mut out = [Ramp {
         a: 0.0,
@@ -151,16 +194,18 @@ impl FuzzySystem {
 
     fn build(e: &InputMf, de: &InputMf, rules: &RuleSet) -> Self {
         let (e_shapes, de_shapes) = (e.shapes(), de.shapes());
+        let (e_fast, de_fast) = (ramps(&e_shapes), ramps(&de_shapes));
         FuzzySystem {
             e_mf: *e,
             de_mf: *de,
             rules: *rules,
             e: e_shapes,
             de: de_shapes,
-            e_fast: ramps(&e_shapes),
-            de_fast: ramps(&de_shapes),
+            e_fast,
+            de_fast,
             tables: rules.tables().map(index_table),
             shared: rules.shared(),
+            ordered: [feet_ordered(&e_fast), feet_ordered(&de_fast)],
         }
     }
 
@@ -192,28 +237,32 @@ impl FuzzySystem {
         // is at most two per input, so 4 of the 25 cells are visited instead of all.
         let (mut mu_e, mut mu_de) = ([0.0; 5], [0.0; 5]);
         let (mut on_e, mut on_de) = ([0usize; 5], [0usize; 5]);
-        let (mut ne, mut nde) = (0, 0);
-        for k in 0..5 {
-            mu_e[k] = self.e_fast[k].membership(x);
-            if mu_e[k] > 0.0 {
-                on_e[ne] = k;
-                ne += 1;
+        let ne = active_terms(&self.e_fast, self.ordered[0], x, &mut mu_e, &mut on_e);
+        let nde = active_terms(&self.de_fast, self.ordered[1], v, &mut mu_de, &mut on_de);
+        if self.shared {
+            let table = &self.tables[0];
+            let mut h = [0.0f64; 5];
+            for &j in &on_de[..nde] {
+                let md = mu_de[j];
+                for &i in &on_e[..ne] {
+                    let me = mu_e[i];
+                    // AND = min; plain comparisons: no NaN can reach here.
+                    let f = if md < me { md } else { me };
+                    let slot = &mut h[table[j][i] as usize % 5];
+                    if f > *slot {
+                        *slot = f;
+                    }
+                }
             }
-            mu_de[k] = self.de_fast[k].membership(v);
-            if mu_de[k] > 0.0 {
-                on_de[nde] = k;
-                nde += 1;
-            }
+            return [output_centroid(&h); 3];
         }
-        let tables = if self.shared { 1 } else { 3 };
         let mut h = [[0.0f64; 5]; 3];
         for &j in &on_de[..nde] {
             let md = mu_de[j];
             for &i in &on_e[..ne] {
                 let me = mu_e[i];
-                // AND = min; plain comparisons: no NaN can reach here.
                 let f = if md < me { md } else { me };
-                for (levels, table) in h.iter_mut().zip(&self.tables).take(tables) {
+                for (levels, table) in h.iter_mut().zip(&self.tables) {
                     let slot = &mut levels[table[j][i] as usize % 5];
                     if f > *slot {
                         *slot = f;
@@ -221,15 +270,11 @@ impl FuzzySystem {
                 }
             }
         }
-        if self.shared {
-            [output_centroid(&h[0]); 3]
-        } else {
-            [
-                output_centroid(&h[0]),
-                output_centroid(&h[1]),
-                output_centroid(&h[2]),
-            ]
-        }
+        [
+            output_centroid(&h[0]),
+            output_centroid(&h[1]),
+            output_centroid(&h[2]),
+        ]
     }
 
     /// The equivalent generic system: inputs `e`, `de` on [−2, 2], outputs `kp`, `kd`, `alpha`
