@@ -17,5 +17,8 @@ fn main() {
     let mut sim = Simulation::new(&s).expect("valid scenario");
     let m = sim.run().expect("run");
     let steps = (s.duration / s.sim.dt).round() as u64 * sim.vehicles() as u64;
-    println!("{steps} vehicle-steps, side rms error {} m", m.formation.side_rms_error);
+    println!(
+        "{steps} vehicle-steps, side rms error {} m",
+        m.formation.side_rms_error
+    );
 }
