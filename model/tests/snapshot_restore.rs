@@ -217,6 +217,17 @@ fn numbers_that_must_be_finite_are_refused_when_not() {
             "snapshot.disturbances.sigma_force",
             Box::new(|v| v["disturbances"]["sigma_force"] = json!(1e6)),
         ),
+        // Below the 10 ft floor the parameters are kept, not recomputed: a usable but wrong
+        // set at the floor's altitude must be refused (the state fuzz found it reaching an
+        // assertion of the kept parameters).
+        (
+            "snapshot.disturbances.turbulence.params",
+            Box::new(|v| {
+                let p = &mut v["disturbances"]["turbulence"]["params"];
+                let a = p["airspeed"].as_f64().unwrap();
+                p["airspeed"] = json!(a * 0.9);
+            }),
+        ),
     ];
     for (field, edit) in cases {
         let snap = edited(&sim, edit);

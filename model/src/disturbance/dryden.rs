@@ -305,8 +305,10 @@ impl Turbulence {
 
 impl Turbulence {
     /// Checks a turbulence process restored from a snapshot (design §10.4): finite filter
-    /// states, step coefficients that are the ones of their step, usable parameters.
-    pub(crate) fn check_restored(&self) -> Result<(), ConfigError> {
+    /// states, step coefficients that are the ones of their step, usable parameters, and at
+    /// the 10 ft floor exactly the floor's parameters for `w20` (m/s), which
+    /// [`Self::set_altitude`] keeps without recomputing them.
+    pub(crate) fn check_restored(&self, w20: f64) -> Result<(), ConfigError> {
         check::finite("u", self.u)?;
         check::finite_all("v", &self.v)?;
         check::finite_all("w", &self.w)?;
@@ -339,6 +341,13 @@ impl Turbulence {
                 "params",
                 format!("{p:?}"),
                 "must be Dryden parameters: finite, airspeed >= 1 m/s, lengths > 0",
+            ));
+        }
+        if p.altitude == PROFILE_FLOOR && *p != DrydenParams::at_feet(w20, 10.0) {
+            return Err(ConfigError::new(
+                "params",
+                format!("{p:?}"),
+                "must be the Dryden parameters of the 10 ft floor for the case's w20",
             ));
         }
         Ok(())

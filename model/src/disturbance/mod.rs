@@ -525,7 +525,7 @@ impl Disturbances {
                 .map_err(|e| e.within(&format!("vehicles[{i}]")))?;
         }
         self.turbulence
-            .check_restored()
+            .check_restored(self.w20)
             .map_err(|e| e.within("turbulence"))
     }
 }
