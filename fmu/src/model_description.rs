@@ -4,14 +4,14 @@ use std::fmt::Write;
 
 use crate::logging::LOG_CATEGORIES;
 use crate::variables::{
-    display_unit, format_real, unit, Causality, Initial, ScalarValue, ScalarVariable, VarType,
+    display_unit, format_real, unit, Causality, DependencyKind, Initial, ScalarValue, VarType,
     VariableTable, UNITS,
 };
 
 /// ` dependencies="…" dependenciesKind="…"` of an unknown (1-based indices), or nothing when
 /// the variable declares none.
-fn dependencies(v: &ScalarVariable) -> String {
-    let Some(deps) = &v.dependencies else {
+fn dependencies(deps: &Option<Vec<(usize, DependencyKind)>>) -> String {
+    let Some(deps) = deps else {
         return String::new();
     };
     let indices: Vec<String> = deps.iter().map(|(i, _)| (i + 1).to_string()).collect();
@@ -207,7 +207,7 @@ pub fn render(table: &VariableTable) -> String {
     if !outputs.is_empty() {
         x.push_str("    <Outputs>\n");
         for i in &outputs {
-            let deps = dependencies(&table.vars[*i]);
+            let deps = dependencies(&table.vars[*i].dependencies);
             let _ = writeln!(x, r#"      <Unknown index="{}"{deps}/>"#, i + 1);
         }
         x.push_str("    </Outputs>\n");
@@ -216,7 +216,7 @@ pub fn render(table: &VariableTable) -> String {
     if !states.is_empty() {
         x.push_str("    <Derivatives>\n");
         for (_, d) in &states {
-            let deps = dependencies(&table.vars[*d]);
+            let deps = dependencies(&table.vars[*d].dependencies);
             let _ = writeln!(x, r#"      <Unknown index="{}"{deps}/>"#, d + 1);
         }
         x.push_str("    </Derivatives>\n");
@@ -240,7 +240,8 @@ pub fn render(table: &VariableTable) -> String {
     if !unknowns.is_empty() {
         x.push_str("    <InitialUnknowns>\n");
         for i in unknowns {
-            let _ = writeln!(x, r#"      <Unknown index="{}"/>"#, i + 1);
+            let deps = dependencies(&table.vars[i].initial_dependencies);
+            let _ = writeln!(x, r#"      <Unknown index="{}"{deps}/>"#, i + 1);
         }
         x.push_str("    </InitialUnknowns>\n");
     }

@@ -156,6 +156,10 @@ pub struct ScalarVariable {
     /// Mode, as ModelStructure declares them (FMI 2.0 §2.2.8). `None` declares nothing (an
     /// importer must assume every known).
     pub dependencies: Option<Vec<(usize, DependencyKind)>>,
+    /// For an initial unknown: the knowns of Initialization Mode (parameters and inputs;
+    /// table positions, ascending) its value there depends on, as InitialUnknowns declare
+    /// them. `None` declares nothing (every known).
+    pub initial_dependencies: Option<Vec<(usize, DependencyKind)>>,
     pub access: Access,
 }
 
@@ -177,6 +181,7 @@ impl ScalarVariable {
             description: String::new(),
             derivative_of: None,
             dependencies: None,
+            initial_dependencies: None,
             access: Access::Parameter,
         }
     }
@@ -194,6 +199,7 @@ impl ScalarVariable {
             description: String::new(),
             derivative_of: None,
             dependencies: None,
+            initial_dependencies: None,
             access: Access::Input(id),
         }
     }
@@ -211,6 +217,7 @@ impl ScalarVariable {
             description: String::new(),
             derivative_of: None,
             dependencies: None,
+            initial_dependencies: None,
             access: Access::Model(id),
         }
     }
@@ -224,6 +231,13 @@ impl ScalarVariable {
     pub fn with_dependencies(mut self, mut deps: Vec<(usize, DependencyKind)>) -> Self {
         deps.sort_by_key(|d| d.0);
         self.dependencies = Some(deps);
+        self
+    }
+
+    /// Declares the knowns this initial unknown depends on in Initialization Mode.
+    pub fn with_initial_dependencies(mut self, mut deps: Vec<(usize, DependencyKind)>) -> Self {
+        deps.sort_by_key(|d| d.0);
+        self.initial_dependencies = Some(deps);
         self
     }
 

@@ -169,6 +169,82 @@ pub const DERIVATIVE_DEPENDENCIES: [&[Dep]; 12] = [
     &PITCH_YAW_ACC,
 ];
 
+/// The physical parameters (positions in [`PHYSICAL`]) each state derivative depends on, in
+/// state order, besides the motor limits w_min and w_max of every derivative that takes the
+/// motors: the kinematic rows none; the accelerations mass, thrust coefficient, their axis'
+/// drag (and g on z); the angular accelerations the arm, rotor and body inertias, thrust and
+/// drag-torque coefficients and rotational drags (roll's own drag only in roll).
+const DERIVATIVE_PARAMETERS: [&[usize]; 12] = [
+    &[],
+    &[],
+    &[],
+    &[],
+    &[],
+    &[],
+    &[0, 4, 9],
+    &[0, 4, 10],
+    &[0, 2, 4, 11],
+    &[1, 3, 4, 5, 6, 7, 8, 12, 13, 14],
+    &[1, 3, 4, 5, 6, 7, 8, 13, 14],
+    &[1, 3, 4, 5, 6, 7, 8, 13, 14],
+];
+
+/// The states a start on the ground (initial.z ≤ 0 with plant.ground_contact on) resets:
+/// roll, pitch, the velocities and the roll and pitch rates (z is clamped to 0).
+const GROUND_RESET: [usize; 7] = [3, 4, 6, 7, 8, 9, 10];
+
+/// What initial unknowns depend on in Initialization Mode (FMI 2.0 §2.2.8): each state is its
+/// initial.* parameter, reset when starting grounded (so also initial.z and
+/// plant.ground_contact); a derivative takes the initial values of its states, its inputs, its
+/// physical parameters, the equations (plant.model) for the angular accelerations, and the
+/// grounded start for all but d(yaw)/dt (grounded, the dynamics hold the vehicle).
+fn initial_dependencies(unknown: InitialUnknown) -> Vec<(usize, DependencyKind)> {
+    let ground = [pos::INITIAL + 2, pos::GROUND];
+    let mut deps: Vec<usize> = match unknown {
+        InitialUnknown::State(i) => {
+            let mut d = vec![pos::INITIAL + i];
+            if GROUND_RESET.contains(&i) {
+                d.extend(ground);
+            }
+            d
+        }
+        InitialUnknown::Derivative(i) => {
+            let mut d: Vec<usize> = DERIVATIVE_DEPENDENCIES[i]
+                .iter()
+                .map(|k| match k {
+                    Dep::S(j) => pos::INITIAL + j,
+                    Dep::I(_) => k.position(),
+                })
+                .collect();
+            d.extend(DERIVATIVE_PARAMETERS[i].iter().map(|p| pos::PHYSICAL + p));
+            if DERIVATIVE_DEPENDENCIES[i].contains(&MOT[0]) {
+                d.extend([pos::PHYSICAL + 15, pos::PHYSICAL + 16]);
+            }
+            if i >= 9 {
+                d.push(pos::MODEL);
+            }
+            if i != 5 {
+                d.extend(ground);
+            }
+            d
+        }
+        InitialUnknown::Grounded => ground.to_vec(),
+    };
+    deps.sort_unstable();
+    deps.dedup();
+    deps.into_iter()
+        .map(|d| (d, DependencyKind::Dependent))
+        .collect()
+}
+
+/// An initial unknown of QuadPlant.
+#[derive(Clone, Copy)]
+enum InitialUnknown {
+    State(usize),
+    Derivative(usize),
+    Grounded,
+}
+
 /// A known a derivative depends on: a state or an input, by position in its list.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Dep {
@@ -316,7 +392,8 @@ pub fn default_table() -> VariableTable {
             ScalarVariable::output(*name, VarType::Real, Variability::Continuous, i as u32)
                 .with_unit(Some(unit))
                 .with_description(*desc)
-                .with_dependencies(vec![(pos::STATES + i, DependencyKind::Constant)]),
+                .with_dependencies(vec![(pos::STATES + i, DependencyKind::Constant)])
+                .with_initial_dependencies(initial_dependencies(InitialUnknown::State(i))),
         );
     }
     for (i, (name, _, _)) in STATES.iter().enumerate() {
@@ -340,7 +417,8 @@ pub fn default_table() -> VariableTable {
                     (d.position(), kind)
                 })
                 .collect(),
-        );
+        )
+        .with_initial_dependencies(initial_dependencies(InitialUnknown::Derivative(i)));
         v.causality = Causality::Local;
         v.derivative_of = Some(pos::STATES + i);
         vars.push(v);
@@ -351,7 +429,8 @@ pub fn default_table() -> VariableTable {
             .with_description(
                 "True while the vehicle rests on the ground (plant.ground_contact on: from touch-down until the thrust exceeds the weight); always false with ground contact off",
             )
-            .with_dependencies(Vec::new()),
+            .with_dependencies(Vec::new())
+            .with_initial_dependencies(initial_dependencies(InitialUnknown::Grounded)),
     );
     for (i, (name, unit, desc)) in DISTURBANCE_INPUTS.iter().enumerate() {
         vars.push(
