@@ -4,6 +4,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_range, ConfigError};
+use crate::link::LinkConfig;
 
 /// The formation's shape.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -44,6 +45,12 @@ pub struct FormationConfig {
     pub follow: Follow,
     /// Offsets ΔP_i in the leader's yaw frame, m, when `shape = "custom"` (first must be 0).
     pub offsets: Vec<[f64; 3]>,
+    /// Pair distance below which the vehicles count as a near miss, m (default 0.3; the
+    /// `formation.near_miss_*` metrics).
+    pub near_miss_distance: f64,
+    /// The leader–follower link when followers follow the leader's measurement (default
+    /// ideal).
+    pub link: LinkConfig,
 }
 
 impl Default for FormationConfig {
@@ -54,13 +61,38 @@ impl Default for FormationConfig {
             d: 1.0,
             follow: Follow::Measured,
             offsets: Vec::new(),
+            near_miss_distance: 0.3,
+            link: LinkConfig::default(),
         }
     }
 }
 
 impl FormationConfig {
-    pub fn validate(&self) -> Result<(), ConfigError> {
+    /// Checks every field (fields named within `formation`); `ctrl_period` (s) is the
+    /// control period the link's delay and period must be multiples of.
+    pub fn validate(&self, ctrl_period: f64) -> Result<(), ConfigError> {
         check_range("d", self.d, 0.05, 1000.0, "m")?;
+        check_range(
+            "near_miss_distance",
+            self.near_miss_distance,
+            0.0,
+            1000.0,
+            "m",
+        )?;
+        self.link
+            .validate(ctrl_period)
+            .map_err(|e| e.within("link"))?;
+        if self.follow == Follow::Reference && self.link.is_active() {
+            return Err(ConfigError::new(
+                "link",
+                format!(
+                    "{{ delay = {}, period = {}, loss = {}, burst = {} }}",
+                    self.link.delay, self.link.period, self.link.loss, self.link.burst
+                ),
+                "must be all zeros with follow = \"reference\" (the link carries the leader's \
+                 measurement, which such followers do not use)",
+            ));
+        }
         match self.shape {
             Shape::Triangle if self.vehicles != 3 => Err(ConfigError::new(
                 "vehicles",

@@ -12,6 +12,7 @@ pub mod error;
 pub mod formation;
 pub mod fuzzy;
 pub mod keypath;
+pub mod link;
 pub mod metrics;
 pub mod names;
 pub mod params;

@@ -16,7 +16,8 @@
 //! | 2^32 + 16 i + 3        | vehicle i sensor noise on Euler rates (roll, pitch, yaw rates)  |
 //! | 2^32 + 16 i + 4        | vehicle i external force, world frame (x, y, z)                 |
 //! | 2^32 + 16 i + 5        | vehicle i external torque, body frame (x, y, z)                 |
-//! | 2^32 + 16 i + 6 ..= 15 | reserved for further per-vehicle channels                       |
+//! | 2^32 + 16 i + 6        | vehicle i packet losses on the leader link (followers only)     |
+//! | 2^32 + 16 i + 7 ..= 15 | reserved for further per-vehicle channels                       |
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -41,6 +42,8 @@ pub enum VehicleChannel {
     Force = 4,
     /// External torque (body frame).
     Torque = 5,
+    /// Packet losses of the leader's measurements on the way to this follower.
+    Link = 6,
 }
 
 /// A random process of the model, i.e. one row of the table above.

@@ -109,7 +109,7 @@ impl Scenario {
             Law::validate(&cfg, ch)?;
         }
         self.formation
-            .validate()
+            .validate(self.ctrl.period)
             .map_err(|e| e.within("formation"))?;
         self.reference
             .validate()

@@ -13,6 +13,7 @@ use crate::control::cascade::{Cascade, CascadeState, Measurement, Setpoint};
 use crate::disturbance::Disturbances;
 use crate::error::ConfigError;
 use crate::formation::{slot_sc, Follow};
+use crate::link::LinkState;
 use crate::metrics::{Metrics, MetricsRecorder, Sample};
 use crate::plant::{Plant, PlantInput, PlantState};
 use crate::reference::RefPoint;
@@ -65,6 +66,9 @@ pub struct Snapshot {
     pub extra_wind: Vector3<f64>,
     /// QP allocations that fell back to the clipped inverse.
     pub qp_fallbacks: u64,
+    /// The leader–follower link: the leader's recent measurements and what each follower
+    /// holds.
+    pub link: LinkState,
 }
 
 /// A runnable closed loop built from a validated [`Scenario`].
@@ -118,7 +122,8 @@ impl Simulation {
             s.duration,
             s.plant.w_min,
             s.plant.w_max,
-        );
+        )
+        .with_near_miss_distance(s.formation.near_miss_distance);
         let state = Snapshot {
             k: 0,
             t_off: 0.0,
@@ -128,6 +133,7 @@ impl Simulation {
             external: RefPoint::default(),
             extra_wind: Vector3::zeros(),
             qp_fallbacks: 0,
+            link: LinkState::new(&s.formation.link, s.ctrl.period, n, s.seed),
         };
         let mut sim = Simulation {
             initial: state.clone(),
@@ -264,6 +270,9 @@ impl Simulation {
                 format!("must be {} (the formation's size)", self.vehicles()),
             ));
         }
+        let s = &self.scenario;
+        snap.link
+            .check(&s.formation.link, s.ctrl.period, self.vehicles())?;
         self.state = snap.clone();
         Ok(())
     }
@@ -342,9 +351,7 @@ impl Simulation {
         let n = self.vehicles();
         let noisy = self.scenario.disturbance.has_sensor_noise();
         let ref_sc = r.yaw.sin_cos();
-        // Measurements: the leader's is what the followers receive.
-        let mut leader = Measurement::default();
-        let mut leader_sc = (0.0, 1.0);
+        // Measurements: the leader's is what the followers receive, through the link.
         for i in 0..n {
             let v = &self.state.vehicles[i];
             let mut m = Measurement {
@@ -357,8 +364,7 @@ impl Simulation {
                 m.euler += noise.euler;
             }
             if i == 0 {
-                leader = m;
-                leader_sc = m.euler.z.sin_cos();
+                self.state.link.update(m);
             }
             let sp = if i == 0 {
                 Setpoint {
@@ -367,10 +373,17 @@ impl Simulation {
                 }
             } else {
                 match self.scenario.formation.follow {
-                    Follow::Measured => Setpoint {
-                        position: slot_sc(&leader.position, leader_sc, &self.offsets[i]),
-                        yaw: leader.euler.z,
-                    },
+                    Follow::Measured => {
+                        let leader = self.state.link.held(i);
+                        Setpoint {
+                            position: slot_sc(
+                                &leader.position,
+                                leader.euler.z.sin_cos(),
+                                &self.offsets[i],
+                            ),
+                            yaw: leader.euler.z,
+                        }
+                    }
                     Follow::Reference => Setpoint {
                         position: slot_sc(&r.position, ref_sc, &self.offsets[i]),
                         yaw: r.yaw,

@@ -343,3 +343,46 @@ fn recorder_snapshot_resumes_to_the_same_metrics() {
     let b = serde_json::to_value(resumed.finish()).unwrap();
     assert_json_close(&a, &b, "metrics");
 }
+
+/// Oracle: brute force over the hand-made trace. Vehicle 2 passes vehicle 1 twice: its
+/// distance is |1 − t| on [0, 2], then |3 − t| on [2, 4] (samples every 0.01 s). Below 0.305 m
+/// (a threshold between sample distances) the near samples are t = 0.70 … 1.30 and
+/// 2.70 … 3.30: each held 0.01 s until the next, 2 × 61 × 0.01 = 1.22 s in 2 episodes. The
+/// default threshold, 0.3 m, is checked by counting the samples directly.
+#[test]
+fn near_misses_are_the_time_and_episodes_below_the_threshold() {
+    let offsets = [Vector3::zeros(), Vector3::new(1.0, 0.0, 0.0)];
+    let times: Vec<f64> = (0..=400).map(|k| k as f64 * 0.01).collect();
+    let x = |t: f64| if t <= 2.0 { 1.0 - t } else { 3.0 - t };
+    let run = |recorder: &mut MetricsRecorder| {
+        for &t in &times {
+            let position = vec![Vector3::zeros(), Vector3::new(x(t), 0.0, 0.0)];
+            Frame::hover(t, position.clone(), position).push_into(recorder);
+        }
+        recorder.finish().formation
+    };
+    let mut r =
+        MetricsRecorder::new(2, &offsets, &[], 4.0, 100.0, 1000.0).with_near_miss_distance(0.305);
+    let f = run(&mut r);
+    assert_within(f.near_miss_time, 1.22, 1e-9, "near-miss time");
+    assert_eq!(f.near_miss_episodes, 2.0);
+    // Default 0.3 m: the brute-force count of held near samples and of their starts.
+    let mut r = MetricsRecorder::new(2, &offsets, &[], 4.0, 100.0, 1000.0);
+    let f = run(&mut r);
+    let near: Vec<bool> = times.iter().map(|&t| x(t).abs() < 0.3).collect();
+    let held: f64 = (0..times.len() - 1)
+        .filter(|&k| near[k])
+        .map(|k| times[k + 1] - times[k])
+        .sum();
+    let starts = (0..times.len())
+        .filter(|&k| near[k] && (k == 0 || !near[k - 1]))
+        .count();
+    assert_within(f.near_miss_time, held, 1e-12, "near-miss time at 0.3 m");
+    assert_eq!(f.near_miss_episodes, starts as f64);
+    assert!(held > 1.0 && starts == 2);
+    // A threshold of 0: no distance is below it.
+    let mut r =
+        MetricsRecorder::new(2, &offsets, &[], 4.0, 100.0, 1000.0).with_near_miss_distance(0.0);
+    let f = run(&mut r);
+    assert_eq!((f.near_miss_time, f.near_miss_episodes), (0.0, 0.0));
+}

@@ -13,7 +13,7 @@ use crate::error::ConfigError;
 use crate::params::PlantParams;
 
 /// What the controller sees at an update (measured signals).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Measurement {
     /// Position, m.
     pub position: Vector3<f64>,

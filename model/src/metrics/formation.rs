@@ -26,6 +26,14 @@ pub(crate) struct FormationAccumulator {
     /// Σ over samples of |p_i − setpoint_i|² (m²), one entry per follower (vehicles 2..N).
     keeping_sum: Vec<f64>,
     samples: u64,
+    /// Pair distance below which a sample is a near miss, m.
+    near_miss_distance: f64,
+    /// (t, whether some pair was closer than `near_miss_distance`) of the latest sample.
+    near_miss_held: Option<(f64, bool)>,
+    /// Time with some pair closer than `near_miss_distance`, each sample held until the next, s.
+    near_miss_time: f64,
+    /// Near-miss episodes: samples that are near misses after one that is not (or first).
+    near_miss_episodes: u64,
 }
 
 impl FormationAccumulator {
@@ -50,17 +58,38 @@ impl FormationAccumulator {
             min_distance: None,
             keeping_sum: vec![0.0; n.saturating_sub(1)],
             samples: 0,
+            near_miss_distance: 0.3,
+            near_miss_held: None,
+            near_miss_time: 0.0,
+            near_miss_episodes: 0,
         }
     }
 
+    /// Sets the near-miss distance (m); before any sample.
+    pub(crate) fn set_near_miss_distance(&mut self, d: f64) {
+        self.near_miss_distance = d;
+    }
+
     pub(crate) fn push(&mut self, t: f64, position: &[Vector3<f64>], setpoint: &[Vector3<f64>]) {
+        let mut near = false;
         for pair in &mut self.pairs {
             let distance = (position[pair.i] - position[pair.j]).norm();
             let error = distance - pair.nominal;
             pair.squared_error.push(t, error * error);
             self.max_error = self.max_error.max(error.abs());
             self.min_distance = Some(self.min_distance.map_or(distance, |m| m.min(distance)));
+            near |= distance < self.near_miss_distance;
         }
+        match self.near_miss_held {
+            Some((t_prev, was_near)) => {
+                if was_near {
+                    self.near_miss_time += t - t_prev;
+                }
+                self.near_miss_episodes += u64::from(near && !was_near);
+            }
+            None => self.near_miss_episodes += u64::from(near),
+        }
+        self.near_miss_held = Some((t, near));
         for (k, sum) in self.keeping_sum.iter_mut().enumerate() {
             *sum += (position[k + 1] - setpoint[k + 1]).norm_squared();
         }
@@ -83,6 +112,11 @@ impl FormationAccumulator {
 
     pub(crate) fn min_distance(&self) -> Option<f64> {
         self.min_distance
+    }
+
+    /// Time (s) with some pair closer than the near-miss distance, and the episodes.
+    pub(crate) fn near_miss(&self) -> (f64, u64) {
+        (self.near_miss_time, self.near_miss_episodes)
     }
 
     /// RMS over samples of each follower's distance to its setpoint (m); 0 before any sample.

@@ -66,6 +66,12 @@ pub struct FormationMetrics {
     /// One value per follower (vehicles 2..N, in order): the RMS over physics samples of its
     /// 3-D distance to its setpoint as held (m).
     pub keeping_rmse: Vec<f64>,
+    /// Time with some pair closer than `formation.near_miss_distance`, each physics sample
+    /// held until the next (s).
+    pub near_miss_time: f64,
+    /// Near-miss episodes: maximal runs of physics samples with some pair closer than
+    /// `formation.near_miss_distance` (a count; real so that the mean over runs is one).
+    pub near_miss_episodes: f64,
 }
 
 /// Control effort of the whole formation (SPEC §8, §15).

@@ -104,6 +104,12 @@ impl MetricsRecorder {
         }
     }
 
+    /// The recorder with near misses counted below pair distance `d` (m; default 0.3).
+    pub fn with_near_miss_distance(mut self, d: f64) -> Self {
+        self.formation.set_near_miss_distance(d);
+        self
+    }
+
     /// The number of vehicles.
     pub fn n_vehicles(&self) -> usize {
         self.vehicles.len()
@@ -254,6 +260,8 @@ impl MetricsRecorder {
             side_max_error: self.formation.side_max_error(),
             min_distance: self.formation.min_distance(),
             keeping_rmse: self.formation.keeping_rmse(),
+            near_miss_time: self.formation.near_miss().0,
+            near_miss_episodes: self.formation.near_miss().1 as f64,
         };
         let effort = Effort {
             saturation_fraction: self.effort.saturation_fraction(),

@@ -157,7 +157,9 @@ summary_struct!(FormationMetrics {
     side_rms_error,
     side_max_error,
     min_distance,
-    keeping_rmse
+    keeping_rmse,
+    near_miss_time,
+    near_miss_episodes
 });
 summary_struct!(Effort {
     saturation_fraction,
