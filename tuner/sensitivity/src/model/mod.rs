@@ -36,8 +36,9 @@ use std::sync::Mutex;
 
 use quadform_model::disturbance::DisturbanceKind;
 use quadform_model::metrics::Metrics;
+use quadform_model::report::{check_figure, figure};
 use quadform_model::{
-    keypath, Channel, ConfigError, Named, Preset, Scenario, SimError, Simulation,
+    keypath, Channel, ConfigError, Named, Preset, RunReport, Scenario, SimError, Simulation,
 };
 use rayon::prelude::*;
 
@@ -45,7 +46,8 @@ use crate::error::{Result, SensitivityError};
 use crate::factor::{Distribution, Factor};
 pub use builtin::{default_job, default_job_toml};
 pub use target::{
-    case_output, MfInput, ModelFactor, ModelParameter, ModelTarget, MEAN_OUTPUT, TIME_GRID_KEYS,
+    case_output, FigureOutput, MfInput, ModelFactor, ModelParameter, ModelTarget, Reduce,
+    MEAN_OUTPUT, OUTPUT_HELP, TIME_GRID_KEYS,
 };
 
 /// Formation RMSE (m) given to a run that diverged or gave non-finite metrics: about 200 times
@@ -70,6 +72,21 @@ struct KeySetting {
     integer: bool,
 }
 
+/// One output of a row.
+#[derive(Debug, Clone)]
+enum Output {
+    /// The formation RMSE, mean over the cases (`rmse.mean`).
+    MeanRmse,
+    /// The formation RMSE of case c (`rmse.<case>`).
+    CaseRmse(usize),
+    /// A figure of the runs (of case `case`, else all), reduced.
+    Figure {
+        path: String,
+        reduce: Reduce,
+        case: Option<usize>,
+    },
+}
+
 /// One scenario field a factor writes.
 #[derive(Debug, Clone, Copy)]
 struct Setting {
@@ -92,8 +109,9 @@ pub struct ModelEvaluator {
     key_settings: Vec<KeySetting>,
     /// Per factor: the scenario keys it drives (for messages).
     factor_keys: Vec<Vec<String>>,
-    /// Per output: `None` = mean over the cases, `Some(c)` = case c.
-    outputs: Vec<Option<usize>>,
+    outputs: Vec<Output>,
+    /// Whether any output reads a figure (the runs' reports are then built).
+    figures: bool,
     factor_names: Vec<String>,
     diverged: AtomicUsize,
     failed: AtomicUsize,
@@ -177,23 +195,53 @@ impl ModelEvaluator {
         }
         let mut outs = Vec::with_capacity(outputs.len());
         for (i, name) in outputs.iter().enumerate() {
+            let field = format!("outputs[{i}]");
             if name == MEAN_OUTPUT {
-                outs.push(None);
+                outs.push(Output::MeanRmse);
             } else if let Some(c) = target
                 .scenarios
                 .iter()
                 .position(|&k| case_output(k) == *name)
             {
-                outs.push(Some(c));
+                outs.push(Output::CaseRmse(c));
             } else {
-                return Err(ConfigError::new(
-                    format!("outputs[{i}]"),
-                    name,
-                    "must be rmse.mean or rmse.<case> of a listed case",
-                )
-                .into());
+                let f = FigureOutput::parse(name).map_err(|why| {
+                    ConfigError::new(&field, name, format!("{why}; {OUTPUT_HELP}"))
+                })?;
+                let case = match f.case {
+                    None => None,
+                    Some(kind) => Some(
+                        target
+                            .scenarios
+                            .iter()
+                            .position(|&k| k == kind)
+                            .ok_or_else(|| {
+                                ConfigError::new(
+                                    &field,
+                                    name,
+                                    format!(
+                                        "`@{}` is not one of target.model.scenarios",
+                                        kind.name()
+                                    ),
+                                )
+                            })?,
+                    ),
+                };
+                // The report's shape depends on the scenario only: check the path on every
+                // run the output reads.
+                for run in runs.iter().filter(|r| case.is_none_or(|c| r.case == c)) {
+                    check_figure(&run.base, &f.path).map_err(|e| {
+                        ConfigError::new(&field, name, format!("{}; {OUTPUT_HELP}", e.allowed))
+                    })?;
+                }
+                outs.push(Output::Figure {
+                    path: f.path,
+                    reduce: f.reduce,
+                    case,
+                });
             }
         }
+        let figures = outs.iter().any(|o| matches!(o, Output::Figure { .. }));
         Ok(ModelEvaluator {
             runs,
             cases: target.scenarios.clone(),
@@ -201,6 +249,7 @@ impl ModelEvaluator {
             key_settings,
             factor_keys,
             outputs: outs,
+            figures,
             factor_names: factors.iter().map(|f| f.name.clone()).collect(),
             diverged: AtomicUsize::new(0),
             failed: AtomicUsize::new(0),
@@ -414,20 +463,29 @@ impl ModelEvaluator {
             .join(", ")
     }
 
-    /// Simulates every run of a row (in parallel) and reduces the formation RMSEs to the
-    /// outputs. Errors only when the row's scenario is invalid.
+    /// Simulates every run of a row (in parallel) and reduces the formation RMSEs and figures
+    /// to the outputs. Errors only when the row's scenario is invalid. A figure output is NaN
+    /// when one of its runs diverged or leaves the figure undefined (null), which the analysis
+    /// refuses naming the row.
     pub fn eval_row(&self, row: &[f64]) -> std::result::Result<Vec<f64>, ConfigError> {
         let scenarios = self.scenarios(row)?;
-        let rmse: Vec<f64> = scenarios
+        let results: Vec<(f64, Option<serde_json::Value>)> = scenarios
             .par_iter()
             .map(|s| {
                 let mut sim = Simulation::new(s)?;
-                Ok(formation_rmse(&sim.run()).unwrap_or_else(|| {
+                let result = sim.run();
+                let report = match (&result, self.figures) {
+                    (Ok(m), true) => Some(RunReport::new(s, m.clone()).to_json()),
+                    _ => None,
+                };
+                let rmse = formation_rmse(&result).unwrap_or_else(|| {
                     self.diverged.fetch_add(1, Ordering::Relaxed);
                     DIVERGED_RMSE
-                }))
+                });
+                Ok((rmse, report))
             })
             .collect::<std::result::Result<_, ConfigError>>()?;
+        let rmse: Vec<f64> = results.iter().map(|r| r.0).collect();
         let mut sum = vec![0.0; self.cases.len()];
         let mut count = vec![0usize; self.cases.len()];
         for (run, v) in self.runs.iter().zip(&rmse) {
@@ -439,7 +497,25 @@ impl ModelEvaluator {
         Ok(self
             .outputs
             .iter()
-            .map(|o| o.map_or(mean, |c| per_case[c]))
+            .map(|o| match o {
+                Output::MeanRmse => mean,
+                Output::CaseRmse(c) => per_case[*c],
+                Output::Figure { path, reduce, case } => {
+                    let values: Vec<f64> = self
+                        .runs
+                        .iter()
+                        .zip(&results)
+                        .filter(|(run, _)| case.is_none_or(|c| run.case == c))
+                        .map(|(_, (_, report))| {
+                            report
+                                .as_ref()
+                                .and_then(|r| figure(r, path).ok().flatten())
+                                .unwrap_or(f64::NAN)
+                        })
+                        .collect();
+                    reduce_values(*reduce, &values)
+                }
+            })
             .collect())
     }
 
@@ -478,6 +554,19 @@ pub fn formation_rmse(result: &std::result::Result<Metrics, SimError>) -> Option
     match result {
         Ok(m) => Some(m.aggregate.rmse.mean()).filter(|v| v.is_finite()),
         Err(_) => None,
+    }
+}
+
+/// `values` reduced (in run order, so the result does not depend on the thread count); NaN
+/// when any value is NaN.
+fn reduce_values(reduce: Reduce, values: &[f64]) -> f64 {
+    if values.iter().any(|v| v.is_nan()) {
+        return f64::NAN;
+    }
+    match reduce {
+        Reduce::Mean => values.iter().sum::<f64>() / values.len() as f64,
+        Reduce::Max => values.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        Reduce::Min => values.iter().copied().fold(f64::INFINITY, f64::min),
     }
 }
 

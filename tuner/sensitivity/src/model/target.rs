@@ -13,9 +13,11 @@ use serde::{Deserialize, Serialize};
 use crate::factor::Factor;
 
 /// The model target, `[target.model]`: evaluated by [`super::ModelEvaluator`]; the job's
-/// `outputs` name what is reported per row, chosen from `rmse.<case>` (the formation RMSE of
-/// that case, mean over seeds) and `rmse.mean` (their mean over the cases); default `rmse.mean`
-/// then one `rmse.<case>` per case.
+/// `outputs` name what is reported per row: `rmse.<case>` (the formation RMSE of that case,
+/// mean over seeds), `rmse.mean` (their mean over the cases), or any figure of
+/// `quadform simulate --json` ([`FigureOutput`]: `formation.min_distance`,
+/// `max(aggregate.step.z.overshoot_pct)`, `min(formation.min_distance@wind)`); default
+/// `rmse.mean` then one `rmse.<case>` per case.
 ///
 /// ```toml
 /// [target.model]
@@ -88,6 +90,78 @@ pub const MEAN_OUTPUT: &str = "rmse.mean";
 pub fn case_output(kind: DisturbanceKind) -> String {
     format!("rmse.{}", kind.name())
 }
+
+/// How a figure output reduces the values of a row's runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Reduce {
+    Mean,
+    Max,
+    Min,
+}
+
+/// An output that reads a figure of `quadform simulate --json` from every run of a row
+/// ([`quadform_model::report::figure`]) and reduces them: `<path>` (the mean over the runs),
+/// `max(<path>)`, `min(<path>)` or `mean(<path>)`; `<path>@<case>` keeps the runs of one
+/// disturbance case. Examples: `formation.min_distance`, `min(formation.min_distance@wind)`,
+/// `max(aggregate.step.z.overshoot_pct)`, `effort.energy@nominal`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FigureOutput {
+    pub reduce: Reduce,
+    /// The dotted figure path.
+    pub path: String,
+    /// Only the runs of this case (default every run).
+    pub case: Option<DisturbanceKind>,
+}
+
+impl FigureOutput {
+    /// Parses an output name; `Err` says what is wrong with it. `rmse.mean` and `rmse.<case>`
+    /// are not figures (see [`ModelTarget::default_outputs`]).
+    pub fn parse(name: &str) -> std::result::Result<FigureOutput, String> {
+        let name = name.trim();
+        let (reduce, inner) = [
+            ("mean(", Reduce::Mean),
+            ("max(", Reduce::Max),
+            ("min(", Reduce::Min),
+        ]
+        .iter()
+        .find_map(|(prefix, r)| {
+            name.strip_prefix(prefix)
+                .map(|rest| (*r, rest.strip_suffix(')')))
+        })
+        .map_or((Reduce::Mean, Some(name)), |(r, inner)| (r, inner));
+        let inner = inner.ok_or("a reduction `max(`, `min(` or `mean(` must end with `)`")?;
+        let (path, case) = match inner.split_once('@') {
+            None => (inner.trim(), None),
+            Some((path, case)) => {
+                let kind = DisturbanceKind::from_name(case.trim()).ok_or_else(|| {
+                    format!(
+                        "`@{}` names no disturbance case (one of {})",
+                        case.trim(),
+                        DisturbanceKind::CHOICES
+                            .iter()
+                            .map(|c| c.name)
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                })?;
+                (path.trim(), Some(kind))
+            }
+        };
+        if path.is_empty() || path.contains(['(', ')', '@', ' ']) {
+            return Err("must be a dotted figure path".into());
+        }
+        Ok(FigureOutput {
+            reduce,
+            path: path.to_string(),
+            case,
+        })
+    }
+}
+
+/// What the allowed outputs are, for messages.
+pub const OUTPUT_HELP: &str = "outputs are rmse.mean, rmse.<case> of a listed case, or a figure \
+    of `quadform simulate --json` by dotted path (mean over the row's runs), as max(<path>), \
+    min(<path>) or mean(<path>), optionally <path>@<case> for one case's runs";
 
 /// What a job factor drives: a model parameter over a group of channels (`parameter`,
 /// `channels`, `inputs`), or any numeric scenario key (`key`, a dotted path such as `plant.m`,
@@ -387,12 +461,35 @@ impl ModelTarget {
         }
         let allowed = self.default_outputs();
         for (i, o) in outputs.iter().enumerate() {
-            if !allowed.contains(o) {
+            if allowed.contains(o) {
+                continue;
+            }
+            if o.starts_with("rmse.") {
                 return Err(ConfigError::new(
                     format!("outputs[{i}]"),
                     o,
-                    format!("must be one of {}", allowed.join(", ")),
+                    format!("must be one of {} (the listed cases)", allowed.join(", ")),
                 ));
+            }
+            let figure = FigureOutput::parse(o).map_err(|why| {
+                ConfigError::new(format!("outputs[{i}]"), o, format!("{why}; {OUTPUT_HELP}"))
+            })?;
+            if let Some(case) = figure.case {
+                if !self.scenarios.contains(&case) {
+                    return Err(ConfigError::new(
+                        format!("outputs[{i}]"),
+                        o,
+                        format!(
+                            "`@{}` is not one of target.model.scenarios ({})",
+                            case.name(),
+                            self.scenarios
+                                .iter()
+                                .map(|c| c.name())
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ),
+                    ));
+                }
             }
         }
         Ok(())

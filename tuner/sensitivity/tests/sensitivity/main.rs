@@ -7,6 +7,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod determinism;
+mod figures;
 mod fixtures;
 mod given;
 mod jobs;
