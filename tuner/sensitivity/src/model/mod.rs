@@ -366,7 +366,8 @@ impl ModelEvaluator {
                 let why = if k.integer {
                     "holds an integer"
                 } else {
-                    "is tied to the time grid (ctrl.period must be an integer multiple of sim.dt)"
+                    "is tied to the time grid (ctrl.period is an integer multiple of sim.dt, the \
+                     link's delay and period multiples of ctrl.period)"
                 };
                 return Err(ConfigError::new(
                     format!("factors[{i}].distribution"),

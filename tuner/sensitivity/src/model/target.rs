@@ -190,8 +190,14 @@ pub struct ModelFactor {
 }
 
 /// Keys tied to the time grid (the control period is an integer multiple of the physics
-/// step): a factor driving one must be `discrete`, listing valid values.
-pub const TIME_GRID_KEYS: [&str; 2] = ["sim.dt", "ctrl.period"];
+/// step, the link's delay and sending period multiples of the control period): a factor
+/// driving one must be `discrete`, listing valid values.
+pub const TIME_GRID_KEYS: [&str; 4] = [
+    "sim.dt",
+    "ctrl.period",
+    "formation.link.delay",
+    "formation.link.period",
+];
 
 /// Keys the target sets itself (from `seeds`, `duration` and `scenarios`).
 const RESERVED_KEYS: [&str; 4] = ["seed", "duration", "disturbance.kind", "disturbance"];

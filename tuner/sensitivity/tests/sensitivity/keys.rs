@@ -202,6 +202,15 @@ fn bad_keys_and_ranges_are_refused_naming_the_factor_key_and_value() {
             "factors[0] = 0.0015: factor `f` (ctrl.period) at values[1] gives an invalid scenario: ctrl.period = 0.0015: must be an integer multiple of sim.dt",
         ),
         (
+            spec("f", "formation.link.delay") + &uniform(0.0, 0.5),
+            "factors[0].distribution = uniform: factor `f` drives formation.link.delay, which is tied to the time grid",
+        ),
+        (
+            spec("f", "formation.link.delay")
+                + "[[factors]]\nname = \"f\"\ndistribution = \"discrete\"\nvalues = [0.0, 0.003]\n",
+            "factors[0] = 0.003: factor `f` (formation.link.delay) at values[1] gives an invalid scenario: formation.link.delay = 0.003: must be a multiple of ctrl.period = 0.002 s",
+        ),
+        (
             spec("f", "formation.vehicles") + &uniform(2.0, 4.0),
             "factor `f` drives formation.vehicles, which holds an integer",
         ),
