@@ -13,6 +13,7 @@ use quadform_model::Named;
 use crate::error::{Result, SensitivityError};
 use crate::job::Job;
 use crate::methods::Analysis;
+use crate::model::FigureOutput;
 use crate::plan::Plan;
 use crate::target::Target;
 
@@ -106,6 +107,20 @@ pub fn describe_plan(plan: &Plan) -> String {
                 m.duration,
                 m.runs_per_row()
             );
+            let figures: Vec<String> = plan
+                .outputs
+                .iter()
+                .filter(|o| FigureOutput::parse(o).is_ok() && !m.default_outputs().contains(o))
+                .map(|o| format!("`{o}`"))
+                .collect();
+            if !figures.is_empty() {
+                let _ = writeln!(
+                    s,
+                    "- Figures of `quadform simulate --json` (mean over the row's runs unless \
+                     max/min; `@case` = that case's runs): {}.",
+                    figures.join(", ")
+                );
+            }
             for (k, v) in &m.set {
                 let _ = writeln!(s, "- Fixed: `{k} = {v}`.");
             }

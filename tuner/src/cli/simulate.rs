@@ -98,10 +98,13 @@ pub fn run(args: &SimulateArgs) -> CliResult<()> {
         )?;
         let f = &metrics.formation;
         crate::outln!(
-            "formation: side RMS error {:.4} m, max {:.4} m, min distance {} m",
+            "formation: side RMS error {:.4} m, max {:.4} m, min distance {} m, near misses \
+             {:.3} s in {} episodes",
             f.side_rms_error,
             f.side_max_error,
-            opt(f.min_distance)
+            opt(f.min_distance),
+            f.near_miss_time,
+            f.near_miss_episodes
         )?;
     }
     Ok(())

@@ -353,10 +353,13 @@ pub fn markdown(
         }
         let fm = |a: &Agg| {
             format!(
-                "side RMS error {:.4} m, max {:.4} m, min distance {} m",
+                "side RMS error {:.4} m, max {:.4} m, min distance {} m, near misses {:.3} s in \
+                 {:.1} episodes",
                 a.mean.formation.side_rms_error,
                 a.mean.formation.side_max_error,
-                f(a.mean.formation.min_distance, 3)
+                f(a.mean.formation.min_distance, 3),
+                a.mean.formation.near_miss_time,
+                a.mean.formation.near_miss_episodes
             )
         };
         md.push_str(&format!(
