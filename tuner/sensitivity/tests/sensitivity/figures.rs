@@ -139,3 +139,44 @@ fn bad_figure_outputs_name_the_output() {
         assert!(err.contains(why), "{name}: {err}");
     }
 }
+
+/// Oracle: the one-process run on one thread. The figure outputs of a link-and-wind job
+/// evaluated on 3 threads, and as 2 shards merged, equal bit for bit the single-thread
+/// evaluation, and so do their Sobol indices.
+#[test]
+fn figure_outputs_shard_and_thread_count_independently() {
+    use quadform_sensitivity::{analyze, eval_shard, evaluate, merge_shards, Shard, Silent};
+
+    let text = figure_job(r#"["min(formation.min_distance)", "effort.energy@wind"]"#)
+        .replace("duration = 1.5", "duration = 0.5");
+    let j = job(&text);
+    let p = plan(&j).expect("plan");
+    let ev = evaluator(&j);
+    let f = |row: &[f64]| ev.eval(row);
+    let on = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool");
+        pool.install(|| evaluate(&p, f).expect("evaluate"))
+    };
+    let one = on(1);
+    let bits = |v: &[Vec<f64>]| -> Vec<Vec<u64>> {
+        v.iter()
+            .map(|r| r.iter().map(|x| x.to_bits()).collect())
+            .collect()
+    };
+    assert_eq!(bits(&on(3)), bits(&one));
+    let dir = crate::fixtures::scratch("figure-shards");
+    let paths: Vec<_> = (1..=2).map(|k| dir.join(format!("s{k}.jsonl"))).collect();
+    for (k, path) in (1..=2).zip(&paths) {
+        eval_shard(&p, Shard::new(k, 2).expect("shard"), path, f, &Silent).expect("shard");
+    }
+    let merged = merge_shards(&p, &paths).expect("merge");
+    assert_eq!(bits(&merged), bits(&one));
+    assert_eq!(
+        analyze(&p, &merged).expect("analyze"),
+        analyze(&p, &one).expect("analyze")
+    );
+    assert!(one.iter().all(|r| r.iter().all(|y| y.is_finite())));
+}
