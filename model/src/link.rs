@@ -196,8 +196,29 @@ impl LinkState {
         }
     }
 
-    /// Checks that a restored state fits a formation of `n` vehicles under `cfg`.
+    /// Checks that a restored state fits a formation of `n` vehicles under `cfg`: its lengths,
+    /// delay, period and loss settings, and finite measurements.
     pub fn check(&self, cfg: &LinkConfig, ctrl_period: f64, n: usize) -> Result<(), ConfigError> {
+        let finite = |m: &Measurement| {
+            m.position
+                .iter()
+                .chain(m.euler.iter())
+                .all(|v| v.is_finite())
+        };
+        if let Some(i) = self.history.iter().position(|m| !finite(m)) {
+            return Err(ConfigError::new(
+                format!("snapshot.link.history[{i}]"),
+                format!("{:?}", self.history[i]),
+                "must be finite",
+            ));
+        }
+        if let Some(i) = self.held.iter().position(|m| !finite(m)) {
+            return Err(ConfigError::new(
+                format!("snapshot.link.held[{i}]"),
+                format!("{:?}", self.held[i]),
+                "must be finite",
+            ));
+        }
         let fresh = LinkState::new(cfg, ctrl_period, n, 0);
         let fits = self.history.len() == fresh.history.len()
             && self.held.len() == n

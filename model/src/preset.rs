@@ -1,4 +1,4 @@
-//! Named parameter sets (SPEC §13), one source for the CLI, the tuner and the FMUs.
+//! Named parameter sets (design §13), one source for the CLI, the tuner and the FMUs.
 //!
 //! - [`Preset::Paper`]: the specification's values ([`Scenario::default`], untuned).
 //! - [`Preset::Tuned`]: the tuner's committed result for the fuzzy controller, a TOML patch over
@@ -14,7 +14,8 @@ use crate::{ConfigError, Scenario};
 pub const TUNED_TOML: &str = include_str!("../presets/tuned.toml");
 
 /// A named parameter set.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Preset {
     /// The values of the specification (untuned).
     Paper,

@@ -1,9 +1,11 @@
-//! Streaming formation-geometry and control-effort accumulators (SPEC §8, §15).
+//! Streaming formation-geometry and control-effort accumulators (design §8, §15).
 
 use nalgebra::{Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
 use super::integral::TrapezoidIntegral;
+use crate::error::ConfigError;
+use crate::sim::check;
 
 /// One vehicle pair (i < j, 0-based) with its nominal distance |ΔP_i − ΔP_j| (m) and the
 /// trapezoid integral of its squared distance error (m²·s).
@@ -85,15 +87,17 @@ impl FormationAccumulator {
                 if was_near {
                     self.near_miss_time += t - t_prev;
                 }
-                self.near_miss_episodes += u64::from(near && !was_near);
+                self.near_miss_episodes = self
+                    .near_miss_episodes
+                    .saturating_add(u64::from(near && !was_near));
             }
-            None => self.near_miss_episodes += u64::from(near),
+            None => self.near_miss_episodes = u64::from(near),
         }
         self.near_miss_held = Some((t, near));
         for (k, sum) in self.keeping_sum.iter_mut().enumerate() {
             *sum += (position[k + 1] - setpoint[k + 1]).norm_squared();
         }
-        self.samples += 1;
+        self.samples = self.samples.saturating_add(1);
     }
 
     /// sqrt(mean over pairs of the trapezoid time-mean of the squared pair error) (m); 0
@@ -169,8 +173,8 @@ impl EffortAccumulator {
             self.energy += held * (t - t_prev);
         }
         self.held = Some((t, squares));
-        self.saturated_samples += u64::from(saturated);
-        self.samples += 1;
+        self.saturated_samples = self.saturated_samples.saturating_add(u64::from(saturated));
+        self.samples = self.samples.saturating_add(1);
     }
 
     pub(crate) fn count_qp_fallbacks(&mut self, n: u64) {
@@ -195,5 +199,87 @@ impl EffortAccumulator {
 
     pub(crate) fn energy(&self) -> f64 {
         self.energy
+    }
+}
+
+impl FormationAccumulator {
+    /// Checks an accumulator restored from a snapshot (design §10.4) against a fresh one of
+    /// the same formation, its last sample at `t` (s): the formation's pairs, finite sums.
+    pub(crate) fn check_restored(&self, fresh: &Self, t: f64) -> Result<(), ConfigError> {
+        check::count("pairs", self.pairs.len(), fresh.pairs.len())?;
+        for (k, (p, f)) in self.pairs.iter().zip(&fresh.pairs).enumerate() {
+            let field = |name: &str| format!("pairs[{k}].{name}");
+            check::same(&field("i"), &p.i, &f.i)?;
+            check::same(&field("j"), &p.j, &f.j)?;
+            check::same(&field("nominal"), &p.nominal, &f.nominal)?;
+            p.squared_error
+                .check_restored(t, true)
+                .map_err(|e| e.within(&field("squared_error")))?;
+        }
+        check::nonnegative("max_error", self.max_error)?;
+        match (self.min_distance, self.pairs.is_empty()) {
+            (None, true) => {}
+            (Some(d), false) => check::nonnegative("min_distance", d)?,
+            (d, _) => {
+                return Err(ConfigError::new(
+                    "min_distance",
+                    format!("{d:?}"),
+                    "must be set exactly when there are pairs",
+                ))
+            }
+        }
+        check::count(
+            "keeping_sum",
+            self.keeping_sum.len(),
+            fresh.keeping_sum.len(),
+        )?;
+        for (k, s) in self.keeping_sum.iter().enumerate() {
+            check::nonnegative(&format!("keeping_sum[{k}]"), *s)?;
+        }
+        if self.samples == 0 {
+            return Err(ConfigError::new("samples", 0, "must be at least 1"));
+        }
+        check::same(
+            "near_miss_distance",
+            &self.near_miss_distance,
+            &fresh.near_miss_distance,
+        )?;
+        check::nonnegative("near_miss_time", self.near_miss_time)?;
+        match self.near_miss_held {
+            Some((th, _)) if th == t => Ok(()),
+            other => Err(ConfigError::new(
+                "near_miss_held",
+                format!("{other:?}"),
+                format!("must be the sample at t = {t} s"),
+            )),
+        }
+    }
+}
+
+impl EffortAccumulator {
+    /// Checks an accumulator restored from a snapshot (design §10.4) against a fresh one of
+    /// the same scenario, its last sample at `t` (s).
+    pub(crate) fn check_restored(&self, fresh: &Self, t: f64) -> Result<(), ConfigError> {
+        check::same("w_min", &self.w_min, &fresh.w_min)?;
+        check::same("w_max", &self.w_max, &fresh.w_max)?;
+        match self.held {
+            Some((th, squares)) if th == t && squares.is_finite() && squares >= 0.0 => {}
+            other => {
+                return Err(ConfigError::new(
+                    "held",
+                    format!("{other:?}"),
+                    format!("must be the sample at t = {t} s, finite and >= 0"),
+                ))
+            }
+        }
+        check::nonnegative("energy", self.energy)?;
+        if self.samples == 0 || self.saturated_samples > self.samples {
+            return Err(ConfigError::new(
+                "saturated_samples",
+                format!("{} of {}", self.saturated_samples, self.samples),
+                "must be at most the samples, of which there is at least one",
+            ));
+        }
+        Ok(())
     }
 }

@@ -7,6 +7,8 @@ use super::formation::{EffortAccumulator, FormationAccumulator};
 use super::integral::TrapezoidIntegral;
 use super::record::{Aggregate, Axes, Effort, FormationMetrics, Metrics, StepAxes, UavMetrics};
 use super::step::{self, StepAccumulator, StepInfo, TIME_TOLERANCE};
+use crate::error::ConfigError;
+use crate::sim::check;
 
 /// What the simulation gives the recorder at every physics sample t_k (k = 0..K, t_0 = 0,
 /// t_K = T). Every slice has one entry per vehicle, in vehicle order (vehicle 1 = leader).
@@ -16,7 +18,7 @@ pub struct Sample<'a> {
     pub t: f64,
     /// True positions (m).
     pub position: &'a [Vector3<f64>],
-    /// Formation targets r_i = r_L + Rz(ψ_{r,L}) ΔP_i (m), SPEC §8.
+    /// Formation targets r_i = r_L + Rz(ψ_{r,L}) ΔP_i (m), design §8.
     pub target: &'a [Vector3<f64>],
     /// The position setpoints the controllers track, as held (m): Eq. 10 for followers.
     pub setpoint: &'a [Vector3<f64>],
@@ -33,7 +35,7 @@ struct VehicleAccumulator {
     steps: Vec<Option<[StepAccumulator; 3]>>,
 }
 
-/// Accumulates every metric of SPEC §8 while the simulation runs, so no trace is kept.
+/// Accumulates every metric of design §8 while the simulation runs, so no trace is kept.
 ///
 /// All storage is allocated by [`MetricsRecorder::new`]; [`MetricsRecorder::push`] allocates
 /// nothing. Plain data (Clone + serde) so that a simulation snapshot can include it.
@@ -159,7 +161,7 @@ impl MetricsRecorder {
         self.last_t = Some(s.t);
     }
 
-    /// Adds `n` allocator QP fallbacks (SPEC §4) to the count.
+    /// Adds `n` allocator QP fallbacks (design §4) to the count.
     pub fn count_qp_fallbacks(&mut self, n: u64) {
         self.effort.count_qp_fallbacks(n);
     }
@@ -180,7 +182,7 @@ impl MetricsRecorder {
             .is_some_and(|t| t >= self.duration - TIME_TOLERANCE)
     }
 
-    /// The running formation MSE `mse.{x,y,z}` (m², SPEC §15) at the last pushed time t: the
+    /// The running formation MSE `mse.{x,y,z}` (m², design §15) at the last pushed time t: the
     /// mean over vehicles of (1/t)∫₀ᵗ e² dt per axis, e(0)² at t = 0; zero before any sample.
     pub fn running_mse(&self) -> Vector3<f64> {
         if self.vehicles.is_empty() {
@@ -274,5 +276,65 @@ impl MetricsRecorder {
             formation,
             effort,
         }
+    }
+}
+
+impl MetricsRecorder {
+    /// Checks a recorder restored from a snapshot (design §10.4) against `fresh`, the
+    /// recorder of a new simulation of the same scenario, its last sample at `t` (s): the
+    /// scenario's segments, vehicles, pairs and motor bounds, accumulators that end at `t`
+    /// with finite values. The error names the field.
+    pub fn check_restored(&self, fresh: &Self, t: f64) -> Result<(), ConfigError> {
+        check::same("segments", &self.segments, &fresh.segments)?;
+        check::same("duration", &self.duration, &fresh.duration)?;
+        if self.last_t != Some(t) {
+            return Err(ConfigError::new(
+                "last_t",
+                format!("{:?}", self.last_t),
+                format!("must be the snapshot's time, {t} s"),
+            ));
+        }
+        let open = self
+            .segments
+            .iter()
+            .take_while(|&&(_, end)| t > end + TIME_TOLERANCE)
+            .count();
+        if self.open_segment != open {
+            return Err(ConfigError::new(
+                "open_segment",
+                self.open_segment,
+                format!("must be {open}: the segments ended by t = {t} s"),
+            ));
+        }
+        check::count("vehicles", self.vehicles.len(), fresh.vehicles.len())?;
+        for (i, v) in self.vehicles.iter().enumerate() {
+            let field = |name: String| format!("vehicles[{i}].{name}");
+            for (a, acc) in v.squared_error.iter().enumerate() {
+                acc.check_restored(t, true)
+                    .map_err(|e| e.within(&field(format!("squared_error[{a}]"))))?;
+            }
+            check::count(&field("steps".into()), v.steps.len(), self.segments.len())?;
+            for (j, axes) in v.steps.iter().enumerate() {
+                let (start, end) = self.segments[j];
+                let Some(axes) = axes else { continue };
+                if t < start - TIME_TOLERANCE {
+                    return Err(ConfigError::new(
+                        field(format!("steps[{j}]")),
+                        "started",
+                        format!("must be empty: segment {j} starts at {start} s, after t = {t} s"),
+                    ));
+                }
+                for (a, acc) in axes.iter().enumerate() {
+                    acc.check_restored(start, end, t)
+                        .map_err(|e| e.within(&field(format!("steps[{j}][{a}]"))))?;
+                }
+            }
+        }
+        self.formation
+            .check_restored(&fresh.formation, t)
+            .map_err(|e| e.within("formation"))?;
+        self.effort
+            .check_restored(&fresh.effort, t)
+            .map_err(|e| e.within("effort"))
     }
 }

@@ -1,4 +1,4 @@
-//! Step-response metrics of one axis on one piecewise-constant segment (SPEC §8, §15).
+//! Step-response metrics of one axis on one piecewise-constant segment (design §8, §15).
 //!
 //! The definitions are those of python-control's
 //! `step_info(y − y0, t, yfinal = r − y0, SettlingTimeThreshold = 0.02, RiseTimeLimits = (0.1, 0.9))`
@@ -7,6 +7,9 @@
 //! accumulated sample by sample, so no trace has to be kept.
 
 use serde::{Deserialize, Serialize};
+
+use crate::error::ConfigError;
+use crate::sim::check;
 
 /// Below this |r − y0| (in the axis' unit, m) a segment is "no move": all metrics are `None`.
 pub const NO_MOVE_THRESHOLD: f64 = 1e-6;
@@ -20,7 +23,7 @@ pub const SSE_WINDOW_START: f64 = 0.9;
 /// grid times k·dt that land a few ulp beside a boundary are counted as on it.
 pub const TIME_TOLERANCE: f64 = 1e-9;
 
-/// Step metrics of one axis on one piecewise-constant segment (SPEC §8).
+/// Step metrics of one axis on one piecewise-constant segment (design §8).
 ///
 /// Every field is `None` when |r − y0| < 1e-6 (the axis does not move in that segment) or when
 /// no sample was pushed.
@@ -40,7 +43,7 @@ pub struct StepInfo {
     /// whether every one of them settled.
     pub settled: Option<bool>,
     /// The fraction of responses that settled: 1 or 0 for a single response, the share of
-    /// vehicles (or of runs, SPEC §8 last bullet) that settled in an average. In a standard
+    /// vehicles (or of runs, design §8 last bullet) that settled in an average. In a standard
     /// deviation record, the standard deviation of that fraction.
     pub settled_fraction: Option<f64>,
 }
@@ -207,7 +210,7 @@ pub fn step_info(t: &[f64], y: &[f64], r: f64) -> StepInfo {
     acc.finish()
 }
 
-/// The vehicle average of step metrics (SPEC §15): each figure the mean, `None` if any
+/// The vehicle average of step metrics (design §15): each figure the mean, `None` if any
 /// vehicle's is `None`; `settled` true when every vehicle settled, `settled_fraction` the mean
 /// of the vehicles' fractions. An empty list gives all `None`.
 pub fn average(infos: &[StepInfo]) -> StepInfo {
@@ -231,5 +234,47 @@ pub fn average(infos: &[StepInfo]) -> StepInfo {
         steady_state_error: mean(|i| i.steady_state_error),
         settled,
         settled_fraction: mean(|i| i.settled_fraction),
+    }
+}
+
+impl StepAccumulator {
+    /// Checks an accumulator restored from a snapshot (design §10.4): it is the one of the
+    /// segment [start, end] (s), its first sample lies in the segment at or before the last
+    /// one, `t` (s), and every number it keeps is finite.
+    pub fn check_restored(&self, start: f64, end: f64, t: f64) -> Result<(), ConfigError> {
+        check::same("t_start", &self.t_start, &start)?;
+        check::same("t_end", &self.t_end, &end)?;
+        check::finite("r", self.r)?;
+        let Some((t0, y0)) = self.first else {
+            return Err(ConfigError::new(
+                "first",
+                "None",
+                "must be the segment's first sample",
+            ));
+        };
+        if !(self.contains(t0) && t0 <= t && y0.is_finite()) {
+            return Err(ConfigError::new(
+                "first",
+                format!("({t0}, {y0})"),
+                format!("must be a finite sample in [{start}, {t}] s"),
+            ));
+        }
+        for (name, v) in [
+            ("t_lower", self.t_lower),
+            ("t_upper", self.t_upper),
+            ("settle_candidate", self.settle_candidate),
+        ] {
+            if let Some(v) = v {
+                if !(v >= t0 && v <= t) {
+                    return Err(ConfigError::new(
+                        name,
+                        v,
+                        format!("must be a sample time in [{t0}, {t}] s"),
+                    ));
+                }
+            }
+        }
+        check::finite("peak", self.peak)?;
+        check::nonnegative("sse_sum", self.sse_sum)
     }
 }

@@ -1,4 +1,4 @@
-//! Sensitivity analysis (SPEC §12): one-at-a-time sweeps, Morris elementary effects, Sobol
+//! Sensitivity analysis (design §12): one-at-a-time sweeps, Morris elementary effects, Sobol
 //! indices (first order, total and second order, with a convergence check) and Borgonovo's
 //! moment-independent δ from given data, with bootstrap confidence half-widths. Factors have
 //! distributions ([`factor`]) and, on the model, drive MF parameters or any numeric scenario

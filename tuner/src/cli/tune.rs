@@ -217,7 +217,26 @@ pub fn run(args: &TuneArgs) -> CliResult<()> {
             v.pid,
             seeds_text(&done.validation_seeds)
         )?;
+        if let Some(r) = &done.robust {
+            let (b, a) = (&r.validation.before, &r.validation.after);
+            crate::outln!(
+                "robust validation ({} fresh plants): mean {:.4} -> {:.4}, worst {:.4} -> {:.4}",
+                r.validation_samples.len(),
+                b.mean,
+                a.mean,
+                b.worst,
+                a.worst
+            )?;
+        }
         crate::outln!("reports in {}", args.out.display())?;
     }
-    Ok(())
+    match done.feasible {
+        Some(f) if !f.met() => Err(CliError::Infeasible(format!(
+            "the result violates the job's constraints on its {} runs (the point of least \
+             violation is written; see the Constraints section of {})",
+            if f.training { "validation" } else { "training" },
+            args.out.join("report.md").display()
+        ))),
+        _ => Ok(()),
+    }
 }

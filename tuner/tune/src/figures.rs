@@ -5,39 +5,65 @@
 
 use quadform_model::metrics::Axes;
 use quadform_model::metrics::TrapezoidIntegral;
+use quadform_model::report::{self, RunReport};
 use quadform_model::signals::SignalId;
 use quadform_model::{Scenario, Simulation};
 use serde::Serialize;
 
 use crate::job::Metric;
 
+/// What one run measured: the formation RMSE per axis, the figure of merit and the figures
+/// a job's constraints name.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunFigures {
+    pub rmse: Axes,
+    /// The figure of the job's [`Metric`].
+    pub figure: f64,
+    /// The run-report figure at each requested path (`None` = undefined for this run).
+    pub named: Vec<Option<f64>>,
+}
+
 /// One native run of `s` (its seed, disturbance and duration included): per-axis formation
-/// RMSE and the figure of `metric`.
-pub fn run_figure(s: &Scenario, metric: Metric) -> Result<(Axes, f64), String> {
+/// RMSE, the figure of `metric` and the run-report figures at `paths`.
+pub fn run_figure(s: &Scenario, metric: Metric, paths: &[String]) -> Result<RunFigures, String> {
     let mut sim = Simulation::new(s).map_err(|e| format!("invalid: {e}"))?;
-    match metric {
+    let (m, figure) = match metric {
         Metric::Rmse | Metric::Ise => {
             let m = sim.run().map_err(|e| e.to_string())?;
-            let a = m.aggregate;
+            let a = &m.aggregate;
             let fig = match metric {
                 Metric::Rmse => a.rmse.mean(),
                 _ => a.mse.mean() * s.duration,
             };
-            Ok((a.rmse, fig))
+            (m, fig)
         }
         Metric::Iae | Metric::Itae => {
             let ints = error_integrals(&mut sim)?;
-            let m = sim.metrics();
             let fig = match metric {
                 Metric::Iae => ints.iae,
                 _ => ints.itae,
             };
-            Ok((m.aggregate.rmse, fig))
+            (sim.metrics(), fig)
         }
-    }
+    };
+    let rmse = m.aggregate.rmse;
+    let named = if paths.is_empty() {
+        Vec::new()
+    } else {
+        let report = RunReport::new(s, m).to_json();
+        paths
+            .iter()
+            .map(|p| report::figure(&report, p).map_err(|e| e.to_string()))
+            .collect::<Result<_, _>>()?
+    };
+    Ok(RunFigures {
+        rmse,
+        figure,
+        named,
+    })
 }
 
-/// Time integrals of the tracking error e = r_i − p_i (SPEC §8's error), trapezoid rule on the
+/// Time integrals of the tracking error e = r_i − p_i (design §8's error), trapezoid rule on the
 /// physics samples, averaged over vehicles and axes x, y, z.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ErrorIntegrals {
@@ -55,7 +81,7 @@ pub struct ErrorRecord {
     pub integrals: ErrorIntegrals,
     /// Formation MSE per axis (mean over vehicles), m².
     pub mse: Axes,
-    /// Formation RMSE per axis (mean over vehicles of the per-vehicle RMSE, SPEC §8), m.
+    /// Formation RMSE per axis (mean over vehicles of the per-vehicle RMSE, design §8), m.
     pub rmse: Axes,
 }
 
@@ -82,7 +108,7 @@ impl ErrorSource for (&mut Simulation, &[SignalId]) {
 }
 
 /// Steps `src` from t = 0 to `duration` on the physics grid k·`dt` (the last step shortened)
-/// and integrates its errors by the trapezoid rule: the per-vehicle MSE of SPEC §8 and the
+/// and integrates its errors by the trapezoid rule: the per-vehicle MSE of design §8 and the
 /// IAE/ISE/ITAE integrals.
 pub fn integrate_errors(
     src: &mut impl ErrorSource,

@@ -1,10 +1,12 @@
-//! The tuner (SPEC §11): searches the fuzzy controller's gain bounds, normalisation ranges
+//! The tuner (design §11): searches the fuzzy controller's gain bounds, normalisation ranges
 //! and input MF centers (or, for the fair comparison, the PID gains) to minimise the
 //! baseline-normalised cost over the training scenarios and seeds.
 //!
 //! - [`job`]: the job and its settings; [`job_file`]: its TOML file, defaults and validation.
 //! - [`space`]: the free-set vocabulary and normalised points ↔ scenarios; [`form`]: the
 //!   ordering-free reparameterisation of one channel.
+//! - [`constraint`]: requirements on per-run figures and the feasibility-first merit.
+//! - [`uncertainty`]: sampled plants and the robust cost (mean, worst case, CVaR).
 //! - [`objective`]: run sets, normalisation, penalties; [`figures`]: per-run figures (rmse,
 //!   iae, ise, itae) shared by both backends; [`fmu_backend`]: the `fmu:PATH` backend.
 //! - [`search`]: the search loop (argmin particle swarm + Nelder–Mead, budget, time limit);
@@ -19,6 +21,7 @@
 
 mod book;
 pub mod checkpoint;
+pub mod constraint;
 pub mod error;
 pub mod figures;
 pub mod fmu_backend;
@@ -35,6 +38,7 @@ pub mod run;
 pub mod search;
 pub mod space;
 pub mod trace;
+pub mod uncertainty;
 pub mod write_fmu;
 
 pub use checkpoint::SearchStatus;
@@ -42,6 +46,6 @@ pub use error::TuneError;
 pub use identity::{crate_versions, job_hash};
 pub use job::Job;
 pub use objective::{Evaluation, Objective};
-pub use run::{search_base, tune, tune_with, Notice, TuneRequest, TuneSummary};
+pub use run::{search_base, tune, tune_with, Feasibility, Notice, TuneRequest, TuneSummary};
 pub use search::{recorded, Outcome, RunOptions, SearchPlan};
 pub use space::Space;

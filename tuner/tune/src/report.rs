@@ -43,14 +43,16 @@ impl Assessment {
 impl Comparison {
     /// The baseline PID (already run by the objective), `before` and `after` on `obj`'s runs.
     pub fn of(obj: &SimObjective, before: &Scenario, after: &Scenario) -> Comparison {
+        let mut eval = normalised_cost(
+            &obj.baseline_summary,
+            &obj.baseline,
+            obj.aggregation,
+            obj.penalty,
+        );
+        eval.constraints = obj.baseline_constraints.clone();
         let pid = Assessment {
             summaries: obj.baseline_summary.clone(),
-            eval: normalised_cost(
-                &obj.baseline_summary,
-                &obj.baseline,
-                obj.aggregation,
-                obj.penalty,
-            ),
+            eval,
         };
         Comparison {
             set: obj.set.clone(),
@@ -76,6 +78,8 @@ pub struct Report<'a> {
     pub threads: usize,
     /// Wall time of the whole command (baselines, search, validation), s.
     pub wall_time: f64,
+    /// With `[uncertainty]`: the start and the result on the sampled plants.
+    pub robust: Option<crate::uncertainty::RobustReport>,
 }
 
 fn scen_map(a: &Assessment) -> Value {
@@ -167,7 +171,7 @@ impl Report<'_> {
             .map(|(k, v)| (k, json!(v)))
             .collect();
         let session_evals = o.evaluations - o.resumed_at.unwrap_or(0);
-        json!({
+        let mut report = json!({
             "job_hash": self.job_hash,
             "status": o.status,
             "controller": self.job.controller.name(),
@@ -178,11 +182,11 @@ impl Report<'_> {
                 "evaluation": o.best_index,
             },
             "baseline": {
-                "preset": "paper",
+                "preset": self.job.preset.name(),
                 "params": before,
                 "cost": self.training.before.eval.cost,
             },
-            "normalised_by": {"preset": "paper", "controller": "pid"},
+            "normalised_by": {"preset": self.job.preset.name(), "controller": "pid"},
             "training": side(&self.training),
             "validation": side(&self.validation),
             "evaluations": o.evaluations,
@@ -202,7 +206,87 @@ impl Report<'_> {
             "wall_time_s": self.wall_time,
             "command": self.command,
             "files": {"trace": o.trace, "checkpoint": o.checkpoint},
+        });
+        if let Some(r) = &self.robust {
+            report["robustness"] = json!(r);
+        }
+        if !self.job.constraints.is_empty() {
+            // With constraints, `best.cost` is the merit the search ranked by (design §11).
+            report["best"]["objective"] = json!(self.training.after.eval.cost);
+            report["best"]["violation"] = json!(self.training.after.eval.violation());
+            report["constraints"] = self.constraints_json();
+        }
+        report
+    }
+
+    /// The constraints section of `report.json`: every constraint's check for the PID, the
+    /// start and the result on both run sets, and whether the result is feasible.
+    fn constraints_json(&self) -> Value {
+        let side = |c: &Comparison| {
+            json!({
+                "pid": c.pid.eval.constraints,
+                "before": c.before.eval.constraints,
+                "after": c.after.eval.constraints,
+                "feasible": c.after.eval.feasible(),
+            })
+        };
+        let (t, v) = (
+            self.training.after.eval.feasible(),
+            self.validation.after.eval.feasible(),
+        );
+        json!({
+            "job": self.job.constraints,
+            "training": side(&self.training),
+            "validation": side(&self.validation),
+            "feasible": t && v,
+            "feasible_in_training_only": t && !v,
         })
+    }
+
+    /// The constraints section of `report.md`.
+    fn constraints_markdown(&self, s: &mut String) {
+        let (t, v) = (
+            self.training.after.eval.feasible(),
+            self.validation.after.eval.feasible(),
+        );
+        let verdict = match (t, v) {
+            (true, true) => "The tuned point meets every constraint on the training and the held-out validation runs.",
+            (true, false) => "**The tuned point is feasible in training but not in validation**: it violates a constraint on the held-out runs.",
+            (false, _) => "**No feasible point was found**: the tuned point is the one of least total violation (exit status 3).",
+        };
+        let _ = writeln!(s, "\n## Constraints\n\n{verdict}\n");
+        let _ = writeln!(s, "Value: the figure aggregated over the runs; margin: how far inside the bound (negative = violated).\n");
+        let _ = writeln!(
+            s,
+            "| runs | constraint | PID | paper (before) | tuned (after) | margin (after) | holds |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+        let value = |c: &crate::constraint::ConstraintCheck| match c.value {
+            Some(v) => format!("{v:.4}"),
+            None => format!("undefined on {} of {} runs", c.undefined, c.runs),
+        };
+        for (name, c) in [
+            ("training", &self.training),
+            ("validation", &self.validation),
+        ] {
+            let e = (
+                &c.pid.eval.constraints,
+                &c.before.eval.constraints,
+                &c.after.eval.constraints,
+            );
+            for ((p, b), a) in e.0.iter().zip(e.1).zip(e.2) {
+                let _ = writeln!(
+                    s,
+                    "| {name} | `{}` | {} | {} | {} | {} | {} |",
+                    a.constraint,
+                    value(p),
+                    value(b),
+                    value(a),
+                    a.margin.map_or("-".into(), |m| format!("{m:+.4}")),
+                    if a.holds() { "yes" } else { "**no**" }
+                );
+            }
+        }
     }
 
     /// `tuned.toml`: the job's base patch and the best parameters, as a patch over `paper`.
@@ -236,12 +320,13 @@ impl Report<'_> {
         let mut s = String::new();
         let _ = writeln!(
             s,
-            "# The `tuned` preset (SPEC §13): the tuner's result for the {} controller,",
+            "# The `tuned` preset (design §13): the tuner's result for the {} controller,",
             self.job.controller.name()
         );
+        let preset = self.job.preset.name();
         let _ = writeln!(
             s,
-            "# a patch over the `paper` preset: run it with `quadform simulate --preset paper --config <this file>`."
+            "# a patch over the `{preset}` preset: run it with `quadform simulate --preset {preset} --config <this file>`."
         );
         let _ = writeln!(s, "# Reproduce it with:");
         let _ = writeln!(s, "#   {}", self.command);
@@ -375,6 +460,12 @@ impl Report<'_> {
                 );
             }
         }
+        if let Some(r) = &self.robust {
+            r.markdown(&mut s);
+        }
+        if !j.constraints.is_empty() {
+            self.constraints_markdown(&mut s);
+        }
         let _ = writeln!(s, "\n## Parameters\n");
         let _ = writeln!(s, "| key | paper | tuned |");
         let _ = writeln!(s, "|---|---|---|");
@@ -384,7 +475,7 @@ impl Report<'_> {
             let after = best.get(&key).map_or("-".into(), show);
             let _ = writeln!(s, "| `{key}` | {before} | {after} |");
         }
-        let _ = writeln!(s, "\n## Search space (reparameterised, SPEC §11)\n");
+        let _ = writeln!(s, "\n## Search space (reparameterised, design §11)\n");
         let _ = writeln!(s, "| dimension | lower | upper | start | best |");
         let _ = writeln!(s, "|---|---|---|---|---|");
         for (d, v) in self.space.dims().iter().zip(self.space.natural(&o.best_u)) {

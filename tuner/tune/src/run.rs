@@ -18,6 +18,7 @@ use quadform_model::Scenario;
 use quadform_output::{DirLock, LockError};
 
 use crate::checkpoint::{self, JobFiles, ResumePolicy, SearchStatus};
+use crate::constraint::merit;
 use crate::error::{Refusal, TuneError};
 use crate::identity::job_hash;
 use crate::job::Job;
@@ -26,6 +27,7 @@ use crate::phases::Phase;
 use crate::report::{self, Comparison, Report};
 use crate::search::{optimize, Outcome, PointCost, RunOptions, Search, SearchPlan};
 use crate::space::Space;
+use crate::uncertainty::{RobustObjective, RobustReport, Stream};
 use crate::write_fmu::FmuTarget;
 
 /// What a tuning run needs besides its job.
@@ -89,6 +91,25 @@ pub struct TuneSummary {
     pub report_json: String,
     /// The tuned FMU, when one was asked for.
     pub fmu: Option<PathBuf>,
+    /// With constraints: whether the chosen point meets every one on the training and on the
+    /// validation runs (`None`: the job has no constraints).
+    pub feasible: Option<Feasibility>,
+    /// With `[uncertainty]`: the start and the result on the sampled plants.
+    pub robust: Option<RobustReport>,
+}
+
+/// Whether a constrained job's chosen point meets its constraints.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Feasibility {
+    pub training: bool,
+    pub validation: bool,
+}
+
+impl Feasibility {
+    /// Every constraint holds on every run set.
+    pub fn met(self) -> bool {
+        self.training && self.validation
+    }
 }
 
 fn costs(c: &Comparison) -> Costs {
@@ -206,9 +227,21 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
         None => None,
     };
     let training = SimObjective::new(job, &engine, &base, &job.training)?;
-    let (space, outcome) = tune_with(job, &training, &options)?;
+    let robust = RobustObjective::new(job, &engine, &base, &job.training, Stream::Training)?;
+    let objective: &dyn Objective = match &robust {
+        Some(r) => r,
+        None => &training,
+    };
+    let (space, outcome) = tune_with(job, objective, &options)?;
     let tuned = space.apply(&base, &outcome.best_u);
     let validation = SimObjective::new(job, &engine, &base, &job.validation)?;
+    let robust = match robust {
+        Some(t) => {
+            let v = RobustObjective::new(job, &engine, &base, &job.validation, Stream::Validation)?;
+            v.map(|v| RobustReport::of(&t, &v, &base, &tuned))
+        }
+        None => None,
+    };
     let report = Report {
         job,
         job_hash: &hash,
@@ -217,6 +250,7 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
         outcome: &outcome,
         training: Comparison::of(&training, &base, &tuned),
         validation: Comparison::of(&validation, &base, &tuned),
+        robust: robust.clone(),
         command: request.command.clone(),
         threads: request.threads,
         wall_time: request.began.elapsed().as_secs_f64(),
@@ -265,6 +299,11 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
         validation_seeds: job.validation.seeds.clone(),
         report_json: text,
         fmu: fmu_out.map(|t| t.path),
+        feasible: (!job.constraints.is_empty()).then(|| Feasibility {
+            training: report.training.after.eval.feasible(),
+            validation: report.validation.after.eval.feasible(),
+        }),
+        robust,
     })
 }
 
@@ -299,8 +338,14 @@ pub fn tune_with(
             detail.insert("scenarios".into(), serde_json::Value::Object(m));
         }
         detail.insert("failures".into(), e.failures.into());
+        let violation = e.violation();
+        if !e.constraints.is_empty() {
+            // The trace's `cost` is the merit the search ranks by; the objective beside it.
+            detail.insert("objective".into(), e.cost.into());
+            detail.insert("violation".into(), violation.into());
+        }
         PointCost {
-            cost: e.cost,
+            cost: merit(e.cost, violation, job.cost.penalty),
             detail,
         }
     };

@@ -10,7 +10,8 @@ use quadform_model::Scenario;
 
 use crate::runtime::Found;
 use crate::variables::{
-    Causality, Initial, ModelInfo, ScalarValue, ScalarVariable, VarType, Variability, VariableTable,
+    fmi_settings, Causality, Initial, ModelInfo, ScalarValue, ScalarVariable, VarType, Variability,
+    VariableTable,
 };
 
 /// Largest formation a QuadFormation FMU is built for (`build-fmu --vehicles`).
@@ -19,7 +20,7 @@ pub const MAX_VEHICLES: usize = 32;
 /// Model identifier and model name.
 pub const NAME: &str = "QuadFormation";
 
-/// The compiled defaults for `n` vehicles: the default preset (`tuned`, SPEC §13), as a line
+/// The compiled defaults for `n` vehicles: the default preset (`tuned`, design §13), as a line
 /// when n ≠ 3. Its scalar settings define the parameter list (the structure never depends on
 /// start values).
 pub fn canonical_scenario(n: usize) -> Scenario {
@@ -70,7 +71,7 @@ pub const INPUTS: [(&str, &str, &str); 7] = [
     ),
 ];
 
-/// Unit and description of an output signal of SPEC §1.
+/// Unit and description of an output signal of design §1.
 fn signal_doc(name: &str) -> (Option<&'static str>, String) {
     let segs: Vec<&str> = name.split('.').collect();
     let unit_of_state = |s: &str| match s {
@@ -192,6 +193,7 @@ pub fn table(n: usize, start: &Scenario) -> Result<VariableTable, String> {
             .with_description(desc),
         );
     }
+    vars.extend(fmi_settings());
     let t = VariableTable {
         info: ModelInfo {
             name: NAME,

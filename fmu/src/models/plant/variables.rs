@@ -7,7 +7,8 @@ use quadform_model::PlantParams;
 
 use crate::runtime::Found;
 use crate::variables::{
-    Causality, ModelInfo, ScalarValue, ScalarVariable, VarType, Variability, VariableTable,
+    fmi_settings, Causality, ModelInfo, ScalarValue, ScalarVariable, VarType, Variability,
+    VariableTable,
 };
 
 /// Model identifier and model name.
@@ -110,7 +111,9 @@ pub mod pos {
     pub const INPUTS: usize = 32;
     pub const STATES: usize = 39;
     pub const DERIVATIVES: usize = 51;
-    pub const COUNT: usize = 63;
+    /// `fmu.max_step` (design §10.1).
+    pub const MAX_STEP: usize = 63;
+    pub const COUNT: usize = 64;
 }
 
 /// The QuadPlant table with compiled defaults.
@@ -144,12 +147,12 @@ pub fn default_table() -> VariableTable {
             ScalarValue::Boolean(false),
             Variability::Fixed,
         )
-        .with_description("Ground contact at z = 0 (touch-down and lift-off, SPEC 15)"),
+        .with_description("Ground contact at z = 0 (touch-down and lift-off, design §15)"),
     );
     vars.push(
         ScalarVariable::parameter("sim.dt", ScalarValue::Real(1e-3), Variability::Fixed)
             .with_unit(Some("s"))
-            .with_description("Internal fixed RK4 step of Co-Simulation"),
+            .with_description("Internal fixed RK4 step of Co-Simulation, 1e-5 to 1 s"),
     );
     for (name, unit, desc) in STATES.iter() {
         let start = if *name == "z" { 1.0 } else { 0.0 };
@@ -192,11 +195,12 @@ pub fn default_table() -> VariableTable {
         v.derivative_of = Some(pos::STATES + i);
         vars.push(v);
     }
+    vars.extend(fmi_settings());
     debug_assert_eq!(vars.len(), pos::COUNT);
     VariableTable {
         info: ModelInfo {
             name: NAME,
-            description: "One quadcopter's 6-DOF plant (quadform SPEC 2): motor speeds and wind in, 12 states out; Co-Simulation (fixed-step RK4) and Model Exchange".into(),
+            description: "One quadcopter's 6-DOF plant (design §2): motor speeds and wind in, 12 states out; Co-Simulation (fixed-step RK4) and Model Exchange".into(),
             model_exchange: true,
             number_of_event_indicators: EVENT_INDICATORS,
             default_start: 0.0,
@@ -264,7 +268,7 @@ pub fn start_toml(table: &VariableTable) -> Result<String, String> {
     }
     let text = toml::to_string(&root).map_err(|e| format!("start.toml: {e}"))?;
     Ok(format!(
-        "# QuadPlant start values (SPEC §10): read at fmi2Instantiate; keys are the FMU's\n# parameter names. The motor inputs start at hover unless motor.w1..w4 are given.\n{text}"
+        "# QuadPlant start values (design §10): read at fmi2Instantiate; keys are the FMU's\n# parameter names. The motor inputs start at hover unless motor.w1..w4 are given.\n{text}"
     ))
 }
 
