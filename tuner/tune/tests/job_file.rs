@@ -530,3 +530,21 @@ fn constraints_are_part_of_the_job_identity() {
     assert_ne!(job_hash(&plain, &a), job_hash(&constrained, &b));
     assert!(!plain.to_toml().contains("constraints"));
 }
+
+/// The leader–follower link is a scenario key like any other: a job's `[base]` sets it for every
+/// run, bad values are refused under `base.` with the link's own range, and it is part of the
+/// job's identity.
+#[test]
+fn the_link_is_a_base_key_of_a_tuning_job() {
+    let job = Job::from_toml_str("[base.formation.link]\ndelay = 0.1\nloss = 0.2\n").unwrap();
+    let base = search_base(&job).unwrap();
+    assert_eq!(base.formation.link.delay, 0.1);
+    assert_eq!(base.formation.link.loss, 0.2);
+    let plain = Job::default_job();
+    assert_ne!(
+        job_hash(&job, &base),
+        job_hash(&plain, &search_base(&plain).unwrap())
+    );
+    let e = Job::from_toml_str("[base.formation.link]\nloss = 1.5\n").unwrap_err();
+    assert_eq!(e.field, "base.formation.link.loss", "{e}");
+}
