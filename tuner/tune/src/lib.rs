@@ -32,6 +32,7 @@ pub mod front;
 pub mod identity;
 pub mod job;
 pub mod job_file;
+mod job_wording;
 pub mod objective;
 pub mod observe;
 pub mod pareto;
