@@ -234,25 +234,25 @@ pub fn constrained_fronts(points: &[Objectives]) -> Vec<Vec<usize>> {
 
 /// Crowding distances of the members `front` of `points` (boundary members infinite).
 #[allow(clippy::needless_range_loop)] // k indexes the objectives of every point
-fn crowding(points: &[Vec<f64>], front: &[usize]) -> Vec<f64> {
+fn crowding(points: &[Objectives], front: &[usize]) -> Vec<f64> {
     let mut d = vec![0.0; front.len()];
-    let m = points.first().map_or(0, Vec::len);
+    let m = points.first().map_or(0, |p| p.f.len());
     for k in 0..m {
         let mut order: Vec<usize> = (0..front.len()).collect();
         order.sort_by(|&a, &b| {
-            points[front[a]][k]
-                .total_cmp(&points[front[b]][k])
+            points[front[a]].f[k]
+                .total_cmp(&points[front[b]].f[k])
                 .then(a.cmp(&b))
         });
         let (lo, hi) = (
-            points[front[order[0]]][k],
-            points[front[order[order.len() - 1]]][k],
+            points[front[order[0]]].f[k],
+            points[front[order[order.len() - 1]]].f[k],
         );
         d[order[0]] = f64::INFINITY;
         d[order[order.len() - 1]] = f64::INFINITY;
         if hi > lo {
             for w in 1..order.len().saturating_sub(1) {
-                let gap = points[front[order[w + 1]]][k] - points[front[order[w - 1]]][k];
+                let gap = points[front[order[w + 1]]].f[k] - points[front[order[w - 1]]].f[k];
                 d[order[w]] += gap / (hi - lo);
             }
         }
@@ -269,13 +269,12 @@ fn survive(pool: Vec<Individual>, keep: usize) -> Vec<Individual> {
             violation: p.violation,
         })
         .collect();
-    let points: Vec<Vec<f64>> = pool.iter().map(|p| p.f.clone()).collect();
     let mut next = Vec::with_capacity(keep);
     for (rank, front) in constrained_fronts(&scored).into_iter().enumerate() {
         if next.len() >= keep {
             break;
         }
-        let dist = crowding(&points, &front);
+        let dist = crowding(&scored, &front);
         let mut members: Vec<(usize, f64)> = front.into_iter().zip(dist).collect();
         if next.len() + members.len() > keep {
             members.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));

@@ -108,6 +108,12 @@ fn quarter() -> f64 {
     0.25
 }
 
+/// The base value of a numeric scenario key (`None`: no such key, or not a number).
+fn nominal(base: &Scenario, key: &str) -> Option<f64> {
+    base.get(key)
+        .and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64)))
+}
+
 /// One sampled plant: the settings it changes.
 pub type Sample = Vec<(String, toml::Value)>;
 
@@ -151,12 +157,7 @@ impl UncertaintySettings {
         }
         for (key, spread) in &self.parameters {
             let field = format!("uncertainty.parameters.\"{key}\"");
-            let nominal = base.get(key).and_then(|v| match v {
-                toml::Value::Float(f) => Some(f),
-                toml::Value::Integer(i) => Some(i as f64),
-                _ => None,
-            });
-            let Some(nominal) = nominal else {
+            let Some(nominal) = nominal(base, key) else {
                 return Err(ConfigError::new(
                     &field,
                     key,
@@ -230,10 +231,7 @@ impl UncertaintySettings {
                 self.parameters
                     .iter()
                     .map(|(key, spread)| {
-                        let nominal = base
-                            .get(key)
-                            .and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64)))
-                            .unwrap_or(0.0);
+                        let nominal = nominal(base, key).unwrap_or(0.0);
                         let value = match (spread.relative, spread.range, spread.sd_relative) {
                             (Some(r), _, _) => {
                                 nominal * (1.0 + r * (2.0 * rng.random::<f64>() - 1.0))
