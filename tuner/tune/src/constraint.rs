@@ -139,6 +139,16 @@ impl Constraint {
         self.scenarios.is_empty() || self.scenarios.contains(&kind)
     }
 
+    /// This constraint when no run could be made (a sampled plant the candidate cannot
+    /// take): undefined, violated by +∞.
+    pub fn unmeasured(&self) -> ConstraintCheck {
+        let kinds: Vec<(DisturbanceKind, Option<f64>)> = match self.scenarios.first() {
+            Some(k) => vec![(*k, None)],
+            None => vec![(DisturbanceKind::Nominal, None)],
+        };
+        self.check(&kinds)
+    }
+
     /// This constraint on the runs it applies to: `figures` holds each run's case and its
     /// figure (`None` = undefined or the run failed).
     pub fn check(&self, figures: &[(DisturbanceKind, Option<f64>)]) -> ConstraintCheck {

@@ -3,6 +3,9 @@
 //! objectives on the training runs — `cost` (the job's normalised cost, also spelled by its
 //! metric's name, e.g. `rmse`) or a run-report figure by dotted path, averaged over the runs
 //! (a run that leaves it undefined makes it +∞) — with the job's constraints as its violation.
+//! With `[uncertainty]` every objective is the job's robust aggregate over the sampled plants
+//! (mean, worst case or CVaR of the per-plant values) and a constraint's violation is its
+//! worst over the plants.
 //!
 //! One generation is one batch (evaluated in parallel, recorded in population order); after
 //! each, the solver and its population are checkpointed (`front-<hash>.bin`: magic bytes,
@@ -28,10 +31,12 @@ use crate::checkpoint::SearchStatus;
 use crate::constraint::ranked_violation;
 use crate::error::{Refusal, TuneError};
 use crate::job::Job;
-use crate::objective::SimObjective;
+use crate::objective::{Evaluation, RunOutcome, SimObjective};
 use crate::pareto::{constrained_fronts, Individual, Nsga2, Objectives, State};
 use crate::search::{Outcome, RunOptions};
 use crate::space::Space;
+use crate::uncertainty::{aggregate, worst_checks, RobustObjective};
+use rayon::prelude::*;
 
 /// Version of the front checkpoint's layout.
 const FRONT_CHECKPOINT_VERSION: u32 = 1;
@@ -110,12 +115,52 @@ pub struct Front {
     pub generations: u64,
 }
 
+/// The plants a front job scores its points on.
+#[derive(Clone, Copy)]
+pub enum Plants<'a> {
+    /// The base plant only.
+    Nominal(&'a SimObjective),
+    /// The `[uncertainty]` samples: each objective is the job's robust aggregate (mean, worst
+    /// case or CVaR) of its per-plant values, and a constraint must hold on every plant.
+    Sampled(&'a RobustObjective),
+}
+
 /// The objectives of a point, as NSGA-II sees them.
 struct FrontProblem<'a> {
     job: &'a Job,
     space: &'a Space,
     base: &'a Scenario,
-    objective: &'a SimObjective,
+    plants: Plants<'a>,
+}
+
+/// The job's objectives on one plant: the normalised cost, or a figure's mean over the runs
+/// (+∞ when a run leaves it undefined).
+fn objectives_on_plant(job: &Job, eval: &Evaluation, runs: &[RunOutcome]) -> Vec<f64> {
+    let first_figure = job.constraints.len();
+    let mut k = 0;
+    job.objectives
+        .iter()
+        .map(|name| {
+            if is_cost(job, name) {
+                return eval.cost;
+            }
+            let i = first_figure + k;
+            k += 1;
+            let values: Option<Vec<f64>> = runs
+                .iter()
+                .map(|r| {
+                    r.constrained
+                        .get(i)
+                        .copied()
+                        .flatten()
+                        .filter(|v| v.is_finite())
+                })
+                .collect();
+            values.map_or(f64::INFINITY, |v| {
+                v.iter().sum::<f64>() / v.len().max(1) as f64
+            })
+        })
+        .collect()
 }
 
 impl CostFunction for FrontProblem<'_> {
@@ -124,38 +169,53 @@ impl CostFunction for FrontProblem<'_> {
 
     fn cost(&self, u: &Vec<f64>) -> Result<Objectives, ArgminError> {
         let candidate = self.space.apply(self.base, u);
-        let (_, eval, runs) = self.objective.assess_runs(&candidate);
-        let first_figure = self.job.constraints.len();
-        let mut k = 0;
-        let f = self
-            .job
-            .objectives
-            .iter()
-            .map(|name| {
-                if is_cost(self.job, name) {
-                    return eval.cost;
-                }
-                let i = first_figure + k;
-                k += 1;
-                let values: Option<Vec<f64>> = runs
-                    .iter()
-                    .map(|r| {
-                        r.constrained
-                            .get(i)
-                            .copied()
-                            .flatten()
-                            .filter(|v| v.is_finite())
+        match self.plants {
+            Plants::Nominal(objective) => {
+                let (_, eval, runs) = objective.assess_runs(&candidate);
+                Ok(Objectives {
+                    f: objectives_on_plant(self.job, &eval, &runs),
+                    violation: ranked_violation(&eval.constraints),
+                })
+            }
+            Plants::Sampled(robust) => {
+                let per_plant: Vec<(Vec<f64>, Evaluation)> = robust
+                    .members
+                    .par_iter()
+                    .map(|m| match candidate.with_settings(&m.sample) {
+                        Ok(plant) => {
+                            let (_, eval, runs) = m.objective.assess_runs(&plant);
+                            (objectives_on_plant(self.job, &eval, &runs), eval)
+                        }
+                        // A sample the candidate cannot take: every objective and every
+                        // constraint at its worst.
+                        Err(_) => (
+                            vec![f64::INFINITY; self.job.objectives.len()],
+                            Evaluation {
+                                cost: robust.penalty,
+                                failures: 1,
+                                constraints: robust
+                                    .constraints
+                                    .iter()
+                                    .map(|c| c.unmeasured())
+                                    .collect(),
+                                ..Evaluation::default()
+                            },
+                        ),
                     })
                     .collect();
-                values.map_or(f64::INFINITY, |v| {
-                    v.iter().sum::<f64>() / v.len().max(1) as f64
+                let f = (0..self.job.objectives.len())
+                    .map(|j| {
+                        let values: Vec<f64> = per_plant.iter().map(|(f, _)| f[j]).collect();
+                        aggregate(&values, robust.aggregate, robust.level)
+                    })
+                    .collect();
+                let evals: Vec<Evaluation> = per_plant.into_iter().map(|(_, e)| e).collect();
+                Ok(Objectives {
+                    f,
+                    violation: ranked_violation(&worst_checks(&evals)),
                 })
-            })
-            .collect();
-        Ok(Objectives {
-            f,
-            violation: ranked_violation(&eval.constraints),
-        })
+            }
+        }
     }
 }
 
@@ -213,7 +273,7 @@ pub fn search_front(
     hash: &str,
     space: &Space,
     base: &Scenario,
-    objective: &SimObjective,
+    plants: Plants<'_>,
     options: &RunOptions,
     pick: &Pick,
 ) -> Result<(Outcome, Front), TuneError> {
@@ -242,7 +302,7 @@ pub fn search_front(
         job,
         space,
         base,
-        objective,
+        plants,
     };
     let mut problem = Problem::new(problem_fn);
     let members = job.solver.particles.max(4).next_multiple_of(2);

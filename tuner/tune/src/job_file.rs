@@ -370,8 +370,8 @@ impl JobFile {
     }
 }
 
-/// Two or three distinct objectives, each the cost or a run-report figure; not with
-/// `[uncertainty]` or the `fmu:` backend (whose runs give no run report).
+/// Two or three distinct objectives, each the cost or a run-report figure; not with the `fmu:`
+/// backend (whose runs give no run report).
 fn check_objectives(job: &Job, base: &Scenario) -> Result<(), ConfigError> {
     let o = &job.objectives;
     if o.is_empty() {
@@ -410,13 +410,6 @@ fn check_objectives(job: &Job, base: &Scenario) -> Result<(), ConfigError> {
                 )
             })?;
         }
-    }
-    if job.uncertainty.is_some() {
-        return Err(ConfigError::new(
-            "objectives",
-            shown,
-            "cannot be combined with [uncertainty] (a front over sampled plants is not built)",
-        ));
     }
     if job.backend != Backend::Native {
         return Err(ConfigError::new(

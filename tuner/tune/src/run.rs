@@ -299,7 +299,10 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
             &hash,
             &space,
             &base,
-            &training,
+            match &robust {
+                Some(r) => front::Plants::Sampled(r),
+                None => front::Plants::Nominal(&training),
+            },
             &options,
             &request.pick,
         )?;

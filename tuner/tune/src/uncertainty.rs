@@ -280,6 +280,8 @@ pub struct RobustObjective {
     pub aggregate: RobustAggregate,
     pub level: f64,
     pub penalty: f64,
+    /// The job's constraints (a sample the candidate cannot take violates each by +∞).
+    pub constraints: Vec<crate::constraint::Constraint>,
 }
 
 /// What a candidate costs on each sampled plant, and the aggregate.
@@ -304,6 +306,7 @@ impl RobustObjective {
                 Err(_) => Evaluation {
                     cost: self.penalty,
                     failures: 1,
+                    constraints: self.constraints.iter().map(|c| c.unmeasured()).collect(),
                     ..Evaluation::default()
                 },
             })
@@ -321,7 +324,7 @@ impl RobustObjective {
 
 /// Per constraint, the check of the sample where it is violated most (a constraint must hold
 /// on every sampled plant).
-fn worst_checks(evals: &[Evaluation]) -> Vec<ConstraintCheck> {
+pub fn worst_checks(evals: &[Evaluation]) -> Vec<ConstraintCheck> {
     let Some(first) = evals.first() else {
         return Vec::new();
     };
@@ -435,6 +438,7 @@ impl RobustObjective {
             aggregate: u.aggregate,
             level: u.level,
             penalty: job.cost.penalty,
+            constraints: job.constraints.clone(),
         }))
     }
 }

@@ -170,6 +170,53 @@ fn constraints_keep_every_front_member_feasible() {
     assert_eq!(done.feasible.map(|x| x.training), Some(true));
 }
 
+/// A front over sampled plants (`[uncertainty]`, worst case): each objective of a point is its
+/// worst over the training plants. Oracle: the picked point's motor energy re-simulated on every
+/// training plant with the model's `Simulation` and run report directly; the reported
+/// objective is their maximum, and the front is still mutually non-dominated.
+#[test]
+fn a_front_over_sampled_plants_scores_each_point_by_its_worst_plant() {
+    let dir = scratch("robust");
+    let text = format!(
+        "{JOB}\n[uncertainty]\nsamples = 3\nvalidation_samples = 2\naggregate = \"worst\"\n\
+         [uncertainty.parameters]\n\"plant.m\" = {{ relative = 0.1 }}\n"
+    );
+    let done = run(&dir, &text, Pick::Knee);
+    let samples = done
+        .robust
+        .as_ref()
+        .expect("a robust front job reports its samples")
+        .training_samples
+        .clone();
+    assert_eq!(samples.len(), 3);
+    let tuned = std::fs::read_to_string(dir.join("tuned.toml")).unwrap();
+    let tuned = Scenario::from_toml_str(&tuned).unwrap();
+    let energies: Vec<f64> = samples
+        .iter()
+        .map(|sample| {
+            let mut s = tuned.with_settings(sample).unwrap();
+            s.disturbance.kind = DisturbanceKind::Nominal;
+            s.seed = 5;
+            s.duration = 4.0;
+            let metrics = Simulation::new(&s).unwrap().run().unwrap();
+            RunReport::new(&s, metrics)
+                .figure("effort.energy")
+                .unwrap()
+                .unwrap()
+        })
+        .collect();
+    let worst = energies.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    assert!(energies.iter().any(|e| *e != worst), "the plants differ: {energies:?}");
+    let f = done.front.expect("a front job reports its front");
+    assert_eq!(f.population[f.picked].objectives[1], Some(worst));
+    let front = front_points(&dir);
+    for (i, a) in front.iter().enumerate() {
+        for (j, b) in front.iter().enumerate() {
+            assert!(i == j || !dominates(a, b), "{a:?} dominates {b:?}");
+        }
+    }
+}
+
 #[test]
 fn bad_objectives_name_the_field() {
     let cases = [
@@ -180,10 +227,6 @@ fn bad_objectives_name_the_field() {
         ("objectives = [\"cost\", 3]", "objectives[1]"),
         ("objectives = \"cost\"", "objectives"),
         ("backend = \"fmu:/x.fmu\"\nobjectives = [\"cost\", \"effort.energy\"]", "objectives"),
-        (
-            "objectives = [\"cost\", \"effort.energy\"]\n[uncertainty.parameters]\n\"plant.m\" = { relative = 0.1 }",
-            "objectives",
-        ),
     ];
     for (text, field) in cases {
         match Job::from_toml_str(text) {
