@@ -372,12 +372,13 @@ fn divergence_returns_discard_and_the_status_says_how_far() {
 }
 
 #[test]
-fn start_values_are_the_tuned_preset_not_paper() {
+fn start_values_are_the_paper_preset_not_tuned() {
     use quadform_model::Preset;
     let fmu = formation();
     let tuned = Preset::Tuned.scenario().unwrap();
     let paper = Preset::Paper.scenario().unwrap();
     assert_ne!(tuned.fuzzy.z.kp_max, paper.fuzzy.z.kp_max);
-    assert_eq!(start_real(&fmu, "fuzzy.z.kp_max"), tuned.fuzzy.z.kp_max);
-    assert_eq!(start_scenario(&fmu), tuned);
+    assert_eq!(start_real(&fmu, "fuzzy.z.kp_max"), paper.fuzzy.z.kp_max);
+    assert_eq!(start_real(&fmu, "pid.z.kp"), paper.pid.z.kp);
+    assert_eq!(start_scenario(&fmu), paper);
 }

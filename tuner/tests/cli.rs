@@ -186,14 +186,17 @@ fn config_show_parses_back_to_the_defaults() {
     assert!(shown.contains("# mass (kg)"), "commented TOML");
     let path = tmp("shown.toml");
     std::fs::write(&path, &shown).unwrap();
-    // It shows the default preset (`tuned`), and parses back to exactly it.
+    // It shows the default preset (`paper`, the paper's system), and parses back to exactly it.
     let parsed = quadform_model::Scenario::from_toml_str(&shown).unwrap();
-    let preset = quadform_model::Preset::DEFAULT.scenario().unwrap();
-    assert_eq!(parsed, preset);
-    let paper = ok(&["config", "show", "--preset", "paper"]);
     assert_eq!(
-        quadform_model::Scenario::from_toml_str(&paper).unwrap(),
-        quadform_model::Scenario::default()
+        quadform_model::Preset::DEFAULT,
+        quadform_model::Preset::Paper
+    );
+    assert_eq!(parsed, quadform_model::Scenario::default());
+    let tuned = ok(&["config", "show", "--preset", "tuned"]);
+    assert_eq!(
+        quadform_model::Scenario::from_toml_str(&tuned).unwrap(),
+        quadform_model::Preset::Tuned.scenario().unwrap()
     );
     let out = ok(&["config", "check", path.to_str().unwrap()]);
     assert!(out.contains("valid"));

@@ -214,16 +214,34 @@ fn committed_tuned_preset_is_a_patch_over_paper_that_names_its_command() {
         .starts_with("quadform tune")));
     let tuned = Preset::Tuned.scenario().unwrap();
     let paper = Preset::Paper.scenario().unwrap();
-    assert_eq!(Preset::DEFAULT, Preset::Tuned);
-    // Only the fuzzy controller's searched values differ from paper (the default free set:
-    // x, y and z), and x and y share theirs.
+    assert_eq!(Preset::DEFAULT, Preset::Paper);
+    // Only the two controllers' searched values differ from paper (the default free sets:
+    // x, y and z), x and y share theirs, and the PID's limits and filters are paper's.
     assert_ne!(tuned.fuzzy.z, paper.fuzzy.z);
     assert_eq!(tuned.fuzzy.x, tuned.fuzzy.y);
     assert_eq!(tuned.fuzzy.roll, paper.fuzzy.roll);
-    assert_eq!(tuned.pid, paper.pid);
+    assert_ne!(tuned.pid.z.kp, paper.pid.z.kp);
+    assert_eq!(tuned.pid.x, tuned.pid.y);
+    assert_eq!(tuned.pid.roll, paper.pid.roll);
+    let mut gains_only = paper.pid.z.clone();
+    (gains_only.kp, gains_only.ki, gains_only.kd) =
+        (tuned.pid.z.kp, tuned.pid.z.ki, tuned.pid.z.kd);
+    assert_eq!(tuned.pid.z, gains_only);
     let mut rest = tuned.clone();
     rest.fuzzy = paper.fuzzy.clone();
+    rest.pid = paper.pid.clone();
     assert_eq!(rest, paper);
+    // Each controller's job is committed, and the preset's header names it.
+    for job in [
+        "model/presets/jobs/fuzzy.toml",
+        "model/presets/jobs/pid.toml",
+    ] {
+        assert!(text.contains(job), "the preset names {job}");
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("..")
+            .join(job);
+        assert!(path.is_file(), "{job} is committed");
+    }
 }
 
 #[test]

@@ -74,7 +74,7 @@ pub fn run(opts: &StudyOptions) -> Result<StudyReport> {
     })?;
     let results = grid::run_all(&specs, every, Some(&traces_dir), opts.quiet)?;
     let aggs = report::aggregate(&results, opts.seeds > 1)?;
-    let (preset, levels) = (opts.preset.name(), opts.levels.name());
+    let (preset, levels) = (opts.preset, opts.levels.name());
     let json = report::json_report(&aggs, opts.seeds, opts.seed, preset, levels);
     let markdown = report::markdown(&aggs, opts.seeds, opts.seed, preset, levels);
     let write = |file: &str, text: &str| -> Result<()> {

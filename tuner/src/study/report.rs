@@ -7,7 +7,7 @@ use serde_json::{json, Value};
 use super::grid::{RunResult, CONTROLLERS, SCENARIOS};
 use super::published::{published, Published, ZStep};
 use crate::error::{Error, Result};
-use quadform_model::Named;
+use quadform_model::{Named, Preset};
 
 /// Mean (and std over seeds when there are several) of one scenario × controller.
 #[derive(Debug, Clone)]
@@ -136,7 +136,7 @@ pub fn json_report(
     aggs: &[(&str, &str, Agg)],
     seeds: u64,
     seed: u64,
-    preset: &str,
+    preset: Preset,
     levels: &str,
 ) -> Value {
     let mut runs = serde_json::Map::new();
@@ -165,8 +165,10 @@ pub fn json_report(
             }),
         );
     }
+    let (fuzzy_from, pid_from) = preset.provenance();
     json!({
-        "seeds": seeds, "seed": seed, "preset": preset, "levels": levels,
+        "seeds": seeds, "seed": seed, "preset": preset.name(), "levels": levels,
+        "controllers": {"fuzzy": fuzzy_from, "pid": pid_from},
         "runs": runs, "paper": paper, "improvement_pct": imp,
     })
 }
@@ -217,11 +219,16 @@ pub fn markdown(
     aggs: &[(&str, &str, Agg)],
     seeds: u64,
     seed: u64,
-    preset: &str,
+    preset: Preset,
     levels: &str,
 ) -> String {
     let mut md = String::new();
     md.push_str("# quadform paper study\n\n");
+    let (fuzzy_from, pid_from) = preset.provenance();
+    md.push_str(&format!(
+        "Compares the fuzzy PID with the PID. Fuzzy PID: {fuzzy_from}. PID: {pid_from}.\n\n"
+    ));
+    let preset = preset.name();
     md.push_str(&format!(
         "Preset `{preset}`, noise levels `{levels}`, seeds {seed}..{} ({seeds} per noisy case; nominal runs once). \
          Ours are means{}; the paper's published values stand beside them. Improvement = 100·(PID − fuzzy)/PID, \

@@ -26,17 +26,19 @@ use quadform_model::preset::Preset;
 /// The built-in job: `quadform tune` alone runs it.
 pub const DEFAULT_JOB: &str = include_str!("default_job.toml");
 
-/// The free set used when `controller = "pid"` and the job file has no `[params]` table.
+/// The free set used when `controller = "pid"` and the job file has no `[params]` table: the box
+/// of the `tuned` preset's PID job (model/presets/jobs/pid.toml), wide enough that its result
+/// presses against no upper bound (only `z.ki` sits near its physical lower bound, 0).
 pub const DEFAULT_PID_PARAMS: &str = r#"
 [params.xy]
-kp = [0.2, 4.0]
-ki = [0.0, 1.5]
-kd = [0.3, 4.0]
+kp = [0.2, 8.0]
+ki = [0.0, 3.0]
+kd = [0.3, 8.0]
 
 [params.z]
-kp = [0.3, 10.0]
-ki = [0.0, 2.0]
-kd = [0.5, 8.0]
+kp = [0.3, 30.0]
+ki = [0.0, 6.0]
+kd = [0.5, 16.0]
 "#;
 
 /// Keys the tuner sets per run; a `[base]` patch may not contain them.

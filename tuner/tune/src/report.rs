@@ -271,7 +271,8 @@ impl Report<'_> {
         let _ = writeln!(s, "Value: the figure aggregated over the runs; margin: how far inside the bound (negative = violated).\n");
         let _ = writeln!(
             s,
-            "| runs | constraint | PID | paper (before) | tuned (after) | margin (after) | holds |"
+            "| runs | constraint | PID | {} (before) | tuned (after) | margin (after) | holds |",
+            self.job.preset.name()
         );
         let _ = writeln!(s, "|---|---|---|---|---|---|---|");
         let value = |c: &crate::constraint::ConstraintCheck| match c.value {
@@ -345,7 +346,7 @@ impl Report<'_> {
         let _ = writeln!(s, "#   {}", self.command);
         let _ = writeln!(
             s,
-            "# job {}, {} evaluations, seed {}; cost (mean over scenarios of the RMSE normalised by the paper PID):",
+            "# job {}, {} evaluations, seed {}; cost (mean over scenarios of the RMSE normalised by the `{preset}` preset's PID):",
             self.job_hash, o.evaluations, self.job.seed
         );
         let _ = writeln!(
@@ -384,9 +385,10 @@ impl Report<'_> {
         let _ = writeln!(
             s,
             "Status: {status}. Controller `{}`; cost `{}`, the {agg} over scenarios of each scenario's mean \
-             over seeds divided by the paper-preset PID's; seed {}.\n",
+             over seeds divided by the `{}`-preset PID's; seed {}.\n",
             j.controller.name(),
             j.cost.metric.name(),
+            j.preset.name(),
             j.seed
         );
         let session = o.evaluations - o.resumed_at.unwrap_or(0);
@@ -409,11 +411,13 @@ impl Report<'_> {
         let _ = writeln!(s, "Reproduce: `{}`\n", self.command);
         let _ = writeln!(
             s,
-            "## Cost (normalised by the paper PID; lower is better)\n"
+            "## Cost (normalised by the `{}` preset's PID; lower is better)\n",
+            j.preset.name()
         );
         let _ = writeln!(
             s,
-            "| runs | PID | paper (before) | tuned (after) | change |"
+            "| runs | PID | {} (before) | tuned (after) | change |",
+            j.preset.name()
         );
         let _ = writeln!(s, "|---|---|---|---|---|");
         for (name, c) in [
@@ -443,7 +447,8 @@ impl Report<'_> {
                 seeds_text(&c.set.seeds),
                 c.set.duration
             );
-            let _ = writeln!(s, "| scenario | PID x | PID y | PID z | paper x | paper y | paper z | tuned x | tuned y | tuned z |");
+            let p = self.job.preset.name();
+            let _ = writeln!(s, "| scenario | PID x | PID y | PID z | {p} x | {p} y | {p} z | tuned x | tuned y | tuned z |");
             let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
             for ((p, b), a) in c
                 .pid
@@ -483,7 +488,7 @@ impl Report<'_> {
             self.constraints_markdown(&mut s);
         }
         let _ = writeln!(s, "\n## Parameters\n");
-        let _ = writeln!(s, "| key | paper | tuned |");
+        let _ = writeln!(s, "| key | {} | tuned |", self.job.preset.name());
         let _ = writeln!(s, "|---|---|---|");
         let best = self.best_values();
         for key in self.space.scenario_keys() {

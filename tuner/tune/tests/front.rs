@@ -206,7 +206,10 @@ fn a_front_over_sampled_plants_scores_each_point_by_its_worst_plant() {
         })
         .collect();
     let worst = energies.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    assert!(energies.iter().any(|e| *e != worst), "the plants differ: {energies:?}");
+    assert!(
+        energies.iter().any(|e| *e != worst),
+        "the plants differ: {energies:?}"
+    );
     let f = done.front.expect("a front job reports its front");
     assert_eq!(f.population[f.picked].objectives[1], Some(worst));
     let front = front_points(&dir);

@@ -349,8 +349,9 @@ fn the_serialisation_behind_the_job_hash_is_unchanged() {
             "d4302ba67ebd3424fc138b5c2fa98d77204533d8cd060b4615f7e3ad45ba94fc",
         ),
         (
+            // The built-in PID box, widened so that the tuned PID presses against no bound.
             "pid",
-            "d208343a70601970ee384eee8ac067f215dcc22ba26997301c34aa54133f39f6",
+            "b8b3edf400418e8c2688d3e811a5b1c7838d9859845fa23f660a0917dcb558af",
         ),
         (
             "zti",
@@ -547,4 +548,27 @@ fn the_link_is_a_base_key_of_a_tuning_job() {
     );
     let e = Job::from_toml_str("[base.formation.link]\nloss = 1.5\n").unwrap_err();
     assert_eq!(e.field, "base.formation.link.loss", "{e}");
+}
+
+/// The committed jobs behind the `tuned` preset (model/presets/jobs/) are the built-in jobs at a
+/// 600-evaluation budget, the fuzzy one and the PID one: a regression test, so the preset's
+/// stated commands, `quadform tune --max-evals 600` and `quadform tune --controller pid
+/// --max-evals 600` stay the same jobs (same hash, hence the same result).
+#[test]
+fn the_preset_jobs_are_the_built_in_jobs_at_600_evaluations() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../model/presets/jobs");
+    let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap();
+    let hash = |j: &Job| job_hash(j, &search_base(j).unwrap());
+    let fuzzy = Job::from_toml_str(&read("fuzzy.toml")).unwrap();
+    let pid = Job::from_toml_str(&read("pid.toml")).unwrap();
+    assert_eq!(fuzzy.max_evals, 600);
+    assert_eq!(pid.controller, ControllerKind::Pid);
+    assert_eq!(
+        hash(&fuzzy),
+        hash(&Job::from_toml_str("max_evals = 600").unwrap())
+    );
+    assert_eq!(
+        hash(&pid),
+        hash(&Job::from_toml_str("controller = \"pid\"\nmax_evals = 600").unwrap())
+    );
 }

@@ -20,7 +20,7 @@ pub const MAX_VEHICLES: usize = 32;
 /// Model identifier and model name.
 pub const NAME: &str = "QuadFormation";
 
-/// The compiled defaults for `n` vehicles: the default preset (`tuned`, design §13), as a line
+/// The compiled defaults for `n` vehicles: the default preset (`paper`, design §13), as a line
 /// when n ≠ 3. Its scalar settings define the parameter list (the structure never depends on
 /// start values).
 pub fn canonical_scenario(n: usize) -> Scenario {
