@@ -10,6 +10,7 @@ pub mod paper;
 pub mod sensitivity;
 pub mod simulate;
 pub mod tune;
+pub mod tune_fmu;
 
 use std::path::PathBuf;
 

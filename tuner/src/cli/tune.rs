@@ -16,7 +16,7 @@ use quadform_tune::{tune, Notice, RunOptions, SearchStatus, TuneRequest};
 
 /// A tuner error worded for the command line (naming the flags that fix it); the exit code
 /// stays the library's class ([`CliError`]'s `From<TuneError>`).
-fn on_command_line(e: TuneError, out: &std::path::Path) -> CliError {
+pub(crate) fn on_command_line(e: TuneError, out: &std::path::Path) -> CliError {
     let worded = match &e {
         TuneError::Refused(r @ Refusal::Finished { .. }) => Some(format!(
             "{r}; pass --fresh to run it again (or --resume --write-fmu OUT.fmu to package it)"
@@ -102,7 +102,7 @@ pub fn load_job(args: &TuneArgs) -> CliResult<Job> {
 }
 
 /// The command line as typed (for "reproduce with").
-fn command_line() -> String {
+pub(crate) fn command_line() -> String {
     let mut parts: Vec<String> = std::env::args().collect();
     if let Some(first) = parts.first_mut() {
         *first = "quadform".into();
@@ -123,7 +123,7 @@ fn command_line() -> String {
 }
 
 /// A notice of the run, worded for the command line.
-fn note(n: &Notice) {
+pub(crate) fn note(n: &Notice) {
     match n {
         Notice::NothingToResume { .. } => eprintln!("note: --resume: {n}"),
     }
@@ -132,6 +132,10 @@ fn note(n: &Notice) {
 /// `quadform tune`.
 pub fn run(args: &TuneArgs) -> CliResult<()> {
     let began = Instant::now();
+    // A job with an [fmu] table tunes any Co-Simulation FMU.
+    if let Some(table) = crate::cli::tune_fmu::foreign_table(args)? {
+        return crate::cli::tune_fmu::run(args, table, began);
+    }
     let job = load_job(args)?;
     if args.print_job {
         // The commented built-in job when nothing overrides it, else the resolved job.

@@ -16,6 +16,7 @@
 //!   JSONL [`trace`] and the [`progress`] bar.
 //! - [`run`]: a whole tuning run (its directories' locks, baselines, search, validation,
 //!   reports, tuned FMU) and the search of a job on any objective.
+//! - [`foreign`]: a job with an `[fmu]` table: any Co-Simulation FMU tuned over its variables.
 //! - [`identity`]: the job hash and crate versions.
 //! - [`report`]: JSON and Markdown reports, convergence plot, the tuned preset patch.
 //! - [`write_fmu`]: a QuadFormation.fmu with the tuned start values.
@@ -27,6 +28,7 @@ pub mod constraint;
 pub mod error;
 pub mod figures;
 pub mod fmu_backend;
+pub mod foreign;
 pub mod form;
 pub mod front;
 pub mod identity;

@@ -1,0 +1,597 @@
+//! The job form of a foreign-FMU tuning job: a job file with an `[fmu]` table. It shares
+//! `backend`, `seed`, `max_evals`, `time_limit` and `[solver]` with the QuadFormation job (same
+//! defaults, same ranges); `[fmu]` holds the experiment (stop time, communication step), the
+//! searched FMU variables with their bounds, the named figures whose weighted sum is the cost,
+//! and the cases (named sets of start values). Every error names the dotted key, the value and
+//! what is allowed; the names are checked against the FMU when it is opened
+//! ([`super::model::ForeignFmu::bind`]).
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use quadform_model::names::Choice;
+use quadform_model::{keypath, ConfigError, Named};
+use serde::Serialize;
+use toml::{Table, Value};
+
+use crate::job::{Aggregation, Backend, Range, SolverSettings, RANGES};
+use crate::job_file::DEFAULT_JOB;
+use crate::job_wording::{check, names, one_of, shown};
+
+/// The top-level keys a foreign-FMU job may hold.
+pub const TOP_KEYS: [&str; 6] = [
+    "backend",
+    "seed",
+    "max_evals",
+    "time_limit",
+    "solver",
+    "fmu",
+];
+/// The keys of `[fmu]`.
+const FMU_KEYS: [&str; 7] = [
+    "stop_time",
+    "step",
+    "penalty",
+    "aggregate",
+    "params",
+    "figures",
+    "cases",
+];
+/// The keys of one `[fmu.figures.<name>]` table.
+const FIGURE_KEYS: [&str; 3] = ["variable", "of", "weight"];
+
+/// Numeric keys of `[fmu]` with their ranges.
+const FMU_RANGES: [(&str, Range); 3] = [
+    ("fmu.stop_time", Range::Real(1e-9, 1e9)),
+    ("fmu.step", Range::Real(1e-12, 1e9)),
+    ("fmu.penalty", Range::Real(1.0, 1e300)),
+];
+/// Most communication steps of one run.
+pub const MAX_STEPS: f64 = 1e8;
+/// Largest figure weight.
+const MAX_WEIGHT: f64 = 1e12;
+
+/// Whether a job table is a foreign-FMU job (it has an `[fmu]` table).
+pub fn is_foreign(table: &Table) -> bool {
+    table.contains_key("fmu")
+}
+
+/// What a figure takes of its variable v(t) over one run, t ∈ [0, stop_time].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FigureKind {
+    /// ∫ v dt (trapezoid over the communication points).
+    Integral,
+    /// ∫ |v| dt (trapezoid).
+    IntegralAbs,
+    /// ∫ v² dt (trapezoid).
+    IntegralSquare,
+    /// v(stop_time).
+    Final,
+}
+
+impl Named for FigureKind {
+    const WHAT: &'static str = "figure kind";
+    const CHOICES: &'static [Choice<Self>] = &[
+        Choice {
+            value: FigureKind::Integral,
+            name: "integral",
+            help: "∫ v dt over the run (trapezoid over the communication points)",
+        },
+        Choice {
+            value: FigureKind::IntegralAbs,
+            name: "integral_abs",
+            help: "∫ |v| dt",
+        },
+        Choice {
+            value: FigureKind::IntegralSquare,
+            name: "integral_square",
+            help: "∫ v² dt",
+        },
+        Choice {
+            value: FigureKind::Final,
+            name: "final",
+            help: "v at the stop time",
+        },
+    ];
+}
+
+/// One named figure: what is taken of which FMU variable, and its weight in the cost.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FigureSpec {
+    pub name: String,
+    /// A Real variable of the FMU.
+    pub variable: String,
+    pub of: FigureKind,
+    /// Weight in the cost (≥ 0; 0: reported only).
+    pub weight: f64,
+}
+
+/// A searched FMU variable and its bounds.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FreeVariable {
+    /// A Real parameter or input of the FMU.
+    pub name: String,
+    pub bounds: [f64; 2],
+}
+
+/// A start value of a case, as written.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum CaseValue {
+    Real(f64),
+    Integer(i64),
+    Boolean(bool),
+}
+
+/// A case: a named set of start values (the FMU's own start values for the rest).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Case {
+    pub name: String,
+    /// (FMU variable, start value), by variable name.
+    pub values: Vec<(String, CaseValue)>,
+}
+
+/// A validated foreign-FMU job. Its `Serialize` form is its identity (with the FMU's content,
+/// [`super::foreign_job_hash`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ForeignJob {
+    pub seed: u64,
+    pub max_evals: u64,
+    /// Wall-time limit of the search, s; not part of the job's identity.
+    #[serde(skip)]
+    pub time_limit: Option<f64>,
+    /// The FMU file (`backend = "fmu:PATH"`).
+    pub fmu: PathBuf,
+    /// Simulated time of every run, s.
+    pub stop_time: f64,
+    /// Communication step, s (the last step of a run ends at `stop_time`).
+    pub step: f64,
+    /// Cost of a run that failed (an FMI error, a discarded step, a non-finite figure).
+    pub penalty: f64,
+    /// How case costs combine.
+    pub aggregate: Aggregation,
+    /// The searched variables, by name.
+    pub params: Vec<FreeVariable>,
+    /// The figures, by name.
+    pub figures: Vec<FigureSpec>,
+    /// The cases, by name.
+    pub cases: Vec<Case>,
+    pub solver: SolverSettings,
+}
+
+/// The shared keys' defaults: those of the built-in job.
+fn defaults() -> Table {
+    let all: Table = match toml::from_str(DEFAULT_JOB) {
+        Ok(t) => t,
+        Err(e) => unreachable!("the built-in job parses: {e}"),
+    };
+    all.into_iter()
+        .filter(|(k, _)| ["seed", "max_evals", "time_limit", "solver"].contains(&k.as_str()))
+        .collect()
+}
+
+fn table<'a>(raw: &'a Table, key: &str) -> Result<&'a Table, ConfigError> {
+    match keypath::get(raw, key) {
+        Some(Value::Table(t)) => Ok(t),
+        Some(v) => Err(ConfigError::new(key, v, "must be a table")),
+        None => Err(ConfigError::new(key, "(missing)", "must be a table")),
+    }
+}
+
+fn real(raw: &Table, key: &str) -> Result<f64, ConfigError> {
+    match keypath::get(raw, key) {
+        Some(Value::Float(x)) => Ok(*x),
+        Some(Value::Integer(i)) => Ok(*i as f64),
+        Some(v) => Err(ConfigError::new(key, v, "must be a number")),
+        None => Err(ConfigError::new(key, "(missing)", "must be a number")),
+    }
+}
+
+fn unknown(field: &str, value: &Value, allowed: &[&str]) -> ConfigError {
+    ConfigError::new(
+        field,
+        value,
+        format!("unknown key; allowed: {}", allowed.join(", ")),
+    )
+}
+
+/// `[lower, upper]` of two finite numbers with lower < upper.
+fn bounds(raw: &Table, field: &str) -> Result<[f64; 2], ConfigError> {
+    let shape = || {
+        ConfigError::new(
+            field,
+            shown(raw, field),
+            "must be [lower, upper]: two finite numbers with lower < upper",
+        )
+    };
+    let Some(Value::Array(a)) = keypath::get(raw, field) else {
+        return Err(shape());
+    };
+    let num = |v: &Value| match v {
+        Value::Float(x) => Some(*x),
+        Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    };
+    match a.as_slice() {
+        [lo, hi] => match (num(lo), num(hi)) {
+            (Some(lo), Some(hi)) if lo.is_finite() && hi.is_finite() && lo < hi => Ok([lo, hi]),
+            _ => Err(shape()),
+        },
+        _ => Err(shape()),
+    }
+}
+
+/// A key of a table written by name (`fmu.params.kp`): quoted when it is not a bare key.
+fn key_path(prefix: &str, name: &str) -> String {
+    let bare = !name.is_empty()
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+    if bare {
+        format!("{prefix}.{name}")
+    } else {
+        format!(
+            "{prefix}.\"{}\"",
+            name.replace('\\', "\\\\").replace('"', "\\\"")
+        )
+    }
+}
+
+impl ForeignJob {
+    /// Reads a foreign-FMU job file's text (its shared keys merged over the built-in defaults).
+    pub fn from_toml_str(text: &str) -> Result<ForeignJob, ConfigError> {
+        let user: Table = toml::from_str(text)
+            .map_err(|e| ConfigError::new("job", e.message().trim(), "must be valid TOML"))?;
+        ForeignJob::from_table(user)
+    }
+
+    /// Reads a foreign-FMU job table.
+    pub fn from_table(user: Table) -> Result<ForeignJob, ConfigError> {
+        for (k, v) in &user {
+            if !TOP_KEYS.contains(&k.as_str()) {
+                return Err(ConfigError::new(
+                    k,
+                    v,
+                    format!(
+                        "is not a key of a job with an [fmu] table (which tunes any \
+                         Co-Simulation FMU); allowed: {}",
+                        TOP_KEYS.join(", ")
+                    ),
+                ));
+            }
+        }
+        let mut raw = defaults();
+        keypath::merge(&mut raw, user);
+        for (key, range) in RANGES.iter().chain(FMU_RANGES.iter()) {
+            check(&raw, key, *range)?;
+        }
+        let solver: SolverSettings = {
+            let t = table(&raw, "solver")?;
+            serde_path_to_error::deserialize(Value::Table(t.clone())).map_err(|e| {
+                let field = format!("solver.{}", e.path());
+                let allowed = crate::job_wording::reworded(e.inner().message());
+                ConfigError::new(&field, shown(&raw, &field), allowed)
+            })?
+        };
+        let integer = |key: &str| match keypath::get(&raw, key) {
+            Some(Value::Integer(i)) => *i as u64,
+            _ => unreachable!("checked by its range"),
+        };
+        let (seed, max_evals) = (integer("seed"), integer("max_evals"));
+        let time_limit = real(&raw, "time_limit")?;
+        let fmu = match raw.get("backend") {
+            Some(Value::String(s)) => match Backend::parse(s) {
+                Some(Backend::Fmu(p)) => p,
+                _ => {
+                    return Err(ConfigError::new(
+                        "backend",
+                        shown(&raw, "backend"),
+                        "must be \"fmu:PATH\" in a job with an [fmu] table (the Co-Simulation \
+                         FMU to tune)",
+                    ))
+                }
+            },
+            v => {
+                return Err(ConfigError::new(
+                    "backend",
+                    v.map_or("(missing)".into(), Value::to_string),
+                    "must be \"fmu:PATH\" in a job with an [fmu] table (the Co-Simulation FMU \
+                     to tune)",
+                ))
+            }
+        };
+        let f = table(&raw, "fmu")?;
+        for (k, v) in f {
+            if !FMU_KEYS.contains(&k.as_str()) {
+                return Err(unknown(&format!("fmu.{k}"), v, &FMU_KEYS));
+            }
+        }
+        let stop_time = real(&raw, "fmu.stop_time")?;
+        let step = real(&raw, "fmu.step")?;
+        if step > stop_time {
+            return Err(ConfigError::new(
+                "fmu.step",
+                step,
+                format!("must be at most fmu.stop_time = {stop_time}"),
+            ));
+        }
+        if stop_time / step > MAX_STEPS {
+            return Err(ConfigError::new(
+                "fmu.step",
+                step,
+                format!(
+                    "must be at least fmu.stop_time / {MAX_STEPS:e} = {:e} (at most {MAX_STEPS:e} \
+                     communication steps per run)",
+                    stop_time / MAX_STEPS
+                ),
+            ));
+        }
+        let penalty = match f.get("penalty") {
+            Some(_) => real(&raw, "fmu.penalty")?,
+            None => 1e12,
+        };
+        let aggregate = match f.get("aggregate") {
+            None => Aggregation::Mean,
+            Some(v) => v
+                .as_str()
+                .and_then(Aggregation::from_name)
+                .ok_or_else(|| ConfigError::new("fmu.aggregate", v, one_of::<Aggregation>()))?,
+        };
+        let params = read_params(&raw)?;
+        let figures = read_figures(&raw)?;
+        let cases = read_cases(&raw, &params)?;
+        if max_evals < solver.particles as u64 {
+            return Err(ConfigError::new(
+                "max_evals",
+                max_evals,
+                format!(
+                    "must be >= solver.particles = {} (one swarm initialisation)",
+                    solver.particles
+                ),
+            ));
+        }
+        Ok(ForeignJob {
+            seed,
+            max_evals,
+            time_limit: (time_limit > 0.0).then_some(time_limit),
+            fmu,
+            stop_time,
+            step,
+            penalty,
+            aggregate,
+            params,
+            figures,
+            cases,
+            solver,
+        })
+    }
+
+    /// The job as a TOML table in the job-file layout (reads back as the same job).
+    pub fn to_table(&self) -> Table {
+        let mut t = Table::new();
+        t.insert(
+            "backend".into(),
+            Backend::Fmu(self.fmu.clone()).spelling().into(),
+        );
+        t.insert("seed".into(), Value::Integer(self.seed as i64));
+        t.insert("max_evals".into(), Value::Integer(self.max_evals as i64));
+        t.insert(
+            "time_limit".into(),
+            Value::Float(self.time_limit.unwrap_or(0.0)),
+        );
+        let mut f = Table::new();
+        f.insert("stop_time".into(), self.stop_time.into());
+        f.insert("step".into(), self.step.into());
+        f.insert("penalty".into(), self.penalty.into());
+        f.insert("aggregate".into(), self.aggregate.name().into());
+        let params: Table = self
+            .params
+            .iter()
+            .map(|p| {
+                (
+                    p.name.clone(),
+                    Value::Array(vec![p.bounds[0].into(), p.bounds[1].into()]),
+                )
+            })
+            .collect();
+        f.insert("params".into(), Value::Table(params));
+        let figures: Table = self
+            .figures
+            .iter()
+            .map(|g| {
+                let mut e = Table::new();
+                e.insert("variable".into(), g.variable.clone().into());
+                e.insert("of".into(), g.of.name().into());
+                e.insert("weight".into(), g.weight.into());
+                (g.name.clone(), Value::Table(e))
+            })
+            .collect();
+        f.insert("figures".into(), Value::Table(figures));
+        let cases: Table = self
+            .cases
+            .iter()
+            .map(|c| {
+                let values: Table = c
+                    .values
+                    .iter()
+                    .map(|(n, v)| {
+                        let v = match *v {
+                            CaseValue::Real(x) => Value::Float(x),
+                            CaseValue::Integer(i) => Value::Integer(i),
+                            CaseValue::Boolean(b) => Value::Boolean(b),
+                        };
+                        (n.clone(), v)
+                    })
+                    .collect();
+                (c.name.clone(), Value::Table(values))
+            })
+            .collect();
+        f.insert("cases".into(), Value::Table(cases));
+        t.insert("fmu".into(), Value::Table(f));
+        if let Ok(Value::Table(s)) = Value::try_from(&self.solver) {
+            t.insert("solver".into(), Value::Table(s));
+        }
+        t
+    }
+
+    /// The job as job-file TOML.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(&self.to_table()).unwrap_or_default()
+    }
+}
+
+/// `[fmu.params]`: variable = [lower, upper], at least one.
+fn read_params(raw: &Table) -> Result<Vec<FreeVariable>, ConfigError> {
+    let t = table(raw, "fmu.params")?;
+    if t.is_empty() {
+        return Err(ConfigError::new(
+            "fmu.params",
+            "{}",
+            "must name at least one FMU variable to search: name = [lower, upper]",
+        ));
+    }
+    let sorted: BTreeMap<&String, &Value> = t.iter().collect();
+    sorted
+        .into_keys()
+        .map(|name| {
+            Ok(FreeVariable {
+                name: name.clone(),
+                bounds: bounds(raw, &key_path("fmu.params", name))?,
+            })
+        })
+        .collect()
+}
+
+/// `[fmu.figures.<name>]`: variable, of, weight; at least one with weight > 0.
+fn read_figures(raw: &Table) -> Result<Vec<FigureSpec>, ConfigError> {
+    let t = table(raw, "fmu.figures")?;
+    let mut out = Vec::new();
+    let sorted: BTreeMap<&String, &Value> = t.iter().collect();
+    for (name, v) in sorted {
+        let field = key_path("fmu.figures", name);
+        let Value::Table(g) = v else {
+            return Err(ConfigError::new(
+                &field,
+                v,
+                "must be a table: { variable = \"NAME\", of = \"integral_square\", weight = 1.0 }",
+            ));
+        };
+        for (k, v) in g {
+            if !FIGURE_KEYS.contains(&k.as_str()) {
+                return Err(unknown(&format!("{field}.{k}"), v, &FIGURE_KEYS));
+            }
+        }
+        let variable = match g.get("variable") {
+            Some(Value::String(s)) if !s.is_empty() => s.clone(),
+            v => {
+                return Err(ConfigError::new(
+                    format!("{field}.variable"),
+                    v.map_or("(missing)".into(), Value::to_string),
+                    "must be the name of a Real variable of the FMU",
+                ))
+            }
+        };
+        let of = match g.get("of") {
+            Some(Value::String(s)) => FigureKind::from_name(s),
+            _ => None,
+        }
+        .ok_or_else(|| {
+            ConfigError::new(
+                format!("{field}.of"),
+                g.get("of").map_or("(missing)".into(), Value::to_string),
+                format!("must be {}", names::<FigureKind>()),
+            )
+        })?;
+        let weight = match g.get("weight") {
+            None => 1.0,
+            Some(Value::Float(x)) => *x,
+            Some(Value::Integer(i)) => *i as f64,
+            Some(v) => {
+                return Err(ConfigError::new(
+                    format!("{field}.weight"),
+                    v,
+                    format!("must be a number in [0, {MAX_WEIGHT:e}]"),
+                ))
+            }
+        };
+        if !(weight.is_finite() && (0.0..=MAX_WEIGHT).contains(&weight)) {
+            return Err(ConfigError::new(
+                format!("{field}.weight"),
+                weight,
+                format!("must be a number in [0, {MAX_WEIGHT:e}]"),
+            ));
+        }
+        out.push(FigureSpec {
+            name: name.clone(),
+            variable,
+            of,
+            weight,
+        });
+    }
+    if !out.iter().any(|g| g.weight > 0.0) {
+        return Err(ConfigError::new(
+            "fmu.figures",
+            shown(raw, "fmu.figures"),
+            "must hold at least one figure with weight > 0 (the cost is the weighted sum): \
+             [fmu.figures.NAME] variable = \"V\", of = \"integral_square\", weight = 1.0",
+        ));
+    }
+    Ok(out)
+}
+
+/// `[fmu.cases.<name>]`: variable = start value; at least one case; no searched variable.
+fn read_cases(raw: &Table, params: &[FreeVariable]) -> Result<Vec<Case>, ConfigError> {
+    let t = table(raw, "fmu.cases")?;
+    if t.is_empty() {
+        return Err(ConfigError::new(
+            "fmu.cases",
+            "{}",
+            "must hold at least one case: [fmu.cases.NAME] with start values variable = value \
+             (an empty table runs the FMU's own start values)",
+        ));
+    }
+    let mut out = Vec::new();
+    let sorted: BTreeMap<&String, &Value> = t.iter().collect();
+    for (name, v) in sorted {
+        let field = key_path("fmu.cases", name);
+        let Value::Table(c) = v else {
+            return Err(ConfigError::new(
+                &field,
+                v,
+                "must be a table of start values: variable = number or boolean",
+            ));
+        };
+        let mut values = Vec::new();
+        let sorted: BTreeMap<&String, &Value> = c.iter().collect();
+        for (var, v) in sorted {
+            let vfield = key_path(&field, var);
+            let value = match v {
+                Value::Float(x) if x.is_finite() => CaseValue::Real(*x),
+                Value::Integer(i) => CaseValue::Integer(*i),
+                Value::Boolean(b) => CaseValue::Boolean(*b),
+                v => {
+                    return Err(ConfigError::new(
+                        &vfield,
+                        v,
+                        "must be a finite number or a boolean (the start value of the FMU \
+                         variable)",
+                    ))
+                }
+            };
+            if params.iter().any(|p| &p.name == var) {
+                return Err(ConfigError::new(
+                    &vfield,
+                    v,
+                    format!("is searched (fmu.params.{var}): a case may not set it"),
+                ));
+            }
+            values.push((var.clone(), value));
+        }
+        out.push(Case {
+            name: name.clone(),
+            values,
+        });
+    }
+    Ok(out)
+}
