@@ -196,16 +196,16 @@ fn unknown(field: &str, value: &Value, allowed: &[&str]) -> ConfigError {
     )
 }
 
-/// `[lower, upper]` of two finite numbers with lower < upper.
-fn bounds(raw: &Table, field: &str) -> Result<[f64; 2], ConfigError> {
+/// `[lower, upper]` of two finite numbers with lower < upper (`v` is the value at `field`).
+fn bounds(field: &str, v: &Value) -> Result<[f64; 2], ConfigError> {
     let shape = || {
         ConfigError::new(
             field,
-            shown(raw, field),
+            v,
             "must be [lower, upper]: two finite numbers with lower < upper",
         )
     };
-    let Some(Value::Array(a)) = keypath::get(raw, field) else {
+    let Value::Array(a) = v else {
         return Err(shape());
     };
     let num = |v: &Value| match v {
@@ -223,7 +223,7 @@ fn bounds(raw: &Table, field: &str) -> Result<[f64; 2], ConfigError> {
 }
 
 /// A key of a table written by name (`fmu.params.kp`): quoted when it is not a bare key.
-fn key_path(prefix: &str, name: &str) -> String {
+pub(crate) fn key_path(prefix: &str, name: &str) -> String {
     let bare = !name.is_empty()
         && name
             .chars()
@@ -453,11 +453,11 @@ fn read_params(raw: &Table) -> Result<Vec<FreeVariable>, ConfigError> {
     }
     let sorted: BTreeMap<&String, &Value> = t.iter().collect();
     sorted
-        .into_keys()
-        .map(|name| {
+        .into_iter()
+        .map(|(name, v)| {
             Ok(FreeVariable {
                 name: name.clone(),
-                bounds: bounds(raw, &key_path("fmu.params", name))?,
+                bounds: bounds(&key_path("fmu.params", name), v)?,
             })
         })
         .collect()

@@ -15,7 +15,7 @@ use std::sync::Mutex;
 use quadform_fmi_import::{Causality, Fmu, Instance, Interface, ScalarVariable, Status, VarType};
 use quadform_model::ConfigError;
 
-use super::job::{CaseValue, FigureKind, ForeignJob};
+use super::job::{key_path, CaseValue, FigureKind, ForeignJob};
 use crate::error::TuneError;
 
 /// A start value resolved to its variable's type.
@@ -98,7 +98,7 @@ impl ForeignFmu {
         let mut params = Vec::new();
         let mut starts = Vec::new();
         for p in &job.params {
-            let field = format!("fmu.params.{}", p.name);
+            let field = key_path("fmu.params", &p.name);
             match fmu.description.variable(&p.name) {
                 Some(v) if real_settable(v) => {
                     params.push(v.value_reference);
@@ -123,7 +123,7 @@ impl ForeignFmu {
                 Some(v) if v.ty == VarType::Real => figures.push((v.value_reference, g.of)),
                 _ => {
                     return Err(ConfigError::new(
-                        format!("fmu.figures.{}.variable", g.name),
+                        format!("{}.variable", key_path("fmu.figures", &g.name)),
                         format!("{:?}", g.variable),
                         format!(
                             "must name a Real variable of the FMU: {}",
@@ -138,7 +138,7 @@ impl ForeignFmu {
         for c in &job.cases {
             let mut starts = Vec::new();
             for (name, value) in &c.values {
-                let field = format!("fmu.cases.{}.{name}", c.name);
+                let field = key_path(&key_path("fmu.cases", &c.name), name);
                 let v = fmu
                     .description
                     .variable(name)
