@@ -10,6 +10,7 @@ use anyhow::Context;
 use crate::cli::exit::{CliError, CliResult};
 use crate::cli::tune::{command_line, note, on_command_line};
 use crate::cli::TuneArgs;
+use quadform_tune::error::{Refusal, TuneError};
 use quadform_tune::foreign::{is_foreign, tune_foreign, ForeignJob};
 use quadform_tune::{RunOptions, SearchStatus, TuneRequest};
 
@@ -111,7 +112,12 @@ pub fn run(args: &TuneArgs, table: toml::Table, began: Instant) -> CliResult<()>
     };
     let done = pool
         .install(|| tune_foreign(&job, &request))
-        .map_err(|e| on_command_line(e, &args.out))?;
+        .map_err(|e| match e {
+            TuneError::Refused(r @ Refusal::Finished { .. }) => {
+                CliError::usage(format!("{r}; pass --fresh to run it again"))
+            }
+            e => on_command_line(e, &args.out),
+        })?;
     if args.json {
         crate::outln!("{}", done.report_json)?;
         return Ok(());
