@@ -10,8 +10,8 @@
  * most MAX_SUBSTEP s (a communication step h is cut into ceil(h / MAX_SUBSTEP) equal
  * substeps). The parameters are set before initialisation (variability "fixed"); tau must be
  * positive and every parameter finite, or fmi2ExitInitializationMode fails with a message.
- * Model Exchange is not provided: its functions exist (the importer resolves all 44) and
- * return fmi2Error.
+ * Model Exchange is not provided: its functions return fmi2Error, and with -DPI_PLANT_CS_ONLY
+ * (build.sh --cs-only) they are not exported at all, as a Co-Simulation-only FMU may do.
  */
 #include <math.h>
 #include <stdio.h>
@@ -329,6 +329,7 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
     return fail((Instance *)c, "output derivatives are not provided");
 }
 
+#ifndef PI_PLANT_CS_ONLY
 /* Model Exchange: not provided. */
 static fmi2Status no_me(fmi2Component c) { return fail((Instance *)c, "Model Exchange is not provided"); }
 fmi2Status fmi2EnterEventMode(fmi2Component c) { return no_me(c); }
@@ -350,3 +351,4 @@ fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x[], size
     (void)x; (void)n;
     return no_me(c);
 }
+#endif

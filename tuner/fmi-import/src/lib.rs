@@ -135,7 +135,14 @@ impl Fmu {
             return Ok(a.clone());
         }
         let path = self.binary_path(interface)?;
-        let api = Arc::new(Api::load(&path)?);
+        let api = Api::load(&path)?;
+        if let Some(f) = api.lacks(interface) {
+            return Err(FmiError::Load {
+                path,
+                message: format!("{f}: not exported, and the {interface:?} interface needs it"),
+            });
+        }
+        let api = Arc::new(api);
         libs.insert(interface, api.clone());
         Ok(api)
     }

@@ -18,22 +18,26 @@ use quadform_tune::error::Refusal;
 use quadform_tune::foreign::{assess, tune_foreign, ForeignFmu, ForeignJob, ForeignSummary};
 use quadform_tune::{RunOptions, SearchStatus, TuneError, TuneRequest};
 
+/// Builds PiPlant into `name` under the test directory (`extra`: build.sh's options).
+fn build(name: &str, extra: &[&str]) -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("foreign_fmu")
+        .join(name);
+    let status = Command::new("bash")
+        .arg(root.join("tests/fmu/pi_plant/build.sh"))
+        .arg(&out)
+        .args(extra)
+        .status()
+        .expect("bash runs");
+    assert!(status.success(), "tests/fmu/pi_plant/build.sh failed");
+    out
+}
+
 /// PiPlant.fmu, built once per test process.
 fn pi_plant() -> &'static Path {
     static FMU: OnceLock<PathBuf> = OnceLock::new();
-    FMU.get_or_init(|| {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-        let out = Path::new(env!("CARGO_TARGET_TMPDIR"))
-            .join("foreign_fmu")
-            .join("PiPlant.fmu");
-        let status = Command::new("bash")
-            .arg(root.join("tests/fmu/pi_plant/build.sh"))
-            .arg(&out)
-            .status()
-            .expect("bash runs");
-        assert!(status.success(), "tests/fmu/pi_plant/build.sh failed");
-        out
-    })
+    FMU.get_or_init(|| build("PiPlant.fmu", &[]))
 }
 
 fn scratch(name: &str) -> PathBuf {
@@ -351,4 +355,30 @@ fn a_tuned_fmu_is_refused_for_a_foreign_fmu() {
         other => panic!("expected a refusal, got {other:?}"),
     }
     assert!(!dir.join("report.json").exists(), "refused before any work");
+}
+
+#[test]
+fn a_co_simulation_only_fmu_runs_like_one_with_both_interfaces() {
+    // The same model without the Model Exchange functions in its library.
+    let cs_only = build("PiPlantCS.fmu", &["--cs-only"]);
+    let full = job(TUNE);
+    let mut lean = full.clone();
+    lean.fmu = cs_only.clone();
+    let (a, b) = (
+        ForeignFmu::bind(&full).unwrap(),
+        ForeignFmu::bind(&lean).unwrap(),
+    );
+    for x in [[0.5, 2.0], [3.0, 7.5]] {
+        assert_eq!(assess(&full, &a, &x), assess(&lean, &b, &x));
+    }
+    // The library lacks exactly the ten Model Exchange functions.
+    use quadform_fmi_import::{Api, Fmu, Interface};
+    let fmu = Fmu::open(&cs_only).unwrap();
+    let api = Api::load(&fmu.binary_path(Interface::CoSimulation).unwrap()).unwrap();
+    assert_eq!(
+        api.lacks(Interface::ModelExchange),
+        Some("fmi2EnterEventMode")
+    );
+    assert_eq!(api.lacks(Interface::CoSimulation), None);
+    assert_eq!(api.missing.len(), 10, "{:?}", api.missing);
 }

@@ -212,10 +212,10 @@ impl ForeignFmu {
     /// One run of case `case` (job order) with the searched variables at `params`: the
     /// figures, or why the run failed.
     pub fn run(&self, case: usize, params: &[f64]) -> Result<RunFigures, String> {
-        let _serial = match &self.once {
-            Some(m) => Some(m.lock().unwrap_or_else(|p| p.into_inner())),
-            None => None,
-        };
+        let _serial = self
+            .once
+            .as_ref()
+            .map(|m| m.lock().unwrap_or_else(|p| p.into_inner()));
         let mut inst = self
             .fmu
             .instantiate("quadform-tune", Interface::CoSimulation, false)
