@@ -382,3 +382,50 @@ fn a_co_simulation_only_fmu_runs_like_one_with_both_interfaces() {
     assert_eq!(api.lacks(Interface::CoSimulation), None);
     assert_eq!(api.missing.len(), 10, "{:?}", api.missing);
 }
+
+#[test]
+fn a_shorter_last_step_is_refused_for_an_fmu_without_variable_steps() {
+    // PiPlant repackaged with canHandleVariableCommunicationStepSize="false".
+    let src = std::fs::File::open(pi_plant()).unwrap();
+    let mut zin = zip::ZipArchive::new(src).unwrap();
+    let fixed = pi_plant().with_file_name("PiPlantFixedStep.fmu");
+    let mut zout = zip::ZipWriter::new(std::fs::File::create(&fixed).unwrap());
+    for i in 0..zin.len() {
+        let mut f = zin.by_index(i).unwrap();
+        let mut bytes = Vec::new();
+        std::io::Read::read_to_end(&mut f, &mut bytes).unwrap();
+        if f.name() == "modelDescription.xml" {
+            let xml = String::from_utf8(bytes).unwrap().replace(
+                "canHandleVariableCommunicationStepSize=\"true\"",
+                "canHandleVariableCommunicationStepSize=\"false\"",
+            );
+            bytes = xml.into_bytes();
+        }
+        zout.start_file(f.name(), zip::write::SimpleFileOptions::default())
+            .unwrap();
+        std::io::Write::write_all(&mut zout, &bytes).unwrap();
+    }
+    zout.finish().unwrap();
+    let body = |stop: &str| {
+        format!(
+            "[fmu]\nstop_time = {stop}\nstep = 0.1\n[fmu.params]\nkp = [0, 1]\n\
+             [fmu.figures.f]\nvariable = \"e\"\nof = \"final\"\n[fmu.cases.c]\n"
+        )
+    };
+    let mut uneven = job(&body("1.05"));
+    uneven.fmu = fixed.clone();
+    match ForeignFmu::bind(&uneven) {
+        Err(TuneError::Config(e)) => {
+            assert_eq!(e.field, "fmu.step");
+            assert!(
+                e.allowed.contains("must divide fmu.stop_time = 1.05"),
+                "{e}"
+            );
+        }
+        other => panic!("expected a refusal, got {other:?}"),
+    }
+    // 1.0 s in steps of 0.1 s: ten equal steps, accepted.
+    let mut even = job(&body("1.0"));
+    even.fmu = fixed;
+    ForeignFmu::bind(&even).unwrap();
+}

@@ -185,7 +185,24 @@ impl ForeignFmu {
             }
             cases.push(starts);
         }
-        let once = once_per_process(&fmu).then(|| Mutex::new(()));
+        let once = co_simulation_flag(&fmu, "canBeInstantiatedOnlyOncePerProcess")
+            .unwrap_or(false)
+            .then(|| Mutex::new(()));
+        let n = steps(job.stop_time, job.step);
+        let uneven = (n as f64 * job.step - job.stop_time).abs() > 1e-9 * job.stop_time;
+        let variable = co_simulation_flag(&fmu, "canHandleVariableCommunicationStepSize");
+        if uneven && variable != Some(true) {
+            return Err(ConfigError::new(
+                "fmu.step",
+                job.step,
+                format!(
+                    "must divide fmu.stop_time = {} (the FMU does not declare \
+                     canHandleVariableCommunicationStepSize, so the last step may not be shorter)",
+                    job.stop_time
+                ),
+            )
+            .into());
+        }
         Ok(ForeignFmu {
             path: job.fmu.clone(),
             fmu,
@@ -313,15 +330,22 @@ pub fn steps(stop: f64, step: f64) -> u64 {
     }
 }
 
-/// Whether the FMU's Co-Simulation element says `canBeInstantiatedOnlyOncePerProcess="true"`.
-fn once_per_process(fmu: &Fmu) -> bool {
-    let xml = std::fs::read_to_string(fmu.dir().join("modelDescription.xml")).unwrap_or_default();
-    xml.split("<CoSimulation")
-        .nth(1)
-        .and_then(|rest| rest.split('>').next())
-        .is_some_and(|attrs| {
-            attrs
-                .split_whitespace()
-                .any(|a| a.replace('\'', "\"") == "canBeInstantiatedOnlyOncePerProcess=\"true\"")
-        })
+/// A boolean attribute of the FMU's `<CoSimulation>` element (`None`: not written).
+fn co_simulation_flag(fmu: &Fmu, attribute: &str) -> Option<bool> {
+    let xml = std::fs::read_to_string(fmu.dir().join("modelDescription.xml")).ok()?;
+    let attrs = xml
+        .split("<CoSimulation")
+        .nth(1)?
+        .split('>')
+        .next()?
+        .to_string();
+    let prefix = format!("{attribute}=");
+    attrs.split_whitespace().find_map(|a| {
+        let v = a.strip_prefix(&prefix)?.trim_end_matches('/');
+        match v.trim_matches(|c| c == '"' || c == '\'') {
+            "true" => Some(true),
+            "false" => Some(false),
+            _ => None,
+        }
+    })
 }
