@@ -139,6 +139,14 @@ pub fn run(args: &TuneArgs, table: toml::Table, began: Instant) -> CliResult<()>
         done.start.cost,
         done.best.cost
     )?;
+    if let Some((b, a)) = &done.validation {
+        crate::outln!(
+            "validation cost over {} held-out cases {:.6} -> {:.6}",
+            a.cases.len(),
+            b.cost,
+            a.cost
+        )?;
+    }
     let values: Vec<String> = done
         .names
         .iter()

@@ -77,6 +77,8 @@ r = 1.0
 [fmu.cases.half]
 r = 0.5
 x0 = 0.2
+[fmu.validation.large]
+r = 2.0
 "#;
 
 fn request(dir: &Path, resume: bool) -> TuneRequest {
@@ -108,6 +110,7 @@ fn same(a: &ForeignSummary, b: &ForeignSummary) {
         "the result is the uninterrupted run's, bit for bit"
     );
     assert_eq!(a.start, b.start);
+    assert_eq!(a.validation, b.validation);
 }
 
 #[test]
@@ -323,6 +326,21 @@ fn a_killed_or_time_stopped_run_resumes_to_the_uninterrupted_result() {
         serde_json::json!(whole.best.params[1])
     );
     assert!(r["best"]["cases"]["half"]["figures"]["effort"].is_number());
+    // The held-out case: a linear loop, so r = 2 costs exactly 4 × (r = 1)'s ∫e² and ∫u²
+    // (from x0 = 0; rounding aside).
+    let (vb, va) = whole.validation.as_ref().unwrap();
+    assert_eq!(va.params, whole.best.params);
+    assert_eq!(vb.params, whole.start.params);
+    let step = &whole.best.cases[1];
+    assert_eq!(step.case, "step");
+    let large = &va.cases[0];
+    for (l, s) in large.figures.iter().zip(&step.figures) {
+        assert!((l - 4.0 * s).abs() < 1e-9 * l, "{l} vs 4 × {s}");
+    }
+    assert_eq!(
+        r["validation"]["best"]["cases"]["large"]["cost"],
+        serde_json::json!(large.cost)
+    );
     let tuned = std::fs::read_to_string(whole_dir.join("tuned.toml")).unwrap();
     let t: toml::Table = toml::from_str(&tuned).unwrap();
     assert_eq!(t["kp"].as_float(), Some(whole.best.params[1]));

@@ -32,6 +32,9 @@ r = 1.0
 [fmu.cases.offset]
 r = 2
 x0 = 0.5
+
+[fmu.validation.big]
+r = 3.0
 "#;
 
 /// The good job with tables appended.
@@ -70,6 +73,8 @@ fn a_good_job_reads_back_as_itself_with_the_shared_defaults() {
         .collect();
     assert_eq!(figures, [("effort", 0.1), ("ise", 1.0)]);
     assert_eq!(job.cases.len(), 2);
+    assert_eq!(job.validation.len(), 1);
+    assert_eq!(job.validation[0].name, "big");
     assert_eq!(job.penalty, 1e12);
     let again = ForeignJob::from_toml_str(&job.to_toml()).unwrap();
     assert_eq!(again, job);
@@ -273,6 +278,21 @@ fn every_bad_value_is_refused_with_its_key_value_and_range() {
             "fmu.cases.step",
             "1",
             "must be a table of start values",
+        ),
+        (
+            GOOD.replace(
+                "[fmu.validation.big]\nr = 3.0",
+                "[fmu.validation.big]\nki = 3.0",
+            ),
+            "fmu.validation.big.ki",
+            "3",
+            "is searched (fmu.params.ki)",
+        ),
+        (
+            GOOD.replace("[fmu.validation.big]\nr = 3.0", "[fmu.validation]"),
+            "fmu.validation",
+            "{}",
+            "at least one case: [fmu.validation.NAME]",
         ),
         (
             with("[solver]\nparticles = 1"),

@@ -2,7 +2,8 @@
 //! `backend`, `seed`, `max_evals`, `time_limit` and `[solver]` with the QuadFormation job (same
 //! defaults, same ranges); `[fmu]` holds the experiment (stop time, communication step), the
 //! searched FMU variables with their bounds, the named figures whose weighted sum is the cost,
-//! and the cases (named sets of start values). Every error names the dotted key, the value and
+//! the cases (named sets of start values) and, optionally, held-out validation cases that the
+//! search never sees. Every error names the dotted key, the value and
 //! what is allowed; the names are checked against the FMU when it is opened
 //! ([`super::model::ForeignFmu::bind`]).
 
@@ -28,7 +29,7 @@ pub const TOP_KEYS: [&str; 6] = [
     "fmu",
 ];
 /// The keys of `[fmu]`.
-const FMU_KEYS: [&str; 7] = [
+const FMU_KEYS: [&str; 8] = [
     "stop_time",
     "step",
     "penalty",
@@ -36,6 +37,7 @@ const FMU_KEYS: [&str; 7] = [
     "params",
     "figures",
     "cases",
+    "validation",
 ];
 /// The keys of one `[fmu.figures.<name>]` table.
 const FIGURE_KEYS: [&str; 3] = ["variable", "of", "weight"];
@@ -155,8 +157,11 @@ pub struct ForeignJob {
     pub params: Vec<FreeVariable>,
     /// The figures, by name.
     pub figures: Vec<FigureSpec>,
-    /// The cases, by name.
+    /// The cases the search runs, by name.
     pub cases: Vec<Case>,
+    /// Held-out cases the result is checked on (never seen by the search), by name.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub validation: Vec<Case>,
     pub solver: SolverSettings,
 }
 
@@ -340,7 +345,11 @@ impl ForeignJob {
         };
         let params = read_params(&raw)?;
         let figures = read_figures(&raw)?;
-        let cases = read_cases(&raw, &params)?;
+        let cases = read_cases(&raw, "fmu.cases", &params)?;
+        let validation = match f.get("validation") {
+            Some(_) => read_cases(&raw, "fmu.validation", &params)?,
+            None => Vec::new(),
+        };
         if max_evals < solver.particles as u64 {
             return Err(ConfigError::new(
                 "max_evals",
@@ -363,6 +372,7 @@ impl ForeignJob {
             params,
             figures,
             cases,
+            validation,
             solver,
         })
     }
@@ -408,26 +418,13 @@ impl ForeignJob {
             })
             .collect();
         f.insert("figures".into(), Value::Table(figures));
-        let cases: Table = self
-            .cases
-            .iter()
-            .map(|c| {
-                let values: Table = c
-                    .values
-                    .iter()
-                    .map(|(n, v)| {
-                        let v = match *v {
-                            CaseValue::Real(x) => Value::Float(x),
-                            CaseValue::Integer(i) => Value::Integer(i),
-                            CaseValue::Boolean(b) => Value::Boolean(b),
-                        };
-                        (n.clone(), v)
-                    })
-                    .collect();
-                (c.name.clone(), Value::Table(values))
-            })
-            .collect();
-        f.insert("cases".into(), Value::Table(cases));
+        f.insert("cases".into(), Value::Table(case_table(&self.cases)));
+        if !self.validation.is_empty() {
+            f.insert(
+                "validation".into(),
+                Value::Table(case_table(&self.validation)),
+            );
+        }
         t.insert("fmu".into(), Value::Table(f));
         if let Ok(Value::Table(s)) = Value::try_from(&self.solver) {
             t.insert("solver".into(), Value::Table(s));
@@ -439,6 +436,28 @@ impl ForeignJob {
     pub fn to_toml(&self) -> String {
         toml::to_string(&self.to_table()).unwrap_or_default()
     }
+}
+
+/// Cases in the job-file layout.
+fn case_table(cases: &[Case]) -> Table {
+    cases
+        .iter()
+        .map(|c| {
+            let values: Table = c
+                .values
+                .iter()
+                .map(|(n, v)| {
+                    let v = match *v {
+                        CaseValue::Real(x) => Value::Float(x),
+                        CaseValue::Integer(i) => Value::Integer(i),
+                        CaseValue::Boolean(b) => Value::Boolean(b),
+                    };
+                    (n.clone(), v)
+                })
+                .collect();
+            (c.name.clone(), Value::Table(values))
+        })
+        .collect()
 }
 
 /// `[fmu.params]`: variable = [lower, upper], at least one.
@@ -540,21 +559,24 @@ fn read_figures(raw: &Table) -> Result<Vec<FigureSpec>, ConfigError> {
     Ok(out)
 }
 
-/// `[fmu.cases.<name>]`: variable = start value; at least one case; no searched variable.
-fn read_cases(raw: &Table, params: &[FreeVariable]) -> Result<Vec<Case>, ConfigError> {
-    let t = table(raw, "fmu.cases")?;
+/// `[fmu.cases.<name>]` (or `[fmu.validation.<name>]`, `key`): variable = start value; at
+/// least one case; no searched variable.
+fn read_cases(raw: &Table, key: &str, params: &[FreeVariable]) -> Result<Vec<Case>, ConfigError> {
+    let t = table(raw, key)?;
     if t.is_empty() {
         return Err(ConfigError::new(
-            "fmu.cases",
+            key,
             "{}",
-            "must hold at least one case: [fmu.cases.NAME] with start values variable = value \
-             (an empty table runs the FMU's own start values)",
+            format!(
+                "must hold at least one case: [{key}.NAME] with start values variable = value \
+                 (an empty table runs the FMU's own start values)"
+            ),
         ));
     }
     let mut out = Vec::new();
     let sorted: BTreeMap<&String, &Value> = t.iter().collect();
     for (name, v) in sorted {
-        let field = key_path("fmu.cases", name);
+        let field = key_path(key, name);
         let Value::Table(c) = v else {
             return Err(ConfigError::new(
                 &field,

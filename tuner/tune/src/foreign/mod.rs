@@ -77,11 +77,28 @@ pub fn start_point(job: &ForeignJob, fmu: &ForeignFmu) -> Vec<f64> {
 /// Runs every case of `job` with the searched variables at `params` (cases in parallel,
 /// collected in job order: the result does not depend on the thread count).
 pub fn assess(job: &ForeignJob, fmu: &ForeignFmu, params: &[f64]) -> Assessment {
-    let cases: Vec<CaseOutcome> = (0..job.cases.len())
+    assess_cases(job, fmu, params, 0, &job.cases)
+}
+
+/// The same on the job's held-out validation cases (`None`: the job has none).
+pub fn assess_validation(job: &ForeignJob, fmu: &ForeignFmu, params: &[f64]) -> Option<Assessment> {
+    (!job.validation.is_empty())
+        .then(|| assess_cases(job, fmu, params, job.cases.len(), &job.validation))
+}
+
+/// Runs `cases`, the FMU's cases from `offset` on.
+fn assess_cases(
+    job: &ForeignJob,
+    fmu: &ForeignFmu,
+    params: &[f64],
+    offset: usize,
+    cases: &[job::Case],
+) -> Assessment {
+    let cases: Vec<CaseOutcome> = (0..cases.len())
         .into_par_iter()
         .map(|c| {
-            let case = job.cases[c].name.clone();
-            match fmu.run(c, params) {
+            let case = cases[c].name.clone();
+            match fmu.run(offset + c, params) {
                 Ok(r) => {
                     let cost = job
                         .figures

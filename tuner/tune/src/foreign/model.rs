@@ -40,7 +40,7 @@ pub struct ForeignFmu {
     params: Vec<u32>,
     /// Value references of the figures' variables and what is taken of each (job order).
     figures: Vec<(u32, FigureKind)>,
-    /// Start values per case (job order).
+    /// Start values per case: the job's cases, then its validation cases (job order).
     cases: Vec<Vec<Start>>,
     stop_time: f64,
     step: f64,
@@ -135,10 +135,11 @@ impl ForeignFmu {
             }
         }
         let mut cases = Vec::new();
-        for c in &job.cases {
+        let sets = job.cases.iter().map(|c| ("fmu.cases", c));
+        for (set, c) in sets.chain(job.validation.iter().map(|c| ("fmu.validation", c))) {
             let mut starts = Vec::new();
             for (name, value) in &c.values {
-                let field = key_path(&key_path("fmu.cases", &c.name), name);
+                let field = key_path(&key_path(set, &c.name), name);
                 let v = fmu
                     .description
                     .variable(name)
@@ -226,8 +227,8 @@ impl ForeignFmu {
         (&self.fmu.description.model_name, &self.fmu.description.guid)
     }
 
-    /// One run of case `case` (job order) with the searched variables at `params`: the
-    /// figures, or why the run failed.
+    /// One run of case `case` (the job's cases, then its validation cases, in job order) with
+    /// the searched variables at `params`: the figures, or why the run failed.
     pub fn run(&self, case: usize, params: &[f64]) -> Result<RunFigures, String> {
         let _serial = self
             .once

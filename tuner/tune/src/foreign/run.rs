@@ -15,7 +15,7 @@ use serde_json::{json, Value};
 
 use super::job::ForeignJob;
 use super::model::ForeignFmu;
-use super::{assess, foreign_job_hash, natural, start_point, Assessment};
+use super::{assess, assess_validation, foreign_job_hash, natural, start_point, Assessment};
 use crate::book::PointCost;
 use crate::checkpoint::{self, JobFiles, ResumePolicy, SearchStatus};
 use crate::error::{Refusal, TuneError};
@@ -43,6 +43,8 @@ pub struct ForeignSummary {
     /// The start point and the result on every case.
     pub start: Assessment,
     pub best: Assessment,
+    /// The start point and the result on the held-out validation cases (`None`: none).
+    pub validation: Option<(Assessment, Assessment)>,
     /// The searched variables' names (the order of `best.params`).
     pub names: Vec<String>,
     /// `report.json` as written.
@@ -152,6 +154,11 @@ pub fn tune_foreign(job: &ForeignJob, request: &TuneRequest) -> Result<ForeignSu
     let outcome = optimize(&search, &plan, &options)?;
     let before = assess(job, &fmu, &natural(job, &start));
     let best = assess(job, &fmu, &natural(job, &outcome.best_u));
+    let validation = assess_validation(job, &fmu, &before.params).zip(assess_validation(
+        job,
+        &fmu,
+        &best.params,
+    ));
     let wall_time = request.began.elapsed().as_secs_f64();
     let r = ForeignReport {
         job,
@@ -160,6 +167,7 @@ pub fn tune_foreign(job: &ForeignJob, request: &TuneRequest) -> Result<ForeignSu
         outcome: &outcome,
         before: &before,
         best: &best,
+        validation: validation.as_ref(),
         request,
         wall_time,
     };
@@ -188,6 +196,7 @@ pub fn tune_foreign(job: &ForeignJob, request: &TuneRequest) -> Result<ForeignSu
         wall_time,
         start: before,
         best,
+        validation,
         names: job.params.iter().map(|p| p.name.clone()).collect(),
         report_json: text,
     })
@@ -201,6 +210,7 @@ struct ForeignReport<'a> {
     outcome: &'a Outcome,
     before: &'a Assessment,
     best: &'a Assessment,
+    validation: Option<&'a (Assessment, Assessment)>,
     request: &'a TuneRequest,
     wall_time: f64,
 }
@@ -295,6 +305,9 @@ impl ForeignReport<'_> {
         best_side["search"] = Value::Object(search);
         best_side["evaluation"] = json!(o.best_index);
         best_side["search_cost"] = json!(o.best_cost);
+        let validation = self
+            .validation
+            .map(|(b, a)| json!({"start": self.side(b), "best": self.side(a)}));
         json!({
             "job_hash": self.hash,
             "kind": "fmu",
@@ -310,6 +323,8 @@ impl ForeignReport<'_> {
             "cases": self.job.cases,
             "best": best_side,
             "start": self.side(self.before),
+            "validation": validation,
+            "validation_cases": self.job.validation,
             "at_bounds": at_bounds,
             "evaluations": o.evaluations,
             "evaluations_swarm": o.swarm_evaluations,
@@ -395,6 +410,19 @@ impl ForeignReport<'_> {
             );
         }
         let _ = writeln!(s, "\n## Cases\n");
+        self.cases_table(&mut s, self.before, self.best);
+        if let Some((b, a)) = self.validation {
+            let _ = writeln!(
+                s,
+                "\n## Validation (held-out cases, never seen by the search)\n"
+            );
+            self.cases_table(&mut s, b, a);
+        }
+        s
+    }
+
+    /// The cases of `before` and `after`, their figures and the cost over them.
+    fn cases_table(&self, s: &mut String, before: &Assessment, after: &Assessment) {
         let mut head = "| case | start cost | tuned cost |".to_string();
         let mut rule = "|---|---|---|".to_string();
         for g in &self.job.figures {
@@ -402,7 +430,7 @@ impl ForeignReport<'_> {
             rule.push_str("---|");
         }
         let _ = writeln!(s, "{head}\n{rule}");
-        for (b, a) in self.before.cases.iter().zip(&self.best.cases) {
+        for (b, a) in before.cases.iter().zip(&after.cases) {
             let _ = write!(s, "| {} | {:.6} | {:.6} |", a.case, b.cost, a.cost);
             for i in 0..self.job.figures.len() {
                 let f = |c: &super::CaseOutcome| {
@@ -417,9 +445,8 @@ impl ForeignReport<'_> {
         let _ = writeln!(
             s,
             "\nCost over the cases: {:.6} → {:.6}.",
-            self.before.cost, self.best.cost
+            before.cost, after.cost
         );
-        s
     }
 
     /// The tuned values by FMU variable name.
