@@ -3,7 +3,7 @@
 //! exact resume, the time limit, the JSONL trace — over FMU variables named by the job, with a
 //! cost made of named figures of FMU variables (integrals over the run, or final values).
 //!
-//! - [`job`]: the job form, its defaults and its checks.
+//! - [`job`]: the job form, its defaults and its checks (its sub-tables read in `job_tables.rs`).
 //! - [`model`]: the FMU with the job's names resolved, and one run of a case.
 //! - [`run`]: a whole run (lock, search, reports: `report.json`, `report.md`, `tuned.toml`,
 //!   `convergence.png`).
@@ -12,6 +12,7 @@
 //! over the cases; a failed run costs the job's penalty.
 
 pub mod job;
+mod job_tables;
 pub mod model;
 pub mod run;
 

@@ -15,7 +15,8 @@ use std::sync::Mutex;
 use quadform_fmi_import::{Causality, Fmu, Instance, Interface, ScalarVariable, Status, VarType};
 use quadform_model::ConfigError;
 
-use super::job::{key_path, CaseValue, FigureKind, ForeignJob};
+use super::job::{CaseValue, FigureKind, ForeignJob};
+use super::job_tables::key_path;
 use crate::error::TuneError;
 
 /// A start value resolved to its variable's type.
