@@ -87,6 +87,13 @@ pub trait FmuModel: Send {
     /// Co-Simulation: advances to importer time `target` (> the current time), s.
     fn step_to(&mut self, target: f64) -> Result<(), Diverged>;
 
+    /// Co-Simulation: refuses a communication step of `h` s from the current time that this
+    /// model cannot take (fmi2DoStep then returns fmi2Error with the message); every step by
+    /// default.
+    fn check_step(&self, _h: f64) -> Result<(), String> {
+        Ok(())
+    }
+
     /// The real computed under `Access::Model(id)`.
     fn get_real(&self, id: u32) -> f64;
 

@@ -9,7 +9,8 @@ use nalgebra::{Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::control::cascade::{Cascade, CascadeState, Measurement, Setpoint};
+use crate::control::cascade::{Cascade, CascadeState, Setpoint};
+use crate::control::vehicle::{self, Guide};
 use crate::disturbance::Disturbances;
 use crate::error::ConfigError;
 use crate::formation::{slot_sc, Follow};
@@ -411,50 +412,31 @@ impl Simulation {
         let n = self.vehicles();
         let noisy = self.scenario.disturbance.has_sensor_noise();
         let ref_sc = self.ref_yaw_sin_cos(r.yaw);
-        // Measurements: the leader's is what the followers receive, through the link.
+        // The leader's measurement is what the followers receive, through the link.
         for i in 0..n {
-            let v = &self.state.vehicles[i];
-            let mut m = Measurement {
-                position: v.plant.position,
-                euler: v.plant.euler,
-            };
-            if noisy {
-                let noise = self.state.disturbances.sample_pose(i);
-                m.position += noise.position;
-                m.euler += noise.euler;
-            }
-            if i == 0 {
-                self.state.link.update(m);
-            }
-            let sp = if i == 0 {
-                Setpoint {
-                    position: r.position,
-                    yaw: r.yaw,
-                }
-            } else {
-                match self.scenario.formation.follow {
-                    Follow::Measured => {
-                        let leader = self.state.link.held(i);
-                        Setpoint {
-                            position: slot_sc(
-                                &leader.position,
-                                leader.euler.z.sin_cos(),
-                                &self.offsets[i],
-                            ),
-                            yaw: leader.euler.z,
-                        }
-                    }
-                    Follow::Reference => Setpoint {
-                        position: slot_sc(&r.position, ref_sc, &self.offsets[i]),
-                        yaw: r.yaw,
-                    },
-                }
+            let noise = noisy.then(|| self.state.disturbances.sample_pose(i));
+            let follow = self.scenario.formation.follow;
+            let guide = match (i, follow) {
+                (0, _) => Guide::Reference(&r),
+                (_, Follow::Measured) => Guide::LeaderMeasurement(self.state.link.held(i)),
+                (_, Follow::Reference) => Guide::ReferenceSlot(&r, ref_sc),
             };
             let v = &mut self.state.vehicles[i];
-            let out = self.cascades[i].update(&mut v.control, &m, &sp, v.grounded);
-            v.setpoint = sp;
-            if out.allocation.fallback {
+            let up = vehicle::update(
+                &mut self.cascades[i],
+                &mut v.control,
+                &v.plant,
+                v.grounded,
+                noise.as_ref(),
+                &guide,
+                &self.offsets[i],
+            );
+            v.setpoint = up.setpoint;
+            if up.output.allocation.fallback {
                 self.state.qp_fallbacks += 1;
+            }
+            if i == 0 {
+                self.state.link.update(up.measurement);
             }
         }
     }
@@ -549,31 +531,37 @@ fn check_vehicle(v: &VehicleState) -> Result<(), ConfigError> {
     check::finite_all("plant.velocity", &p.velocity)?;
     check::finite_all("plant.euler_rates", &p.euler_rates)?;
     check::finite_all("plant.motors", &p.motors)?;
-    let c = &v.control;
+    check_control(&v.control).map_err(|e| e.within("control"))?;
+    check::finite_all("setpoint.position", &v.setpoint.position)?;
+    check::finite("setpoint.yaw", v.setpoint.yaw)?;
+    check::finite_all("target.position", &v.target.position)?;
+    check::finite("target.yaw", v.target.yaw)?;
+    Ok(())
+}
+
+/// A controller's memory restored from a snapshot: every number finite, every saturation
+/// direction −1, 0 or +1. Fields are named within the memory (`channels[k].integral`).
+pub fn check_control(c: &CascadeState) -> Result<(), ConfigError> {
     for (k, m) in c.channels.iter().enumerate() {
-        let f = |name: &str| format!("control.channels[{k}].{name}");
+        let f = |name: &str| format!("channels[{k}].{name}");
         check::finite(&f("integral"), m.integral)?;
         check::finite(&f("derivative"), m.derivative)?;
         check::finite(&f("prev_error"), m.prev_error)?;
     }
     for (k, d) in c.report.dir.iter().enumerate() {
-        check::direction(&format!("control.report.dir[{k}]"), *d)?;
+        check::direction(&format!("report.dir[{k}]"), *d)?;
     }
     let o = &c.output;
-    check::finite_all("control.output.motors", &o.motors)?;
-    check::finite_all("control.output.command", &o.command)?;
-    check::finite("control.output.roll_d", o.roll_d)?;
-    check::finite("control.output.pitch_d", o.pitch_d)?;
-    check::finite_all("control.output.gains", o.gains.iter().flatten())?;
-    check::finite_all("control.output.allocation.omega", &o.allocation.omega)?;
-    check::finite_all("control.output.allocation.achieved", &o.allocation.achieved)?;
+    check::finite_all("output.motors", &o.motors)?;
+    check::finite_all("output.command", &o.command)?;
+    check::finite("output.roll_d", o.roll_d)?;
+    check::finite("output.pitch_d", o.pitch_d)?;
+    check::finite_all("output.gains", o.gains.iter().flatten())?;
+    check::finite_all("output.allocation.omega", &o.allocation.omega)?;
+    check::finite_all("output.allocation.achieved", &o.allocation.achieved)?;
     for (k, d) in o.allocation.unmet.iter().enumerate() {
-        check::direction(&format!("control.output.allocation.unmet[{k}]"), *d)?;
+        check::direction(&format!("output.allocation.unmet[{k}]"), *d)?;
     }
-    check::finite_all("setpoint.position", &v.setpoint.position)?;
-    check::finite("setpoint.yaw", v.setpoint.yaw)?;
-    check::finite_all("target.position", &v.target.position)?;
-    check::finite("target.yaw", v.target.yaw)?;
     Ok(())
 }
 

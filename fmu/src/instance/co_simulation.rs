@@ -48,6 +48,9 @@ impl ModelInstance {
                 );
             }
         }
+        if let Some(Err(e)) = self.live.as_deref().map(|m| m.check_step(h)) {
+            return self.fail(F, &format!("communicationStepSize = {h} s: {e}"));
+        }
         let Some(m) = self.live.as_deref_mut() else {
             return self.fail(F, "no model: not initialised");
         };

@@ -2,5 +2,6 @@
 //! implementing [`crate::runtime::FmuModel`], packaging, and a [`crate::runtime::ModelEntry`]
 //! that `registry.rs` lists.
 
+pub mod controller;
 pub mod formation;
 pub mod plant;

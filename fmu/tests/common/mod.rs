@@ -1,6 +1,6 @@
 //! Shared helpers of the FMU tests: where the built FMUs are.
 //!
-//! `QUADFORM_FMU_DIR` names a directory holding QuadFormation.fmu and QuadPlant.fmu (tests/run
+//! `QUADFORM_FMU_DIR` names a directory holding the FMUs build-fmu writes (tests/run
 //! builds them once). Without it the FMUs are built here with
 //! `cargo run --release -p quadform-fmu --bin build-fmu` into a separate target directory
 //! (`target/fmu-tests`), so the nested cargo does not wait on the lock of the running one.
@@ -59,6 +59,14 @@ pub fn plant_path() -> PathBuf {
 
 pub fn formation_path() -> PathBuf {
     fmu_dir().join("QuadFormation.fmu")
+}
+
+pub fn controller_path() -> PathBuf {
+    fmu_dir().join("QuadController.fmu")
+}
+
+pub fn controller() -> Fmu {
+    Fmu::open(&controller_path()).expect("QuadController.fmu opens")
 }
 
 pub fn plant() -> Fmu {

@@ -13,6 +13,7 @@ pub mod fuzzy_pid;
 pub mod law;
 pub mod pid;
 pub mod registry;
+pub mod vehicle;
 
 pub use crate::allocation::AllocConfig;
 pub use crate::channel::PerChannel;

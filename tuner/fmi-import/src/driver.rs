@@ -207,7 +207,7 @@ pub fn simulate_cs(fmu: &Fmu, exp: &Experiment) -> Result<Trace, FmiError> {
 }
 
 /// Model Exchange driven by a fixed-step classical RK4 (step `exp.rk4_step`, time from an
-/// integer counter), with state-event detection on the event indicators at step ends.
+/// integer counter k, each step the difference of the grid times (k+1)·h − k·h), with state-event detection on the event indicators at step ends.
 /// Stage arithmetic is x + k·(h/2), x + k·h and x + (k1 + 2(k2 + k3) + k4)·(h/6).
 pub fn simulate_me_rk4(fmu: &Fmu, exp: &Experiment) -> Result<Trace, FmiError> {
     let mut inst = fmu.instantiate("quadform-me", Interface::ModelExchange, false)?;
@@ -260,6 +260,8 @@ pub fn simulate_me_rk4(fmu: &Fmu, exp: &Experiment) -> Result<Trace, FmiError> {
     };
     for step in 0..total {
         let t = exp.start + step as f64 * h;
+        // The step between consecutive grid times k·h, as QuadPlant and the closed loop take it.
+        let h = (step + 1) as f64 * h - step as f64 * h;
         der(&mut inst, t, &x, &mut k1)?;
         for i in 0..nx {
             xs[i] = x[i] + k1[i] * (0.5 * h);
@@ -277,7 +279,7 @@ pub fn simulate_me_rk4(fmu: &Fmu, exp: &Experiment) -> Result<Trace, FmiError> {
         for i in 0..nx {
             x[i] += (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]) * h6;
         }
-        let t1 = exp.start + (step + 1) as f64 * h;
+        let t1 = exp.start + (step + 1) as f64 * exp.rk4_step;
         let s = inst.set_time(t1);
         inst.check("fmi2SetTime", s)?;
         let s = inst.set_continuous_states(&x);

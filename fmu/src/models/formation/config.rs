@@ -43,27 +43,7 @@ pub fn scenario_from(
     set_by_importer: &[bool],
     base: &str,
 ) -> Result<Scenario, String> {
-    let base_scenario = Scenario::from_toml_str(base).map_err(|e| format!("start.toml: {e}"))?;
-    let mut tree = base_scenario.to_table();
-    let config = values
-        .first()
-        .and_then(ScalarValue::as_str)
-        .unwrap_or_default();
-    if !config.trim().is_empty() {
-        let over: toml::Table = toml::from_str(config)
-            .map_err(|e| format!("config = {}: must be valid TOML", e.message().trim()))?;
-        keypath::merge(&mut tree, over);
-    }
-    for (i, v) in table.vars.iter().enumerate() {
-        if v.access == Access::Parameter
-            && v.causality == Causality::Parameter
-            && i > 0
-            && set_by_importer[i]
-        {
-            write_path(&mut tree, &v.name, values[i].to_toml())?;
-        }
-    }
-    let s = Scenario::from_table_over(&Scenario::default(), tree).map_err(|e| e.to_string())?;
+    let s = scenario_over(table, values, set_by_importer, base, &[])?;
     let n = table
         .vars
         .iter()
@@ -80,6 +60,40 @@ pub fn scenario_from(
         ));
     }
     Ok(s)
+}
+
+/// The scenario of start.toml (`base`) < `config` (the table's first variable) < the
+/// parameters the importer set, except those named in `own` (the model's own parameters,
+/// not scenario settings).
+pub fn scenario_over(
+    table: &VariableTable,
+    values: &[ScalarValue],
+    set_by_importer: &[bool],
+    base: &str,
+    own: &[&str],
+) -> Result<Scenario, String> {
+    let base_scenario = Scenario::from_toml_str(base).map_err(|e| format!("start.toml: {e}"))?;
+    let mut tree = base_scenario.to_table();
+    let config = values
+        .first()
+        .and_then(ScalarValue::as_str)
+        .unwrap_or_default();
+    if !config.trim().is_empty() {
+        let over: toml::Table = toml::from_str(config)
+            .map_err(|e| format!("config = {}: must be valid TOML", e.message().trim()))?;
+        keypath::merge(&mut tree, over);
+    }
+    for (i, v) in table.vars.iter().enumerate() {
+        if v.access == Access::Parameter
+            && v.causality == Causality::Parameter
+            && i > 0
+            && set_by_importer[i]
+            && !own.contains(&v.name.as_str())
+        {
+            write_path(&mut tree, &v.name, values[i].to_toml())?;
+        }
+    }
+    Scenario::from_table_over(&Scenario::default(), tree).map_err(|e| e.to_string())
 }
 
 #[cfg(test)]

@@ -125,6 +125,36 @@ fn fmi_type(v: &toml::Value) -> Option<VarType> {
     }
 }
 
+/// The fixed parameter of scenario setting `key` (canonical value `v`, giving its type), its
+/// start value from `start_tree` where that has the key, its unit and description from the
+/// settings' documentation. QuadFormation and QuadController share it.
+pub(crate) fn scenario_parameter(
+    key: &str,
+    v: &toml::Value,
+    start_tree: &toml::Table,
+) -> Result<ScalarVariable, String> {
+    let ty = fmi_type(v).ok_or_else(|| format!("{key}: not a scalar"))?;
+    let doc = describe(key);
+    let unit = doc.map(|d| d.unit).filter(|u| !u.is_empty());
+    let unit = match unit {
+        Some(u) if ty == VarType::Real => Some(
+            crate::variables::unit(u)
+                .map(|u| u.name)
+                .ok_or_else(|| format!("{key}: unit {u} missing from the FMU's unit table"))?,
+        ),
+        _ => None,
+    };
+    let sv = keypath::get(start_tree, key).unwrap_or(v);
+    let start_value = ScalarValue::from_toml(ty, sv)
+        .ok_or_else(|| format!("start.toml: {key} = {sv} is not a {}", ty.xml_name()))?;
+    let description = doc.map(|d| d.text).unwrap_or("").to_string();
+    Ok(
+        ScalarVariable::parameter(key, start_value, Variability::Fixed)
+            .with_unit(unit)
+            .with_description(description),
+    )
+}
+
 /// The QuadFormation table for `n` vehicles with start values from `start`.
 pub fn table(n: usize, start: &Scenario) -> Result<VariableTable, String> {
     let canon = canonical_scenario(n);
@@ -136,21 +166,7 @@ pub fn table(n: usize, start: &Scenario) -> Result<VariableTable, String> {
         ),
     );
     for (key, v) in canon.scalar_settings() {
-        let ty = fmi_type(&v).ok_or_else(|| format!("{key}: not a scalar"))?;
-        let doc = describe(&key);
-        let unit = doc.map(|d| d.unit).filter(|u| !u.is_empty());
-        let unit = match unit {
-            Some(u) if ty == VarType::Real => Some(
-                crate::variables::unit(u)
-                    .map(|u| u.name)
-                    .ok_or_else(|| format!("{key}: unit {u} missing from the FMU's unit table"))?,
-            ),
-            _ => None,
-        };
-        let sv = keypath::get(&start_tree, &key).unwrap_or(&v);
-        let start_value = ScalarValue::from_toml(ty, sv)
-            .ok_or_else(|| format!("start.toml: {key} = {sv} is not a {}", ty.xml_name()))?;
-        let description = doc.map(|d| d.text).unwrap_or("").to_string();
+        let var = scenario_parameter(&key, &v, &start_tree)?;
         if key == "formation.vehicles" {
             let mut var = ScalarVariable::parameter(
                 key,
@@ -158,18 +174,15 @@ pub fn table(n: usize, start: &Scenario) -> Result<VariableTable, String> {
                 Variability::Constant,
             )
             .with_description(format!(
-                "{description} (fixed when the FMU is built: build-fmu --vehicles N)"
+                "{} (fixed when the FMU is built: build-fmu --vehicles N)",
+                var.description
             ));
             var.causality = Causality::Local;
             var.initial = Some(Initial::Exact);
             vars.push(var);
             continue;
         }
-        vars.push(
-            ScalarVariable::parameter(key, start_value, Variability::Fixed)
-                .with_unit(unit)
-                .with_description(description),
-        );
+        vars.push(var);
     }
     let step = start.reference.step;
     for (i, (name, unit, desc)) in INPUTS.iter().enumerate() {

@@ -2,6 +2,7 @@
 //! the model interface the FMI layer calls.
 
 use nalgebra::{Vector3, Vector4};
+use quadform_model::disturbance::{DisturbanceConfig, DisturbanceKind, Disturbances};
 use quadform_model::plant::{Plant, PlantInput, PlantState};
 use quadform_model::PlantParams;
 use serde::{Deserialize, Serialize};
@@ -36,6 +37,46 @@ pub struct QuadPlant {
     pub me_time: f64,
     /// Inputs ω1..ω4 (rad/s, as given), wind (m/s), force (N, world) and torque (N·m, body).
     pub inputs: [f64; INPUT_COUNT],
+    /// The internal force and torque noise (CS only) and the 0-based vehicle whose streams it
+    /// draws, when `disturbance.kind` has noise.
+    pub noise: Option<(usize, Disturbances)>,
+}
+
+/// The internal force and torque noise the parameters ask for: `None` when off. The error
+/// names the parameter, its value and the allowed range.
+fn noise_from(values: &[ScalarValue], dt: f64) -> Result<Option<(usize, Disturbances)>, String> {
+    let at = |k: usize| &values[pos::NOISE + k];
+    let int = |k: usize| match at(k) {
+        ScalarValue::Integer(v) => *v,
+        _ => 0,
+    };
+    let (vehicle, seed) = (int(0), int(1));
+    if vehicle < 1 {
+        return Err(format!(
+            "vehicle = {vehicle}: must be >= 1 (1 = the leader)"
+        ));
+    }
+    if seed < 0 {
+        return Err(format!("seed = {seed}: must be >= 0"));
+    }
+    let name = at(2).as_str().unwrap_or_default();
+    let kind: DisturbanceKind = name.parse().map_err(|e| format!("disturbance.kind: {e}"))?;
+    let real = |k: usize| at(k).as_real().unwrap_or(f64::NAN);
+    let mut cfg = DisturbanceConfig::preset(if kind.has_noise() {
+        DisturbanceKind::Noise
+    } else {
+        DisturbanceKind::Nominal
+    });
+    cfg.noise_scale = real(3);
+    cfg.force.sigma_force = real(4);
+    cfg.force.sigma_torque = real(5);
+    cfg.force.cutoff = real(6);
+    cfg.validate()
+        .map_err(|e| e.within("disturbance").to_string())?;
+    let v = vehicle as usize;
+    Ok(cfg
+        .has_force_noise()
+        .then(|| (v - 1, Disturbances::new(&cfg, v, seed as u64, dt))))
 }
 
 impl QuadPlant {
@@ -67,7 +108,9 @@ impl QuadPlant {
         for (i, u) in inputs.iter_mut().enumerate() {
             *u = values[input_position(i)].as_real().unwrap_or(0.0);
         }
+        let noise = noise_from(values, dt)?;
         let mut rt = Self {
+            noise,
             plant: Plant::new(params),
             state: PlantState::default(),
             grounded: false,
@@ -116,6 +159,13 @@ impl QuadPlant {
             torque: Vector3::new(self.inputs[10], self.inputs[11], self.inputs[12]),
             grounded: self.grounded,
         }
+    }
+
+    /// Time of grid point k after the start, k·dt (s): a whole step is the difference of two
+    /// of them, exactly as the closed loop steps (design §2), so a composed formation
+    /// reproduces it.
+    fn grid_time(&self, k: u64) -> f64 {
+        k as f64 * self.dt
     }
 
     /// Current CS time, s.
@@ -229,7 +279,14 @@ impl QuadPlant {
         if self.ground_contact && self.grounded && self.lift_off_thrust_margin() > 0.0 {
             self.grounded = false;
         }
-        let input = self.plant_input();
+        let mut input = self.plant_input();
+        if let Some((v, noise)) = &mut self.noise {
+            // As the closed loop: the processes move to the step starting now (k·dt + the
+            // time past the grid point), then hold over it.
+            noise.advance(self.steps as f64 * self.dt + self.frac, 0.0, h);
+            input.force += noise.force(*v);
+            input.torque += noise.torque(*v);
+        }
         let next = self.plant.rk4_step(&self.state, &input, h);
         if !next.is_finite() {
             return Err("the plant state became non-finite".into());
@@ -306,6 +363,13 @@ impl QuadPlant {
         if self.grounded && !self.ground_contact {
             return corrupt("grounded with ground contact off".into());
         }
+        match (&self.noise, &fresh.noise) {
+            (None, None) => {}
+            (Some((v, n)), Some((fv, fresh))) if v == fv => n
+                .check_restored(fresh)
+                .map_err(|e| format!("corrupt plant state: noise: {e}"))?,
+            _ => return corrupt("noise: not the instance's force and torque noise".into()),
+        }
         Ok(())
     }
 }
@@ -337,13 +401,14 @@ impl FmuModel for QuadPlant {
             return Ok(());
         }
         if self.frac > 0.0 {
-            let h = self.dt - self.frac;
+            let h = self.grid_time(self.steps + 1) - (self.grid_time(self.steps) + self.frac);
             self.physics_step(h).map_err(|m| fail(self, m))?;
             self.steps += 1;
             self.frac = 0.0;
         }
         while self.steps < n {
-            self.physics_step(self.dt).map_err(|m| fail(self, m))?;
+            let h = self.grid_time(self.steps + 1) - self.grid_time(self.steps);
+            self.physics_step(h).map_err(|m| fail(self, m))?;
             self.steps += 1;
         }
         if rest > 0.0 {

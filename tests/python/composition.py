@@ -1,0 +1,143 @@
+"""The formation as a system of FMUs: N x QuadPlant + N x QuadController under a plain
+Gauss-Seidel co-simulation master over fmpy's low-level API (FMU2Slave).
+
+At every communication point t the master evaluates the FMUs in dependency order, each with
+the outputs the earlier ones gave at t: the leader's controller (its plant's state), then the
+followers' controllers (their plant's state and the leader controller's measured pose), then
+the plants (the motor commands); then it steps every FMU from t to t + h. The controllers'
+outputs at a control instant depend on their inputs there (QuadController's timing), so this
+order is what makes the composed system the closed loop.
+
+Usage as a library: `ComposedFormation(fmu_dir, settings, vehicles)`, `.run(stop, h)`.
+"""
+
+from pathlib import Path
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+STATES = ["x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz",
+          "roll_rate", "pitch_rate", "yaw_rate"]
+MOTORS = ["motor.w1", "motor.w2", "motor.w3", "motor.w4"]
+LEADER = ["x", "y", "z", "yaw"]
+CHANNELS = ["x", "y", "z", "roll", "pitch", "yaw"]
+GAINS = [f"gain.{c}.{g}" for c in CHANNELS for g in ("kp", "ki", "kd")]
+SETPOINT = ["setpoint.x", "setpoint.y", "setpoint.z", "setpoint.yaw"]
+
+
+class Slave:
+    """One FMU instance with its variables by name."""
+
+    def __init__(self, path, unzipdir, name):
+        self.md = read_model_description(path)
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=unzipdir,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier,
+                             instanceName=name)
+        self.fmu.instantiate()
+
+    def vr(self, names):
+        return [self.vars[n].valueReference for n in names]
+
+    def set_parameters(self, values):
+        """Sets parameters by name: str, bool, int or float, by the variable's type."""
+        for name, v in values.items():
+            var = self.vars[name]
+            if var.type == "String":
+                self.fmu.setString([var.valueReference], [v])
+            elif var.type == "Boolean":
+                self.fmu.setBoolean([var.valueReference], [bool(v)])
+            elif var.type == "Integer":
+                self.fmu.setInteger([var.valueReference], [int(v)])
+            else:
+                self.fmu.setReal([var.valueReference], [float(v)])
+
+    def start(self, parameters, stop):
+        self.fmu.setupExperiment(startTime=0.0, stopTime=stop)
+        self.set_parameters(parameters)
+        self.fmu.enterInitializationMode()
+
+    def terminate(self):
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+def scenario_parameters(md, settings):
+    """The start values of `md`'s scenario parameters overridden by `settings` (by name),
+    limited to the parameters `md` has."""
+    names = {v.name for v in md.modelVariables if v.causality == "parameter"}
+    return {k: v for k, v in settings.items() if k in names}
+
+
+class ComposedFormation:
+    """N QuadPlants and N QuadControllers from `fmu_dir`, every controller given the scenario
+    `settings` (QuadController parameter names = scenario keys) and every plant the plant
+    settings among them, with ground contact on and each plant starting at rest on the ground
+    at its slot (`slots`: [(x, y)] per vehicle, leader first)."""
+
+    def __init__(self, fmu_dir, settings, slots):
+        fmu_dir = Path(fmu_dir)
+        self.n = len(slots)
+        ctrl_path = str(fmu_dir / "QuadController.fmu")
+        plant_path = str(fmu_dir / "QuadPlant.fmu")
+        ctrl_dir, plant_dir = extract(ctrl_path), extract(plant_path)
+        self.controllers = [Slave(ctrl_path, ctrl_dir, f"controller{i + 1}")
+                            for i in range(self.n)]
+        self.plants = [Slave(plant_path, plant_dir, f"plant{i + 1}") for i in range(self.n)]
+        self.settings = settings
+        self.slots = slots
+
+    def run(self, stop, h):
+        """Runs the system from 0 to `stop` at communication step `h`; returns per vehicle a
+        dict of arrays (the 12 states, motors, setpoints, gains) at every communication
+        point."""
+        n = self.n
+        for i, c in enumerate(self.controllers):
+            params = scenario_parameters(c.md, self.settings)
+            params["vehicle"] = i + 1
+            c.start(params, stop)
+        for i, p in enumerate(self.plants):
+            params = scenario_parameters(p.md, self.settings)
+            params.update({"vehicle": i + 1, "plant.ground_contact": True, "initial.x": self.slots[i][0],
+                           "initial.y": self.slots[i][1], "initial.z": 0.0})
+            p.start(params, stop)
+        for s in self.controllers + self.plants:
+            s.fmu.exitInitializationMode()
+        c0 = self.controllers[0]
+        vr_state_c, vr_state_p = c0.vr(STATES), self.plants[0].vr(STATES)
+        vr_grounded_c, vr_grounded_p = c0.vr(["grounded"]), self.plants[0].vr(["grounded"])
+        vr_leader = c0.vr([f"leader.{a}" for a in LEADER])
+        vr_measured = c0.vr([f"measured.{a}" for a in LEADER])
+        vr_motor_c, vr_motor_p = c0.vr(MOTORS), self.plants[0].vr(MOTORS)
+        vr_setpoint, vr_gains = c0.vr(SETPOINT), c0.vr(GAINS)
+        steps = int(round(stop / h))
+        out = [{k: np.zeros((steps + 1, len(v))) for k, v in
+                (("states", STATES), ("motors", MOTORS), ("setpoint", SETPOINT),
+                 ("gains", GAINS))} for _ in range(n)]
+        for k in range(steps + 1):
+            t = k * h
+            leader_measured = None
+            for i in range(n):
+                c, p = self.controllers[i], self.plants[i]
+                state = p.fmu.getReal(vr_state_p)
+                c.fmu.setReal(vr_state_c, state)
+                c.fmu.setBoolean(vr_grounded_c, p.fmu.getBoolean(vr_grounded_p))
+                if i == 0:
+                    leader_measured = c.fmu.getReal(vr_measured)
+                else:
+                    c.fmu.setReal(vr_leader, leader_measured)
+                motors = c.fmu.getReal(vr_motor_c)
+                p.fmu.setReal(vr_motor_p, motors)
+                o = out[i]
+                o["states"][k] = state
+                o["motors"][k] = motors
+                o["setpoint"][k] = c.fmu.getReal(vr_setpoint)
+                o["gains"][k] = c.fmu.getReal(vr_gains)
+            if k == steps:
+                break
+            for s in self.controllers + self.plants:
+                s.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+        for s in self.controllers + self.plants:
+            s.terminate()
+        return out
