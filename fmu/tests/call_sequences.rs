@@ -1,4 +1,4 @@
-//! Random FMI 2.0 call sequences against both models and both interfaces (design §10.1):
+//! Random FMI 2.0 call sequences against every model and both interfaces (design §10.1):
 //! random order, every phase, NaN, infinities and huge numbers, unknown value references,
 //! wrong sizes and NULL arrays, freed, foreign and garbage handles and FMU states, states and
 //! serialised states of the other model. Every status must be one the standard allows for the
@@ -377,6 +377,7 @@ enum Subject {
     PlantCs,
     PlantMe,
     FormationCs,
+    ControllerCs,
 }
 
 impl Subject {
@@ -384,13 +385,22 @@ impl Subject {
         match self {
             Subject::PlantCs | Subject::PlantMe => plant_model(),
             Subject::FormationCs => formation_model(),
+            Subject::ControllerCs => controller_model(),
+        }
+    }
+    /// Which model (the plant's interfaces share one).
+    fn kind(self) -> u8 {
+        match self {
+            Subject::PlantCs | Subject::PlantMe => 0,
+            Subject::FormationCs => 1,
+            Subject::ControllerCs => 2,
         }
     }
     fn me(self) -> bool {
         self == Subject::PlantMe
     }
     fn plant(self) -> bool {
-        self != Subject::FormationCs
+        self.kind() == 0
     }
 }
 
@@ -438,6 +448,7 @@ impl Donors {
             (Subject::PlantCs, 1, STEP_COMPLETE),
             (Subject::PlantMe, 0, EVENT),
             (Subject::FormationCs, 1, STEP_COMPLETE),
+            (Subject::ControllerCs, 1, STEP_COMPLETE),
         ] {
             let c = initialised(subject.model(), &d.host, interface);
             let mut s: Fmi2FmuState = std::ptr::null_mut();
@@ -700,7 +711,7 @@ impl<'a> Sequence<'a> {
             let foreign: Vec<Fmi2FmuState> = donors
                 .states
                 .iter()
-                .filter(|d| d.0.plant() != self.subject.plant())
+                .filter(|d| d.0.kind() != self.subject.kind())
                 .map(|d| d.1)
                 .collect();
             let h = *self.rng.pick(&foreign);
@@ -1218,7 +1229,7 @@ impl<'a> Sequence<'a> {
                         &donors.states[self.rng.below(donors.states.len())];
                     Bytes {
                         bytes: bytes.clone(),
-                        valid: subject.plant() == self.subject.plant(),
+                        valid: subject.kind() == self.subject.kind(),
                         taken_in: *phase,
                         time: Some(0.0),
                     }
@@ -1307,7 +1318,12 @@ impl<'a> Sequence<'a> {
             }
             "fmi2DoStep" => {
                 let h = if !self.wild || self.rng.chance(0.75) {
-                    *self.rng.pick(&[0.01, 0.01, 0.0105, 0.001, 0.05])
+                    if self.subject == Subject::ControllerCs {
+                        // Divisors of its ctrl.period (2 ms) and two steps it refuses.
+                        *self.rng.pick(&[0.002, 0.001, 0.0105, 0.0005, 0.003])
+                    } else {
+                        *self.rng.pick(&[0.01, 0.01, 0.0105, 0.001, 0.05])
+                    }
                 } else {
                     *self
                         .rng
@@ -1501,6 +1517,8 @@ fn random_call_sequences_get_the_statuses_the_standard_allows() {
     let formation_vars = vars(formation_model());
     let plant_typed = typed(plant_model());
     let formation_typed = typed(formation_model());
+    let controller_vars = vars(controller_model());
+    let controller_typed = typed(controller_model());
     let start = Instant::now();
     let mut tally = Tally::default();
     let mut graveyard = Vec::new();
@@ -1513,21 +1531,22 @@ fn random_call_sequences_get_the_statuses_the_standard_allows() {
             let subject = match rng.below(20) {
                 0..=8 => Subject::PlantCs,
                 9..=14 => Subject::PlantMe,
-                _ => Subject::FormationCs,
+                15..=17 => Subject::FormationCs,
+                _ => Subject::ControllerCs,
             };
             let mut seq = Sequence {
                 subject,
                 model: subject.model(),
                 table: if subject.me() { &me_table } else { &cs_table },
-                vars: if subject.plant() {
-                    &plant_vars
-                } else {
-                    &formation_vars
+                vars: match subject.kind() {
+                    0 => &plant_vars,
+                    1 => &formation_vars,
+                    _ => &controller_vars,
                 },
-                typed: if subject.plant() {
-                    &plant_typed
-                } else {
-                    &formation_typed
+                typed: match subject.kind() {
+                    0 => &plant_typed,
+                    1 => &formation_typed,
+                    _ => &controller_typed,
                 },
                 host: Host::new(),
                 c: std::ptr::null_mut(),

@@ -24,6 +24,7 @@ type Deps = BTreeMap<String, BTreeSet<String>>;
 enum Value {
     Real(f64),
     Boolean(bool),
+    Integer(i32),
     String(&'static str),
 }
 
@@ -60,6 +61,7 @@ fn set(i: &mut Instance, vr: u32, v: &Value) {
     let s = match v {
         Value::Real(x) => i.set_real(&[vr], &[*x]),
         Value::Boolean(b) => i.set_boolean(&[vr], &[*b]),
+        Value::Integer(n) => i.set_integer(&[vr], &[*n]),
         Value::String(s) => i.set_string(&[vr], &[s]),
     };
     assert_eq!(s, Status::Ok, "setting {vr} to {v:?}");
@@ -258,6 +260,10 @@ fn quadplant_initial_unknowns_depend_on_what_they_declare() {
     }
     let (measured, skipped) = measure(&fmu, &bases, |name| match name {
         "plant.model" => Some(Value::String("full")),
+        // The internal force and torque noise acts in Co-Simulation steps only.
+        "disturbance.kind" => Some(Value::String("noise")),
+        "vehicle" => Some(Value::Integer(2)),
+        "seed" => Some(Value::Integer(7)),
         _ => None,
     });
     assert!(skipped.is_empty(), "unmeasured knowns: {skipped:?}");

@@ -410,3 +410,53 @@ fn force_and_torque_inputs_accelerate_the_vehicle_as_newton_and_euler_say() {
     let z = 1.0 + 0.2 / az * (t - tau * (1.0 - (-t / tau).exp()));
     assert!((s[2] - z).abs() < 1e-9, "z = {} vs {z}", s[2]);
 }
+
+/// The internal force and torque noise (disturbance.kind other than nominal): off by default,
+/// deterministic per (seed, vehicle), a different stream per vehicle, and its settings
+/// refused with the field, value and range. That it is the closed loop's noise to the bit is
+/// tests/python/test_composition.py's (three plants against QuadFormation's noise case).
+#[test]
+fn internal_force_noise_is_seeded_per_vehicle_and_its_settings_are_checked() {
+    let fmu = plant();
+    let run_with = |settings: &[(&str, StartValue)]| {
+        let mut e = experiment(&fmu, 0.5);
+        e.start_values = settings
+            .iter()
+            .map(|(n, v)| (n.to_string(), v.clone()))
+            .collect();
+        simulate_cs(&fmu, &e)
+    };
+    let kind = |k: &str| ("disturbance.kind", StartValue::String(k.into()));
+    let vehicle = |v: i32| ("vehicle", StartValue::Integer(v));
+    let nominal = run_with(&[]).unwrap();
+    let noise1 = run_with(&[kind("noise"), vehicle(1)]).unwrap();
+    let again = run_with(&[kind("noise"), vehicle(1)]).unwrap();
+    let noise2 = run_with(&[kind("noise"), vehicle(2)]).unwrap();
+    let silent = run_with(&[
+        kind("noise"),
+        ("disturbance.noise_scale", StartValue::Real(0.0)),
+    ])
+    .unwrap();
+    assert_eq!(noise1.rows, again.rows, "same seed and vehicle");
+    assert_ne!(noise1.rows, nominal.rows, "the noise moves the vehicle");
+    assert_ne!(noise1.rows, noise2.rows, "each vehicle has its own stream");
+    assert_eq!(silent.rows, nominal.rows, "a zero scale is no noise");
+    for (setting, message) in [
+        (
+            ("disturbance.noise_scale", StartValue::Real(-1.0)),
+            "disturbance.noise_scale = -1: must be in [0, 1000]",
+        ),
+        (
+            ("disturbance.force.cutoff", StartValue::Real(0.0)),
+            "disturbance.force.cutoff = 0: must be in (0, 1e6] Hz",
+        ),
+        (("vehicle", StartValue::Integer(0)), "vehicle = 0: must be >= 1"),
+        (
+            ("disturbance.kind", StartValue::String("gale".into())),
+            "disturbance.kind",
+        ),
+    ] {
+        let err = run_with(&[kind("noise"), setting]).unwrap_err().to_string();
+        assert!(err.contains(message), "{message}: {err}");
+    }
+}

@@ -14,7 +14,7 @@ use std::sync::{Mutex, OnceLock};
 use quadform_fmi_import::file_uri;
 use quadform_fmu::ffi::*;
 use quadform_fmu::fmi2::*;
-use quadform_fmu::models::{formation, plant};
+use quadform_fmu::models::{controller, formation, plant};
 use quadform_fmu::variables::VariableTable;
 
 /// The text the panic guard logs (design §10.1); a test asserts it never appears.
@@ -187,9 +187,19 @@ pub fn formation_model() -> &'static Model {
     })
 }
 
+/// QuadController with its compiled defaults.
+pub fn controller_model() -> &'static Model {
+    static M: OnceLock<Model> = OnceLock::new();
+    M.get_or_init(|| {
+        let s = controller::variables::canonical_scenario();
+        let t = controller::variables::table(&s).unwrap();
+        model("QuadController", t, &controller::package::start_toml(&s))
+    })
+}
+
 /// Removes the resources directories (call once at the end of a test binary, optional).
 pub fn cleanup() {
-    for name in ["QuadPlant", "QuadFormation"] {
+    for name in ["QuadPlant", "QuadFormation", "QuadController"] {
         let _ = std::fs::remove_dir_all(
             std::env::temp_dir().join(format!("quadform-fmu-direct-{}-{name}", std::process::id())),
         );

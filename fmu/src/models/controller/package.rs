@@ -25,6 +25,10 @@ pub const REFERENCE_VARIABLES: [&str; 10] = [
     "gain.z.kd",
 ];
 
+/// Every how many communication points the shipped reference result has a row (0.01 s at
+/// the default ctrl.period of 2 ms).
+const REFERENCE_STRIDE: usize = 5;
+
 /// start.toml: the scenario the controller's settings come from.
 pub fn start_toml(scenario: &Scenario) -> String {
     format!(
@@ -42,7 +46,7 @@ pub fn package(target: &PackageTarget) -> Result<PathBuf, String> {
     let reference = LsRef {
         full_csv: reference_csv(&t, &start)?,
         variables: REFERENCE_VARIABLES.iter().map(|s| s.to_string()).collect(),
-        stride: 1,
+        stride: REFERENCE_STRIDE,
     };
     let out = target.out;
     std::fs::create_dir_all(out).map_err(|e| format!("creating {}: {e}", out.display()))?;
