@@ -291,7 +291,7 @@ fn instantiate_checks_guid_type_and_name() {
         false,
     );
     let e = bad.err().unwrap().to_string();
-    assert!(e.contains("matches neither"), "{e}");
+    assert!(e.contains("matches none of QuadPlant"), "{e}");
     let empty = Instance::new(
         api.clone(),
         "",
