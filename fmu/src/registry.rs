@@ -4,12 +4,17 @@
 
 use serde::{Deserialize, Deserializer, Serialize};
 
-use crate::models::{controller, formation, plant};
+use crate::models::{controller, formation, plant, wind};
 use crate::runtime::{Found, ModelEntry};
 
 /// Every model this library serves. A model's position is its [`ModelId`], which FMU states
 /// record (design §10.4): append new models, never reorder.
-pub const MODELS: &[ModelEntry] = &[plant::ENTRY, formation::ENTRY, controller::ENTRY];
+pub const MODELS: &[ModelEntry] = &[
+    plant::ENTRY,
+    formation::ENTRY,
+    controller::ENTRY,
+    wind::ENTRY,
+];
 
 /// Which registered model an instance runs: its position in [`MODELS`]. Encoded as the
 /// position (a postcard varint); decoding refuses positions past the table.

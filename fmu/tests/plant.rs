@@ -450,7 +450,10 @@ fn internal_force_noise_is_seeded_per_vehicle_and_its_settings_are_checked() {
             ("disturbance.force.cutoff", StartValue::Real(0.0)),
             "disturbance.force.cutoff = 0: must be in (0, 1e6] Hz",
         ),
-        (("vehicle", StartValue::Integer(0)), "vehicle = 0: must be >= 1"),
+        (
+            ("vehicle", StartValue::Integer(0)),
+            "vehicle = 0: must be >= 1",
+        ),
         (
             ("disturbance.kind", StartValue::String("gale".into())),
             "disturbance.kind",

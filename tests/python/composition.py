@@ -1,10 +1,11 @@
-"""The formation as a system of FMUs: N x QuadPlant + N x QuadController under a plain
+"""The formation as a system of FMUs: N x QuadPlant + N x QuadController + QuadWind under a plain
 Gauss-Seidel co-simulation master over fmpy's low-level API (FMU2Slave).
 
 At every communication point t the master evaluates the FMUs in dependency order, each with
 the outputs the earlier ones gave at t: the leader's controller (its plant's state), then the
 followers' controllers (their plant's state and the leader controller's measured pose), then
-the plants (the motor commands); then it steps every FMU from t to t + h. The controllers'
+the shared wind (every plant's altitude), then the plants (the motor commands and their wind);
+then it steps every FMU from t to t + h. The controllers'
 outputs at a control instant depend on their inputs there (QuadController's timing), so this
 order is what makes the composed system the closed loop.
 
@@ -85,6 +86,8 @@ class ComposedFormation:
         self.controllers = [Slave(ctrl_path, ctrl_dir, f"controller{i + 1}")
                             for i in range(self.n)]
         self.plants = [Slave(plant_path, plant_dir, f"plant{i + 1}") for i in range(self.n)]
+        wind_path = str(fmu_dir / "QuadWind.fmu")
+        self.wind = Slave(wind_path, extract(wind_path), "wind")
         self.settings = settings
         self.slots = slots
 
@@ -102,7 +105,9 @@ class ComposedFormation:
             params.update({"vehicle": i + 1, "plant.ground_contact": True, "initial.x": self.slots[i][0],
                            "initial.y": self.slots[i][1], "initial.z": 0.0})
             p.start(params, stop)
-        for s in self.controllers + self.plants:
+        self.wind.start(scenario_parameters(self.wind.md, self.settings), stop)
+        fmus = self.controllers + [self.wind] + self.plants
+        for s in fmus:
             s.fmu.exitInitializationMode()
         c0 = self.controllers[0]
         vr_state_c, vr_state_p = c0.vr(STATES), self.plants[0].vr(STATES)
@@ -111,6 +116,10 @@ class ComposedFormation:
         vr_measured = c0.vr([f"measured.{a}" for a in LEADER])
         vr_motor_c, vr_motor_p = c0.vr(MOTORS), self.plants[0].vr(MOTORS)
         vr_setpoint, vr_gains = c0.vr(SETPOINT), c0.vr(GAINS)
+        vr_z_w = self.wind.vr([f"uav{i + 1}.z" for i in range(n)])
+        vr_wind_w = [self.wind.vr([f"uav{i + 1}.wind.{a}" for a in "xyz"]) for i in range(n)]
+        vr_wind_p = self.plants[0].vr(["wind.x", "wind.y", "wind.z"])
+        vr_z_p = self.plants[0].vr(["z"])
         steps = int(round(stop / h))
         out = [{k: np.zeros((steps + 1, len(v))) for k, v in
                 (("states", STATES), ("motors", MOTORS), ("setpoint", SETPOINT),
@@ -134,10 +143,13 @@ class ComposedFormation:
                 o["motors"][k] = motors
                 o["setpoint"][k] = c.fmu.getReal(vr_setpoint)
                 o["gains"][k] = c.fmu.getReal(vr_gains)
+            self.wind.fmu.setReal(vr_z_w, [p.fmu.getReal(vr_z_p)[0] for p in self.plants])
+            for i, p in enumerate(self.plants):
+                p.fmu.setReal(vr_wind_p, self.wind.fmu.getReal(vr_wind_w[i]))
             if k == steps:
                 break
-            for s in self.controllers + self.plants:
+            for s in fmus:
                 s.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
-        for s in self.controllers + self.plants:
+        for s in fmus:
             s.terminate()
         return out

@@ -1,14 +1,16 @@
 """The formation composed of FMUs against the monolithic QuadFormation.fmu.
 
-Three QuadPlant.fmu and three QuadController.fmu under the plain Gauss-Seidel master of
-composition.py (leader controller, follower controllers, plants; communication step sim.dt)
+Three QuadPlant.fmu, three QuadController.fmu and a QuadWind.fmu under the plain Gauss-Seidel
+master of composition.py (leader controller, follower controllers, wind, plants; communication
+step sim.dt)
 must give, at every communication point, the very numbers QuadFormation.fmu gives for the same
 scenario: every vehicle's 12 states, motor commands, setpoint and scheduled gains, bit for bit,
-in the nominal and the noise case under both controllers.
+in the nominal, noise and wind cases under both controllers.
 
 This is an equivalence test of two shapes of the same model, not an oracle of its physics
 (test_plant_reference.py is that). It can fail: any difference in the controller's timing, the
-sensor-noise streams, the plant's step or the order of evaluation shows as a differing bit.
+sensor-noise, force and turbulence streams, the plant's step or the order of evaluation shows
+as a differing bit.
 """
 
 import numpy as np
@@ -57,7 +59,7 @@ def formation_run(path, settings, stop, h):
     return out, slots, md
 
 
-@pytest.mark.parametrize("kind", ["nominal", "noise"])
+@pytest.mark.parametrize("kind", ["nominal", "noise", "wind"])
 @pytest.mark.parametrize("controller", ["pid", "fuzzy"])
 def test_composed_system_is_bit_identical_to_quadformation(fmu_dir, formation, kind, controller):
     settings = {"controller": controller, "disturbance.kind": kind}

@@ -5,3 +5,4 @@
 pub mod controller;
 pub mod formation;
 pub mod plant;
+pub mod wind;

@@ -1,0 +1,177 @@
+//! The live QuadWind: the closed loop's wind process on the sim.dt grid.
+//!
+//! Timing. Communication points are the physics steps t_k = k·sim.dt (the closed loop's
+//! clock). At t_k the process moves to the step that starts there, exactly as the closed loop's
+//! `Disturbances::advance(t_k, leader z, Δ_k)` with Δ_k = (k+1)·dt − k·dt, taking the leader's
+//! altitude as set now; each vehicle's output is the wind at its own altitude as set now (set
+//! an input and read again: the move is redone from the state before it). fmi2DoStep keeps it.
+//! A communication step other than sim.dt is refused: the process needs the leader's altitude
+//! at every physics step.
+
+use std::cell::RefCell;
+
+use nalgebra::Vector3;
+use quadform_model::disturbance::Disturbances;
+use serde::{Deserialize, Serialize};
+
+use super::variables::first_input;
+use crate::models::formation::config::scenario_over;
+use crate::runtime::{
+    snapshot_as, Built, Diverged, FmuModel, Interface, ModelSnapshot, Parameters, Unsupported,
+};
+
+/// Relative tolerance of a communication step against sim.dt.
+const STEP_TOLERANCE: f64 = 1e-9;
+
+/// The most physics steps a restored process may have taken: 2^40.
+pub const MAX_RESTORED_STEPS: u64 = 1 << 40;
+
+/// What an FMU state of QuadWind holds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WindState {
+    /// Communication points passed (the physics step k the FMU is at).
+    pub k: u64,
+    /// The process before its move to step k.
+    pub before: Disturbances,
+    /// Each vehicle's altitude as set, m.
+    pub z: Vec<f64>,
+}
+
+/// The live wind of one instance.
+pub struct QuadWind {
+    state: WindState,
+    /// The process moved to step k with the inputs as set (computed when read or stepped).
+    moved: RefCell<Option<Disturbances>>,
+    dt: f64,
+    start_time: f64,
+}
+
+impl QuadWind {
+    /// Builds the process of the instance's scenario.
+    pub fn build(p: &Parameters) -> Result<Self, String> {
+        let s = scenario_over(
+            p.table,
+            p.values,
+            p.set_by_importer,
+            p.base_config.unwrap_or(""),
+            &[],
+        )?;
+        let first = first_input(p.table);
+        let n = p.table.vars[first..]
+            .iter()
+            .take_while(|v| v.name.ends_with(".z") && v.name.starts_with("uav"))
+            .count();
+        let z = (0..n)
+            .map(|i| p.values[first + i].as_real().unwrap_or(0.0))
+            .collect();
+        Ok(Self {
+            state: WindState {
+                k: 0,
+                before: Disturbances::new(&s.disturbance, 0, s.seed, s.sim.dt),
+                z,
+            },
+            moved: RefCell::new(None),
+            dt: s.sim.dt,
+            start_time: p.start_time,
+        })
+    }
+
+    /// The process moved to the current step with the leader's altitude as set.
+    fn moved(&self) -> std::cell::Ref<'_, Disturbances> {
+        if self.moved.borrow().is_none() {
+            let k = self.state.k;
+            let t = k as f64 * self.dt;
+            let h = (k + 1) as f64 * self.dt - t;
+            let mut d = self.state.before.clone();
+            d.advance(t, self.state.z[0], h);
+            *self.moved.borrow_mut() = Some(d);
+        }
+        std::cell::Ref::map(self.moved.borrow(), |m| m.as_ref().expect("computed above"))
+    }
+}
+
+/// The registry's constructor.
+pub fn build(p: &Parameters) -> Built {
+    Ok(Box::new(QuadWind::build(p)?))
+}
+
+/// The registry's restore: built from the saved parameters, then the checked state.
+pub fn restore(p: &Parameters, snapshot: &dyn ModelSnapshot) -> Built {
+    let mut w = QuadWind::build(p)?;
+    w.restore(snapshot)?;
+    Ok(Box::new(w))
+}
+
+impl FmuModel for QuadWind {
+    fn time(&self, _: Interface) -> f64 {
+        self.start_time + self.state.k as f64 * self.dt
+    }
+
+    fn check_step(&self, h: f64) -> Result<(), String> {
+        if (h - self.dt).abs() <= STEP_TOLERANCE * self.dt {
+            Ok(())
+        } else {
+            Err(format!(
+                "must be sim.dt = {} s: the turbulence moves once per physics step from the leader's altitude at its start, which only a communication point at every physics step gives",
+                self.dt
+            ))
+        }
+    }
+
+    fn step_to(&mut self, _target: f64) -> Result<(), Diverged> {
+        let moved = self.moved().clone();
+        self.state.before = moved;
+        self.state.k += 1;
+        *self.moved.get_mut() = None;
+        Ok(())
+    }
+
+    /// 3(i − 1) + c: vehicle i's wind component c (x, y, z), m/s.
+    fn get_real(&self, id: u32) -> f64 {
+        let (i, c) = (id as usize / 3, id as usize % 3);
+        match self.state.z.get(i) {
+            // As the closed loop adds its extra wind (none in a composed formation).
+            Some(&z) => (self.moved().wind(z) + Vector3::zeros())[c],
+            None => f64::NAN,
+        }
+    }
+
+    fn set_real_input(&mut self, id: u32, value: f64) -> Result<(), Unsupported> {
+        if let Some(z) = self.state.z.get_mut(id as usize) {
+            *z = value;
+            if id == 0 {
+                *self.moved.get_mut() = None;
+            }
+        }
+        Ok(())
+    }
+
+    fn snapshot(&self) -> Box<dyn ModelSnapshot> {
+        Box::new(self.state.clone())
+    }
+
+    fn restore(&mut self, snapshot: &dyn ModelSnapshot) -> Result<(), String> {
+        let saved = snapshot_as::<WindState>(snapshot)?;
+        let corrupt = |what: String| Err(format!("corrupt wind state: {what}"));
+        if saved.k > MAX_RESTORED_STEPS {
+            return corrupt(format!("k = {}: at most {MAX_RESTORED_STEPS}", saved.k));
+        }
+        if saved.z.len() != self.state.z.len() {
+            return corrupt(format!(
+                "z has {} entries, the FMU {} vehicles",
+                saved.z.len(),
+                self.state.z.len()
+            ));
+        }
+        if let Some(i) = saved.z.iter().position(|z| !z.is_finite()) {
+            return corrupt(format!("z[{i}] = {}: must be finite", saved.z[i]));
+        }
+        saved
+            .before
+            .check_restored(&self.state.before)
+            .map_err(|e| format!("corrupt wind state: before: {e}"))?;
+        self.state = saved.clone();
+        *self.moved.get_mut() = None;
+        Ok(())
+    }
+}
