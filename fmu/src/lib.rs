@@ -1,8 +1,10 @@
 //! quadform-fmu: the FMI 2.0 FMUs of quadform (design §10).
 //!
-//! One shared library serves both FMUs; fmi2Instantiate picks the model by GUID:
+//! One shared library serves every FMU; fmi2Instantiate picks the model by GUID:
 //! - `QuadFormation` (Co-Simulation): the closed-loop formation `Simulation`;
-//! - `QuadPlant` (Co-Simulation and Model Exchange): one vehicle's plant.
+//! - `QuadPlant` (Co-Simulation and Model Exchange): one vehicle's plant;
+//! - `QuadController` (Co-Simulation): one vehicle's controller, the closed loop's own update;
+//! - `QuadWind` (Co-Simulation): the formation's shared wind.
 //!
 //! Layout (design §10): [`runtime`] (the model interface the FMI layer calls), [`registry`]
 //! (the one table of models), [`models`] (one directory per FMU model), [`variables`] (the

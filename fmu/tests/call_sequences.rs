@@ -378,6 +378,7 @@ enum Subject {
     PlantMe,
     FormationCs,
     ControllerCs,
+    WindCs,
 }
 
 impl Subject {
@@ -386,6 +387,7 @@ impl Subject {
             Subject::PlantCs | Subject::PlantMe => plant_model(),
             Subject::FormationCs => formation_model(),
             Subject::ControllerCs => controller_model(),
+            Subject::WindCs => wind_model(),
         }
     }
     /// Which model (the plant's interfaces share one).
@@ -394,6 +396,7 @@ impl Subject {
             Subject::PlantCs | Subject::PlantMe => 0,
             Subject::FormationCs => 1,
             Subject::ControllerCs => 2,
+            Subject::WindCs => 3,
         }
     }
     fn me(self) -> bool {
@@ -449,6 +452,7 @@ impl Donors {
             (Subject::PlantMe, 0, EVENT),
             (Subject::FormationCs, 1, STEP_COMPLETE),
             (Subject::ControllerCs, 1, STEP_COMPLETE),
+            (Subject::WindCs, 1, STEP_COMPLETE),
         ] {
             let c = initialised(subject.model(), &d.host, interface);
             let mut s: Fmi2FmuState = std::ptr::null_mut();
@@ -1321,6 +1325,9 @@ impl<'a> Sequence<'a> {
                     if self.subject == Subject::ControllerCs {
                         // Divisors of its ctrl.period (2 ms) and two steps it refuses.
                         *self.rng.pick(&[0.002, 0.001, 0.0105, 0.0005, 0.003])
+                    } else if self.subject == Subject::WindCs {
+                        // Its sim.dt (1 ms) and two steps it refuses.
+                        *self.rng.pick(&[0.001, 0.001, 0.0105, 0.001, 0.002])
                     } else {
                         *self.rng.pick(&[0.01, 0.01, 0.0105, 0.001, 0.05])
                     }
@@ -1519,6 +1526,8 @@ fn random_call_sequences_get_the_statuses_the_standard_allows() {
     let formation_typed = typed(formation_model());
     let controller_vars = vars(controller_model());
     let controller_typed = typed(controller_model());
+    let wind_vars = vars(wind_model());
+    let wind_typed = typed(wind_model());
     let start = Instant::now();
     let mut tally = Tally::default();
     let mut graveyard = Vec::new();
@@ -1531,8 +1540,9 @@ fn random_call_sequences_get_the_statuses_the_standard_allows() {
             let subject = match rng.below(20) {
                 0..=8 => Subject::PlantCs,
                 9..=14 => Subject::PlantMe,
-                15..=17 => Subject::FormationCs,
-                _ => Subject::ControllerCs,
+                15..=16 => Subject::FormationCs,
+                17..=18 => Subject::ControllerCs,
+                _ => Subject::WindCs,
             };
             let mut seq = Sequence {
                 subject,
@@ -1541,12 +1551,14 @@ fn random_call_sequences_get_the_statuses_the_standard_allows() {
                 vars: match subject.kind() {
                     0 => &plant_vars,
                     1 => &formation_vars,
-                    _ => &controller_vars,
+                    2 => &controller_vars,
+                    _ => &wind_vars,
                 },
                 typed: match subject.kind() {
                     0 => &plant_typed,
                     1 => &formation_typed,
-                    _ => &controller_typed,
+                    2 => &controller_typed,
+                    _ => &wind_typed,
                 },
                 host: Host::new(),
                 c: std::ptr::null_mut(),

@@ -37,6 +37,8 @@ def formation_run(path, settings, stop, h):
         var = vars_[name]
         if var.type == "String":
             fmu.setString([var.valueReference], [v])
+        elif var.type == "Integer":
+            fmu.setInteger([var.valueReference], [int(v)])
         else:
             fmu.setReal([var.valueReference], [float(v)])
     fmu.enterInitializationMode()
@@ -63,6 +65,9 @@ def formation_run(path, settings, stop, h):
 @pytest.mark.parametrize("controller", ["pid", "fuzzy"])
 def test_composed_system_is_bit_identical_to_quadformation(fmu_dir, formation, kind, controller):
     settings = {"controller": controller, "disturbance.kind": kind}
+    if kind == "wind":
+        # The gust (default at 20 s) blows within the run, over the climb.
+        settings["disturbance.wind.gust.start"] = 1.0
     md = read_model_description(formation)
     start = {v.name: v.start for v in md.modelVariables}
     h = float(start["sim.dt"])

@@ -63,7 +63,8 @@ def fmpy_cli(*args):
                           text=True, check=True)
 
 
-@pytest.mark.parametrize("name", ["QuadFormation.fmu", "QuadPlant.fmu", "QuadController.fmu"])
+@pytest.mark.parametrize("name", ["QuadFormation.fmu", "QuadPlant.fmu", "QuadController.fmu",
+                                  "QuadWind.fmu"])
 def test_fmpy_validate_finds_no_problems(fmu_dir, name):
     out = fmpy_cli("validate", str(fmu_dir / name))
     assert "No problems found." in out.stdout, out.stdout + out.stderr

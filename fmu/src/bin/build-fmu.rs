@@ -1,6 +1,6 @@
 //! Packages the FMUs: `cargo run --release -p quadform-fmu --bin build-fmu [-- --out DIR]
-//! [--vehicles N]` writes one .fmu per registered model (QuadPlant.fmu, QuadFormation.fmu)
-//! into target/fmu/ (or DIR).
+//! [--vehicles N]` writes one .fmu per registered model (QuadPlant.fmu, QuadFormation.fmu,
+//! QuadController.fmu, QuadWind.fmu) into target/fmu/ (or DIR).
 //!
 //! The shared library is the cdylib next to this binary (`libquadform_fmu.so`). `cargo run`
 //! builds only the rlib for a binary, so when started by cargo (the `CARGO` variable is set)

@@ -14,7 +14,7 @@ use std::sync::{Mutex, OnceLock};
 use quadform_fmi_import::file_uri;
 use quadform_fmu::ffi::*;
 use quadform_fmu::fmi2::*;
-use quadform_fmu::models::{controller, formation, plant};
+use quadform_fmu::models::{controller, formation, plant, wind};
 use quadform_fmu::variables::VariableTable;
 
 /// The text the panic guard logs (design §10.1); a test asserts it never appears.
@@ -197,9 +197,19 @@ pub fn controller_model() -> &'static Model {
     })
 }
 
+/// QuadWind for three vehicles with its compiled defaults.
+pub fn wind_model() -> &'static Model {
+    static M: OnceLock<Model> = OnceLock::new();
+    M.get_or_init(|| {
+        let s = controller::variables::canonical_scenario();
+        let t = wind::table(3, &s).unwrap();
+        model("QuadWind", t, &controller::package::start_toml(&s))
+    })
+}
+
 /// Removes the resources directories (call once at the end of a test binary, optional).
 pub fn cleanup() {
-    for name in ["QuadPlant", "QuadFormation", "QuadController"] {
+    for name in ["QuadPlant", "QuadFormation", "QuadController", "QuadWind"] {
         let _ = std::fs::remove_dir_all(
             std::env::temp_dir().join(format!("quadform-fmu-direct-{}-{name}", std::process::id())),
         );
