@@ -28,7 +28,9 @@ use direct::*;
 use quadform_fmu::ffi::*;
 use quadform_fmu::fmi2::*;
 use quadform_fmu::instance::fmu_state::{SavedInstance, SavedModel};
+use quadform_fmu::models::controller::ControllerState;
 use quadform_fmu::models::plant::QuadPlant;
+use quadform_fmu::models::wind::WindState;
 use quadform_fmu::state;
 use quadform_fmu::variables::VarType;
 use quadform_model::sim::Snapshot;
@@ -57,6 +59,8 @@ fn count_panics() {
 enum Kind {
     Formation,
     Plant,
+    Controller,
+    Wind,
 }
 
 /// One starting point: a live instance, its saved state, decoded.
@@ -115,6 +119,10 @@ fn snapshot_tree(kind: Kind, saved: &SavedInstance) -> Value {
     match kind {
         Kind::Formation => tree::to_value(snap.as_any().downcast_ref::<Snapshot>().unwrap()),
         Kind::Plant => tree::to_value(snap.as_any().downcast_ref::<QuadPlant>().unwrap()),
+        Kind::Controller => {
+            tree::to_value(snap.as_any().downcast_ref::<ControllerState>().unwrap())
+        }
+        Kind::Wind => tree::to_value(snap.as_any().downcast_ref::<WindState>().unwrap()),
     }
     .unwrap()
 }
@@ -129,6 +137,8 @@ unsafe fn base(
     let model = match kind {
         Kind::Formation => formation_model(),
         Kind::Plant => plant_model(),
+        Kind::Controller => controller_model(),
+        Kind::Wind => wind_model(),
     };
     let c = instantiate(model, host, interface);
     assert!(!c.is_null(), "{}", host.last());
@@ -327,6 +337,16 @@ fn state_time(b: &Base, saved: &SavedInstance) -> f64 {
                 p.me_time
             }
         }
+        Kind::Controller => {
+            snap.as_any()
+                .downcast_ref::<ControllerState>()
+                .unwrap()
+                .time
+        }
+        Kind::Wind => {
+            let w = snap.as_any().downcast_ref::<WindState>().unwrap();
+            saved.start_time + w.k as f64 * 1e-3
+        }
     }
 }
 
@@ -343,7 +363,13 @@ unsafe fn exercise(b: &Base, saved: &SavedInstance, rng: &mut Rng, t: &mut Tally
     };
     let now = state_time(b, saved);
     if b.interface == FMI2_CO_SIMULATION {
-        let h = *rng.pick(&[0.01, 0.0105, 0.2]);
+        let h = match b.kind {
+            // Divisors of the controller's ctrl.period (2 ms) and the wind's sim.dt (1 ms),
+            // and a step each refuses.
+            Kind::Controller => *rng.pick(&[0.002, 0.001, 0.0105]),
+            Kind::Wind => *rng.pick(&[0.001, 0.001, 0.002]),
+            _ => *rng.pick(&[0.01, 0.0105, 0.2]),
+        };
         let st = fmi2DoStep(c, now, h, FMI2_TRUE);
         match st {
             Fmi2Status::Ok => t.stepped_ok += 1,
@@ -422,6 +448,8 @@ unsafe fn fuzz(b: &Base, n: usize, seed: u64, t: &mut Tally) {
             let snapshot: Option<Box<dyn quadform_fmu::runtime::ModelSnapshot>> = match b.kind {
                 Kind::Formation => rebuild::<Snapshot>(v).map(|s| Box::new(s) as _),
                 Kind::Plant => rebuild::<QuadPlant>(v).map(|s| Box::new(s) as _),
+                Kind::Controller => rebuild::<ControllerState>(v).map(|s| Box::new(s) as _),
+                Kind::Wind => rebuild::<WindState>(v).map(|s| Box::new(s) as _),
             };
             let Some(snapshot) = snapshot else {
                 t.not_representable += 1;
@@ -555,6 +583,76 @@ fn crafted_plant_states_are_refused_or_run_never_panic() {
                 assert_eq!(fmi2NewDiscreteStates(c, &mut info), Fmi2Status::Ok);
                 assert_eq!(fmi2EnterContinuousTimeMode(c), Fmi2Status::Ok);
                 assert_eq!(fmi2SetTime(c, 0.25), Fmi2Status::Ok);
+            }),
+        ]
+    };
+    run(&bases, total, &host);
+}
+
+#[test]
+fn crafted_controller_and_wind_states_are_refused_or_run_never_panic() {
+    let host = Host::new();
+    let total = count_from_env("QUADFORM_FUZZ_MUTATIONS", 10_000) / 5;
+    let noise = CString::new("noise").unwrap();
+    let wind = CString::new("wind").unwrap();
+    // SAFETY: every call gets a live instance and valid arguments.
+    let bases = unsafe {
+        [
+            base(
+                "leader, noise, at an instant",
+                Kind::Controller,
+                &host,
+                1,
+                |m, c| {
+                    assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), Fmi2Status::Ok);
+                    let vrs = [vr(m, "disturbance.kind")];
+                    let vals = [noise.as_ptr()];
+                    assert_eq!(
+                        fmi2SetString(c, vrs.as_ptr(), 1, vals.as_ptr()),
+                        Fmi2Status::Ok
+                    );
+                    assert_eq!(fmi2EnterInitializationMode(c), Fmi2Status::Ok);
+                    assert_eq!(fmi2ExitInitializationMode(c), Fmi2Status::Ok);
+                    let z = [vr(m, "z")];
+                    assert_eq!(
+                        fmi2SetReal(c, z.as_ptr(), 1, [0.4].as_ptr()),
+                        Fmi2Status::Ok
+                    );
+                    for k in 0..5 {
+                        assert_eq!(fmi2DoStep(c, k as f64 * 0.002, 0.002, 1), Fmi2Status::Ok);
+                    }
+                },
+            ),
+            base(
+                "follower, between instants",
+                Kind::Controller,
+                &host,
+                1,
+                |m, c| {
+                    assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), Fmi2Status::Ok);
+                    let v = [vr(m, "vehicle")];
+                    assert_eq!(
+                        fmi2SetInteger(c, v.as_ptr(), 1, [2].as_ptr()),
+                        Fmi2Status::Ok
+                    );
+                    assert_eq!(fmi2EnterInitializationMode(c), Fmi2Status::Ok);
+                    assert_eq!(fmi2ExitInitializationMode(c), Fmi2Status::Ok);
+                    assert_eq!(fmi2DoStep(c, 0.0, 0.001, 1), Fmi2Status::Ok);
+                },
+            ),
+            base("wind, t = 0.01 s", Kind::Wind, &host, 1, |m, c| {
+                assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), Fmi2Status::Ok);
+                let vrs = [vr(m, "disturbance.kind")];
+                let vals = [wind.as_ptr()];
+                assert_eq!(
+                    fmi2SetString(c, vrs.as_ptr(), 1, vals.as_ptr()),
+                    Fmi2Status::Ok
+                );
+                assert_eq!(fmi2EnterInitializationMode(c), Fmi2Status::Ok);
+                assert_eq!(fmi2ExitInitializationMode(c), Fmi2Status::Ok);
+                for k in 0..10 {
+                    assert_eq!(fmi2DoStep(c, k as f64 * 0.001, 0.001, 1), Fmi2Status::Ok);
+                }
             }),
         ]
     };
