@@ -318,8 +318,8 @@ fn bad_parameters_are_refused_with_the_field_value_and_range() {
         (4, vec![], "vehicle = 4: must be in [1, 3]"),
         (
             2,
-            vec![("config", "[formation.link]\ndelay = 0.01")],
-            "formation.link = { delay = 0.01",
+            vec![("config", "[formation.link]\ndelay = 0.003")],
+            "formation.link.delay = 0.003: must be a multiple of ctrl.period = 0.002 s",
         ),
         (1, vec![("controller", "lqr")], "controller"),
     ] {

@@ -167,6 +167,16 @@ impl LossProcess {
     }
 }
 
+/// What reaches the followers at an update.
+enum Arrival {
+    /// The first update (t = 0): every follower holds the leader's measurement.
+    First,
+    /// A packet, received by each follower unless its loss process drops it.
+    Packet(Measurement),
+    /// No packet is due.
+    Nothing,
+}
+
 /// The link of a formation: the leader's recent measurements and what each follower holds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LinkState {
@@ -247,20 +257,53 @@ impl LinkState {
     /// to every follower the packet that arrives now (the one sent `delay` updates ago, if it
     /// was sent and is received). Call once per update, before [`Self::held`].
     pub fn update(&mut self, leader: Measurement) {
+        match self.arriving(&leader) {
+            Arrival::First => self.held.fill(leader),
+            Arrival::Packet(packet) => {
+                for (held, loss) in self.held.iter_mut().zip(&mut self.losses).skip(1) {
+                    if loss.receive() {
+                        *held = packet;
+                    }
+                }
+            }
+            Arrival::Nothing => {}
+        }
         let k = self.update;
         let len = self.history.len() as u64;
         self.history[(k % len) as usize] = leader;
-        if k == 0 {
-            self.held.fill(leader);
-        } else if k > self.delay && (k - self.delay).is_multiple_of(self.period) {
-            let packet = self.history[((k - self.delay) % len) as usize];
-            for (held, loss) in self.held.iter_mut().zip(&mut self.losses).skip(1) {
-                if loss.receive() {
-                    *held = packet;
-                }
-            }
-        }
         self.update = k + 1;
+    }
+
+    /// What follower `i` acts on at the coming update if the leader measures `leader` there:
+    /// [`Self::update`] followed by [`Self::held`], with the link left as it is (the loss
+    /// draw is made on a copy of the follower's stream). A controller on its own (the
+    /// QuadController FMU) asks this while the inputs of an update may still change.
+    pub fn peek(&self, leader: &Measurement, i: usize) -> Measurement {
+        match self.arriving(leader) {
+            Arrival::First => *leader,
+            Arrival::Packet(packet) if self.losses[i].clone().receive() => packet,
+            _ => self.held[i],
+        }
+    }
+
+    /// The packet that reaches the followers at the coming update (the one sent `delay`
+    /// updates ago, if one was sent then), with the leader measuring `leader` now.
+    fn arriving(&self, leader: &Measurement) -> Arrival {
+        let k = self.update;
+        if k == 0 {
+            return Arrival::First;
+        }
+        if k > self.delay && (k - self.delay).is_multiple_of(self.period) {
+            let len = self.history.len() as u64;
+            // Without delay the packet is this update's measurement (the history's one slot).
+            let packet = if self.delay == 0 {
+                *leader
+            } else {
+                self.history[((k - self.delay) % len) as usize]
+            };
+            return Arrival::Packet(packet);
+        }
+        Arrival::Nothing
     }
 
     /// The leader measurement follower `i` acts on at the current update.

@@ -5,7 +5,8 @@ master of composition.py (leader controller, follower controllers, wind, plants;
 step sim.dt)
 must give, at every communication point, the very numbers QuadFormation.fmu gives for the same
 scenario: every vehicle's 12 states, motor commands, setpoint and scheduled gains, bit for bit,
-in the nominal, noise and wind cases under both controllers.
+in the nominal, noise and wind cases and with a delayed, lossy leader link, under both
+controllers.
 
 This is an equivalence test of two shapes of the same model, not an oracle of its physics
 (test_plant_reference.py is that). It can fail: any difference in the controller's timing, the
@@ -61,10 +62,14 @@ def formation_run(path, settings, stop, h):
     return out, slots, md
 
 
-@pytest.mark.parametrize("kind", ["nominal", "noise", "wind"])
+@pytest.mark.parametrize("kind", ["nominal", "noise", "wind", "noise+link"])
 @pytest.mark.parametrize("controller", ["pid", "fuzzy"])
 def test_composed_system_is_bit_identical_to_quadformation(fmu_dir, formation, kind, controller):
-    settings = {"controller": controller, "disturbance.kind": kind}
+    settings = {"controller": controller, "disturbance.kind": kind.split("+")[0]}
+    if kind == "noise+link":
+        # A delayed, lossy, bursty leader link (each follower its own loss stream).
+        settings.update({"formation.link.delay": 0.01, "formation.link.period": 0.004,
+                         "formation.link.loss": 0.3, "formation.link.burst": 2.0})
     if kind == "wind":
         # The gust (default at 20 s) blows within the run, over the climb.
         settings["disturbance.wind.gust.start"] = 1.0

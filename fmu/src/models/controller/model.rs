@@ -19,6 +19,7 @@ use quadform_model::control::law::wrap;
 use quadform_model::control::vehicle::{self, Guide, VehicleUpdate};
 use quadform_model::disturbance::{Disturbances, PoseNoise};
 use quadform_model::formation::Follow;
+use quadform_model::link::{LinkConfig, LinkState};
 use quadform_model::plant::PlantState;
 use quadform_model::reference::{RefPoint, ReferenceConfig};
 use quadform_model::Scenario;
@@ -79,6 +80,9 @@ pub struct ControllerState {
     pub grounded: bool,
     /// The last kept update (between instants these are the outputs).
     pub held: Held,
+    /// A follower of the leader's measurement: the link it receives the measurement through
+    /// (the closed loop's, for a formation of `vehicle` vehicles; its own loss stream).
+    pub link: Option<LinkState>,
 }
 
 /// The live controller of one instance.
@@ -91,6 +95,7 @@ pub struct QuadController {
     vehicle: usize,
     offset: Vector3<f64>,
     follow: Follow,
+    link: LinkConfig,
     reference: ReferenceConfig,
     period: f64,
     dt: f64,
@@ -114,13 +119,8 @@ impl QuadController {
             &[VEHICLE],
         )?;
         let vehicle = vehicle_of(p.table, p.values, &s)?;
-        let link = &s.formation.link;
-        if vehicle > 0 && s.formation.follow == Follow::Measured && link.is_active() {
-            return Err(format!(
-                "formation.link = {{ delay = {}, period = {}, loss = {}, burst = {} }}: must be all zeros in QuadController (it takes the leader's measurement as delivered; a delayed or lossy link belongs to the connection)",
-                link.delay, link.period, link.loss, link.burst
-            ));
-        }
+        let link = (vehicle > 0 && s.formation.follow == Follow::Measured)
+            .then(|| LinkState::new(&s.formation.link, s.ctrl.period, vehicle + 1, s.seed));
         let cascade = Cascade::new(&s.control_config(), &s.plant).map_err(|e| e.to_string())?;
         let mut inputs = [0.0; INPUT_COUNT];
         let mut grounded = true;
@@ -153,10 +153,12 @@ impl QuadController {
                 inputs,
                 grounded,
                 held: Held::default(),
+                link,
             },
             vehicle,
             offset: s.formation.offsets()[vehicle],
             follow: s.formation.follow,
+            link: s.formation.link.clone(),
             reference: s.reference.clone(),
             period: s.ctrl.period,
             dt: s.sim.dt,
@@ -187,10 +189,9 @@ impl QuadController {
             yaw: u[r0 + 3],
         };
         let r = self.reference.at(self.instant_time(st.instant), &external);
-        let l0 = LEADER_INPUT as usize;
-        let leader = Measurement {
-            position: Vector3::new(u[l0], u[l0 + 1], u[l0 + 2]),
-            euler: Vector3::new(0.0, 0.0, u[l0 + 3]),
+        let leader = match &st.link {
+            Some(link) => link.peek(&self.leader_input(), self.vehicle),
+            None => self.leader_input(),
         };
         let guide = match (self.vehicle, self.follow) {
             (0, _) => Guide::Reference(&r),
@@ -208,6 +209,15 @@ impl QuadController {
             &self.offset,
         );
         (memory, up)
+    }
+
+    /// The leader's measured pose as the inputs give it (position m, yaw rad).
+    fn leader_input(&self) -> Measurement {
+        let (u, l0) = (&self.state.inputs, LEADER_INPUT as usize);
+        Measurement {
+            position: Vector3::new(u[l0], u[l0 + 1], u[l0 + 2]),
+            euler: Vector3::new(0.0, 0.0, u[l0 + 3]),
+        }
     }
 
     /// The outputs now: at an instant the update of the inputs as set, else the held one.
@@ -276,6 +286,25 @@ impl QuadController {
             .noise
             .check_restored(&self.state.noise)
             .map_err(|e| format!("corrupt controller state: noise: {e}"))?;
+        let h = &saved.held;
+        let finite = h
+            .measurement
+            .position
+            .iter()
+            .chain(h.measurement.euler.iter())
+            .chain(h.setpoint.position.iter())
+            .all(|v| v.is_finite())
+            && h.setpoint.yaw.is_finite();
+        if !finite {
+            return corrupt("held: the measurement and setpoint must be finite".into());
+        }
+        match (&saved.link, &self.state.link) {
+            (None, None) => {}
+            (Some(l), Some(_)) => l
+                .check(&self.link, self.period, self.vehicle + 1)
+                .map_err(|e| format!("corrupt controller state: {e}"))?,
+            _ => return corrupt("link: not this controller's".into()),
+        }
         if let Some(n) = &saved.pose_noise {
             if !n
                 .position
@@ -364,6 +393,10 @@ impl FmuModel for QuadController {
             self.state.memory = memory;
             self.state.held = Held::from(up);
             self.state.at_instant = false;
+            let leader = self.leader_input();
+            if let Some(link) = &mut self.state.link {
+                link.update(leader);
+            }
         }
         self.state.time = target;
         let (j, on) = self.locate(target);
