@@ -11,9 +11,11 @@
 //! contact is off).
 //!
 //! Files: [`variables`] (the table and start.toml), [`model`] (the live plant and its model
-//! interface), [`package`] (the archive's reference result and notes).
+//! interface), [`noise`] (the internal force and torque noise), [`package`] (the archive's
+//! reference result and notes).
 
 pub mod model;
+pub mod noise;
 pub mod package;
 pub mod variables;
 

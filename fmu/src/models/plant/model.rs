@@ -2,7 +2,7 @@
 //! the model interface the FMI layer calls.
 
 use nalgebra::{Vector3, Vector4};
-use quadform_model::disturbance::{DisturbanceConfig, DisturbanceKind, Disturbances};
+use quadform_model::disturbance::Disturbances;
 use quadform_model::plant::{Plant, PlantInput, PlantState};
 use quadform_model::PlantParams;
 use serde::{Deserialize, Serialize};
@@ -42,43 +42,6 @@ pub struct QuadPlant {
     pub noise: Option<(usize, Disturbances)>,
 }
 
-/// The internal force and torque noise the parameters ask for: `None` when off. The error
-/// names the parameter, its value and the allowed range.
-fn noise_from(values: &[ScalarValue], dt: f64) -> Result<Option<(usize, Disturbances)>, String> {
-    let at = |k: usize| &values[pos::NOISE + k];
-    let int = |k: usize| match at(k) {
-        ScalarValue::Integer(v) => *v,
-        _ => 0,
-    };
-    let (vehicle, seed) = (int(0), int(1));
-    if vehicle < 1 {
-        return Err(format!(
-            "vehicle = {vehicle}: must be >= 1 (1 = the leader)"
-        ));
-    }
-    if seed < 0 {
-        return Err(format!("seed = {seed}: must be >= 0"));
-    }
-    let name = at(2).as_str().unwrap_or_default();
-    let kind: DisturbanceKind = name.parse().map_err(|e| format!("disturbance.kind: {e}"))?;
-    let real = |k: usize| at(k).as_real().unwrap_or(f64::NAN);
-    let mut cfg = DisturbanceConfig::preset(if kind.has_noise() {
-        DisturbanceKind::Noise
-    } else {
-        DisturbanceKind::Nominal
-    });
-    cfg.noise_scale = real(3);
-    cfg.force.sigma_force = real(4);
-    cfg.force.sigma_torque = real(5);
-    cfg.force.cutoff = real(6);
-    cfg.validate()
-        .map_err(|e| e.within("disturbance").to_string())?;
-    let v = vehicle as usize;
-    Ok(cfg
-        .has_force_noise()
-        .then(|| (v - 1, Disturbances::new(&cfg, v, seed as u64, dt))))
-}
-
 impl QuadPlant {
     /// Builds the plant from the value vector (validating every parameter).
     pub fn build(values: &[ScalarValue], start_time: f64) -> Result<Self, String> {
@@ -108,7 +71,7 @@ impl QuadPlant {
         for (i, u) in inputs.iter_mut().enumerate() {
             *u = values[input_position(i)].as_real().unwrap_or(0.0);
         }
-        let noise = noise_from(values, dt)?;
+        let noise = super::noise::from_values(values, dt)?;
         let mut rt = Self {
             noise,
             plant: Plant::new(params),

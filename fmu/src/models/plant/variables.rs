@@ -322,60 +322,11 @@ pub mod pos {
     pub const GROUNDED: usize = 63;
     /// The disturbance inputs `force.*`, `torque.*`.
     pub const DISTURBANCE: usize = 64;
-    /// The force and torque noise settings ([`super::NOISE_PARAMETERS`]).
+    /// The force and torque noise settings ([`super::super::noise::PARAMETERS`]).
     pub const NOISE: usize = 70;
     /// `fmu.max_step` (design §10.1).
     pub const MAX_STEP: usize = 77;
     pub const COUNT: usize = 78;
-}
-
-/// The force and torque noise of the closed loop, inside the plant (off by default): the
-/// scenario's keys, so one set of settings serves a composed formation. In the table after the
-/// disturbance inputs, before `fmu.max_step`.
-pub const NOISE_PARAMETERS: [&str; 7] = [
-    "vehicle",
-    "seed",
-    "disturbance.kind",
-    "disturbance.noise_scale",
-    "disturbance.force.sigma_force",
-    "disturbance.force.sigma_torque",
-    "disturbance.force.cutoff",
-];
-
-/// The parameters of [`NOISE_PARAMETERS`] with the scenario's defaults.
-fn noise_parameters() -> Vec<ScalarVariable> {
-    let d = quadform_model::disturbance::ForceNoiseConfig::default();
-    let fixed = Variability::Fixed;
-    vec![
-        ScalarVariable::parameter("vehicle", ScalarValue::Integer(1), fixed).with_description(
-            "Which vehicle of a formation this plant is, 1 = the leader: its force and torque noise is that vehicle's stream of seed",
-        ),
-        ScalarVariable::parameter("seed", ScalarValue::Integer(1), fixed)
-            .with_description("Seed of the force and torque noise (the scenario's seed), >= 0"),
-        ScalarVariable::parameter("disturbance.kind", ScalarValue::String("nominal".into()), fixed)
-            .with_description(
-                "nominal (default): no internal noise; noise, wind or wind-strong: the closed loop's low-pass filtered force and torque noise acts on the plant in Co-Simulation, added to the force and torque inputs (advanced once per internal step; Model Exchange has none; the wind comes from the wind inputs)",
-            ),
-        ScalarVariable::parameter("disturbance.noise_scale", ScalarValue::Real(1.0), fixed)
-            .with_description("Multiplies the force and torque noise sigma, range [0, 1000]"),
-        ScalarVariable::parameter(
-            "disturbance.force.sigma_force",
-            ScalarValue::Real(d.sigma_force),
-            fixed,
-        )
-        .with_unit(Some("N"))
-        .with_description("Force noise sigma per world axis, >= 0"),
-        ScalarVariable::parameter(
-            "disturbance.force.sigma_torque",
-            ScalarValue::Real(d.sigma_torque),
-            fixed,
-        )
-        .with_unit(Some("N.m"))
-        .with_description("Torque noise sigma per body axis, >= 0"),
-        ScalarVariable::parameter("disturbance.force.cutoff", ScalarValue::Real(d.cutoff), fixed)
-            .with_unit(Some("Hz"))
-            .with_description("Cutoff frequency of the force and torque low-pass, (0, 1e6]"),
-    ]
 }
 
 /// The QuadPlant table with compiled defaults.
@@ -490,7 +441,7 @@ pub fn default_table() -> VariableTable {
                 .with_description(*desc),
         );
     }
-    vars.extend(noise_parameters());
+    vars.extend(super::noise::parameters());
     vars.extend(fmi_settings());
     debug_assert_eq!(vars.len(), pos::COUNT);
     VariableTable {
