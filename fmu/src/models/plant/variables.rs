@@ -322,9 +322,11 @@ pub mod pos {
     pub const GROUNDED: usize = 63;
     /// The disturbance inputs `force.*`, `torque.*`.
     pub const DISTURBANCE: usize = 64;
+    /// The force and torque noise settings ([`super::super::noise::PARAMETERS`]).
+    pub const NOISE: usize = 70;
     /// `fmu.max_step` (design §10.1).
-    pub const MAX_STEP: usize = 70;
-    pub const COUNT: usize = 71;
+    pub const MAX_STEP: usize = 77;
+    pub const COUNT: usize = 78;
 }
 
 /// The QuadPlant table with compiled defaults.
@@ -439,6 +441,7 @@ pub fn default_table() -> VariableTable {
                 .with_description(*desc),
         );
     }
+    vars.extend(super::noise::parameters());
     vars.extend(fmi_settings());
     debug_assert_eq!(vars.len(), pos::COUNT);
     VariableTable {
@@ -500,7 +503,10 @@ pub fn table_with_start(start: Option<&toml::Table>) -> Result<VariableTable, St
 /// default).
 pub fn start_toml(table: &VariableTable) -> Result<String, String> {
     let mut root = toml::Table::new();
-    for v in &table.vars[..pos::INPUTS] {
+    let parameters = table.vars[..pos::INPUTS]
+        .iter()
+        .chain(&table.vars[pos::NOISE..pos::MAX_STEP]);
+    for v in parameters {
         let Some(s) = &v.start else { continue };
         keypath::set_with(
             &mut root,
