@@ -350,6 +350,27 @@ pub struct TuneArgs {
     /// `weights:w1,w2[,w3]` (least weighted sum of the scaled objectives).
     #[arg(long, default_value = "knee", value_parser = parse_pick, value_name = "knee|weights:W1,W2")]
     pub pick: quadform_tune::front::Pick,
+    /// Have an external runner evaluate the search's batches (each swarm generation, each
+    /// Nelder–Mead start simplex and step): COMMAND is run once by `sh -c` and answers one
+    /// JSON line per batch, for example `python3 tools/dask/tune_batches.py --scheduler ADDR`
+    /// (a Dask cluster). The search and its checkpoint stay here; the result is identical.
+    #[arg(long, value_name = "COMMAND")]
+    pub evaluator: Option<String>,
+    /// What an evaluator's tasks run: evaluate chunk --chunk of this batch file (written by a
+    /// run with --evaluator) and write its costs to --result; nothing else is done.
+    #[arg(
+        long,
+        value_name = "BATCH.json",
+        requires = "result",
+        conflicts_with = "evaluator"
+    )]
+    pub evaluate_batch: Option<PathBuf>,
+    /// With --evaluate-batch: the chunk k/K of the batch (default 1/1, all of it).
+    #[arg(long, value_name = "k/K", requires = "evaluate_batch")]
+    pub chunk: Option<String>,
+    /// With --evaluate-batch: the result file (JSON Lines, one cost per point) to write.
+    #[arg(long, value_name = "OUT.jsonl", requires = "evaluate_batch")]
+    pub result: Option<PathBuf>,
 }
 
 fn parse_pick(s: &str) -> Result<quadform_tune::front::Pick, String> {

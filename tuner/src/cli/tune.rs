@@ -2,15 +2,18 @@
 //! ([`quadform_tune::tune`]: baselines, search, held-out validation, reports), its errors
 //! worded for the command line, and a summary (or report.json) on standard output.
 
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
 
 use crate::cli::exit::{CliError, CliResult};
 use crate::cli::TuneArgs;
+use quadform_tune::batch::Evaluate;
 use quadform_tune::error::{LibraryProblem, Refusal, TuneError};
 use quadform_tune::job::Job;
 use quadform_tune::job_file::DEFAULT_JOB;
+use quadform_tune::remote::{evaluate_chunk, Chunk, Remote};
 use quadform_tune::report::seeds_text;
 use quadform_tune::{tune, Notice, RunOptions, SearchStatus, TuneRequest};
 
@@ -129,9 +132,45 @@ fn note(n: &Notice) {
     }
 }
 
+/// `quadform tune --evaluate-batch`: one chunk of an external evaluator's batch.
+fn evaluate_batch(args: &TuneArgs, batch: &std::path::Path) -> CliResult<()> {
+    let chunk = match &args.chunk {
+        Some(c) => Chunk::parse(c)
+            .map_err(|e| CliError::usage(format!("--chunk {}: {}", e.value, e.allowed)))?,
+        None => Chunk { k: 1, of: 1 },
+    };
+    let Some(result) = &args.result else {
+        return Err(CliError::usage("--evaluate-batch needs --result OUT.jsonl"));
+    };
+    let pool = thread_pool(args.threads)?;
+    let n = pool.install(|| evaluate_chunk(batch, chunk, result))?;
+    crate::outln!(
+        "{n} evaluations of {} into {}",
+        batch.display(),
+        result.display()
+    )?;
+    Ok(())
+}
+
+/// The run's thread pool: `threads` workers, else one per core.
+fn thread_pool(threads: Option<usize>) -> CliResult<rayon::ThreadPool> {
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        if n == 0 {
+            return Err(CliError::usage("--threads 0: must be at least 1"));
+        }
+        pool = pool.num_threads(n);
+    }
+    pool.build()
+        .map_err(|e| CliError::Runtime(anyhow::anyhow!("thread pool: {e}")))
+}
+
 /// `quadform tune`.
 pub fn run(args: &TuneArgs) -> CliResult<()> {
     let began = Instant::now();
+    if let Some(batch) = &args.evaluate_batch {
+        return evaluate_batch(args, batch);
+    }
     let job = load_job(args)?;
     if args.print_job {
         // The commented built-in job when nothing overrides it, else the resolved job.
@@ -151,16 +190,18 @@ pub fn run(args: &TuneArgs) -> CliResult<()> {
             )))
         }
     };
-    let mut pool = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = args.threads {
-        if n == 0 {
-            return Err(CliError::usage("--threads 0: must be at least 1"));
+    let pool = thread_pool(args.threads)?;
+    let evaluator: Option<Arc<dyn Evaluate>> = match &args.evaluator {
+        Some(command) => {
+            let exe = std::env::current_exe().map_err(|e| {
+                CliError::Runtime(anyhow::anyhow!("--evaluator: this executable: {e}"))
+            })?;
+            let remote = Remote::new(command, &job, &args.out.join("batches"), &exe)
+                .map_err(|e| on_command_line(e, &args.out))?;
+            Some(Arc::new(remote))
         }
-        pool = pool.num_threads(n);
-    }
-    let pool = pool
-        .build()
-        .map_err(|e| CliError::Runtime(anyhow::anyhow!("thread pool: {e}")))?;
+        None => None,
+    };
     let threads = pool.current_num_threads();
     let request = TuneRequest {
         options: RunOptions {
@@ -174,6 +215,7 @@ pub fn run(args: &TuneArgs) -> CliResult<()> {
             // asked for (`--resume --write-fmu` packages it from its recorded result).
             reopen_finished: false,
             kill_after: None,
+            evaluator,
         },
         write_fmu: args.write_fmu.clone(),
         command: command_line(),

@@ -1,19 +1,20 @@
 //! The book of a search's evaluations and argmin's view of its cost: every evaluation is
-//! admitted within the budget, evaluated (a population in parallel with rayon, collected in
-//! population order), and recorded in order: the evaluation records of the checkpoint, the
+//! admitted within the budget, evaluated by the search's [`Evaluate`] one batch at a time (a
+//! population, collected in population order), and recorded in order: the evaluation records of the checkpoint, the
 //! trace and the other observers.
 
+use std::collections::VecDeque;
 use std::sync::{Mutex, MutexGuard};
 
 use argmin::core::{CostFunction, Error as ArgminError};
-use rayon::prelude::*;
 
+use crate::batch::{Evaluate, PointFn};
 use crate::checkpoint::{Records, Row};
 use crate::error::TuneError;
 use crate::observe::{Observation, Observe, Stage};
 use crate::trace::TraceWriter;
 
-type Detail = serde_json::Map<String, serde_json::Value>;
+pub(crate) type Detail = serde_json::Map<String, serde_json::Value>;
 
 /// The cost of one point, as the search sees it.
 pub struct PointCost {
@@ -108,21 +109,31 @@ pub(crate) fn lock(book: &Mutex<Book>) -> MutexGuard<'_, Book> {
 #[error("evaluation budget exhausted")]
 pub(crate) struct BudgetExhausted;
 
-/// The search's cost function as argmin sees it: admits within the budget, evaluates and
-/// records.
+/// The search's cost function as argmin sees it: admits within the budget, has the
+/// evaluator cost each batch, and records.
 pub(crate) struct Cost<'a> {
-    /// Cost of clamp(u) (see [`crate::search::Search`]).
-    pub(crate) eval: &'a (dyn Fn(&[f64]) -> PointCost + Sync),
+    /// Cost of clamp(u) in this process (see [`crate::search::Search`]).
+    pub(crate) eval: &'a PointFn<'a>,
+    /// Who evaluates the batches (this process, or an external runner).
+    pub(crate) evaluator: &'a dyn Evaluate,
     /// Replaces a non-finite cost.
     pub(crate) penalty: f64,
     pub(crate) book: &'a Mutex<Book>,
     pub(crate) bounds_weight: f64,
+    /// Costs evaluated ahead as one batch (the Nelder–Mead start simplex), taken in order by
+    /// the single-point calls that ask for exactly these points.
+    pub(crate) ahead: Mutex<VecDeque<(Vec<f64>, (f64, Detail))>>,
 }
 
 fn clamp01(u: &[f64]) -> Vec<f64> {
     u.iter()
         .map(|&x| if x.is_nan() { 0.5 } else { x.clamp(0.0, 1.0) })
         .collect()
+}
+
+/// Bitwise equality of two points.
+fn same(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 impl Cost<'_> {
@@ -135,14 +146,51 @@ impl Cost<'_> {
         Ok(())
     }
 
-    fn evaluate(&self, u: &[f64]) -> (f64, Detail) {
-        let e = (self.eval)(u);
-        let c = if e.cost.is_finite() {
-            e.cost
-        } else {
-            self.penalty
-        };
-        (c, e.detail)
+    /// The evaluator's costs of `points` (already clamped), non-finite ones replaced.
+    fn evaluate(&self, points: &[Vec<f64>]) -> Result<Vec<(f64, Detail)>, TuneError> {
+        let first = lock(self.book).rows.len() as u64;
+        let costs = self.evaluator.costs(first, points, self.eval)?;
+        if costs.len() != points.len() {
+            return Err(TuneError::Runtime(format!(
+                "the evaluator returned {} costs for a batch of {}",
+                costs.len(),
+                points.len()
+            )));
+        }
+        Ok(costs
+            .into_iter()
+            .map(|e| {
+                let c = if e.cost.is_finite() {
+                    e.cost
+                } else {
+                    self.penalty
+                };
+                (c, e.detail)
+            })
+            .collect())
+    }
+
+    /// Evaluates `points` now as one batch, to be taken by the single-point calls that follow
+    /// (in this order) instead of one batch each.
+    pub(crate) fn evaluate_ahead(&self, points: &[Vec<f64>]) -> Result<(), TuneError> {
+        let points: Vec<Vec<f64>> = points.iter().map(|u| clamp01(u)).collect();
+        let results = self.evaluate(&points)?;
+        let mut ahead = self.ahead.lock().unwrap_or_else(|p| p.into_inner());
+        ahead.clear();
+        ahead.extend(points.into_iter().zip(results));
+        Ok(())
+    }
+
+    /// The cost evaluated ahead for `u`, if it is the next one.
+    fn take_ahead(&self, u: &[f64]) -> Option<(f64, Detail)> {
+        let mut ahead = self.ahead.lock().unwrap_or_else(|p| p.into_inner());
+        match ahead.front() {
+            Some((v, _)) if same(v, u) => ahead.pop_front().map(|(_, r)| r),
+            _ => {
+                ahead.clear();
+                None
+            }
+        }
     }
 
     fn record(&self, points: Vec<Vec<f64>>, results: Vec<(f64, Detail)>) {
@@ -167,13 +215,16 @@ impl CostFunction for Cost<'_> {
         let uc = clamp01(u);
         let outside: f64 = u.iter().zip(&uc).map(|(a, b)| (a - b) * (a - b)).sum();
         let outside = if outside.is_finite() { outside } else { 1.0 };
-        let r = self.evaluate(&uc);
+        let r = match self.take_ahead(&uc) {
+            Some(r) => r,
+            None => self.evaluate(std::slice::from_ref(&uc))?.remove(0),
+        };
         let c = r.0;
         self.record(vec![uc], vec![r]);
         Ok(c + self.bounds_weight * outside)
     }
 
-    /// The swarm's population, evaluated in parallel and recorded in order.
+    /// The swarm's population: one batch, recorded in order.
     fn bulk_cost<P>(&self, params: &[P]) -> Result<Vec<f64>, ArgminError>
     where
         P: std::borrow::Borrow<Vec<f64>> + argmin::core::SyncAlias,
@@ -182,7 +233,7 @@ impl CostFunction for Cost<'_> {
     {
         self.admit(params.len())?;
         let points: Vec<Vec<f64>> = params.iter().map(|p| clamp01(p.borrow())).collect();
-        let results: Vec<_> = points.par_iter().map(|u| self.evaluate(u)).collect();
+        let results = self.evaluate(&points)?;
         let costs = results.iter().map(|r| r.0).collect();
         self.record(points, results);
         Ok(costs)

@@ -11,6 +11,8 @@
 //! - [`pareto`]: NSGA-II as an argmin solver, dominance, fronts and the hypervolume.
 //! - [`objective`]: run sets, normalisation, penalties; [`figures`]: per-run figures (rmse,
 //!   iae, ise, itae) shared by both backends; [`fmu_backend`]: the `fmu:PATH` backend.
+//! - [`batch`]: the seam where the search hands batches of candidates to an evaluator (rayon
+//!   here); [`remote`]: an external batch runner (a Dask cluster) and its tasks' side.
 //! - [`search`]: the search loop (argmin particle swarm + Nelder–Mead, budget, time limit);
 //!   [`checkpoint`]: its checkpoint file and resume rules; [`observe`]: what watches it, the
 //!   JSONL [`trace`] and the [`progress`] bar.
@@ -21,6 +23,7 @@
 //! - [`write_fmu`]: a QuadFormation.fmu with the tuned start values.
 //! - [`error`]: what can fail, typed.
 
+pub mod batch;
 mod book;
 pub mod checkpoint;
 pub mod constraint;
@@ -38,6 +41,7 @@ pub mod observe;
 pub mod pareto;
 mod phases;
 pub mod progress;
+pub mod remote;
 pub mod report;
 pub mod run;
 pub mod search;

@@ -1,6 +1,7 @@
 //! The solvers' phases (design §11): the initial population and argmin's particle swarm, then
 //! Nelder–Mead from the best points at least `separation` apart, each start with an equal share
-//! of the budget left. One step is one iteration (or one phase change); the phase, solver
+//! of the budget left. Each swarm generation is one batch of evaluations, so is each start
+//! simplex; the Nelder–Mead steps after it are one point each (each depends on the last). One step is one iteration (or one phase change); the phase, solver
 //! states included, is what a checkpoint holds.
 //!
 //! The initial population is the start point plus uniform random points (ChaCha8, stream 1),
@@ -100,8 +101,13 @@ fn simplex(x0: &[f64], h: f64) -> Vec<Vec<f64>> {
     s
 }
 
+/// A solver's error as the tuner's: an evaluator's failure passed through the solver as it
+/// was, anything else as the solver's.
 pub(crate) fn argmin_err(e: ArgminError) -> TuneError {
-    TuneError::Runtime(format!("solver: {e}"))
+    match e.downcast::<TuneError>() {
+        Ok(e) => e,
+        Err(e) => TuneError::Runtime(format!("solver: {e}")),
+    }
 }
 
 /// The two solvers of one search, advanced one iteration at a time.
@@ -236,7 +242,12 @@ impl Stepper<'_> {
         }
         self.polish_stage(cap);
         let so = self.solver;
-        let mut nm: Nm = NelderMead::new(simplex(&starts[k], so.nm_step))
+        // The start simplex is known before argmin asks for its vertices one by one: one batch.
+        let vertices = simplex(&starts[k], so.nm_step);
+        if let Some(cost) = self.problem.problem.as_ref() {
+            cost.evaluate_ahead(&vertices)?;
+        }
+        let mut nm: Nm = NelderMead::new(vertices)
             .with_sd_tolerance(so.nm_tolerance)
             .map_err(argmin_err)?;
         let (mut st, _) = nm

@@ -17,8 +17,8 @@ use std::time::Instant;
 use quadform_model::Scenario;
 use quadform_output::{DirLock, LockError};
 
+use crate::batch::CandidateCost;
 use crate::checkpoint::{self, JobFiles, ResumePolicy, SearchStatus};
-use crate::constraint::merit;
 use crate::error::{Refusal, TuneError};
 use crate::front::{self, Front, Pick};
 use crate::identity::job_hash;
@@ -26,7 +26,7 @@ use crate::job::Job;
 use crate::objective::{Engine, Objective, SimObjective};
 use crate::phases::Phase;
 use crate::report::{self, Comparison, Report};
-use crate::search::{optimize, Outcome, PointCost, RunOptions, Search, SearchPlan};
+use crate::search::{optimize, Outcome, RunOptions, Search, SearchPlan};
 use crate::space::Space;
 use crate::uncertainty::{RobustObjective, RobustReport, Stream};
 use crate::write_fmu::FmuTarget;
@@ -242,6 +242,13 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
     let base = search_base(job)?;
     let hash = job_hash(job, &base);
     let front_job = !job.objectives.is_empty();
+    if front_job && request.options.evaluator.is_some() {
+        return Err(TuneError::Runtime(
+            "a job with `objectives` (a Pareto front) evaluates its generations in this \
+             process; an external evaluator runs single-objective jobs"
+                .into(),
+        ));
+    }
     let done = reported(out, &hash, front_job);
     let mut options = request.options.clone();
     options.reopen_finished |= request.write_fmu.is_some() || !done;
@@ -286,8 +293,7 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
         Some(p) => Some(FmuTarget::prepare(p, &engine, &base)?),
         None => None,
     };
-    let training = SimObjective::new(job, &engine, &base, &job.training)?;
-    let robust = RobustObjective::new(job, &engine, &base, &job.training, Stream::Training)?;
+    let (training, robust) = training_objectives(job, &engine, &base)?;
     let objective: &dyn Objective = match &robust {
         Some(r) => r,
         None => &training,
@@ -411,6 +417,18 @@ fn write_front(out: &Path, f: &Front, title: &str) -> Result<(), TuneError> {
     .map_err(|e| TuneError::io(&png, e))
 }
 
+/// What the search of `job` minimises on its training runs: the baseline-normalised cost and,
+/// with `[uncertainty]`, the robust cost over the sampled plants (which the search then uses).
+pub fn training_objectives(
+    job: &Job,
+    engine: &Engine,
+    base: &Scenario,
+) -> Result<(SimObjective, Option<RobustObjective>), TuneError> {
+    let training = SimObjective::new(job, engine, base, &job.training)?;
+    let robust = RobustObjective::new(job, engine, base, &job.training, Stream::Training)?;
+    Ok((training, robust))
+}
+
 /// The scenario the search perturbs: the job's base with its controller.
 pub fn search_base(job: &Job) -> Result<Scenario, TuneError> {
     let mut base = job.base_scenario()?;
@@ -428,31 +446,13 @@ pub fn tune_with(
 ) -> Result<(Space, Outcome), TuneError> {
     let base = search_base(job)?;
     let space = job.space(&base)?;
-    let eval = |u: &[f64]| {
-        let cand = space.apply(&base, u);
-        let e = objective.evaluate(&cand);
-        let mut detail = serde_json::Map::new();
-        detail.insert("params".into(), serde_json::json!(space.named(u)));
-        if !e.scenarios.is_empty() {
-            let m: serde_json::Map<String, serde_json::Value> = e
-                .scenarios
-                .iter()
-                .map(|(k, v)| (k.clone(), serde_json::json!(v)))
-                .collect();
-            detail.insert("scenarios".into(), serde_json::Value::Object(m));
-        }
-        detail.insert("failures".into(), e.failures.into());
-        let violation = e.violation();
-        if !e.constraints.is_empty() {
-            // The trace's `cost` is the merit the search ranks by; the objective beside it.
-            detail.insert("objective".into(), e.cost.into());
-            detail.insert("violation".into(), violation.into());
-        }
-        PointCost {
-            cost: merit(e.cost, violation, job.cost.penalty),
-            detail,
-        }
+    let candidate = CandidateCost {
+        job,
+        space: &space,
+        base: &base,
+        objective,
     };
+    let eval = |u: &[f64]| candidate.cost(u);
     let search = Search {
         dim: space.dim(),
         start: space.start(),

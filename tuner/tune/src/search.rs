@@ -9,8 +9,9 @@
 //! the trace, the progress bar).
 //!
 //! - Swarm: `ParticleSwarm` with a seeded ChaCha8 generator (serialisable). Each iteration's
-//!   population is evaluated in parallel with rayon; results are collected and recorded in
-//!   population order, so the outcome does not depend on the thread count.
+//!   population is one batch for the evaluator ([`crate::batch`]: rayon here, or an external
+//!   runner); results are recorded in population order, so the outcome depends neither on the
+//!   thread count nor on where the batch ran.
 //! - Polish: `NelderMead` from the best evaluated points at least `separation` apart. It
 //!   evaluates clamp(u) and adds `bounds_weight·|u − clamp(u)|²`; the budget is a hard cap.
 //! - Checkpoint: after an iteration (at most every `checkpoint_interval`, always at a phase
@@ -18,13 +19,14 @@
 //!   uninterrupted run's bit for bit.
 
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use argmin::core::Problem;
 use quadform_model::ConfigError;
 use serde::Serialize;
 
+use crate::batch::{Evaluate, PointFn, Rayon};
 pub use crate::book::PointCost;
 use crate::book::{lock, Book, Cost};
 use crate::checkpoint::{
@@ -42,8 +44,9 @@ pub struct Search<'a> {
     pub dim: usize,
     /// Where the swarm's first particle starts (the base configuration).
     pub start: Vec<f64>,
-    /// Cost of clamp(u); must be deterministic. Non-finite costs are replaced by `penalty`.
-    pub eval: &'a (dyn Fn(&[f64]) -> PointCost + Sync),
+    /// Cost of clamp(u) in this process; must be deterministic. Non-finite costs are replaced
+    /// by `penalty`. [`RunOptions::evaluator`] decides where it is computed.
+    pub eval: &'a PointFn<'a>,
     pub penalty: f64,
 }
 
@@ -82,6 +85,9 @@ pub struct RunOptions {
     /// brings the count to at least this many has been written to the trace (before the
     /// iteration's checkpoint).
     pub kill_after: Option<u64>,
+    /// Who evaluates the batches (`None`: this process, [`Rayon`]); the result does not
+    /// depend on it.
+    pub evaluator: Option<Arc<dyn Evaluate>>,
 }
 
 /// The result of a search.
@@ -185,9 +191,11 @@ pub fn optimize(
         book: &book,
         problem: Problem::new(Cost {
             eval: search.eval,
+            evaluator: opts.evaluator.as_deref().unwrap_or(&Rayon),
             penalty: search.penalty,
             book: &book,
             bounds_weight: so.bounds_weight,
+            ahead: Mutex::default(),
         }),
         swarm_iters: swarm_budget / np - 1,
         swarm_evaluations: ck.swarm_evaluations,

@@ -1,0 +1,185 @@
+"""`quadform tune --evaluator` with tools/dask/tune_batches.py on a Dask LocalCluster of two
+worker processes on 127.0.0.1, against the same job run in one process.
+
+Oracle: the single-process run of the same job (`quadform tune` without --evaluator). Where the
+candidates' costs are computed must not change a bit of the search, so the trace, the
+checkpoint and the report (less its wall time and command line) must be byte-identical — also
+when a worker is killed in the middle of a batch (its chunk reruns on the other worker) and when
+the run is stopped by its time limit and resumed. A job with a Pareto front is refused.
+
+quadform is `$QUADFORM_BIN` (tests/run exports the release binary), else `cargo run --release`.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from dask.distributed import Client, LocalCluster
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tests" / "python"))
+from helpers import quadform_cmd  # noqa: E402
+
+QUADFORM = quadform_cmd()
+RUNNER = ROOT / "tools" / "dask" / "tune_batches.py"
+
+# Two free gains, 1 s runs: 3 swarm generations of 4 (12 evaluations), then Nelder–Mead (a
+# start simplex of 3, then single steps) up to 22 evaluations.
+JOB = """\
+max_evals = 22
+seed = 9
+[training]
+scenarios = ["nominal", "noise"]
+seeds = [5]
+duration = 1.0
+[validation]
+seeds = [7]
+duration = 1.0
+[solver]
+particles = 4
+pso_fraction = 0.6
+[params.z]
+kp_min = [0.3, 4.0]
+kd_min = [0.5, 5.0]
+"""
+
+# Report fields that say how and how fast the run went, not what it found.
+VOLATILE = {"wall_time_s", "search_time_s", "evaluations_per_second", "command", "threads", "files", "resumed_at"}
+
+# Runs the real quadform; the first task of chunk 1 of the second swarm generation kills the Dask
+# worker running it (its parent process) and leaves no result, so the scheduler reruns the chunk
+# on the other worker. (The workers' environment is the cluster's: the settings are written in.)
+KILLER = """\
+import json, os, signal, subprocess, sys, time
+from pathlib import Path
+
+MARKERS = @MARKERS@
+REAL = @REAL@
+
+args = sys.argv[1:]
+batch = Path(args[args.index("--evaluate-batch") + 1])
+chunk = args[args.index("--chunk") + 1]
+markers = Path(MARKERS)
+first = json.loads(batch.read_text())["first"]
+marker = markers / f"killed-{first}-{chunk.replace('/', '-of-')}"
+if first == 4 and chunk.startswith("1/") and not marker.exists():
+    marker.write_text(str(os.getppid()))
+    os.kill(os.getppid(), signal.SIGKILL)
+    time.sleep(5)
+    sys.exit(1)
+(markers / f"ran-{first}-{chunk.replace('/', '-of-')}-{os.getppid()}").touch()
+sys.exit(subprocess.run([*REAL, *args]).returncode)
+"""
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as c:
+        assert c.scheduler_address.startswith("tcp://127.0.0.1:")
+        yield c
+
+
+def tune(job: Path, out: Path, *extra: str, env: dict | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [*QUADFORM, "tune", "--job", str(job), "--out", str(out), "--json", *extra],
+        capture_output=True, text=True, timeout=300, env=env,
+    )
+
+
+def evaluator(cluster, *extra: str) -> str:
+    return shlex.join([sys.executable, str(RUNNER), "--scheduler", cluster.scheduler_address, *extra])
+
+
+def outcome(out: Path) -> dict:
+    """What must be identical: the trace, checkpoint and evaluation records byte for byte, the
+    report less its VOLATILE fields, tuned.toml less its reproduce-with line."""
+    (trace,) = out.glob("trace-*.jsonl")
+    (checkpoint,) = out.glob("checkpoint-*.bin")
+    (records,) = out.glob("evaluations-*.bin")
+
+    def strip(v):
+        if isinstance(v, dict):
+            return {k: strip(x) for k, x in v.items() if k not in VOLATILE}
+        if isinstance(v, list):
+            return [strip(x) for x in v]
+        return v
+
+    toml = [l for l in (out / "tuned.toml").read_text().splitlines() if "quadform tune" not in l]
+    return {
+        "trace": trace.read_bytes(),
+        "checkpoint": checkpoint.read_bytes(),
+        "records": records.read_bytes(),
+        "report": strip(json.loads((out / "report.json").read_text())),
+        "tuned.toml": toml,
+    }
+
+
+@pytest.fixture(scope="module")
+def local(tmp_path_factory) -> tuple[Path, dict]:
+    tmp = tmp_path_factory.mktemp("local")
+    job = tmp / "job.toml"
+    job.write_text(JOB)
+    done = tune(job, tmp / "out")
+    assert done.returncode == 0, done.stderr
+    return job, outcome(tmp / "out")
+
+
+def test_cluster_run_is_the_local_run(cluster, local, tmp_path: Path) -> None:
+    job, want = local
+    out = tmp_path / "out"
+    done = tune(job, out, "--evaluator", evaluator(cluster))
+    assert done.returncode == 0, done.stderr
+    got = outcome(out)
+    assert got["report"]["evaluations"] == 22
+    assert got == want
+    # The batches' files are gone once their costs are read.
+    assert list((out / "batches").iterdir()) == []
+
+
+def test_a_worker_killed_mid_batch_changes_nothing(cluster, local, tmp_path: Path) -> None:
+    job, want = local
+    markers = tmp_path / "markers"
+    markers.mkdir()
+    killer = tmp_path / "killer.py"
+    killer.write_text(KILLER.replace("@MARKERS@", repr(str(markers))).replace("@REAL@", repr(QUADFORM)))
+    before = set(Client(cluster).scheduler_info()["workers"])
+    done = tune(job, tmp_path / "out", "--evaluator", evaluator(cluster, "--quadform", f"{sys.executable} {killer}"))
+    assert done.returncode == 0, done.stderr
+    (killed,) = markers.glob("killed-*")
+    assert killed.name == "killed-4-1-of-2"
+    # The killed worker's chunk ran again, in another (living) worker process.
+    reran = [m for m in markers.glob("ran-4-1-of-2-*")]
+    assert len(reran) == 1 and reran[0].name.rsplit("-", 1)[1] != killed.read_text()
+    assert outcome(tmp_path / "out") == want
+    # The nanny has replaced the killed worker: two workers, one of them new.
+    client = Client(cluster)
+    client.wait_for_workers(2, timeout=60)
+    assert set(client.scheduler_info()["workers"]) != before
+
+
+def test_stopped_and_resumed_on_the_cluster_is_the_local_run(cluster, local, tmp_path: Path) -> None:
+    job, want = local
+    out = tmp_path / "out"
+    first = tune(job, out, "--evaluator", evaluator(cluster), "--time-limit", "0.01")
+    assert first.returncode == 0, first.stderr
+    stopped = json.loads(first.stdout)
+    assert stopped["status"] == "stopped" and stopped["evaluations"] < 22, stopped
+    rest = tune(job, out, "--evaluator", evaluator(cluster), "--resume")
+    assert rest.returncode == 0, rest.stderr
+    assert outcome(out) == want
+
+
+def test_a_front_job_is_refused(cluster, tmp_path: Path) -> None:
+    job = tmp_path / "job.toml"
+    job.write_text(JOB.replace("max_evals = 22\n", 'max_evals = 22\nobjectives = ["rmse", "effort.energy"]\n'))
+    done = tune(job, tmp_path / "out", "--evaluator", evaluator(cluster))
+    assert done.returncode != 0
+    assert "objectives" in done.stderr and "external evaluator" in done.stderr, done.stderr
