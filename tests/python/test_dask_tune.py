@@ -3,9 +3,10 @@ worker processes on 127.0.0.1, against the same job run in one process.
 
 Oracle: the single-process run of the same job (`quadform tune` without --evaluator). Where the
 candidates' costs are computed must not change a bit of the search, so the trace, the
-checkpoint and the report (less its wall time and command line) must be byte-identical — also
-when a worker is killed in the middle of a batch (its chunk reruns on the other worker) and when
-the run is stopped by its time limit and resumed. A job with a Pareto front is refused.
+checkpoint, the evaluation records and the report (less its timings, paths and command line)
+must be identical — also when a worker is killed in the middle of a batch (its chunk reruns on
+the other worker) and when the run is stopped by its time limit and resumed, in this process
+and on the cluster. A job with a Pareto front is refused.
 
 quadform is `$QUADFORM_BIN` (tests/run exports the release binary), else `cargo run --release`.
 """
@@ -13,7 +14,6 @@ quadform is `$QUADFORM_BIN` (tests/run exports the release binary), else `cargo 
 from __future__ import annotations
 
 import json
-import os
 import shlex
 import subprocess
 import sys
@@ -165,15 +165,25 @@ def test_a_worker_killed_mid_batch_changes_nothing(cluster, local, tmp_path: Pat
     assert set(client.scheduler_info()["workers"]) != before
 
 
-def test_stopped_and_resumed_on_the_cluster_is_the_local_run(cluster, local, tmp_path: Path) -> None:
+def test_stopped_and_resumed_here_and_on_the_cluster_is_the_local_run(cluster, local, tmp_path: Path) -> None:
     job, want = local
     out = tmp_path / "out"
-    first = tune(job, out, "--evaluator", evaluator(cluster), "--time-limit", "0.01")
-    assert first.returncode == 0, first.stderr
-    stopped = json.loads(first.stdout)
-    assert stopped["status"] == "stopped" and stopped["evaluations"] < 22, stopped
+    # On the cluster until the time limit, one more iteration in this process, the rest on the
+    # cluster again: the driver's checkpoint is the same whoever evaluated.
+    counts = []
+    for extra in (
+        ["--evaluator", evaluator(cluster), "--time-limit", "0.01"],
+        ["--resume", "--time-limit", "0.01"],
+    ):
+        done = tune(job, out, *extra)
+        assert done.returncode == 0, done.stderr
+        stopped = json.loads(done.stdout)
+        assert stopped["status"] == "stopped", stopped
+        counts.append(stopped["evaluations"])
+    assert 0 < counts[0] < counts[1] < 22, counts
     rest = tune(job, out, "--evaluator", evaluator(cluster), "--resume")
     assert rest.returncode == 0, rest.stderr
+    assert json.loads(rest.stdout)["resumed_at"] == counts[1]
     assert outcome(out) == want
 
 

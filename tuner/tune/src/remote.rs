@@ -439,3 +439,34 @@ pub fn evaluate_chunk(batch: &Path, chunk: Chunk, result: &Path) -> Result<usize
     quadform_output::write(result, lines.concat()).map_err(|e| TuneError::io(result, e))?;
     Ok(range.len())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Oracle: brute force. For every batch length and chunk count, the chunks in order are
+    /// 0..len exactly once each, and their sizes differ by at most one.
+    #[test]
+    fn chunks_partition_a_batch_evenly() {
+        for len in 0..40 {
+            for of in 1..=len + 3 {
+                let ranges: Vec<_> = (1..=of).map(|k| Chunk { k, of }.range(len)).collect();
+                let all: Vec<usize> = ranges.iter().cloned().flatten().collect();
+                assert_eq!(all, (0..len).collect::<Vec<_>>(), "len {len}, {of} chunks");
+                let sizes: Vec<usize> = ranges.iter().map(|r| r.len()).collect();
+                let (lo, hi) = (sizes.iter().min().unwrap(), sizes.iter().max().unwrap());
+                assert!(hi - lo <= 1, "len {len}, {of} chunks: sizes {sizes:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_chunk_outside_its_count_is_refused_naming_it() {
+        assert_eq!(Chunk::parse("2/3").unwrap(), Chunk { k: 2, of: 3 });
+        for bad in ["0/2", "3/2", "1/0", "2", "a/b", "-1/2", ""] {
+            let e = Chunk::parse(bad).unwrap_err();
+            assert_eq!((e.field.as_str(), e.value.as_str()), ("chunk", bad));
+            assert!(e.allowed.contains("1 <= k <= K"), "{}", e.allowed);
+        }
+    }
+}
