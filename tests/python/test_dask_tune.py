@@ -151,7 +151,7 @@ def test_a_worker_killed_mid_batch_changes_nothing(cluster, local, tmp_path: Pat
     killer = tmp_path / "killer.py"
     killer.write_text(KILLER.replace("@MARKERS@", repr(str(markers))).replace("@REAL@", repr(QUADFORM)))
     before = set(Client(cluster).scheduler_info()["workers"])
-    done = tune(job, tmp_path / "out", "--evaluator", evaluator(cluster, "--quadform", f"{sys.executable} {killer}"))
+    done = tune(job, tmp_path / "out", "--evaluator", evaluator(cluster, "--quadform", f"{sys.executable} {killer}", "--task-threads", "1"))
     assert done.returncode == 0, done.stderr
     (killed,) = markers.glob("killed-*")
     assert killed.name == "killed-4-1-of-2"

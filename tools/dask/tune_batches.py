@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shlex
 import subprocess
 import sys
@@ -48,9 +49,12 @@ def chunk_path(batch: Path, k: int, n: int) -> Path:
     return batch.with_name(f"{batch.stem}.chunk-{k}-of-{n}.jsonl")
 
 
-def chunk_command(quadform: Sequence[str], batch: Path, k: int, n: int, result: Path) -> list[str]:
-    """The command that evaluates chunk k of n of a batch."""
-    return [*quadform, "tune", "--evaluate-batch", str(batch), "--chunk", f"{k}/{n}", "--result", str(result)]
+def chunk_command(
+    quadform: Sequence[str], batch: Path, k: int, n: int, result: Path, threads: int | None = None
+) -> list[str]:
+    """The command that evaluates chunk k of n of a batch (on `threads` threads, default all)."""
+    cmd = [*quadform, "tune", "--evaluate-batch", str(batch), "--chunk", f"{k}/{n}", "--result", str(result)]
+    return cmd if threads is None else [*cmd, "--threads", str(threads)]
 
 
 def failure(e: subprocess.CalledProcessError) -> str:
@@ -61,15 +65,25 @@ def failure(e: subprocess.CalledProcessError) -> str:
 class Runner:
     """Evaluates batches on a Dask client."""
 
-    def __init__(self, client, quadform: Sequence[str] | None = None, chunks: int | None = None, retries: int = 2):
+    def __init__(
+        self,
+        client,
+        quadform: Sequence[str] | None = None,
+        chunks: int | None = None,
+        retries: int = 2,
+        task_threads: int | None = None,
+    ):
         if chunks is not None and chunks < 1:
             raise ValueError(f"chunks = {chunks}: must be >= 1")
+        if task_threads is not None and task_threads < 1:
+            raise ValueError(f"task_threads = {task_threads}: must be >= 1")
         if retries < 0:
             raise ValueError(f"retries = {retries}: must be >= 0")
         self.client = client
         self.quadform = list(quadform) if quadform is not None else None
         self.chunks = chunks
         self.retries = retries
+        self.task_threads = task_threads
         self.run = uuid.uuid4().hex[:12]  # task keys unique to this runner on a shared scheduler
 
     def slots(self) -> int:
@@ -90,7 +104,7 @@ class Runner:
         futures = [
             self.client.submit(
                 subprocess.run,
-                chunk_command(quadform, batch, k, n, result),
+                chunk_command(quadform, batch, k, n, result, self.task_threads),
                 capture_output=True,
                 text=True,
                 check=True,
@@ -121,17 +135,23 @@ class Runner:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    from dask.distributed import Client, LocalCluster
-
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--scheduler", help="Dask scheduler address; default: a LocalCluster on 127.0.0.1")
     p.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes (default 2)")
     p.add_argument("--chunks", type=int, help="tasks per batch (default: the cluster's worker threads)")
     p.add_argument("--retries", type=int, default=2, help="retries of a failed chunk (default 2)")
     p.add_argument("--quadform", help="the quadform command line the tasks run (default: the driver's)")
+    p.add_argument("--task-threads", type=int, help="threads of each task's quadform (default: all cores)")
     args = p.parse_args(argv)
-    # Standard output carries the answers only: anything else printed goes to standard error.
-    answers, sys.stdout = sys.stdout, sys.stderr
+    from dask.distributed import Client, LocalCluster  # after the usage check: a slow import
+
+    # Standard output carries the answers only, on a descriptor of its own that no child
+    # process inherits; descriptor 1 (and whatever the cluster's processes print) goes to
+    # standard error.
+    sys.stdout.flush()
+    answers = os.fdopen(os.dup(1), "w")
+    os.dup2(2, 1)
+    sys.stdout = sys.stderr
     cluster = None
     try:
         if args.scheduler is None:
@@ -149,7 +169,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             client = Client(args.scheduler)
         try:
             quadform = shlex.split(args.quadform) if args.quadform else None
-            Runner(client, quadform=quadform, chunks=args.chunks, retries=args.retries).serve(sys.stdin, answers)
+            runner = Runner(
+                client, quadform=quadform, chunks=args.chunks, retries=args.retries, task_threads=args.task_threads
+            )
+            runner.serve(sys.stdin, answers)
         finally:
             client.close()
     except (ValueError, OSError) as e:

@@ -14,6 +14,7 @@
 //! the point, so any process that reads the same job computes the same bits.
 
 use std::fmt;
+use std::panic::RefUnwindSafe;
 
 use quadform_model::Scenario;
 use rayon::prelude::*;
@@ -28,8 +29,9 @@ use crate::space::Space;
 /// The cost of one point of the box [0, 1]^n, in this process.
 pub type PointFn<'a> = dyn Fn(&[f64]) -> PointCost + Sync + 'a;
 
-/// What evaluates the search's batches.
-pub trait Evaluate: Send + Sync + fmt::Debug {
+/// What evaluates the search's batches (unwind-safe: a run may be caught as a kill would stop
+/// it, and its evaluator is left as it was).
+pub trait Evaluate: Send + Sync + RefUnwindSafe + fmt::Debug {
     /// The costs of `points` (clamped into the box), in their order; `first` is the evaluation
     /// number of `points[0]`. `local` is the cost function of this process: an evaluator either
     /// calls it or computes the same function elsewhere (bit for bit). An error ends the search

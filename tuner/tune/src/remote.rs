@@ -175,7 +175,16 @@ impl Remote {
         TuneError::Runtime(format!("evaluator `{}`: {what}", self.command))
     }
 
+    /// Starts the runner, first removing what earlier runs of this job left in the batch
+    /// directory (a killed driver's batches; the run holds the output directory's lock now).
     fn spawn(&self) -> Result<Runner, TuneError> {
+        let prefix = format!("batch-{}-", self.job_hash);
+        let entries = std::fs::read_dir(&self.dir).map_err(|e| TuneError::io(&self.dir, e))?;
+        for e in entries.flatten() {
+            if e.file_name().to_string_lossy().starts_with(&prefix) {
+                remove(&e.path());
+            }
+        }
         let mut child = Command::new("sh")
             .arg("-c")
             .arg(&self.command)
