@@ -16,6 +16,9 @@ use crate::trace::TraceWriter;
 
 pub(crate) type Detail = serde_json::Map<String, serde_json::Value>;
 
+/// A point's finite cost and its trace detail.
+type Scored = (f64, Detail);
+
 /// The cost of one point, as the search sees it.
 pub struct PointCost {
     /// Finite cost.
@@ -122,7 +125,7 @@ pub(crate) struct Cost<'a> {
     pub(crate) bounds_weight: f64,
     /// Costs evaluated ahead as one batch (the Nelder–Mead start simplex), taken in order by
     /// the single-point calls that ask for exactly these points.
-    pub(crate) ahead: Mutex<VecDeque<(Vec<f64>, (f64, Detail))>>,
+    pub(crate) ahead: Mutex<VecDeque<(Vec<f64>, Scored)>>,
 }
 
 fn clamp01(u: &[f64]) -> Vec<f64> {
@@ -147,7 +150,7 @@ impl Cost<'_> {
     }
 
     /// The evaluator's costs of `points` (already clamped), non-finite ones replaced.
-    fn evaluate(&self, points: &[Vec<f64>]) -> Result<Vec<(f64, Detail)>, TuneError> {
+    fn evaluate(&self, points: &[Vec<f64>]) -> Result<Vec<Scored>, TuneError> {
         let first = lock(self.book).rows.len() as u64;
         let costs = self.evaluator.costs(first, points, self.eval)?;
         if costs.len() != points.len() {
@@ -182,7 +185,7 @@ impl Cost<'_> {
     }
 
     /// The cost evaluated ahead for `u`, if it is the next one.
-    fn take_ahead(&self, u: &[f64]) -> Option<(f64, Detail)> {
+    fn take_ahead(&self, u: &[f64]) -> Option<Scored> {
         let mut ahead = self.ahead.lock().unwrap_or_else(|p| p.into_inner());
         match ahead.front() {
             Some((v, _)) if same(v, u) => ahead.pop_front().map(|(_, r)| r),
