@@ -135,12 +135,16 @@ def local(tmp_path_factory) -> tuple[Path, dict]:
 def test_cluster_run_is_the_local_run(cluster, local, tmp_path: Path) -> None:
     job, want = local
     out = tmp_path / "out"
+    # What a killed driver of this job left: a stale chunk result, with a wrong cost.
+    (out / "batches").mkdir(parents=True)
+    stale = out / "batches" / f"batch-{want['report']['job_hash']}-12.chunk-1-of-2.jsonl"
+    stale.write_text('{"eval": 12, "cost": 0.0}\n')
     done = tune(job, out, "--evaluator", evaluator(cluster))
     assert done.returncode == 0, done.stderr
     got = outcome(out)
     assert got["report"]["evaluations"] == 22
     assert got == want
-    # The batches' files are gone once their costs are read.
+    # The batches' files (and the leftover) are gone once their costs are read.
     assert list((out / "batches").iterdir()) == []
 
 

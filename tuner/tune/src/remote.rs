@@ -26,6 +26,7 @@ use std::fmt;
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 
 use quadform_model::ConfigError;
@@ -130,6 +131,8 @@ pub struct Remote {
     quadform: PathBuf,
     cwd: PathBuf,
     runner: Mutex<Option<Runner>>,
+    /// Whether the batch directory has been swept of this job's leftovers.
+    swept: AtomicBool,
 }
 
 struct Runner {
@@ -168,6 +171,7 @@ impl Remote {
             quadform: quadform.to_path_buf(),
             cwd,
             runner: Mutex::new(None),
+            swept: AtomicBool::new(false),
         })
     }
 
@@ -175,9 +179,12 @@ impl Remote {
         TuneError::Runtime(format!("evaluator `{}`: {what}", self.command))
     }
 
-    /// Starts the runner, first removing what earlier runs of this job left in the batch
-    /// directory (a killed driver's batches; the run holds the output directory's lock now).
-    fn spawn(&self) -> Result<Runner, TuneError> {
+    /// Removes what earlier runs of this job left in the batch directory (a killed driver's
+    /// batches), once, before the first batch (when the run holds the output directory's lock).
+    fn sweep(&self) -> Result<(), TuneError> {
+        if self.swept.swap(true, Ordering::SeqCst) {
+            return Ok(());
+        }
         let prefix = format!("batch-{}-", self.job_hash);
         let entries = std::fs::read_dir(&self.dir).map_err(|e| TuneError::io(&self.dir, e))?;
         for e in entries.flatten() {
@@ -185,6 +192,10 @@ impl Remote {
                 remove(&e.path());
             }
         }
+        Ok(())
+    }
+
+    fn spawn(&self) -> Result<Runner, TuneError> {
         let mut child = Command::new("sh")
             .arg("-c")
             .arg(&self.command)
@@ -312,6 +323,7 @@ impl Evaluate for Remote {
         points: &[Vec<f64>],
         _local: &PointFn,
     ) -> Result<Vec<PointCost>, TuneError> {
+        self.sweep()?;
         let batch = BatchFile {
             format: BATCH_FORMAT.into(),
             job_hash: self.job_hash.clone(),
