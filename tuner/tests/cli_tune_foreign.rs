@@ -85,6 +85,7 @@ fn a_foreign_fmu_job_runs_and_refuses_what_does_not_apply() {
     for (flag, value, says) in [
         ("--write-fmu", "x.fmu", "does not repackage"),
         ("--controller", "pid", "not a quadform controller"),
+        ("--evaluator", "true", "evaluated in this process"),
     ] {
         let o = quadform(&["tune", "--job", job_s, "--out", out_s, flag, value]);
         assert_eq!(o.status.code(), Some(2), "{flag}");

@@ -34,6 +34,12 @@ fn load(args: &TuneArgs, mut table: toml::Table) -> CliResult<ForeignJob> {
              quadform controller; leave --controller out",
         ));
     }
+    if let Some(cmd) = &args.evaluator {
+        return Err(CliError::usage(format!(
+            "--evaluator {cmd}: a job with an [fmu] table is evaluated in this process (its \
+             runs need the FMU file here); leave --evaluator out"
+        )));
+    }
     if let Some(p) = &args.write_fmu {
         return Err(CliError::usage(format!(
             "--write-fmu {}: a job with an [fmu] table tunes a foreign FMU, which the tuner does \
@@ -102,6 +108,7 @@ pub fn run(args: &TuneArgs, table: toml::Table, began: Instant) -> CliResult<()>
             checkpoint_interval: Duration::from_secs(1),
             reopen_finished: false,
             kill_after: None,
+            evaluator: None,
         },
         write_fmu: None,
         command: command_line(),
