@@ -148,7 +148,7 @@ impl Scenario {
 
     /// Applies a partial TOML table on top of `base`, then validates.
     pub fn from_table_over(base: &Scenario, user: Table) -> Result<Scenario, ConfigError> {
-        let mut tree = base.to_table();
+        let mut tree = base.keyed_table();
         let mut leaves = Vec::new();
         merge(&mut tree, user, &mut leaves)?;
         let s = from_tree(&tree, base, &leaves)?;
@@ -164,6 +164,24 @@ impl Scenario {
         }
     }
 
+    /// [`Scenario::to_table`] with every key present, also those the serialised form leaves
+    /// out while default (`fuzzy.<ch>.out_mf`): the tree keys are read from and written into.
+    fn keyed_table(&self) -> Table {
+        let mut tree = self.to_table();
+        if let Some(toml::Value::Table(fuzzy)) = tree.get_mut("fuzzy") {
+            for ch in Channel::ALL {
+                if let Some(toml::Value::Table(t)) = fuzzy.get_mut(&ch.to_string()) {
+                    if !t.contains_key("out_mf") {
+                        if let Ok(v) = toml::Value::try_from(self.fuzzy.get(ch).out_mf) {
+                            t.insert("out_mf".into(), v);
+                        }
+                    }
+                }
+            }
+        }
+        tree
+    }
+
     /// The scenario as TOML text.
     pub fn to_toml(&self) -> String {
         toml::to_string(&self.to_table()).unwrap_or_default()
@@ -177,7 +195,7 @@ impl Scenario {
 
     /// Sets one dotted key to a TOML value and validates the result.
     pub fn set_value(&mut self, key: &str, value: toml::Value) -> Result<(), ConfigError> {
-        let mut tree = self.to_table();
+        let mut tree = self.keyed_table();
         set_path(&mut tree, key, value.clone())?;
         let s = from_tree(&tree, self, &[key.to_string()])?;
         s.validate()?;
@@ -191,7 +209,7 @@ impl Scenario {
         &self,
         settings: &[(String, toml::Value)],
     ) -> Result<Scenario, ConfigError> {
-        let mut tree = self.to_table();
+        let mut tree = self.keyed_table();
         let mut keys: Vec<String> = Vec::with_capacity(settings.len());
         for (key, value) in settings {
             if keys.contains(key) {
@@ -214,7 +232,7 @@ impl Scenario {
 
     /// The value at a dotted key, if it exists.
     pub fn get(&self, key: &str) -> Option<toml::Value> {
-        let tree = self.to_table();
+        let tree = self.keyed_table();
         keypath::get(&tree, key).cloned()
     }
 }
@@ -257,7 +275,7 @@ fn from_tree(tree: &Table, base: &Scenario, leaves: &[String]) -> Result<Scenari
     match tree.clone().try_into::<Scenario>() {
         Ok(s) => Ok(s),
         Err(whole) => {
-            let base_tree = base.to_table();
+            let base_tree = base.keyed_table();
             for leaf in leaves {
                 let mut t = base_tree.clone();
                 if let Some(v) = keypath::get(tree, leaf) {

@@ -8,7 +8,7 @@ use super::law::{ChannelInput, ChannelLaw, ChannelOutput};
 use super::pid::{PidConfig, PidState};
 use crate::channel::Channel;
 use crate::error::{check_positive, check_range, ConfigError};
-use crate::fuzzy::{FuzzySystem, InputMf, RuleSet};
+use crate::fuzzy::{FuzzySystem, InputMf, OutputMfs, RuleSet};
 use crate::names::{Choice, Named};
 
 /// How the integral gain follows from the scheduled α.
@@ -70,6 +70,12 @@ pub struct FuzzyConfig {
     /// Rule tables (Table 1 for all three outputs by default).
     #[serde(default)]
     pub rules: RuleSet,
+    /// Output term centers (the paper's −2..2 by default). Left out of the serialised form
+    /// while default, so the paper's configuration text and everything hashed from it are what
+    /// they were before the centers could move; [`crate::Scenario::get`] and `set` address it
+    /// either way.
+    #[serde(default, skip_serializing_if = "OutputMfs::is_default")]
+    pub out_mf: OutputMfs,
 }
 
 impl FuzzyConfig {
@@ -126,6 +132,7 @@ impl FuzzyConfig {
         check_positive("de_max", self.de_max, "")?;
         self.e_mf.validate().map_err(|e| e.within("e_mf"))?;
         self.de_mf.validate().map_err(|e| e.within("de_mf"))?;
+        self.out_mf.validate().map_err(|e| e.within("out_mf"))?;
         Ok(())
     }
 }
@@ -149,7 +156,8 @@ pub struct FuzzyScheduler {
 impl FuzzyScheduler {
     pub fn new(cfg: &FuzzyConfig, law: KiLaw) -> Result<Self, ConfigError> {
         cfg.validate(law)?;
-        let system = FuzzySystem::new(&cfg.e_mf, &cfg.de_mf, &cfg.rules)?;
+        let system =
+            FuzzySystem::new(&cfg.e_mf, &cfg.de_mf, &cfg.rules)?.with_outputs(&cfg.out_mf)?;
         Ok(Self {
             system,
             cfg: cfg.clone(),
@@ -235,5 +243,6 @@ pub fn default_fuzzy(ch: Channel) -> FuzzyConfig {
         e_mf: Default::default(),
         de_mf: Default::default(),
         rules: Default::default(),
+        out_mf: Default::default(),
     }
 }

@@ -16,9 +16,9 @@
 use crate::error::ConfigError;
 
 use super::generic::{AndMethod, FuzzyVariable, ImplicationMethod, Mamdani, MfShape, MfTerm, Rule};
+use super::output::{output_centroid_at, output_shape_at, OutputMfs, UNIT_CENTERS};
 use super::terms::{
-    output_shape, InputMf, RuleSet, RuleTable, Term, Trapezoid, INPUT_HI, INPUT_LO, OUTPUT_HI,
-    OUTPUT_LO,
+    InputMf, RuleSet, RuleTable, Term, Trapezoid, INPUT_HI, INPUT_LO, OUTPUT_HI, OUTPUT_LO,
 };
 
 /// Names of the outputs in the generic system, in [`FuzzySystem::eval`] order.
@@ -61,6 +61,9 @@ pub struct FuzzySystem {
     e_mf: InputMf,
     de_mf: InputMf,
     rules: RuleSet,
+    out_mf: OutputMfs,
+    /// Per output: the paper's centers, for which [`output_centroid`] is the fast path.
+    unit_out: [bool; 3],
     e: [Trapezoid; 5],
     de: [Trapezoid; 5],
     e_fast: [Ramp; 5],
@@ -183,6 +186,16 @@ impl FuzzySystem {
         Ok(Self::build(e, de, rules))
     }
 
+    /// The same system with the output term centers `out` (default: the paper's); errors name
+    /// the field as `out_mf.<output>`.
+    pub fn with_outputs(mut self, out: &OutputMfs) -> Result<Self, ConfigError> {
+        out.validate().map_err(|err| err.within("out_mf"))?;
+        self.out_mf = *out;
+        self.unit_out = out.centers().map(|c| *c == UNIT_CENTERS);
+        self.shared = self.rules.shared() && out.kp == out.kd && out.kd == out.alpha;
+        Ok(self)
+    }
+
     /// The paper's system: default membership functions, Table 1 for all outputs.
     pub fn paper() -> Self {
         Self::build(
@@ -199,6 +212,8 @@ impl FuzzySystem {
             e_mf: *e,
             de_mf: *de,
             rules: *rules,
+            out_mf: OutputMfs::default(),
+            unit_out: [true; 3],
             e: e_shapes,
             de: de_shapes,
             e_fast,
@@ -222,6 +237,21 @@ impl FuzzySystem {
     /// The rule tables.
     pub fn rules(&self) -> &RuleSet {
         &self.rules
+    }
+
+    /// The output term centers.
+    pub fn out_mf(&self) -> &OutputMfs {
+        &self.out_mf
+    }
+
+    /// The centroid of output `k` (0 = kp, 1 = kd, 2 = alpha) for the levels `h`.
+    #[inline(always)]
+    fn centroid(&self, k: usize, h: &[f64; 5]) -> f64 {
+        if self.unit_out[k] {
+            output_centroid(h)
+        } else {
+            output_centroid_at(h, self.out_mf.centers()[k])
+        }
     }
 
     /// Crisp outputs (y_p, y_d, y_α) on [−3, 3] for the normalised inputs e_n, ė_n, which are
@@ -254,7 +284,7 @@ impl FuzzySystem {
                     }
                 }
             }
-            return [output_centroid(&h); 3];
+            return [self.centroid(0, &h); 3];
         }
         let mut h = [[0.0f64; 5]; 3];
         for &j in &on_de[..nde] {
@@ -271,9 +301,9 @@ impl FuzzySystem {
             }
         }
         [
-            output_centroid(&h[0]),
-            output_centroid(&h[1]),
-            output_centroid(&h[2]),
+            self.centroid(0, &h[0]),
+            self.centroid(1, &h[1]),
+            self.centroid(2, &h[2]),
         ]
     }
 
@@ -294,14 +324,14 @@ impl FuzzySystem {
                 })
                 .collect(),
         };
-        let output = |name: &str| FuzzyVariable {
+        let output = |name: &str, centers: &[f64; 5]| FuzzyVariable {
             name: name.to_string(),
             range: [OUTPUT_LO, OUTPUT_HI],
             terms: Term::ALL
                 .iter()
                 .map(|&t| MfTerm {
                     name: t.name().to_string(),
-                    shape: MfShape::from_trapezoid(&output_shape(t)),
+                    shape: MfShape::from_trapezoid(&output_shape_at(centers, t)),
                 })
                 .collect(),
         };
@@ -321,7 +351,11 @@ impl FuzzySystem {
             and: AndMethod::Min,
             implication: ImplicationMethod::Min,
             inputs: vec![input("e", &self.e), input("de", &self.de)],
-            outputs: OUTPUT_NAMES.iter().map(|n| output(n)).collect(),
+            outputs: OUTPUT_NAMES
+                .iter()
+                .zip(self.out_mf.centers())
+                .map(|(n, c)| output(n, c))
+                .collect(),
             rules,
         }
     }

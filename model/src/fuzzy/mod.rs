@@ -2,6 +2,7 @@
 //! three outputs (y_p, y_d, y_α) on [−3, 3], the paper's Table 1 rules.
 //!
 //! - [`terms`]: labels, rule tables, input membership functions (centers, width, overlap, shift).
+//! - [`output`]: the output membership functions (movable centers) and their exact centroid.
 //! - [`engine`]: [`FuzzySystem`], the allocation-free closed-form evaluator used every control
 //!   update.
 //! - [`generic`]: [`generic::Mamdani`], any piecewise-linear Mamdani system, evaluated exactly;
@@ -12,6 +13,7 @@ pub mod engine;
 pub mod fis;
 pub mod fll;
 pub mod generic;
+pub mod output;
 pub mod terms;
 mod text;
 
@@ -47,5 +49,6 @@ crate::named_str!(FisFormat);
 
 pub use engine::{output_centroid, FuzzySystem, OUTPUT_NAMES};
 pub use generic::Mamdani;
+pub use output::{output_centroid_at, OutputMfs};
 pub use terms::{InputMf, RuleSet, RuleTable, Term, Trapezoid, PAPER_RULES};
 pub use text::ParseError;

@@ -97,6 +97,7 @@ fn channel_system(config: Option<&Path>, ch: Channel) -> CliResult<FuzzySystem> 
     };
     let f = s.fuzzy.get(ch);
     FuzzySystem::new(&f.e_mf, &f.de_mf, &f.rules)
+        .and_then(|sys| sys.with_outputs(&f.out_mf))
         .map_err(|e| CliError::Config(e.within(&format!("fuzzy.{ch}"))))
 }
 
