@@ -20,6 +20,7 @@ use crate::constraint::{self, Constraint};
 use crate::job::{Backend, CostSettings, Job, RunSet, SolverSettings, RANGES};
 use crate::job_wording::{check, group_keys, rejected, shown, unknown_group_key};
 use crate::space::{CenterMode, Group, GroupSpec, Param};
+use crate::structure;
 use crate::uncertainty::UncertaintySettings;
 use quadform_model::preset::Preset;
 
@@ -114,11 +115,22 @@ struct GroupFile {
     center_extent: Option<[f64; 2]>,
     #[serde(skip_serializing_if = "Option::is_none")]
     center_split: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    out_centers: Option<CenterMode>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    out_extent: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    out_split: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rules: Option<Vec<String>>,
 }
 
 /// The group keys that are not parameter bounds (fuzzy controller only).
 pub(crate) const CENTER_KEYS: [&str; 4] =
     ["e_centers", "de_centers", "center_extent", "center_split"];
+
+/// The group keys of the fuzzy system's structure (fuzzy controller only; `crate::structure`).
+pub(crate) const STRUCTURE_KEYS: [&str; 4] = ["out_centers", "out_extent", "out_split", "rules"];
 
 impl GroupFile {
     fn bound(&mut self, p: Param) -> &mut Option<[f64; 2]> {
@@ -159,6 +171,19 @@ impl GroupFile {
                 .filter(|c| c.1)
                 .map(|c| *c.0),
         );
+        let structure = [
+            self.out_centers.is_some(),
+            self.out_extent.is_some(),
+            self.out_split.is_some(),
+            self.rules.is_some(),
+        ];
+        keys.extend(
+            STRUCTURE_KEYS
+                .iter()
+                .zip(structure)
+                .filter(|c| c.1)
+                .map(|c| *c.0),
+        );
         keys.sort_unstable();
         keys
     }
@@ -174,6 +199,14 @@ impl GroupFile {
             g.de_centers = Some(spec.de_centers);
             g.center_extent = Some(spec.center_extent);
             g.center_split = Some(spec.center_split);
+            if spec.out_centers != CenterMode::Fixed {
+                g.out_centers = Some(spec.out_centers);
+                g.out_extent = Some(spec.out_extent);
+                g.out_split = Some(spec.out_split);
+            }
+            if !spec.rules.is_empty() {
+                g.rules = Some(spec.rules.iter().map(|o| o.name().to_string()).collect());
+            }
         }
         g
     }
@@ -501,6 +534,10 @@ fn group_spec(
         de_centers: CenterMode::Fixed,
         center_extent: [1.0, 2.0],
         center_split: [0.2, 0.8],
+        out_centers: CenterMode::Fixed,
+        out_extent: structure::OUT_EXTENT,
+        out_split: structure::OUT_SPLIT,
+        rules: Vec::new(),
     };
     if controller == ControllerKind::Fuzzy {
         spec.e_centers = g.e_centers.take().unwrap_or(spec.e_centers);
@@ -512,6 +549,18 @@ fn group_spec(
         if let Some(b) = g.center_split.take() {
             let allowed = "must be within [0.05, 0.95]";
             spec.center_split = bounds("center_split", b, 0.05, 0.95, allowed)?;
+        }
+        spec.out_centers = g.out_centers.take().unwrap_or(spec.out_centers);
+        if let Some(b) = g.out_extent.take() {
+            let allowed = "must be within (0, 3] (the output universe is [-3, 3])";
+            spec.out_extent = bounds("out_extent", b, f64::MIN_POSITIVE, 3.0, allowed)?;
+        }
+        if let Some(b) = g.out_split.take() {
+            let allowed = "must be within [0.05, 0.95]";
+            spec.out_split = bounds("out_split", b, 0.05, 0.95, allowed)?;
+        }
+        if let Some(list) = g.rules.take() {
+            spec.rules = structure::read_rules(&format!("{prefix}.rules"), &list)?;
         }
     }
     // What is left was not read: keys of another controller or Ki law.

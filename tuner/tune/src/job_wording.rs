@@ -10,8 +10,9 @@ use quadform_model::{keypath, ConfigError, Named};
 use toml::{Table, Value};
 
 use crate::job::{Aggregation, Metric, Range, RANGES};
-use crate::job_file::CENTER_KEYS;
+use crate::job_file::{CENTER_KEYS, STRUCTURE_KEYS};
 use crate::space::{CenterMode, Param};
+use crate::structure;
 use crate::uncertainty::RobustAggregate;
 
 /// The value at `field` of the merged table, as written.
@@ -146,10 +147,15 @@ pub(crate) fn expected(raw: &Table, path: &str) -> Option<(String, String)> {
         ["params", group, k] => {
             let field = format!("params.{group}.{k}");
             return Some(
-                if Param::from_name(k).is_some() || CENTER_KEYS[2..].contains(k) {
+                if Param::from_name(k).is_some()
+                    || CENTER_KEYS[2..].contains(k)
+                    || STRUCTURE_KEYS[1..3].contains(k)
+                {
                     (field, BOUNDS_SHAPE.into())
-                } else if CENTER_KEYS[..2].contains(k) {
+                } else if CENTER_KEYS[..2].contains(k) || *k == STRUCTURE_KEYS[0] {
                     (field, one_of::<CenterMode>())
+                } else if *k == STRUCTURE_KEYS[3] {
+                    (field, structure::RULES_SHAPE.into())
                 } else {
                     (field, unknown_group_key(group_keys(raw_controller(raw))))
                 },
@@ -187,6 +193,7 @@ pub(crate) fn group_keys((controller, law): (ControllerKind, KiLaw)) -> Vec<&'st
         .collect();
     if controller == ControllerKind::Fuzzy {
         keys.extend(CENTER_KEYS);
+        keys.extend(STRUCTURE_KEYS);
     }
     keys
 }

@@ -1,10 +1,11 @@
-//! The tuner (design §11): searches the fuzzy controller's gain bounds, normalisation ranges
-//! and input MF centers (or, for the fair comparison, the PID gains) to minimise the
+//! The tuner (design §11): searches the fuzzy controller's gain bounds, normalisation ranges,
+//! input and output MF centers and rule consequents (or, for the fair comparison, the PID gains) to minimise the
 //! baseline-normalised cost over the training scenarios and seeds.
 //!
 //! - [`job`]: the job and its settings; [`job_file`]: its TOML file, defaults and validation.
-//! - [`space`]: the free-set vocabulary and normalised points ↔ scenarios; [`form`]: the
-//!   ordering-free reparameterisation of one channel.
+//! - [`space`]: the free-set vocabulary ([`param`]: the gain quantities) and normalised points ↔ scenarios; [`form`]: the
+//!   ordering-free reparameterisation of one channel; [`structure`]: output MF centers and
+//!   rule consequents as free dimensions.
 //! - [`constraint`]: requirements on per-run figures and the feasibility-first merit.
 //! - [`uncertainty`]: sampled plants and the robust cost (mean, worst case, CVaR).
 //! - [`front`]: a job with `objectives`: the NSGA-II search, its checkpoint, the picked point.
@@ -35,6 +36,7 @@ pub mod job_file;
 mod job_wording;
 pub mod objective;
 pub mod observe;
+pub mod param;
 pub mod pareto;
 mod phases;
 pub mod progress;
@@ -42,6 +44,7 @@ pub mod report;
 pub mod run;
 pub mod search;
 pub mod space;
+pub mod structure;
 pub mod trace;
 pub mod uncertainty;
 pub mod write_fmu;

@@ -182,6 +182,7 @@ impl Report<'_> {
                 "search": search,
                 "cost": o.best_cost,
                 "evaluation": o.best_index,
+                "near_bounds": self.space.near_bounds(&o.best_u),
             },
             "baseline": {
                 "preset": self.job.preset.name(),
@@ -499,6 +500,23 @@ impl Report<'_> {
                 s,
                 "| `{}` | {} | {} | {:.6} | {:.6} |",
                 d.name, d.lo, d.hi, d.start, v
+            );
+        }
+        let near = self.space.near_bounds(&o.best_u);
+        let _ = writeln!(
+            s,
+            "\n## Within 1 % of a bound ({} of {} dimensions; rule cells excluded)\n",
+            near.len(),
+            self.space.dim()
+        );
+        if near.is_empty() {
+            let _ = writeln!(s, "None: no winner is pressed against its search box.");
+        }
+        for n in &near {
+            let _ = writeln!(
+                s,
+                "- `{}` = {:.6} at its {} bound (box [{}, {}])",
+                n.name, n.value, n.side, n.lower, n.upper
             );
         }
         let _ = writeln!(s, "\n## Versions\n");

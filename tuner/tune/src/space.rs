@@ -1,7 +1,7 @@
 //! The search space: a point u of the normalised box [0, 1]^n ↔ a scenario (design §11).
 //!
-//! This module owns the vocabulary of the free set: channel [`Group`]s, the searchable
-//! quantities ([`Param`]) of the reparameterised form, how input MF centers are searched
+//! This module owns the vocabulary of the free set: channel [`Group`]s (the searchable
+//! quantities, [`Param`], are `param.rs`'s), how input MF centers are searched
 //! ([`CenterMode`]) and one group's free set ([`GroupSpec`]). The job file names them; the
 //! [`Space`] maps them.
 //!
@@ -20,6 +20,8 @@ use quadform_model::{Channel, ConfigError, Named, Scenario};
 use serde::{Deserialize, Serialize};
 
 use crate::form;
+pub use crate::param::Param;
+use crate::structure::{self, Output, StructurePlan};
 
 /// A channel group whose channels share one set of values.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
@@ -65,110 +67,6 @@ impl Group {
         }
     }
 }
-
-/// One searchable quantity of a group (in the reparameterised form of design §11).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Param {
-    KpMin,
-    KpSpan,
-    KdMin,
-    KdSpan,
-    /// α_max as a fraction of 0.5·kd_min²/kp_max (paper Ki law).
-    AlphaMaxFrac,
-    /// α_min as a fraction of α_max (paper Ki law).
-    AlphaMinFrac,
-    /// α_min (zti Ki law).
-    AlphaMin,
-    /// α_max − α_min (zti Ki law).
-    AlphaSpan,
-    EMax,
-    DeMax,
-    /// Fixed-gain PID.
-    Kp,
-    Ki,
-    Kd,
-}
-
-macro_rules! param_choices {
-    ($($v:ident $name:literal $help:literal),* $(,)?) => {
-        &[$(Choice { value: Param::$v, name: $name, help: $help }),*]
-    };
-}
-
-impl Named for Param {
-    const WHAT: &'static str = "free parameter";
-    const CHOICES: &'static [Choice<Self>] = param_choices![
-        KpMin "kp_min" "lower proportional gain",
-        KpSpan "kp_span" "kp_max − kp_min (≥ 0)",
-        KdMin "kd_min" "lower derivative gain",
-        KdSpan "kd_span" "kd_max − kd_min (≥ 0)",
-        AlphaMaxFrac "alpha_max_frac" "α_max over the integral-gain bound 0.5·kd_min²/kp_max (paper law)",
-        AlphaMinFrac "alpha_min_frac" "α_min over α_max (paper law)",
-        AlphaMin "alpha_min" "α_min (zti law)",
-        AlphaSpan "alpha_span" "α_max − α_min (zti law)",
-        EMax "e_max" "error normalisation range, m or rad",
-        DeMax "de_max" "error-rate normalisation range, m/s or rad/s",
-        Kp "kp" "PID proportional gain",
-        Ki "ki" "PID integral gain",
-        Kd "kd" "PID derivative gain",
-    ];
-}
-
-impl Param {
-    /// The range every bound of this parameter must lie in, with its wording.
-    pub fn limits(self) -> (f64, f64, &'static str) {
-        match self {
-            Param::KpMin | Param::KdMin | Param::EMax | Param::DeMax => {
-                (f64::MIN_POSITIVE, 1e6, "must be within (0, 1e6]")
-            }
-            Param::AlphaMin => (f64::MIN_POSITIVE, 1e6, "must be within (0, 1e6]"),
-            Param::KpSpan
-            | Param::KdSpan
-            | Param::AlphaSpan
-            | Param::Kp
-            | Param::Ki
-            | Param::Kd => (0.0, 1e6, "must be within [0, 1e6]"),
-            Param::AlphaMaxFrac => (
-                0.0,
-                0.99,
-                "must be within [0, 0.99] (the bound itself is excluded)",
-            ),
-            Param::AlphaMinFrac => (0.0, 1.0, "must be within [0, 1]"),
-        }
-    }
-
-    /// The quantities a group may free for `controller` under Ki law `law`, in canonical order.
-    pub fn free_set(controller: ControllerKind, law: KiLaw) -> &'static [Param] {
-        match (controller, law) {
-            (ControllerKind::Pid, _) => &PID,
-            (ControllerKind::Fuzzy, KiLaw::Paper) => &FUZZY_PAPER,
-            (ControllerKind::Fuzzy, KiLaw::Zti) => &FUZZY_ZTI,
-        }
-    }
-}
-
-const FUZZY_PAPER: [Param; 8] = [
-    Param::KpMin,
-    Param::KpSpan,
-    Param::KdMin,
-    Param::KdSpan,
-    Param::AlphaMaxFrac,
-    Param::AlphaMinFrac,
-    Param::EMax,
-    Param::DeMax,
-];
-const FUZZY_ZTI: [Param; 8] = [
-    Param::KpMin,
-    Param::KpSpan,
-    Param::KdMin,
-    Param::KdSpan,
-    Param::AlphaMin,
-    Param::AlphaSpan,
-    Param::EMax,
-    Param::DeMax,
-];
-const PID: [Param; 3] = [Param::Kp, Param::Ki, Param::Kd];
 
 /// How a group's input membership-function centers are searched.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -218,6 +116,32 @@ pub struct GroupSpec {
     pub center_extent: [f64; 2],
     /// Bounds of the center split fractions (default [0.2, 0.8]; within [0.05, 0.95]).
     pub center_split: [f64; 2],
+    /// Output MF centers, each of the three outputs in this form ([`crate::structure`]).
+    #[serde(skip_serializing_if = "is_fixed")]
+    pub out_centers: CenterMode,
+    /// Bounds of the output center extents (default [1, 3]; within (0, 3]).
+    #[serde(skip_serializing_if = "is_out_extent")]
+    pub out_extent: [f64; 2],
+    /// Bounds of the output center split fractions (default [0.2, 0.8]; within [0.05, 0.95]).
+    #[serde(skip_serializing_if = "is_out_split")]
+    pub out_split: [f64; 2],
+    /// Outputs whose 25 rule consequents are searched (rounded relaxation), in canonical order.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub rules: Vec<Output>,
+}
+
+// The structure settings are left out of a job's serialised form (and so of its hash) while
+// at their defaults: a job that does not search the structure keeps the identity it had.
+fn is_fixed(m: &CenterMode) -> bool {
+    *m == CenterMode::Fixed
+}
+
+fn is_out_extent(b: &[f64; 2]) -> bool {
+    *b == structure::OUT_EXTENT
+}
+
+fn is_out_split(b: &[f64; 2]) -> bool {
+    *b == structure::OUT_SPLIT
 }
 
 /// One free dimension.
@@ -229,6 +153,24 @@ pub struct Dim {
     pub hi: f64,
     /// The base scenario's value of this quantity.
     pub start: f64,
+    /// An integer quantity relaxed to a continuous one (a rule cell: the value rounds to a
+    /// term index); its bounds are the ends of the label set, not a search box.
+    pub integer: bool,
+}
+
+/// The share of a dimension's width within which a value counts as pressed against a bound.
+pub const NEAR_BOUND: f64 = 0.01;
+
+/// A free quantity whose value lies within [`NEAR_BOUND`] of a bound.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NearBound {
+    /// The dimension's name (`z.kp_min`).
+    pub name: String,
+    pub value: f64,
+    pub lower: f64,
+    pub upper: f64,
+    /// `"lower"` or `"upper"`.
+    pub side: &'static str,
 }
 
 /// Index of a quantity inside a group's form vector.
@@ -258,6 +200,8 @@ struct GroupPlan {
     free: Vec<(Slot, usize)>,
     e_mode: CenterMode,
     de_mode: CenterMode,
+    /// Output centers and rule consequents (fuzzy only).
+    structure: Option<StructurePlan>,
 }
 
 /// Maps normalised points to scenarios.
@@ -283,7 +227,11 @@ fn scalar_index(p: Param) -> usize {
 }
 
 /// Centers → (extent, split) or (left, right, f_mid, f_low, f_high).
-fn center_form(field: &str, c: &[f64; 5], mode: CenterMode) -> Result<Vec<f64>, ConfigError> {
+pub(crate) fn center_form(
+    field: &str,
+    c: &[f64; 5],
+    mode: CenterMode,
+) -> Result<Vec<f64>, ConfigError> {
     match mode {
         CenterMode::Fixed => Ok(Vec::new()),
         CenterMode::Symmetric => form::symmetric_form(c).map(Vec::from).ok_or_else(|| {
@@ -305,7 +253,7 @@ fn center_form(field: &str, c: &[f64; 5], mode: CenterMode) -> Result<Vec<f64>, 
 
 /// The inverse of [`center_form`]: strictly increasing centers within [−2, 2] for any form in
 /// its bounds.
-fn centers_of(values: &[f64], mode: CenterMode, base: [f64; 5]) -> [f64; 5] {
+pub(crate) fn centers_of(values: &[f64], mode: CenterMode, base: [f64; 5]) -> [f64; 5] {
     match mode {
         CenterMode::Fixed => base,
         CenterMode::Symmetric => form::symmetric_centers(values),
@@ -368,6 +316,34 @@ impl Space {
             .collect()
     }
 
+    /// The continuous free quantities within `NEAR_BOUND` of their box's width from a bound at
+    /// u, in dimension order: a winner pressed against its search box (rule cells, whose bounds
+    /// are the ends of the label set, are left out).
+    pub fn near_bounds(&self, u: &[f64]) -> Vec<NearBound> {
+        self.dims
+            .iter()
+            .zip(self.natural(u))
+            .filter(|(d, _)| !d.integer)
+            .filter_map(|(d, v)| {
+                let tol = NEAR_BOUND * (d.hi - d.lo);
+                let side = if v - d.lo <= tol {
+                    "lower"
+                } else if d.hi - v <= tol {
+                    "upper"
+                } else {
+                    return None;
+                };
+                Some(NearBound {
+                    name: d.name.clone(),
+                    value: v,
+                    lower: d.lo,
+                    upper: d.hi,
+                    side,
+                })
+            })
+            .collect()
+    }
+
     /// Free quantities by name at u.
     pub fn named(&self, u: &[f64]) -> BTreeMap<String, f64> {
         self.dims
@@ -426,6 +402,9 @@ impl Space {
                             c.de_mf.centers =
                                 centers_of(&form.de_centers, g.de_mode, c.de_mf.centers);
                         }
+                        if let Some(st) = &g.structure {
+                            st.apply(&x, c);
+                        }
                     }
                 }
             }
@@ -450,17 +429,17 @@ impl Space {
     pub fn scenario_keys(&self) -> Vec<String> {
         let mut keys = Vec::new();
         for g in &self.groups {
-            let mut fields: Vec<&str> = Vec::new();
+            let mut fields: Vec<String> = Vec::new();
             match self.controller {
                 ControllerKind::Pid => {
                     for &(slot, _) in &g.free {
                         if let Slot::Scalar(k) = slot {
-                            fields.push(["kp", "ki", "kd"][k]);
+                            fields.push(["kp", "ki", "kd"][k].to_string());
                         }
                     }
                 }
                 ControllerKind::Fuzzy => {
-                    fields = vec![
+                    fields = [
                         "kp_min",
                         "kp_max",
                         "kd_min",
@@ -469,12 +448,17 @@ impl Space {
                         "alpha_max",
                         "e_max",
                         "de_max",
-                    ];
+                    ]
+                    .map(String::from)
+                    .into();
                     if g.e_mode != CenterMode::Fixed {
-                        fields.push("e_mf.centers");
+                        fields.push("e_mf.centers".into());
                     }
                     if g.de_mode != CenterMode::Fixed {
-                        fields.push("de_mf.centers");
+                        fields.push("de_mf.centers".into());
+                    }
+                    if let Some(st) = &g.structure {
+                        fields.extend(st.keys());
                     }
                 }
             }
@@ -535,6 +519,7 @@ fn plan_group(
             lo,
             hi,
             start,
+            integer: false,
         });
     }
     for (key, mode, values, is_e) in [
@@ -574,15 +559,21 @@ fn plan_group(
                 lo,
                 hi,
                 start: values[k],
+                integer: false,
             });
         }
     }
+    let structure = match controller {
+        ControllerKind::Pid => None,
+        ControllerKind::Fuzzy => Some(StructurePlan::new(spec, base.fuzzy.get(ch), &prefix, dims)?),
+    };
     Ok(GroupPlan {
         group: g,
         base: form,
         free,
         e_mode: spec.e_centers,
         de_mode: spec.de_centers,
+        structure,
     })
 }
 

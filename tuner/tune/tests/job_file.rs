@@ -306,6 +306,12 @@ fn sample_jobs() -> Vec<(&'static str, String)> {
              \"plant.k\" = { sd_relative = 0.05 }\n\"plant.ixx\" = { range = [0.004, 0.006] }\n"
                 .into(),
         ),
+        (
+            "whole fuzzy system",
+            "[params.z]\nkp_min = [0.3, 4.0]\nout_centers = \"free\"\nout_extent = [0.5, 3.0]\n\
+             out_split = [0.1, 0.9]\nrules = [\"alpha\", \"kp\"]\n"
+                .into(),
+        ),
     ]
 }
 
