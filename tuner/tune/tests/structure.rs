@@ -239,3 +239,125 @@ fn near_bounds_lists_winners_pressed_against_their_box() {
     assert!((near[0].value - (0.3 + 0.995 * 3.7)).abs() < 1e-12);
     assert_eq!((near[0].lower, near[0].upper), (0.3, 4.0));
 }
+
+/// The committed fair-comparison jobs parse and differ only in the controller and its free
+/// set: the same budget, search seed, solver, cost, training and held-out validation runs.
+#[test]
+fn the_fair_comparison_jobs_share_everything_but_the_controller() {
+    let fuzzy = Job::from_toml_str(include_str!("../../../docs/tune/fuzzy-whole.toml")).unwrap();
+    let pid = Job::from_toml_str(include_str!("../../../docs/tune/pid.toml")).unwrap();
+    assert_eq!(fuzzy.controller.to_string(), "fuzzy");
+    assert_eq!(pid.controller.to_string(), "pid");
+    assert_eq!(fuzzy.max_evals, pid.max_evals);
+    assert_eq!(fuzzy.seed, pid.seed);
+    assert_eq!(fuzzy.solver, pid.solver);
+    assert_eq!(fuzzy.cost, pid.cost);
+    assert_eq!(fuzzy.training, pid.training);
+    assert_eq!(fuzzy.validation, pid.validation);
+    assert!(fuzzy
+        .validation
+        .seeds
+        .iter()
+        .all(|s| !fuzzy.training.seeds.contains(s)));
+    assert_eq!(fuzzy.base, pid.base);
+    let base = search_base(&fuzzy).unwrap();
+    let whole = fuzzy.space(&base).unwrap();
+    // Per group: 8 gain quantities, 2 + 2 input center dimensions, 3 × 2 output center
+    // dimensions and 75 rule cells.
+    assert_eq!(whole.dim(), 2 * (8 + 4 + 6 + 75));
+}
+
+/// A whole run over output centers and a rule table: the report's `near_bounds` are exactly
+/// the continuous dimensions of `best.search` within 1 % of their box's width from a bound
+/// (re-derived here from the reported numbers), `report.md` names the same ones, and
+/// `tuned.toml` (a patch over `paper`) reproduces the reported output centers and rule table.
+#[test]
+fn a_whole_structure_run_reports_its_pressed_dimensions_and_writes_its_structure() {
+    use quadform_tune::{tune, RunOptions, TuneRequest};
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("structure_run");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let job = Job::from_toml_str(
+        r#"
+max_evals = 8
+[training]
+scenarios = ["nominal"]
+seeds = [5]
+duration = 1.0
+[validation]
+seeds = [7]
+duration = 1.0
+[solver]
+particles = 4
+[params.z]
+kp_min = [0.3, 1.0]
+out_centers = "symmetric"
+rules = ["kd"]
+"#,
+    )
+    .unwrap();
+    let request = TuneRequest {
+        options: RunOptions {
+            dir: dir.clone(),
+            ..RunOptions::default()
+        },
+        write_fmu: None,
+        command: "test".into(),
+        threads: 1,
+        began: std::time::Instant::now(),
+        notify: |_| {},
+        pick: quadform_tune::front::Pick::Knee,
+    };
+    tune(&job, &request).unwrap();
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("report.json")).unwrap()).unwrap();
+    let search = report["best"]["search"].as_object().unwrap();
+    assert_eq!(search.len(), 1 + 6 + 25);
+    let mut expect: Vec<&str> = search
+        .iter()
+        .filter(|(name, _)| !name.contains(".rules."))
+        .filter(|(_, d)| {
+            let (v, lo, hi) = (
+                d["best"].as_f64().unwrap(),
+                d["lower"].as_f64().unwrap(),
+                d["upper"].as_f64().unwrap(),
+            );
+            v - lo <= 0.01 * (hi - lo) || hi - v <= 0.01 * (hi - lo)
+        })
+        .map(|(name, _)| name.as_str())
+        .collect();
+    expect.sort_unstable();
+    let near = report["best"]["near_bounds"].as_array().unwrap();
+    let mut got: Vec<&str> = near.iter().map(|n| n["name"].as_str().unwrap()).collect();
+    got.sort_unstable();
+    assert_eq!(got, expect);
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(
+        md.contains(&format!("## Within 1 % of a bound ({} of 32", near.len())),
+        "{md}"
+    );
+    for n in &got {
+        assert!(md.contains(&format!("- `{n}` = ")), "{n}");
+    }
+    let tuned = std::fs::read_to_string(dir.join("tuned.toml")).unwrap();
+    let paper = quadform_model::preset::Preset::Paper.scenario().unwrap();
+    let patch: toml::Table = toml::from_str(&tuned).unwrap();
+    let s = quadform_model::Scenario::from_table_over(&paper, patch).unwrap();
+    let best = &report["best"]["params"];
+    let z = s.fuzzy.get(Channel::Z);
+    let kd_centers: Vec<f64> = best["fuzzy.z.out_mf.kd"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(kd_centers, z.out_mf.kd);
+    let table: Vec<Vec<String>> = serde_json::from_value(best["fuzzy.z.rules.kd"].clone()).unwrap();
+    let written: Vec<Vec<String>> = z
+        .rules
+        .kd
+        .iter()
+        .map(|row| row.iter().map(|t| t.name().to_string()).collect())
+        .collect();
+    assert_eq!(table, written);
+}
