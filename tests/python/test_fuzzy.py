@@ -75,7 +75,14 @@ def input_shapes(centers, width, overlap, shift):
     return shapes
 
 
-def reference(e, de, shapes):
+def output_shapes(centers):
+    """Design §3.1 item 3, written independently: trimf [c_{k-1}, c_k, c_{k+1}] with the
+    universe edges -3 and 3 as the outer feet."""
+    v = [-3.0, *map(float, centers), 3.0]
+    return [fuzz.trimf(Y, [v[k], v[k + 1], v[k + 2]]) for k in range(5)]
+
+
+def reference(e, de, shapes, out_mf=OUT_MF):
     x = np.array([min(max(e, -2.0), 2.0)])
     v = np.array([min(max(de, -2.0), 2.0)])
     mu_e = [float(fuzz.trapmf(x, s)[0]) for s in shapes]
@@ -87,7 +94,7 @@ def reference(e, de, shapes):
             levels[k] = max(levels[k], min(mu_de[j], mu_e[i]))
     agg = np.zeros_like(Y)
     for k in range(5):
-        agg = np.fmax(agg, np.fmin(levels[k], OUT_MF[k]))
+        agg = np.fmax(agg, np.fmin(levels[k], out_mf[k]))
     return fuzz.defuzz(Y, agg, "centroid")
 
 
@@ -137,6 +144,28 @@ def test_width_overlap_shift_match_scikit_fuzzy(centers, width, overlap, shift):
     for e, de, kp, _, _ in got:
         want = reference(e, de, shapes)
         assert abs(kp - want) < TOL, (e, de, kp, want)
+
+
+@pytest.mark.parametrize(
+    "out_centers",
+    [[-2.5, -1.2, 0.1, 0.7, 2.5], [-1.0, -0.5, 0.0, 0.5, 1.0], [-3.0, -2.0, -0.5, 1.0, 1.5]],
+)
+def test_moved_output_centers_match_scikit_fuzzy(out_centers):
+    """Oracle: scikit-fuzzy, as above, with the output triangles built here from moved centers
+    (every gap, the universe edges included, >= 0.5: slopes <= 2, so the 1e-6 tolerance
+    argument above still holds)."""
+    pts = grid_and_random(7, 40, seed=3)
+    got = rust_eval(pts, ["--out-centers", ",".join(map(str, out_centers))])
+    assert len(got) == len(pts)
+    shapes = input_shapes([-2, -1, 0, 1, 2], 1.0, 1.0, 0.0)
+    out_mf = output_shapes(out_centers)
+    moved = 0
+    for e, de, kp, _, _ in got:
+        want = reference(e, de, shapes, out_mf)
+        assert abs(kp - want) < TOL, (e, de, kp, want)
+        moved += abs(want - reference(e, de, shapes)) > 1e-3
+    # The moved centers do change the outputs (the comparison is not the paper's again).
+    assert moved > len(pts) // 2
 
 
 def test_paper_system_matches_skfuzzy_control():
