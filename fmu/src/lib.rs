@@ -10,7 +10,8 @@
 //! (the one table of models), [`models`] (one directory per FMU model), [`variables`] (the
 //! variable table of a model), [`model_description`] (XML from the table), [`instance`] (the
 //! FMI state machine), [`fmi2`] (the `extern "C"` shims, `catch_unwind` at every entry),
-//! [`state`] (FMU state serialisation), [`package`] (writing the .fmu archives).
+//! [`state`] (FMU state serialisation), [`package`] (writing the .fmu archives), [`system`]
+//! (the formation as a system of these FMUs: the SSP file and the container description).
 //! No threads and no thread-locals. The one piece of global state is the registry of the
 //! handles the library handed out ([`fmi2::handles`], design §10.1): a process-global
 //! `Mutex` over the live instances and FMU states, keyed by opaque numbers that are never
@@ -29,4 +30,5 @@ pub mod package;
 pub mod registry;
 pub mod runtime;
 pub mod state;
+pub mod system;
 pub mod variables;

@@ -27,6 +27,45 @@ GAINS = [f"gain.{c}.{g}" for c in CHANNELS for g in ("kp", "ki", "kd")]
 SETPOINT = ["setpoint.x", "setpoint.y", "setpoint.z", "setpoint.yaw"]
 
 
+def evaluation_order(n):
+    """The instances in the order `ComposedFormation.run` evaluates them at a communication
+    point: the leader's controller, the followers' controllers, the wind, the plants."""
+    return ([f"controller{i + 1}" for i in range(n)] + ["wind"]
+            + [f"plant{i + 1}" for i in range(n)])
+
+
+def connections(n):
+    """The wiring `ComposedFormation.run` applies, as (from instance, output, to instance,
+    input) in the order it applies them: per vehicle i (leader first) the plant's state and
+    contact into its controller, the leader controller's measured pose into a follower's
+    leader inputs, the motor commands into the plant, then the plant's z into the wind and
+    the wind at the vehicle into the plant."""
+    out = []
+    for i in range(n):
+        c, p = f"controller{i + 1}", f"plant{i + 1}"
+        out += [(p, s, c, s) for s in STATES + ["grounded"]]
+        if i > 0:
+            out += [("controller1", f"measured.{a}", c, f"leader.{a}") for a in LEADER]
+        out += [(c, m, p, m) for m in MOTORS]
+    for i in range(n):
+        out.append((f"plant{i + 1}", "z", "wind", f"uav{i + 1}.z"))
+    for i in range(n):
+        out += [("wind", f"uav{i + 1}.wind.{a}", f"plant{i + 1}", f"wind.{a}") for a in "xyz"]
+    return out
+
+
+def instance_parameters(n, slots):
+    """The per-instance parameters `ComposedFormation.run` sets beyond the scenario's, by
+    instance name: each controller's and plant's vehicle number, and each plant's ground
+    contact and resting start at its slot."""
+    out = {f"controller{i + 1}": {"vehicle": i + 1} for i in range(n)}
+    for i in range(n):
+        out[f"plant{i + 1}"] = {"vehicle": i + 1, "plant.ground_contact": True,
+                                "initial.x": slots[i][0], "initial.y": slots[i][1],
+                                "initial.z": 0.0}
+    return out
+
+
 class Slave:
     """One FMU instance with its variables by name."""
 
@@ -96,15 +135,12 @@ class ComposedFormation:
         dict of arrays (the 12 states, motors, setpoints, gains) at every communication
         point."""
         n = self.n
+        own = instance_parameters(n, self.slots)
         for i, c in enumerate(self.controllers):
-            params = scenario_parameters(c.md, self.settings)
-            params["vehicle"] = i + 1
-            c.start(params, stop)
+            c.start({**scenario_parameters(c.md, self.settings), **own[f"controller{i + 1}"]},
+                    stop)
         for i, p in enumerate(self.plants):
-            params = scenario_parameters(p.md, self.settings)
-            params.update({"vehicle": i + 1, "plant.ground_contact": True, "initial.x": self.slots[i][0],
-                           "initial.y": self.slots[i][1], "initial.z": 0.0})
-            p.start(params, stop)
+            p.start({**scenario_parameters(p.md, self.settings), **own[f"plant{i + 1}"]}, stop)
         self.wind.start(scenario_parameters(self.wind.md, self.settings), stop)
         fmus = self.controllers + [self.wind] + self.plants
         for s in fmus:

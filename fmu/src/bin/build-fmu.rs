@@ -1,6 +1,8 @@
 //! Packages the FMUs: `cargo run --release -p quadform-fmu --bin build-fmu [-- --out DIR]
 //! [--vehicles N]` writes one .fmu per registered model (QuadPlant.fmu, QuadFormation.fmu,
-//! QuadController.fmu, QuadWind.fmu) into target/fmu/ (or DIR).
+//! QuadController.fmu, QuadWind.fmu) into target/fmu/ (or DIR), and the formation as a system
+//! of those FMUs: QuadFormationSystem.ssp (SSP 1.0) and QuadFormationSystem.json (the FMU
+//! Manipulation Toolbox container description, for `fmucontainer`).
 //!
 //! The shared library is the cdylib next to this binary (`libquadform_fmu.so`). `cargo run`
 //! builds only the rlib for a binary, so when started by cargo (the `CARGO` variable is set)
@@ -15,9 +17,11 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use quadform_fmu::models::formation::variables::canonical_scenario;
 use quadform_fmu::models::formation::MAX_VEHICLES;
 use quadform_fmu::registry::MODELS;
 use quadform_fmu::runtime::PackageTarget;
+use quadform_fmu::system;
 
 struct BuildPlan {
     out: PathBuf,
@@ -153,6 +157,10 @@ fn run(p: &BuildPlan) -> Result<(), String> {
         };
         for model in MODELS {
             let path = (model.package)(&target)?;
+            println!("wrote {}", path.display());
+        }
+        let system = system::formation(&canonical_scenario(p.vehicles));
+        for path in system::write(&system, &p.out, &p.out)? {
             println!("wrote {}", path.display());
         }
         Ok(())
