@@ -70,6 +70,7 @@ class Slave:
     """One FMU instance with its variables by name."""
 
     def __init__(self, path, unzipdir, name):
+        self.name = name
         self.md = read_model_description(path)
         self.vars = {v.name: v for v in self.md.modelVariables}
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=unzipdir,
@@ -187,5 +188,96 @@ class ComposedFormation:
             for s in fmus:
                 s.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
         for s in fmus:
+            s.terminate()
+        return out
+
+
+class ScheduledFormation(ComposedFormation):
+    """The same system under the other schedules of a co-simulation master, wired from
+    `connections` alone. Each connection carries the last value its output was read at; the
+    recorded trajectories are those values at every communication point (what a container
+    exposes). Schedules:
+
+    - "sequential": FMU by FMU in `evaluation_order`, set its inputs, step it from t to t + h
+      and read its outputs: an FMU later in the order sees the outputs of the earlier ones
+      after their step, at t + h (FMU Manipulation Toolbox's sequential container);
+    - "jacobi": set every FMU's inputs from the outputs read at t, step every FMU, read every
+      output: every connection delays by one communication step (the container's parallel
+      mode, and an SSP master stepping all components at once).
+
+    Initialisation is the container's: every connection starts at the start value of the
+    input it feeds, and in `evaluation_order` each FMU gets its inputs, leaves initialisation
+    mode and has its outputs read, so a controller leaves it with its state inputs' start
+    values (a loop through the plants) and a follower's controller with the leader
+    controller's measured pose."""
+
+    def run(self, stop, h, schedule="jacobi"):
+        n = self.n
+        own = instance_parameters(n, self.slots)
+        slaves = {s.name: s for s in self.controllers + [self.wind] + self.plants}
+        for name, s in slaves.items():
+            s.start({**scenario_parameters(s.md, self.settings), **own.get(name, {})}, stop)
+        order = [slaves[name] for name in evaluation_order(n)]
+        wires = connections(n)
+        value = {}
+        for a, out, b, inp in wires:
+            start = slaves[b].vars[inp].start
+            value.setdefault((a, out), start == "true" if slaves[b].vars[inp].type == "Boolean"
+                             else float(start))
+        reads = {s.name: [] for s in order}
+        writes = {s.name: [] for s in order}
+        for a, out, b, inp in wires:
+            if (a, out) not in reads[a]:
+                reads[a].append((a, out))
+            writes[b].append(((a, out), slaves[b].vars[inp]))
+
+        def read(s):
+            for key in reads[s.name]:
+                var = s.vars[key[1]]
+                if var.type == "Boolean":
+                    value[key] = s.fmu.getBoolean([var.valueReference])[0]
+                else:
+                    value[key] = s.fmu.getReal([var.valueReference])[0]
+
+        def write(s):
+            for key, var in writes[s.name]:
+                if var.type == "Boolean":
+                    s.fmu.setBoolean([var.valueReference], [value[key]])
+                else:
+                    s.fmu.setReal([var.valueReference], [value[key]])
+
+        for s in order:
+            write(s)
+            s.fmu.exitInitializationMode()
+            read(s)
+        for s in order:
+            write(s)
+        for s in order:
+            read(s)
+        steps = int(round(stop / h))
+        out = [{"states": np.zeros((steps + 1, len(STATES))),
+                "motors": np.zeros((steps + 1, len(MOTORS)))} for _ in range(n)]
+        for k in range(steps + 1):
+            for i in range(n):
+                out[i]["states"][k] = [value[(f"plant{i + 1}", s)] for s in STATES]
+                out[i]["motors"][k] = [value[(f"controller{i + 1}", m)] for m in MOTORS]
+            if k == steps:
+                break
+            t = k * h
+            if schedule == "sequential":
+                for s in order:
+                    write(s)
+                    s.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+                    read(s)
+            elif schedule == "jacobi":
+                for s in order:
+                    write(s)
+                for s in order:
+                    s.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+                for s in order:
+                    read(s)
+            else:
+                raise ValueError(f"unknown schedule {schedule!r}")
+        for s in order:
             s.terminate()
         return out
