@@ -374,3 +374,51 @@ fn whole(
     }
     result
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::models::formation::variables::canonical_scenario;
+
+    #[test]
+    fn every_input_is_fed_once_and_both_descriptions_carry_every_connection() {
+        let s = formation(&canonical_scenario(3));
+        assert_eq!(s.components.len(), 7);
+        // Per vehicle 12 states, contact, 4 motors, z, 3 wind; 4 leader links per follower.
+        assert_eq!(s.connections.len(), 3 * 21 + 2 * 4);
+        let mut ends: Vec<_> = s.connections.iter().map(|k| &k.to).collect();
+        ends.sort();
+        ends.dedup();
+        assert_eq!(ends.len(), s.connections.len());
+        let ssd = ssd(&s);
+        let json: serde_json::Value = serde_json::from_str(&container_json(&s)).unwrap();
+        let links = json["link"].as_array().unwrap();
+        assert_eq!(links.len(), s.connections.len());
+        for (k, l) in s.connections.iter().zip(links) {
+            assert!(ssd.contains(&format!(
+                "startElement=\"{}\" startConnector=\"{}\" endElement=\"{}\" endConnector=\"{}\"",
+                k.from.0, k.from.1, k.to.0, k.to.1
+            )));
+            assert_eq!(l[0], format!("{}.fmu", k.from.0));
+            assert_eq!(l[1], k.from.1.as_str());
+            assert_eq!(l[2], format!("{}.fmu", k.to.0));
+            assert_eq!(l[3], k.to.1.as_str());
+        }
+    }
+
+    #[test]
+    fn real_bindings_read_back_as_the_same_number() {
+        let s = formation(&canonical_scenario(3));
+        let y = s.components[6]
+            .parameters
+            .iter()
+            .find(|(n, _)| n == "initial.y")
+            .map(|(_, v)| v.clone());
+        let Some(Value::Real(y)) = y else {
+            panic!("plant3 has no initial.y")
+        };
+        assert!(y < 0.0);
+        assert_eq!(real(y).parse::<f64>().unwrap().to_bits(), y.to_bits());
+        assert!(ssd(&s).contains(&format!("<ssv:Real value=\"{}\"/>", real(y))));
+    }
+}
