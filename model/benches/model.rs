@@ -52,5 +52,30 @@ fn closed_loop(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, rk4, closed_loop);
+/// Large formations: a line of N vehicles (fuzzy PID, nominal, 1 s from take-off). The pair
+/// metrics cost O(N²) per physics step; the per-vehicle rate shows what that adds.
+fn formation_size(c: &mut Criterion) {
+    let mut g = c.benchmark_group("formation_size");
+    for n in [3usize, 32, 64] {
+        let mut s = Scenario {
+            controller: Fuzzy,
+            duration: 1.0,
+            ..Scenario::default()
+        };
+        s.formation.shape = quadform_model::formation::Shape::Line;
+        s.formation.vehicles = n;
+        // n vehicles × 1000 physics steps per iteration.
+        g.throughput(Throughput::Elements(n as u64 * 1000));
+        g.sample_size(10);
+        g.bench_function(format!("fuzzy_nominal_line_{n}_vehicles_1s"), |b| {
+            b.iter(|| {
+                let mut sim = Simulation::new(&s).unwrap();
+                black_box(sim.run().unwrap())
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, rk4, closed_loop, formation_size);
 criterion_main!(benches);
