@@ -11,7 +11,7 @@ ratio. The two do not solve the same equations (RotorPy has rotor lag and aerody
 quadform the design's plant and a fuzzy cascade): the ratio says what a study costs in each
 tool, not which model is better.
 
-    python3 -m venv /tmp/rotorpy && /tmp/rotorpy/bin/pip install rotorpy
+    python3 -m venv /tmp/rotorpy && /tmp/rotorpy/bin/pip install rotorpy   # measured with 3.0.0
     cargo build --release -p quadform-tuner --bin quadform
     /tmp/rotorpy/bin/python tools/rotorpy_compare.py [--seconds 10] [--repeats 3]
 """
