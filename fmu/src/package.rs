@@ -10,7 +10,8 @@ use std::path::{Path, PathBuf};
 use zip::write::SimpleFileOptions;
 
 use crate::model_description::{escape, render};
-use crate::variables::{format_real, Causality, VariableTable};
+use crate::runtime::FmuModel;
+use crate::variables::{format_real, Access, Causality, VarType, VariableTable};
 
 /// Errors while packaging.
 #[derive(Debug, thiserror::Error)]
@@ -304,6 +305,55 @@ pub fn write_full_reference(out: &Path, name: &str, r: &LsRef) -> Result<PathBuf
             format!("writing {}: {e}", path.display())
         })?;
     Ok(path)
+}
+
+/// Writes `<out>/<Model>.fmu` and the full reference result beside it
+/// ([`write_full_reference`]), creating `out`.
+pub fn write_into(out: &Path, contents: &FmuContents) -> Result<PathBuf, String> {
+    let name = contents.table.info.name;
+    std::fs::create_dir_all(out).map_err(|e| format!("creating {}: {e}", out.display()))?;
+    write_full_reference(out, name, &contents.reference)?;
+    let path = out.join(format!("{name}.fmu"));
+    write_fmu(contents, &path).map_err(|e| e.to_string())?;
+    Ok(path)
+}
+
+/// The default experiment of `table` run on `model` through the Rust API (Co-Simulation
+/// semantics): every Real output at every communication point, as CSV with a `time` column.
+pub fn default_experiment_csv(
+    table: &VariableTable,
+    model: &mut dyn FmuModel,
+) -> Result<String, String> {
+    let info = &table.info;
+    let outputs: Vec<(&str, u32)> = table
+        .vars
+        .iter()
+        .filter(|v| v.causality == Causality::Output && v.ty == VarType::Real)
+        .filter_map(|v| match v.access {
+            Access::Model(id) => Some((v.name.as_str(), id)),
+            _ => None,
+        })
+        .collect();
+    let mut csv = String::from("time");
+    for (n, _) in &outputs {
+        csv.push(',');
+        csv.push_str(n);
+    }
+    csv.push('\n');
+    let n = ((info.default_stop - info.default_start) / info.default_step).round() as u64;
+    for k in 0..=n {
+        let time = info.default_start + k as f64 * info.default_step;
+        if k > 0 {
+            model.step_to(time).map_err(|d| d.message)?;
+        }
+        csv.push_str(&csv_real(time));
+        for (_, id) in &outputs {
+            csv.push(',');
+            csv.push_str(&csv_real(model.get_real(*id)));
+        }
+        csv.push('\n');
+    }
+    Ok(csv)
 }
 
 /// Shortest round-trip CSV number (`1.0`, `0.468`, `1e-20`).

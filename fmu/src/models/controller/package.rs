@@ -6,10 +6,10 @@ use std::path::PathBuf;
 use quadform_model::Scenario;
 
 use super::model::QuadController;
-use super::variables::{canonical_scenario, table, NAME};
-use crate::package::{csv_real, write_fmu, write_full_reference, FmuContents, LsRef};
-use crate::runtime::{FmuModel, PackageTarget, Parameters};
-use crate::variables::{Access, Causality, VarType, VariableTable};
+use super::variables::{canonical_scenario, table};
+use crate::package::{default_experiment_csv, write_into, FmuContents, LsRef};
+use crate::runtime::{PackageTarget, Parameters};
+use crate::variables::VariableTable;
 
 /// The outputs the shipped reference result holds.
 pub const REFERENCE_VARIABLES: [&str; 10] = [
@@ -48,19 +48,16 @@ pub fn package(target: &PackageTarget) -> Result<PathBuf, String> {
         variables: REFERENCE_VARIABLES.iter().map(|s| s.to_string()).collect(),
         stride: REFERENCE_STRIDE,
     };
-    let out = target.out;
-    std::fs::create_dir_all(out).map_err(|e| format!("creating {}: {e}", out.display()))?;
-    write_full_reference(out, NAME, &reference)?;
-    let contents = FmuContents {
-        table: &t,
-        start_toml: start,
-        library: target.library,
-        reference,
-        doc_notes: notes(),
-    };
-    let path = out.join(format!("{NAME}.fmu"));
-    write_fmu(&contents, &path).map_err(|e| e.to_string())?;
-    Ok(path)
+    write_into(
+        target.out,
+        &FmuContents {
+            table: &t,
+            start_toml: start,
+            library: target.library,
+            reference,
+            doc_notes: notes(),
+        },
+    )
 }
 
 /// The default experiment through the Rust API: the leader's controller with its inputs at
@@ -77,35 +74,7 @@ pub fn reference_csv(t: &VariableTable, start: &str) -> Result<String, String> {
         start_time: info.default_start,
         base_config: Some(start),
     })?;
-    let outputs: Vec<(String, u32)> = t
-        .vars
-        .iter()
-        .filter(|v| v.causality == Causality::Output && v.ty == VarType::Real)
-        .filter_map(|v| match v.access {
-            Access::Model(id) => Some((v.name.clone(), id)),
-            _ => None,
-        })
-        .collect();
-    let mut csv = String::from("time");
-    for (n, _) in &outputs {
-        csv.push(',');
-        csv.push_str(n);
-    }
-    csv.push('\n');
-    let n = ((info.default_stop - info.default_start) / info.default_step).round() as u64;
-    for k in 0..=n {
-        let time = info.default_start + k as f64 * info.default_step;
-        if k > 0 {
-            c.step_to(time).map_err(|d| d.message)?;
-        }
-        csv.push_str(&csv_real(time));
-        for (_, id) in &outputs {
-            csv.push(',');
-            csv.push_str(&csv_real(c.get_real(*id)));
-        }
-        csv.push('\n');
-    }
-    Ok(csv)
+    default_experiment_csv(t, &mut c)
 }
 
 /// Notes on the QuadController documentation page.

@@ -4,10 +4,10 @@
 use std::path::PathBuf;
 
 use super::model::QuadPlant;
-use super::variables::{default_table, start_toml, NAME, STATES};
-use crate::package::{csv_real, write_fmu, write_full_reference, FmuContents, LsRef, PackageError};
-use crate::runtime::{FmuModel, PackageTarget};
-use crate::variables::{Access, Causality, VarType, VariableTable};
+use super::variables::{default_table, start_toml, STATES};
+use crate::package::{default_experiment_csv, write_into, FmuContents, LsRef, PackageError};
+use crate::runtime::PackageTarget;
+use crate::variables::VariableTable;
 
 /// The outputs the shipped reference result holds: position, attitude, velocity, yaw rate.
 pub const REFERENCE_VARIABLES: [&str; 10] = [
@@ -23,19 +23,16 @@ pub fn package(target: &PackageTarget) -> Result<PathBuf, String> {
         variables: REFERENCE_VARIABLES.iter().map(|s| s.to_string()).collect(),
         stride: 1,
     };
-    let out = target.out;
-    std::fs::create_dir_all(out).map_err(|e| format!("creating {}: {e}", out.display()))?;
-    write_full_reference(out, NAME, &reference)?;
-    let contents = FmuContents {
-        table: &table,
-        start_toml: start_toml(&table)?,
-        library: target.library,
-        reference,
-        doc_notes: notes(),
-    };
-    let path = out.join(format!("{NAME}.fmu"));
-    write_fmu(&contents, &path).map_err(|e| e.to_string())?;
-    Ok(path)
+    write_into(
+        target.out,
+        &FmuContents {
+            table: &table,
+            start_toml: start_toml(&table)?,
+            library: target.library,
+            reference,
+            doc_notes: notes(),
+        },
+    )
 }
 
 /// QuadPlant's default experiment through the Rust API (CS semantics: the outputs at every
@@ -44,35 +41,7 @@ pub fn reference_csv(table: &VariableTable) -> Result<String, PackageError> {
     let values = table.start_values();
     let info = &table.info;
     let mut rt = QuadPlant::build(&values, info.default_start).map_err(PackageError::Model)?;
-    let outputs: Vec<(String, u32)> = table
-        .vars
-        .iter()
-        .filter(|v| v.causality == Causality::Output && v.ty == VarType::Real)
-        .filter_map(|v| match v.access {
-            Access::Model(id) => Some((v.name.clone(), id)),
-            _ => None,
-        })
-        .collect();
-    let mut csv = String::from("time");
-    for (n, _) in &outputs {
-        csv.push(',');
-        csv.push_str(n);
-    }
-    csv.push('\n');
-    let n = ((info.default_stop - info.default_start) / info.default_step).round() as u64;
-    for k in 0..=n {
-        let t = info.default_start + k as f64 * info.default_step;
-        if k > 0 {
-            rt.step_to(t).map_err(|d| PackageError::Model(d.message))?;
-        }
-        csv.push_str(&csv_real(t));
-        for (_, id) in &outputs {
-            csv.push(',');
-            csv.push_str(&csv_real(rt.get_real(*id)));
-        }
-        csv.push('\n');
-    }
-    Ok(csv)
+    default_experiment_csv(table, &mut rt).map_err(PackageError::Model)
 }
 
 /// Notes on the QuadPlant documentation page.

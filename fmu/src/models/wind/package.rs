@@ -4,12 +4,12 @@
 use std::path::PathBuf;
 
 use super::model::QuadWind;
-use super::variables::{table, NAME};
+use super::variables::table;
 use crate::models::controller::package::start_toml;
 use crate::models::controller::variables::canonical_scenario;
-use crate::package::{csv_real, write_fmu, write_full_reference, FmuContents, LsRef};
-use crate::runtime::{FmuModel, PackageTarget, Parameters};
-use crate::variables::{Access, Causality, VariableTable};
+use crate::package::{default_experiment_csv, write_into, FmuContents, LsRef};
+use crate::runtime::{PackageTarget, Parameters};
+use crate::variables::{Causality, VariableTable};
 
 /// Every how many communication points (sim.dt) the shipped reference result has a row.
 const REFERENCE_STRIDE: usize = 10;
@@ -33,19 +33,16 @@ pub fn package(target: &PackageTarget) -> Result<PathBuf, String> {
         variables,
         stride: REFERENCE_STRIDE,
     };
-    let out = target.out;
-    std::fs::create_dir_all(out).map_err(|e| format!("creating {}: {e}", out.display()))?;
-    write_full_reference(out, NAME, &reference)?;
-    let contents = FmuContents {
-        table: &t,
-        start_toml: start,
-        library: target.library,
-        reference,
-        doc_notes: notes(),
-    };
-    let path = out.join(format!("{NAME}.fmu"));
-    write_fmu(&contents, &path).map_err(|e| e.to_string())?;
-    Ok(path)
+    write_into(
+        target.out,
+        &FmuContents {
+            table: &t,
+            start_toml: start,
+            library: target.library,
+            reference,
+            doc_notes: notes(),
+        },
+    )
 }
 
 /// The default experiment through the Rust API, every output at every communication point.
@@ -60,35 +57,7 @@ pub fn reference_csv(t: &VariableTable, start: &str) -> Result<String, String> {
         start_time: info.default_start,
         base_config: Some(start),
     })?;
-    let outputs: Vec<(String, u32)> = t
-        .vars
-        .iter()
-        .filter(|v| v.causality == Causality::Output)
-        .filter_map(|v| match v.access {
-            Access::Model(id) => Some((v.name.clone(), id)),
-            _ => None,
-        })
-        .collect();
-    let mut csv = String::from("time");
-    for (n, _) in &outputs {
-        csv.push(',');
-        csv.push_str(n);
-    }
-    csv.push('\n');
-    let n = ((info.default_stop - info.default_start) / info.default_step).round() as u64;
-    for k in 0..=n {
-        let time = info.default_start + k as f64 * info.default_step;
-        if k > 0 {
-            w.step_to(time).map_err(|d| d.message)?;
-        }
-        csv.push_str(&csv_real(time));
-        for (_, id) in &outputs {
-            csv.push(',');
-            csv.push_str(&csv_real(w.get_real(*id)));
-        }
-        csv.push('\n');
-    }
-    Ok(csv)
+    default_experiment_csv(t, &mut w)
 }
 
 /// Notes on the QuadWind documentation page.
