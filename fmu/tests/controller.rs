@@ -1,15 +1,17 @@
 //! QuadController.fmu through the importer: its declared dependencies against measured ones,
-//! the documented timing (inputs at a control instant take part in its update, a
-//! zero-order hold in between, steps that do not divide ctrl.period refused), bad arguments,
-//! FMU states.
+//! the documented timing (the step from a control instant makes its update from the inputs
+//! set there, a zero-order hold until the step from the next, steps that do not divide
+//! ctrl.period refused), bad arguments, FMU states.
 //!
-//! Oracles: the dependencies are measured through the FMI interface (perturb one input at a
-//! control instant, read every output without stepping; an output depends on the input
-//! exactly when a bit changes), over random airborne states and the three roles (leader on an
-//! external reference, follower of the leader's measurement, follower of the reference) under
-//! both controllers, and the union must equal modelDescription.xml's declaration (read with
-//! roxmltree). The timing tests check the documented semantics bit for bit; the error tests
-//! check the log names the field, the value and the allowed range.
+//! Oracles: measurement through the FMI interface, over random airborne states and the three
+//! roles (leader on an external reference, follower of the leader's measurement, follower of
+//! the reference) under both controllers. Perturb one input at a control instant and read
+//! every output without stepping: no bit may change, as modelDescription.xml's Outputs and
+//! InitialUnknowns (read with roxmltree) declare no dependency. Perturb it, step from the
+//! instant and read: an output depends on the input through the update exactly when a bit
+//! changes, and the union must equal what each output's description says the update
+//! computes it from. The timing tests check the documented semantics bit for bit; the error
+//! tests check the log names the field, the value and the allowed range.
 
 mod common;
 
@@ -37,16 +39,14 @@ const STATES: [&str; 12] = [
 const LEADER: [&str; 4] = ["leader.x", "leader.y", "leader.z", "leader.yaw"];
 const REFERENCE: [&str; 4] = ["ref.x", "ref.y", "ref.z", "ref.yaw"];
 
-/// The Outputs of modelDescription.xml with their declared dependencies, by name.
-fn declared(fmu: &Fmu) -> Deps {
+/// The Outputs or InitialUnknowns of modelDescription.xml with their declared dependencies,
+/// by name.
+fn declared(fmu: &Fmu, section: &str) -> Deps {
     let text = std::fs::read_to_string(fmu.dir().join("modelDescription.xml")).unwrap();
     let doc = roxmltree::Document::parse(&text).unwrap();
     let vars = &fmu.description.variables;
     let name = |i: &str| vars[i.parse::<usize>().unwrap() - 1].name.clone();
-    let node = doc
-        .descendants()
-        .find(|n| n.has_tag_name("Outputs"))
-        .unwrap();
+    let node = doc.descendants().find(|n| n.has_tag_name(section)).unwrap();
     node.children()
         .filter(|n| n.has_tag_name("Unknown"))
         .map(|u| {
@@ -128,10 +128,30 @@ fn read(i: &mut Instance, vrs: &[u32]) -> Vec<f64> {
 }
 
 #[test]
-fn outputs_depend_on_what_they_declare_at_a_control_instant() {
+fn no_output_depends_on_an_input_at_an_instant_and_the_update_uses_what_it_states() {
     let fmu = controller();
-    let want = declared(&fmu);
     let (names, out_vrs) = outputs(&fmu);
+    for section in ["Outputs", "InitialUnknowns"] {
+        let d = declared(&fmu, section);
+        assert_eq!(d.len(), names.len(), "{section}");
+        assert!(d.values().all(BTreeSet::is_empty), "{section}: {d:?}");
+    }
+    let want: Deps = fmu
+        .description
+        .variables
+        .iter()
+        .filter(|v| v.causality == Causality::Output)
+        .map(|v| {
+            let (_, list) = v
+                .description
+                .split_once("the update computes it from: ")
+                .unwrap_or_else(|| panic!("{}", v.description));
+            (
+                v.name.clone(),
+                list.split(", ").map(str::to_string).collect(),
+            )
+        })
+        .collect();
     let reals: Vec<&str> = STATES
         .iter()
         .chain(&LEADER)
@@ -171,12 +191,13 @@ fn outputs_depend_on_what_they_declare_at_a_control_instant() {
             let mut strings = strings.to_vec();
             strings.push(("controller", controller));
             let mut i = instance_with(&fmu, &strings, &widen, vehicle);
+            assert_eq!(
+                read(&mut i, &out_vrs),
+                vec![0.0; out_vrs.len()],
+                "before any step"
+            );
             for point in 0..40 {
-                if point > 0 {
-                    // The next control instant: a non-trivial memory.
-                    let t = f64::from(point - 1) * period;
-                    assert_eq!(i.do_step(t, period, true), Status::Ok);
-                }
+                let t = f64::from(point) * period;
                 // A moderate airborne state near the setpoint: no clamp hides a term.
                 let mut u: Vec<f64> = reals
                     .iter()
@@ -191,8 +212,14 @@ fn outputs_depend_on_what_they_declare_at_a_control_instant() {
                     .collect();
                 assert_eq!(i.set_real(&real_vrs, &u), Status::Ok);
                 assert_eq!(i.set_boolean(&[grounded], &[false]), Status::Ok);
+                let held = read(&mut i, &out_vrs);
+                let (s, before) = i.get_state();
+                assert_eq!(s, Status::Ok);
+                let before = before.unwrap();
+                assert_eq!(i.do_step(t, period, true), Status::Ok);
                 let base = read(&mut i, &out_vrs);
                 for k in 0..=reals.len() {
+                    assert_eq!(i.set_state(&before), Status::Ok);
                     if k < reals.len() {
                         let old = u[k];
                         u[k] += 1e-3;
@@ -201,6 +228,12 @@ fn outputs_depend_on_what_they_declare_at_a_control_instant() {
                     } else {
                         assert_eq!(i.set_boolean(&[grounded], &[true]), Status::Ok);
                     }
+                    assert_eq!(
+                        read(&mut i, &out_vrs),
+                        held,
+                        "no output moves before the step"
+                    );
+                    assert_eq!(i.do_step(t, period, true), Status::Ok);
                     let out = read(&mut i, &out_vrs);
                     let known = if k < reals.len() {
                         reals[k]
@@ -212,27 +245,27 @@ fn outputs_depend_on_what_they_declare_at_a_control_instant() {
                             got.get_mut(name).unwrap().insert(known.to_string());
                         }
                     }
-                    // Back to the base point: the update is redone from the same memory.
-                    assert_eq!(i.set_real(&real_vrs, &u), Status::Ok);
-                    assert_eq!(i.set_boolean(&[grounded], &[false]), Status::Ok);
-                    let again = read(&mut i, &out_vrs);
-                    assert!(
-                        again
-                            .iter()
-                            .zip(&base)
-                            .all(|(a, b)| a.to_bits() == b.to_bits()),
-                        "{controller} vehicle {vehicle}: outputs after restoring the inputs differ"
-                    );
                 }
+                // On from the unperturbed update (a non-trivial memory for the next point).
+                assert_eq!(i.set_state(&before), Status::Ok);
+                assert_eq!(i.set_real(&real_vrs, &u), Status::Ok);
+                assert_eq!(i.set_boolean(&[grounded], &[false]), Status::Ok);
+                assert_eq!(i.do_step(t, period, true), Status::Ok);
+                let again = read(&mut i, &out_vrs);
+                assert!(
+                    again
+                        .iter()
+                        .zip(&base)
+                        .all(|(a, b)| a.to_bits() == b.to_bits()),
+                    "{controller} vehicle {vehicle}: the update redone from the same state differs"
+                );
+                assert_eq!(i.free_state(before), Status::Ok);
             }
         }
     }
     assert_eq!(got.len(), want.len());
     for (name, g) in &got {
-        assert_eq!(
-            g, &want[name],
-            "{name}: measured (left) vs declared (right)"
-        );
+        assert_eq!(g, &want[name], "{name}: measured (left) vs stated (right)");
     }
     // The velocity inputs exist for auto-connection only.
     assert!(got
@@ -241,7 +274,7 @@ fn outputs_depend_on_what_they_declare_at_a_control_instant() {
 }
 
 #[test]
-fn outputs_hold_between_control_instants_and_inputs_there_wait_for_the_next() {
+fn the_step_from_an_instant_makes_its_update_and_the_outputs_hold_it_until_the_next() {
     let fmu = controller();
     let (_, out_vrs) = outputs(&fmu);
     let x = fmu.vr("x").unwrap();
@@ -249,11 +282,17 @@ fn outputs_hold_between_control_instants_and_inputs_there_wait_for_the_next() {
     let period = start_real(&fmu, "ctrl.period");
     let mut i = instance(&fmu, &[("disturbance.kind", "noise")], 1);
     assert_eq!(i.set_real(&[z], &[0.5]), Status::Ok);
-    let at_0 = read(&mut i, &out_vrs);
-    // Steps of ctrl.period/4: the first three lie between instants.
+    let zero = vec![0.0; out_vrs.len()];
+    assert_eq!(
+        read(&mut i, &out_vrs),
+        zero,
+        "no update before the first step"
+    );
+    // Steps of ctrl.period/4: the first three end between instants.
     let h = period / 4.0;
     assert_eq!(i.do_step(0.0, h, true), Status::Ok);
-    assert_eq!(read(&mut i, &out_vrs), at_0, "held after the step");
+    let at_0 = read(&mut i, &out_vrs);
+    assert_ne!(at_0, zero, "the step from t = 0 made the update at 0");
     assert_eq!(i.set_real(&[x], &[0.4]), Status::Ok);
     assert_eq!(
         read(&mut i, &out_vrs),
@@ -263,18 +302,30 @@ fn outputs_hold_between_control_instants_and_inputs_there_wait_for_the_next() {
     for k in 1..4 {
         assert_eq!(i.do_step(k as f64 * h, h, true), Status::Ok);
     }
+    assert_eq!(
+        read(&mut i, &out_vrs),
+        at_0,
+        "at the instant t = ctrl.period the update there is not made before its step"
+    );
+    let (s, state) = i.get_state();
+    assert_eq!(s, Status::Ok);
+    let state = state.unwrap();
+    assert_eq!(i.do_step(period, h, true), Status::Ok);
     let at_1 = read(&mut i, &out_vrs);
     assert_ne!(
         at_1, at_0,
-        "the instant t = ctrl.period takes the new input"
+        "the step from t = ctrl.period takes the new input"
     );
+    assert_eq!(i.set_state(&state), Status::Ok);
     assert_eq!(i.set_real(&[x], &[0.0]), Status::Ok);
-    let changed = read(&mut i, &out_vrs);
+    assert_eq!(i.do_step(period, h, true), Status::Ok);
     assert_ne!(
-        changed, at_1,
-        "an input at an instant takes part in its update"
+        read(&mut i, &out_vrs),
+        at_1,
+        "an input set at an instant takes part in its update"
     );
-    assert_eq!(i.set_real(&[x], &[0.4]), Status::Ok);
+    assert_eq!(i.set_state(&state), Status::Ok);
+    assert_eq!(i.do_step(period, h, true), Status::Ok);
     assert_eq!(read(&mut i, &out_vrs), at_1, "redone with the same noise");
 }
 

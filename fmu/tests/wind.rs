@@ -3,10 +3,12 @@
 //!
 //! Oracles: the power-law profile W(h) = W20·(max(h, 10 ft)/20 ft)^(1/7) blowing from
 //! `direction_from_deg` (re-derived here from the profile's definition, design §7) for the mean
-//! wind; measurement through the FMI interface for the dependencies (perturb one altitude at a
-//! communication point, read every output without stepping; an output depends on the input
-//! exactly when a bit changes), at random altitudes above the 10 ft floor (below it nothing
-//! depends on altitude), compared entry by entry with modelDescription.xml (roxmltree).
+//! wind; measurement through the FMI interface for the dependencies, at random altitudes above
+//! the 10 ft floor (below it nothing depends on altitude): perturb one altitude at a
+//! communication point (or in Initialization Mode) and read every output without stepping —
+//! no bit may change, as the Outputs and InitialUnknowns (read with roxmltree) declare no
+//! dependency; and perturb it, step and read — the outputs that change must be those the
+//! variable's description says the step computes them from.
 
 mod common;
 
@@ -60,7 +62,21 @@ fn the_mean_wind_follows_the_power_law_profile_at_each_vehicle() {
         let vr = fmu.vr(&format!("uav{}.z", k + 1)).unwrap();
         assert_eq!(i.set_real(&[vr], &[*z]), Status::Ok);
     }
+    let h = start_real(&fmu, "sim.dt");
+    let all: Vec<u32> = (0..9)
+        .map(|k| {
+            fmu.vr(&format!("uav{}.wind.{}", k / 3 + 1, ["x", "y", "z"][k % 3]))
+                .unwrap()
+        })
+        .collect();
+    assert_eq!(
+        read(&mut i, &all),
+        vec![0.0; 9],
+        "no wind before the first step"
+    );
     for step in 0..3 {
+        // The step from t_k makes the wind over [t_k, t_k+1].
+        assert_eq!(i.do_step(step as f64 * h, h, true), Status::Ok);
         for (z, v) in zs.iter().zip(out) {
             let vrs: Vec<u32> = ["x", "y", "z"]
                 .iter()
@@ -76,24 +92,17 @@ fn the_mean_wind_follows_the_power_law_profile_at_each_vehicle() {
                 &format!("uav{v} at z = {z}, step {step}"),
             );
         }
-        let h = start_real(&fmu, "sim.dt");
-        assert_eq!(i.do_step(step as f64 * h, h, true), Status::Ok);
     }
 }
 
-#[test]
-fn outputs_depend_on_what_they_declare_at_a_communication_point() {
-    let fmu = wind();
+/// The Outputs' or InitialUnknowns' declared dependencies, by output name.
+fn declared(fmu: &Fmu, section: &str) -> BTreeMap<String, BTreeSet<String>> {
     let text = std::fs::read_to_string(fmu.dir().join("modelDescription.xml")).unwrap();
     let doc = roxmltree::Document::parse(&text).unwrap();
     let vars = &fmu.description.variables;
     let name = |i: &str| vars[i.parse::<usize>().unwrap() - 1].name.clone();
-    let node = doc
-        .descendants()
-        .find(|n| n.has_tag_name("Outputs"))
-        .unwrap();
-    let want: BTreeMap<String, BTreeSet<String>> = node
-        .children()
+    let node = doc.descendants().find(|n| n.has_tag_name(section)).unwrap();
+    node.children()
         .filter(|n| n.has_tag_name("Unknown"))
         .map(|u| {
             let deps = u.attribute("dependencies").unwrap();
@@ -102,12 +111,39 @@ fn outputs_depend_on_what_they_declare_at_a_communication_point() {
                 deps.split_whitespace().map(name).collect(),
             )
         })
-        .collect();
+        .collect()
+}
+
+/// The inputs an output's description says the step computes it from.
+fn step_uses(description: &str) -> BTreeSet<String> {
+    let (_, list) = description
+        .split_once("the step computes it from: ")
+        .unwrap_or_else(|| panic!("{description}"));
+    if list == "no input" {
+        return BTreeSet::new();
+    }
+    list.split(", ").map(str::to_string).collect()
+}
+
+#[test]
+fn no_output_depends_on_an_input_at_a_point_and_the_step_uses_what_it_states() {
+    let fmu = wind();
+    let vars = &fmu.description.variables;
     let (names, out_vrs): (Vec<String>, Vec<u32>) = vars
         .iter()
         .filter(|v| v.causality == Causality::Output)
         .map(|v| (v.name.clone(), v.value_reference))
         .unzip();
+    for section in ["Outputs", "InitialUnknowns"] {
+        let d = declared(&fmu, section);
+        assert_eq!(d.len(), names.len(), "{section}");
+        assert!(d.values().all(BTreeSet::is_empty), "{section}: {d:?}");
+    }
+    let stated: BTreeMap<String, BTreeSet<String>> = vars
+        .iter()
+        .filter(|v| v.causality == Causality::Output)
+        .map(|v| (v.name.clone(), step_uses(&v.description)))
+        .collect();
     let inputs: Vec<String> = vars
         .iter()
         .filter(|v| v.causality == Causality::Input)
@@ -117,25 +153,52 @@ fn outputs_depend_on_what_they_declare_at_a_communication_point() {
     let mut got: BTreeMap<String, BTreeSet<String>> =
         names.iter().map(|n| (n.clone(), BTreeSet::new())).collect();
     let h = start_real(&fmu, "sim.dt");
-    let mut i = instance(&fmu, &[("disturbance.kind", "wind")], &[]);
     let mut seed = 0x1234_5678_9ABC_DEF1u64;
-    for point in 0..30 {
-        if point > 0 {
-            assert_eq!(i.do_step((point - 1) as f64 * h, h, true), Status::Ok);
-        }
-        let mut z: Vec<f64> = (0..in_vrs.len())
+    let mut altitudes = |n: usize| -> Vec<f64> {
+        (0..n)
             .map(|_| {
                 seed ^= seed << 13;
                 seed ^= seed >> 7;
                 seed ^= seed << 17;
                 4.0 + 36.0 * (seed >> 11) as f64 / (1u64 << 53) as f64
             })
-            .collect();
+            .collect()
+    };
+    // Initialization Mode: the outputs are 0 whatever the inputs.
+    let mut i = fmu
+        .instantiate("wind", Interface::CoSimulation, false)
+        .unwrap();
+    assert_eq!(
+        i.set_string(&[fmu.vr("disturbance.kind").unwrap()], &["wind"]),
+        Status::Ok
+    );
+    assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
+    assert_eq!(i.enter_initialization_mode(), Status::Ok);
+    for _ in 0..3 {
+        assert_eq!(i.set_real(&in_vrs, &altitudes(in_vrs.len())), Status::Ok);
+        assert_eq!(read(&mut i, &out_vrs), vec![0.0; out_vrs.len()]);
+    }
+    assert_eq!(i.exit_initialization_mode(), Status::Ok);
+    for point in 0..30 {
+        let t = point as f64 * h;
+        let mut z = altitudes(in_vrs.len());
         assert_eq!(i.set_real(&in_vrs, &z), Status::Ok);
+        let held = read(&mut i, &out_vrs);
+        let (s, before) = i.get_state();
+        assert_eq!(s, Status::Ok);
+        let before = before.unwrap();
+        assert_eq!(i.do_step(t, h, true), Status::Ok);
         let base = read(&mut i, &out_vrs);
         for k in 0..z.len() {
+            assert_eq!(i.set_state(&before), Status::Ok);
             z[k] += 0.5;
             assert_eq!(i.set_real(&in_vrs, &z), Status::Ok);
+            assert_eq!(
+                read(&mut i, &out_vrs),
+                held,
+                "no output moves before the step"
+            );
+            assert_eq!(i.do_step(t, h, true), Status::Ok);
             let out = read(&mut i, &out_vrs);
             for (o, n) in names.iter().enumerate() {
                 if out[o].to_bits() != base[o].to_bits() {
@@ -143,18 +206,19 @@ fn outputs_depend_on_what_they_declare_at_a_communication_point() {
                 }
             }
             z[k] -= 0.5;
-            assert_eq!(i.set_real(&in_vrs, &z), Status::Ok);
-            assert_eq!(
-                read(&mut i, &out_vrs),
-                base,
-                "the move is redone from the same state"
-            );
         }
+        // On from the unperturbed step.
+        assert_eq!(i.set_state(&before), Status::Ok);
+        assert_eq!(i.set_real(&in_vrs, &z), Status::Ok);
+        assert_eq!(i.do_step(t, h, true), Status::Ok);
+        assert_eq!(
+            read(&mut i, &out_vrs),
+            base,
+            "the step is redone from the same state"
+        );
+        assert_eq!(i.free_state(before), Status::Ok);
     }
-    assert_eq!(got.len(), want.len());
-    for (n, g) in &got {
-        assert_eq!(g, &want[n], "{n}: measured (left) vs declared (right)");
-    }
+    assert_eq!(got, stated, "measured (left) vs stated (right)");
 }
 
 #[test]

@@ -1,13 +1,15 @@
 """The formation as a system of FMUs: N x QuadPlant + N x QuadController + QuadWind under a plain
 Gauss-Seidel co-simulation master over fmpy's low-level API (FMU2Slave).
 
-At every communication point t the master evaluates the FMUs in dependency order, each with
-the outputs the earlier ones gave at t: the leader's controller (its plant's state), then the
-followers' controllers (their plant's state and the leader controller's measured pose), then
-the shared wind (every plant's altitude), then the plants (the motor commands and their wind);
-then it steps every FMU from t to t + h. The controllers'
-outputs at a control instant depend on their inputs there (QuadController's timing), so this
-order is what makes the composed system the closed loop.
+At every communication point t the master takes the FMUs in dependency order and, for each,
+sets its inputs from the outputs the earlier ones gave, steps it from t to t + h and reads its
+outputs: the leader's controller (fed its plant's state at t), then the followers' controllers
+(their plant's state and the leader controller's measured pose), then the shared wind (every
+plant's altitude at t), then the plants (the motor commands and their wind). A controller's
+and the wind's outputs after their step from t are what they apply over [t, t + h]
+(QuadController's and QuadWind's timing: no direct feedthrough), so this order is what makes
+the composed system the closed loop. It is also the schedule of FMU Manipulation Toolbox's
+sequential container.
 
 Usage as a library: `ComposedFormation(fmu_dir, settings, vehicles)`, `.run(stop, h)`.
 """
@@ -133,8 +135,9 @@ class ComposedFormation:
 
     def run(self, stop, h):
         """Runs the system from 0 to `stop` at communication step `h`; returns per vehicle a
-        dict of arrays (the 12 states, motors, setpoints, gains) at every communication
-        point."""
+        dict of arrays: the 12 states at every communication point t_k, and the motor
+        commands, setpoint and gains of the update at t_k (what the controller applies over
+        [t_k, t_k+1]; the last row, at `stop`, stays 0: no step is taken from there)."""
         n = self.n
         own = instance_parameters(n, self.slots)
         for i, c in enumerate(self.controllers):
@@ -156,54 +159,49 @@ class ComposedFormation:
         vr_z_w = self.wind.vr([f"uav{i + 1}.z" for i in range(n)])
         vr_wind_w = [self.wind.vr([f"uav{i + 1}.wind.{a}" for a in "xyz"]) for i in range(n)]
         vr_wind_p = self.plants[0].vr(["wind.x", "wind.y", "wind.z"])
-        vr_z_p = self.plants[0].vr(["z"])
         steps = int(round(stop / h))
         out = [{k: np.zeros((steps + 1, len(v))) for k, v in
                 (("states", STATES), ("motors", MOTORS), ("setpoint", SETPOINT),
                  ("gains", GAINS))} for _ in range(n)]
         for k in range(steps + 1):
             t = k * h
+            states = [p.fmu.getReal(vr_state_p) for p in self.plants]
+            for i in range(n):
+                out[i]["states"][k] = states[i]
+            if k == steps:
+                break
             leader_measured = None
             for i in range(n):
                 c, p = self.controllers[i], self.plants[i]
-                state = p.fmu.getReal(vr_state_p)
-                c.fmu.setReal(vr_state_c, state)
+                c.fmu.setReal(vr_state_c, states[i])
                 c.fmu.setBoolean(vr_grounded_c, p.fmu.getBoolean(vr_grounded_p))
+                if i > 0:
+                    c.fmu.setReal(vr_leader, leader_measured)
+                c.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
                 if i == 0:
                     leader_measured = c.fmu.getReal(vr_measured)
-                else:
-                    c.fmu.setReal(vr_leader, leader_measured)
-                motors = c.fmu.getReal(vr_motor_c)
-                p.fmu.setReal(vr_motor_p, motors)
                 o = out[i]
-                o["states"][k] = state
-                o["motors"][k] = motors
+                o["motors"][k] = c.fmu.getReal(vr_motor_c)
                 o["setpoint"][k] = c.fmu.getReal(vr_setpoint)
                 o["gains"][k] = c.fmu.getReal(vr_gains)
-            self.wind.fmu.setReal(vr_z_w, [p.fmu.getReal(vr_z_p)[0] for p in self.plants])
+            self.wind.fmu.setReal(vr_z_w, [s[2] for s in states])
+            self.wind.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
             for i, p in enumerate(self.plants):
+                p.fmu.setReal(vr_motor_p, list(out[i]["motors"][k]))
                 p.fmu.setReal(vr_wind_p, self.wind.fmu.getReal(vr_wind_w[i]))
-            if k == steps:
-                break
-            for s in fmus:
-                s.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+                p.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
         for s in fmus:
             s.terminate()
         return out
 
 
 class ScheduledFormation(ComposedFormation):
-    """The same system under the other schedules of a co-simulation master, wired from
-    `connections` alone. Each connection carries the last value its output was read at; the
-    recorded trajectories are those values at every communication point (what a container
-    exposes). Schedules:
-
-    - "sequential": FMU by FMU in `evaluation_order`, set its inputs, step it from t to t + h
-      and read its outputs: an FMU later in the order sees the outputs of the earlier ones
-      after their step, at t + h (FMU Manipulation Toolbox's sequential container);
-    - "jacobi": set every FMU's inputs from the outputs read at t, step every FMU, read every
-      output: every connection delays by one communication step (the container's parallel
-      mode, and an SSP master stepping all components at once).
+    """The same system under a Jacobi master, wired from `connections` alone. Each connection
+    carries the last value its output was read at; the recorded trajectories are those values
+    at every communication point (what a container exposes). Schedule "jacobi": set every
+    FMU's inputs from the outputs read at t, step every FMU, read every output, so a plant
+    steps from t with the commands and wind of the step before (the container's parallel mode,
+    and an SSP master stepping all components at once).
 
     Initialisation is the container's: every connection starts at the start value of the
     input it feeds, and in `evaluation_order` each FMU gets its inputs, leaves initialisation
@@ -264,12 +262,7 @@ class ScheduledFormation(ComposedFormation):
             if k == steps:
                 break
             t = k * h
-            if schedule == "sequential":
-                for s in order:
-                    write(s)
-                    s.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
-                    read(s)
-            elif schedule == "jacobi":
+            if schedule == "jacobi":
                 for s in order:
                     write(s)
                 for s in order:

@@ -3,9 +3,10 @@
 Three QuadPlant.fmu, three QuadController.fmu and a QuadWind.fmu under the plain Gauss-Seidel
 master of composition.py (leader controller, follower controllers, wind, plants; communication
 step sim.dt)
-must give, at every communication point, the very numbers QuadFormation.fmu gives for the same
-scenario: every vehicle's 12 states, motor commands, setpoint and scheduled gains, bit for bit,
-in the nominal, noise and wind cases and with a delayed, lossy leader link, under both
+must give, at every communication point t_k, the very numbers QuadFormation.fmu gives for the
+same scenario: every vehicle's 12 states, and the motor commands, setpoint and scheduled gains
+of the update at t_k (which the controller FMU shows after its step from t_k), bit for bit, in
+the nominal, noise and wind cases and with a delayed, lossy leader link, under both
 controllers.
 
 This is an equivalence test of two shapes of the same model, not an oracle of its physics
@@ -86,7 +87,9 @@ def test_composed_system_is_bit_identical_to_quadformation(fmu_dir, formation, k
                                  slots).run(STOP, h)
     for i in range(VEHICLES):
         for g in ("states", "motors", "setpoint", "gains"):
-            a, b = composed[i][g], reference[i][g]
+            # The updates exist at the points a step starts from (all but the last).
+            rows = slice(None) if g == "states" else slice(0, -1)
+            a, b = composed[i][g][rows], reference[i][g][rows]
             same = (a.view(np.uint64) == b.view(np.uint64)).all(axis=1)
             if not same.all():
                 k = int(np.argmin(same))

@@ -1,18 +1,16 @@
 """The formation as an FMU Manipulation Toolbox container (fmucontainer, sequential mode) built
 from the description build-fmu writes (QuadFormationSystem.json), run in fmpy at sim.dt.
 
-Oracles: fmpy's validator for the container's form; for its trajectories, composition.py's
-ScheduledFormation under the "sequential" schedule, a model of the container's scheduling as
-its source states it (per FMU in order: set inputs, step, read outputs), must equal the
-container bit for bit. That schedule is not the Gauss-Seidel master's of test_composition.py
-(which reads every FMU at t before stepping any): a plant sees its controller's outputs after
-the controller stepped to t + h, i.e. at a control instant the next update, computed from the
-state at t, one step early. So the container cannot reproduce QuadFormation.fmu (a
-form-equivalence oracle built from the same Rust components); the test measures the
-difference, asserts where it first appears (the first control instant after t = 0, where the
-early update first reaches a plant; with wind the first step, as a plant gets the wind after the
-wind FMU's step), and prints it (README, "Composing FMUs"). All of these
-can fail: a wrong wiring, start value or order in the description changes the bits.
+Oracles: fmpy's validator for the container's form; for its trajectories QuadFormation.fmu (a
+form-equivalence oracle: the closed loop built from the same Rust components). The sequential
+container takes the FMUs in the description's order and, per FMU, sets its inputs, steps it and
+reads its outputs: the schedule of composition.py's Gauss-Seidel master, under which the
+controllers' and the wind's outputs after their step from t are what they apply over
+[t, t + h]. So it must be bit-identical to QuadFormation.fmu: every vehicle's states at every
+point, and its motor commands one point later (the container exposes at t_k+1 what the
+controller applied over [t_k, t_k+1], QuadFormation at t_k). The parallel container is checked
+against composition.py's Jacobi schedule. All of these can fail: a wrong wiring, start value or
+order in the description changes the bits.
 """
 
 import json
@@ -116,31 +114,20 @@ def test_container_validates(fmu_dir, formation, tmp_path):
 
 @pytest.mark.parametrize("kind", ["nominal", "noise", "wind"])
 @pytest.mark.parametrize("controller", ["pid", "fuzzy"])
-def test_sequential_container_is_its_schedule_not_gauss_seidel(fmu_dir, formation, tmp_path,
-                                                                kind, controller):
+def test_sequential_container_is_bit_identical_to_quadformation(fmu_dir, formation, tmp_path,
+                                                                 kind, controller):
     settings = scenario(formation, case_settings(kind, controller))
     h = settings["sim.dt"]
-    reference, slots, md = formation_run(formation, case_settings(kind, controller), STOP, h)
-    period = float({v.name: v.start for v in md.modelVariables}["ctrl.period"])
+    reference, _, _ = formation_run(formation, case_settings(kind, controller), STOP, h)
     container = container_run(build_container(fmu_dir, tmp_path, settings), STOP, h)
-    model = ScheduledFormation(fmu_dir, settings, slots).run(STOP, h, "sequential")
-    worst = 0.0
     for i in range(VEHICLES):
-        for g in ("states", "motors"):
-            k = first_difference(container[i][g], model[i][g])
-            assert k is None, (f"uav{i + 1} {g}: container and its schedule differ first at "
-                               f"step {k}")
-        pos_c, pos_r = container[i]["states"][:, :3], reference[i]["states"][:, :3]
-        if i == 0:
-            # The leader's path is QuadFormation's up to the first control instant after 0,
-            # where the early update first moves it; with wind, from the first step on (the
-            # plant gets the wind the wind FMU gives after its step, at t + h).
-            first = 1 if kind == "wind" else round(period / h)
-            assert first_difference(pos_c, pos_r) == first
-        worst = max(worst, float(np.abs(pos_c - pos_r).max()))
-    assert worst > 0.0
-    print(f"\nsequential container vs QuadFormation, {controller} {kind}: "
-          f"max |position difference| = {worst:.3e} m")
+        k = first_difference(container[i]["states"], reference[i]["states"])
+        assert k is None, f"uav{i + 1} states: container and QuadFormation differ first at step {k}"
+        k = first_difference(container[i]["motors"][1:], reference[i]["motors"][:-1])
+        assert k is None, (f"uav{i + 1} motors: the container's at step {k + 1} differ from "
+                           f"QuadFormation's at step {k}")
+    # The run went somewhere: the leader climbed towards the step reference.
+    assert container[0]["states"][-1][2] > 0.5
 
 
 def test_parallel_container_is_the_jacobi_schedule(fmu_dir, formation, tmp_path):

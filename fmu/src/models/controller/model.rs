@@ -2,14 +2,14 @@
 //! interface the FMI layer calls.
 //!
 //! Timing. The control instants are t_j = j·ctrl.period after the start (their clock is
-//! (j·ratio)·sim.dt, the closed loop's, ratio = ctrl.period/sim.dt). While the FMU is at an
-//! instant the outputs are the update computed from the inputs now set (set an input and
-//! read again: the update is redone from the memory before it, with the same sensor noise);
-//! fmi2DoStep from the instant keeps that update, and until the next instant the outputs hold
-//! it while inputs set in between wait for that instant. A communication step must divide
-//! ctrl.period, so that every instant is a communication point.
-
-use std::cell::RefCell;
+//! (j·ratio)·sim.dt, the closed loop's, ratio = ctrl.period/sim.dt). fmi2DoStep from an
+//! instant t_j makes its update from the inputs set at t_j; from the end of that step until
+//! the step from the next instant, the outputs hold it (zero-order hold), so after
+//! fmi2DoStep(t, h) they are the commands applied over [t, t + h]. Inputs set between
+//! instants, or at an instant before its step, wait for that step; no output depends on an
+//! input at the same communication point. Before the first step no update has been made and
+//! every output is 0. A communication step must divide ctrl.period, so that every instant is
+//! a communication point.
 
 use nalgebra::{Vector3, Vector4};
 use quadform_model::control::cascade::{
@@ -65,7 +65,7 @@ pub struct ControllerState {
     pub time: f64,
     /// The last control instant reached (its index j).
     pub instant: u64,
-    /// Whether the FMU is at that instant (its update still open to the inputs).
+    /// Whether the FMU is at that instant (its update still to be made by the next step).
     pub at_instant: bool,
     /// The cascade's memory before the update at the current instant (at an instant) or
     /// after the last update (between instants).
@@ -78,7 +78,7 @@ pub struct ControllerState {
     /// leader's measured pose, the reference).
     pub inputs: [f64; INPUT_COUNT],
     pub grounded: bool,
-    /// The last kept update (between instants these are the outputs).
+    /// The last update made (the outputs; zero before the first step).
     pub held: Held,
     /// A follower of the leader's measurement: the link it receives the measurement through
     /// (the closed loop's, for a formation of `vehicle` vehicles; its own loss stream).
@@ -87,9 +87,8 @@ pub struct ControllerState {
 
 /// The live controller of one instance.
 pub struct QuadController {
-    /// The cascade and, at an instant, the update of the inputs as set (computed when an
-    /// output is read or the step starts).
-    live: RefCell<Live>,
+    /// The cascade (its settings and scratch; the memory is in `state`).
+    cascade: Cascade,
     state: ControllerState,
     /// 0-based vehicle index (0 = leader).
     vehicle: usize,
@@ -101,11 +100,6 @@ pub struct QuadController {
     dt: f64,
     ratio: u64,
     start_time: f64,
-}
-
-struct Live {
-    cascade: Cascade,
-    update: Option<(CascadeState, VehicleUpdate)>,
 }
 
 impl QuadController {
@@ -139,10 +133,7 @@ impl QuadController {
             .has_sensor_noise()
             .then(|| noise.sample_pose(vehicle));
         Ok(Self {
-            live: RefCell::new(Live {
-                cascade,
-                update: None,
-            }),
+            cascade,
             state: ControllerState {
                 time: p.start_time,
                 instant: 0,
@@ -173,7 +164,7 @@ impl QuadController {
     }
 
     /// The update at the current instant from the memory before it and the inputs as set.
-    fn compute(&self, cascade: &mut Cascade) -> (CascadeState, VehicleUpdate) {
+    fn compute(&mut self) -> (CascadeState, VehicleUpdate) {
         let st = &self.state;
         let u = &st.inputs;
         let plant = PlantState {
@@ -200,7 +191,7 @@ impl QuadController {
         };
         let mut memory = st.memory.clone();
         let up = vehicle::update(
-            cascade,
+            &mut self.cascade,
             &mut memory,
             &plant,
             st.grounded,
@@ -217,22 +208,6 @@ impl QuadController {
         Measurement {
             position: Vector3::new(u[l0], u[l0 + 1], u[l0 + 2]),
             euler: Vector3::new(0.0, 0.0, u[l0 + 3]),
-        }
-    }
-
-    /// The outputs now: at an instant the update of the inputs as set, else the held one.
-    fn outputs(&self) -> Held {
-        if !self.state.at_instant {
-            return self.state.held;
-        }
-        let mut live = self.live.borrow_mut();
-        let live = &mut *live;
-        if live.update.is_none() {
-            live.update = Some(self.compute(&mut live.cascade));
-        }
-        match &live.update {
-            Some((_, up)) => Held::from(*up),
-            None => self.state.held,
         }
     }
 
@@ -380,10 +355,7 @@ impl FmuModel for QuadController {
 
     fn step_to(&mut self, target: f64) -> Result<(), Diverged> {
         if self.state.at_instant {
-            let (memory, up) = match self.live.get_mut().update.take() {
-                Some(done) => done,
-                None => self.compute(&mut self.live.borrow_mut().cascade),
-            };
+            let (memory, up) = self.compute();
             if !up.output.motors.iter().all(|w| w.is_finite()) {
                 return Err(Diverged {
                     last_good_time: self.state.time,
@@ -412,7 +384,7 @@ impl FmuModel for QuadController {
     }
 
     fn get_real(&self, id: u32) -> f64 {
-        let o = self.outputs();
+        let o = &self.state.held;
         let k = id as usize;
         match id {
             _ if id < out::MEASURED => o.output.motors[k],
@@ -452,7 +424,6 @@ impl FmuModel for QuadController {
     fn set_real_input(&mut self, id: u32, value: f64) -> Result<(), Unsupported> {
         if let Some(u) = self.state.inputs.get_mut(id as usize) {
             *u = value;
-            self.live.get_mut().update = None;
         }
         Ok(())
     }
@@ -462,7 +433,6 @@ impl FmuModel for QuadController {
             return Err(Unsupported::Input(VarType::Boolean));
         }
         self.state.grounded = value;
-        self.live.get_mut().update = None;
         Ok(())
     }
 
@@ -474,7 +444,6 @@ impl FmuModel for QuadController {
         let saved = snapshot_as::<ControllerState>(snapshot)?;
         self.check_restored(saved)?;
         self.state = saved.clone();
-        self.live.get_mut().update = None;
         Ok(())
     }
 }

@@ -7,8 +7,7 @@ use quadform_model::Scenario;
 use crate::models::formation::variables::scenario_parameter;
 use crate::runtime::Found;
 use crate::variables::{
-    fmi_settings, DependencyKind, ModelInfo, ScalarValue, ScalarVariable, VarType, Variability,
-    VariableTable,
+    fmi_settings, ModelInfo, ScalarValue, ScalarVariable, VarType, Variability, VariableTable,
 };
 
 /// Model identifier and model name.
@@ -162,7 +161,7 @@ pub mod out {
     pub const COUNT: u32 = 38;
 }
 
-/// An input the outputs may depend on at a control instant, by name.
+/// Inputs an output's update at a control instant is computed from, by name.
 type Knowns = Vec<&'static str>;
 
 fn union(parts: &[&[&'static str]]) -> Knowns {
@@ -222,22 +221,26 @@ fn motor_knowns() -> Knowns {
     ])
 }
 
-/// Dependencies of an output from input names, as table positions (`t` holds the inputs).
-fn positions(
-    t: &[ScalarVariable],
-    names: &[&str],
-    kind: DependencyKind,
-) -> Vec<(usize, DependencyKind)> {
-    names
-        .iter()
-        .map(|n| {
-            let i = t
-                .iter()
-                .position(|v| v.name == *n)
-                .unwrap_or_else(|| panic!("input {n} is in the table"));
-            (i, kind)
-        })
-        .collect()
+/// The inputs the update at a control instant computes output `name` from (for an output of
+/// this table; none for any other name). The step from the instant reads them (the outputs
+/// depend on no input at the same communication point).
+pub fn update_uses(name: &str) -> Knowns {
+    let Some((group, c)) = name.split_once('.') else {
+        return Vec::new();
+    };
+    let channel = |c: &str| CHANNELS.iter().copied().find(|ch| *ch == c);
+    match group {
+        "motor" => motor_knowns(),
+        "measured" => channel(c).map(|c| vec![c]).unwrap_or_default(),
+        "setpoint" => setpoint_knowns(c),
+        "error" => channel(c).map(channel_error_knowns).unwrap_or_default(),
+        "gain" => c
+            .split_once('.')
+            .and_then(|(ch, _)| channel(ch))
+            .map(channel_error_knowns)
+            .unwrap_or_default(),
+        _ => Vec::new(),
+    }
 }
 
 /// The compiled defaults: the default preset (`tuned`, design §13).
@@ -291,18 +294,16 @@ pub fn table(start: &Scenario) -> Result<VariableTable, String> {
                 .with_description(*desc),
         );
     }
-    let known = vars.clone();
-    let output = |name: String,
-                  id: u32,
-                  unit: &'static str,
-                  desc: String,
-                  deps: Vec<(usize, DependencyKind)>| {
+    // No output depends on an input at the same communication point (the update of an
+    // instant is made by the step from it), and before the first step every output is 0.
+    let output = |name: String, id: u32, unit: &'static str, desc: String| {
+        let uses = update_uses(&name).join(", ");
         ScalarVariable::output(name, VarType::Real, Variability::Discrete, id)
             .with_unit(Some(unit))
-            .with_description(desc)
-            .with_dependencies(deps)
+            .with_description(format!("{desc}; the update computes it from: {uses}"))
+            .with_dependencies(Vec::new())
+            .with_initial_dependencies(Vec::new())
     };
-    let dependent = DependencyKind::Dependent;
     for w in 0..4 {
         vars.push(output(
             format!("motor.w{}", w + 1),
@@ -313,7 +314,6 @@ pub fn table(start: &Scenario) -> Result<VariableTable, String> {
                 w + 1,
                 w + 1
             ),
-            positions(&known, &motor_knowns(), dependent),
         ));
     }
     for (k, c) in CHANNELS.iter().enumerate() {
@@ -323,7 +323,6 @@ pub fn table(start: &Scenario) -> Result<VariableTable, String> {
             out::MEASURED + k as u32,
             unit,
             format!("Measured {c} at the last control update: true value plus this vehicle's sensor noise (connect a follower's leader.* to the leader's)"),
-            positions(&known, &[*c], DependencyKind::Constant),
         ));
     }
     for (k, c) in ["x", "y", "z", "yaw"].iter().enumerate() {
@@ -333,7 +332,6 @@ pub fn table(start: &Scenario) -> Result<VariableTable, String> {
             out::SETPOINT + k as u32,
             unit,
             format!("Setpoint {c} tracked at the last control update (leader: the reference; follower: its slot)"),
-            positions(&known, &setpoint_knowns(c), dependent),
         ));
     }
     for (k, ch) in CHANNELS.iter().enumerate() {
@@ -348,7 +346,6 @@ pub fn table(start: &Scenario) -> Result<VariableTable, String> {
             out::ERROR + k as u32,
             unit,
             format!("Error of channel {ch} at the last control update: {what}"),
-            positions(&known, &channel_error_knowns(ch), dependent),
         ));
     }
     for (k, ch) in CHANNELS.iter().enumerate() {
@@ -361,7 +358,6 @@ pub fn table(start: &Scenario) -> Result<VariableTable, String> {
                 out::GAINS + (3 * k + g) as u32,
                 unit,
                 format!("{gain} of channel {ch} in effect at the last control update (scheduled by the fuzzy law, constant under PID)"),
-                positions(&known, &channel_error_knowns(ch), dependent),
             ));
         }
     }

@@ -1,14 +1,13 @@
 //! The live QuadWind: the closed loop's wind process on the sim.dt grid.
 //!
 //! Timing. Communication points are the physics steps t_k = k·sim.dt (the closed loop's
-//! clock). At t_k the process moves to the step that starts there, exactly as the closed loop's
-//! `Disturbances::advance(t_k, leader z, Δ_k)` with Δ_k = (k+1)·dt − k·dt, taking the leader's
-//! altitude as set now; each vehicle's output is the wind at its own altitude as set now (set
-//! an input and read again: the move is redone from the state before it). fmi2DoStep keeps it.
-//! A communication step other than sim.dt is refused: the process needs the leader's altitude
-//! at every physics step.
-
-use std::cell::RefCell;
+//! clock). fmi2DoStep from t_k moves the process to the step that starts there, exactly as the
+//! closed loop's `Disturbances::advance(t_k, leader z, Δ_k)` with Δ_k = (k+1)·dt − k·dt, from
+//! the leader's altitude as set at t_k, and evaluates it at each vehicle's altitude as set at
+//! t_k; after the step the outputs are those winds, the ones over [t_k, t_k+1]. No output
+//! depends on an input at the same communication point; before the first step they are 0. A
+//! communication step other than sim.dt is refused: the process needs the leader's altitude at
+//! every physics step.
 
 use nalgebra::Vector3;
 use quadform_model::disturbance::Disturbances;
@@ -35,13 +34,13 @@ pub struct WindState {
     pub before: Disturbances,
     /// Each vehicle's altitude as set, m.
     pub z: Vec<f64>,
+    /// Each vehicle's wind over the last step taken (the outputs), m/s.
+    pub wind: Vec<[f64; 3]>,
 }
 
 /// The live wind of one instance.
 pub struct QuadWind {
     state: WindState,
-    /// The process moved to step k with the inputs as set (computed when read or stepped).
-    moved: RefCell<Option<Disturbances>>,
     dt: f64,
     start_time: f64,
 }
@@ -69,24 +68,11 @@ impl QuadWind {
                 k: 0,
                 before: Disturbances::new(&s.disturbance, 0, s.seed, s.sim.dt),
                 z,
+                wind: vec![[0.0; 3]; n],
             },
-            moved: RefCell::new(None),
             dt: s.sim.dt,
             start_time: p.start_time,
         })
-    }
-
-    /// The process moved to the current step with the leader's altitude as set.
-    fn moved(&self) -> std::cell::Ref<'_, Disturbances> {
-        if self.moved.borrow().is_none() {
-            let k = self.state.k;
-            let t = k as f64 * self.dt;
-            let h = (k + 1) as f64 * self.dt - t;
-            let mut d = self.state.before.clone();
-            d.advance(t, self.state.z[0], h);
-            *self.moved.borrow_mut() = Some(d);
-        }
-        std::cell::Ref::map(self.moved.borrow(), |m| m.as_ref().expect("computed above"))
     }
 }
 
@@ -119,29 +105,27 @@ impl FmuModel for QuadWind {
     }
 
     fn step_to(&mut self, _target: f64) -> Result<(), Diverged> {
-        let moved = self.moved().clone();
-        self.state.before = moved;
-        self.state.k += 1;
-        *self.moved.get_mut() = None;
+        let st = &mut self.state;
+        let t = st.k as f64 * self.dt;
+        let h = (st.k + 1) as f64 * self.dt - t;
+        st.before.advance(t, st.z[0], h);
+        for (w, &z) in st.wind.iter_mut().zip(&st.z) {
+            // As the closed loop adds its extra wind (none in a composed formation).
+            *w = (st.before.wind(z) + Vector3::zeros()).into();
+        }
+        st.k += 1;
         Ok(())
     }
 
     /// 3(i − 1) + c: vehicle i's wind component c (x, y, z), m/s.
     fn get_real(&self, id: u32) -> f64 {
         let (i, c) = (id as usize / 3, id as usize % 3);
-        match self.state.z.get(i) {
-            // As the closed loop adds its extra wind (none in a composed formation).
-            Some(&z) => (self.moved().wind(z) + Vector3::zeros())[c],
-            None => f64::NAN,
-        }
+        self.state.wind.get(i).map_or(f64::NAN, |w| w[c])
     }
 
     fn set_real_input(&mut self, id: u32, value: f64) -> Result<(), Unsupported> {
         if let Some(z) = self.state.z.get_mut(id as usize) {
             *z = value;
-            if id == 0 {
-                *self.moved.get_mut() = None;
-            }
         }
         Ok(())
     }
@@ -166,12 +150,25 @@ impl FmuModel for QuadWind {
         if let Some(i) = saved.z.iter().position(|z| !z.is_finite()) {
             return corrupt(format!("z[{i}] = {}: must be finite", saved.z[i]));
         }
+        if saved.wind.len() != saved.z.len() {
+            return corrupt(format!(
+                "wind has {} entries, z {}",
+                saved.wind.len(),
+                saved.z.len()
+            ));
+        }
+        if let Some(i) = saved
+            .wind
+            .iter()
+            .position(|w| !w.iter().all(|v| v.is_finite()))
+        {
+            return corrupt(format!("wind[{i}] = {:?}: must be finite", saved.wind[i]));
+        }
         saved
             .before
             .check_restored(&self.state.before)
             .map_err(|e| format!("corrupt wind state: before: {e}"))?;
         self.state = saved.clone();
-        *self.moved.get_mut() = None;
         Ok(())
     }
 }

@@ -1,5 +1,5 @@
 //! QuadWind's variable table: `config`, the scenario's wind settings, each vehicle's altitude
-//! in and its wind out, with the dependencies the wind has at a communication point.
+//! in and its wind out (no direct feedthrough: the step from a point makes the wind over it).
 
 use quadform_model::Scenario;
 
@@ -7,8 +7,7 @@ use crate::models::controller::variables::canonical_scenario;
 use crate::models::formation::variables::{scenario_parameter, MAX_VEHICLES};
 use crate::runtime::Found;
 use crate::variables::{
-    fmi_settings, DependencyKind, ModelInfo, ScalarValue, ScalarVariable, VarType, Variability,
-    VariableTable,
+    fmi_settings, ModelInfo, ScalarValue, ScalarVariable, VarType, Variability, VariableTable,
 };
 
 /// Model identifier and model name.
@@ -22,6 +21,19 @@ pub fn is_wind_setting(key: &str) -> bool {
 /// The table position of the first input `uav1.z` in a table of `t`'s kind.
 pub fn first_input(t: &VariableTable) -> usize {
     t.position("uav1.z").expect("uav1.z is in the table")
+}
+
+/// The inputs the step computes vehicle `i`'s (1-based) wind component `c` (x, y, z) from, by
+/// name. Horizontal: the mean wind at the vehicle's own altitude and the turbulence whose sigma
+/// the leader's altitude sets. Vertical: the mean wind is horizontal and sigma_w = 0.1 W20
+/// depends on no altitude, so none.
+pub fn step_uses(n: usize, i: usize, c: usize) -> Vec<String> {
+    match c {
+        _ if i == 0 || i > n => Vec::new(),
+        2 => Vec::new(),
+        _ if i == 1 => vec!["uav1.z".into()],
+        _ => vec!["uav1.z".into(), format!("uav{i}.z")],
+    }
 }
 
 /// The QuadWind table for `n` vehicles with start values from `start`.
@@ -41,7 +53,6 @@ pub fn table(n: usize, start: &Scenario) -> Result<VariableTable, String> {
             vars.push(scenario_parameter(&key, &v, &start_tree)?);
         }
     }
-    let first = vars.len();
     for i in 1..=n {
         vars.push(
             ScalarVariable::input(format!("uav{i}.z"), 0.0, (i - 1) as u32)
@@ -56,17 +67,8 @@ pub fn table(n: usize, start: &Scenario) -> Result<VariableTable, String> {
                 )),
         );
     }
-    let dependent = DependencyKind::Dependent;
     for i in 1..=n {
         for (c, axis) in ["x", "y", "z"].iter().enumerate() {
-            // Horizontal: the mean wind at the vehicle's own altitude and the turbulence whose
-            // sigma the leader's altitude sets. Vertical: the mean wind is horizontal and
-            // sigma_w = 0.1 W20 depends on no altitude, so nothing at this instant.
-            let deps = match c {
-                2 => Vec::new(),
-                _ if i == 1 => vec![(first, dependent)],
-                _ => vec![(first, dependent), (first + i - 1, dependent)],
-            };
             vars.push(
                 ScalarVariable::output(
                     format!("uav{i}.wind.{axis}"),
@@ -76,9 +78,16 @@ pub fn table(n: usize, start: &Scenario) -> Result<VariableTable, String> {
                 )
                 .with_unit(Some("m/s"))
                 .with_description(format!(
-                    "Wind velocity {axis} at vehicle {i} over the coming physics step (world; connect to its QuadPlant's wind.{axis})"
+                    "Wind velocity {axis} at vehicle {i} over the last step (world; connect to its QuadPlant's wind.{axis}); the step computes it from: {}",
+                    match step_uses(n, i, c) {
+                        u if u.is_empty() => "no input".to_string(),
+                        u => u.join(", "),
+                    }
                 ))
-                .with_dependencies(deps),
+                // The step from t_k makes the wind over [t_k, t_k+1]: no output depends on an
+                // input at the same communication point, and before the first step all are 0.
+                .with_dependencies(Vec::new())
+                .with_initial_dependencies(Vec::new()),
             );
         }
     }
