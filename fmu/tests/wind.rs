@@ -234,3 +234,26 @@ fn steps_other_than_the_physics_step_are_refused() {
         i.logs()
     );
 }
+
+#[test]
+fn any_sim_dt_in_range_is_taken_whatever_the_control_period() {
+    // The wind has no ctrl.period: a sim.dt the scenario's period (default 2 ms) is no multiple
+    // of, or one below the period's range, must initialise and step.
+    let fmu = wind();
+    let period = start_real(&fmu, "sim.dt");
+    for dt in [0.005, 0.0015, 1e-5] {
+        let mut i = fmu
+            .instantiate("wind", Interface::CoSimulation, false)
+            .unwrap();
+        assert_eq!(i.set_real(&[fmu.vr("sim.dt").unwrap()], &[dt]), Status::Ok);
+        assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
+        assert_eq!(i.enter_initialization_mode(), Status::Ok);
+        assert_eq!(
+            i.exit_initialization_mode(),
+            Status::Ok,
+            "sim.dt = {dt} (default {period}): {:?}",
+            i.logs()
+        );
+        assert_eq!(i.do_step(0.0, dt, true), Status::Ok, "sim.dt = {dt}");
+    }
+}

@@ -42,10 +42,7 @@ def test_jacobi_cost_is_nonzero_and_grows_with_the_step(fmu_dir, formation, peri
                                                         controller):
     costs, leader = [], []
     for dt in STEPS[period]:
-        # QuadWind has no ctrl.period parameter but checks that it is a multiple of sim.dt:
-        # the period reaches it (and every FMU, the same value) through the config TOML.
-        case = {**case_settings(kind, controller), "ctrl.period": period, "sim.dt": dt,
-                "config": f"[ctrl]\nperiod = {period!r}\n"}
+        case = {**case_settings(kind, controller), "ctrl.period": period, "sim.dt": dt}
         settings = scenario(formation, case)
         reference, slots, _ = formation_run(formation, case, STOP, dt)
         run = ScheduledFormation(fmu_dir, settings, slots).run(STOP, dt, "jacobi")

@@ -11,6 +11,9 @@ use crate::channel::{Channel, PerChannel};
 use crate::error::{check_range, ConfigError};
 use crate::names::{Choice, Named};
 
+/// The shortest control period, s (`ctrl.period`'s lower bound).
+pub const MIN_PERIOD: f64 = 1e-4;
+
 /// Which law a channel uses (`controller`, `ctrl.channel.<ch>`); each is a file of this module
 /// registered in `registry.rs`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -110,7 +113,7 @@ impl ControlConfig {
     }
 
     pub fn validate_timing(period: f64, max_tilt_deg: f64) -> Result<(), ConfigError> {
-        check_range("ctrl.period", period, 1e-4, 1.0, "s")?;
+        check_range("ctrl.period", period, MIN_PERIOD, 1.0, "s")?;
         check_range("ctrl.max_tilt_deg", max_tilt_deg, 1.0, 80.0, "deg")?;
         Ok(())
     }

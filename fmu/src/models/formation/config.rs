@@ -72,6 +72,20 @@ pub fn scenario_over(
     base: &str,
     own: &[&str],
 ) -> Result<Scenario, String> {
+    scenario_over_with(table, values, set_by_importer, base, own, |_| {})
+}
+
+/// [`scenario_over`] with `adjust` applied to the merged settings before they are read (an
+/// FMU that reads only part of the scenario can neutralise the settings it has no parameter
+/// for, so that their checks cannot refuse it).
+pub fn scenario_over_with(
+    table: &VariableTable,
+    values: &[ScalarValue],
+    set_by_importer: &[bool],
+    base: &str,
+    own: &[&str],
+    adjust: impl FnOnce(&mut toml::Table),
+) -> Result<Scenario, String> {
     let base_scenario = Scenario::from_toml_str(base).map_err(|e| format!("start.toml: {e}"))?;
     let mut tree = base_scenario.to_table();
     let config = values
@@ -93,6 +107,7 @@ pub fn scenario_over(
             write_path(&mut tree, &v.name, values[i].to_toml())?;
         }
     }
+    adjust(&mut tree);
     Scenario::from_table_over(&Scenario::default(), tree).map_err(|e| e.to_string())
 }
 

@@ -10,11 +10,12 @@
 //! every physics step.
 
 use nalgebra::Vector3;
+use quadform_model::control::config::MIN_PERIOD;
 use quadform_model::disturbance::Disturbances;
 use serde::{Deserialize, Serialize};
 
 use super::variables::first_input;
-use crate::models::formation::config::scenario_over;
+use crate::models::formation::config::scenario_over_with;
 use crate::runtime::{
     snapshot_as, Built, Diverged, FmuModel, Interface, ModelSnapshot, Parameters, Unsupported,
 };
@@ -48,12 +49,29 @@ pub struct QuadWind {
 impl QuadWind {
     /// Builds the process of the instance's scenario.
     pub fn build(p: &Parameters) -> Result<Self, String> {
-        let s = scenario_over(
+        // The wind has no controller and no link: its control period is set to the first
+        // multiple of sim.dt in range and its link to the default, so that their checks (a
+        // period that is a multiple of sim.dt, a delay that is one of the period) cannot
+        // refuse a sim.dt the wind takes.
+        let s = scenario_over_with(
             p.table,
             p.values,
             p.set_by_importer,
             p.base_config.unwrap_or(""),
             &[],
+            |tree| {
+                let dt = tree
+                    .get("sim")
+                    .and_then(|sim| sim.get("dt"))
+                    .and_then(toml::Value::as_float);
+                if let (Some(dt), Some(toml::Value::Table(ctrl))) = (dt, tree.get_mut("ctrl")) {
+                    let period = dt * (MIN_PERIOD / dt).ceil().max(1.0);
+                    ctrl.insert("period".into(), toml::Value::Float(period));
+                }
+                if let Some(toml::Value::Table(formation)) = tree.get_mut("formation") {
+                    formation.remove("link");
+                }
+            },
         )?;
         let first = first_input(p.table);
         let n = p.table.vars[first..]
