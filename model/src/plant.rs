@@ -24,6 +24,8 @@ use serde::{Deserialize, Serialize};
 pub use crate::params::PlantModel;
 use crate::params::PlantParams;
 
+mod tangent;
+
 /// The 12 rigid-body states plus the four motor speeds (used when τ_m > 0).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct PlantState {
