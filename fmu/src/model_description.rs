@@ -64,17 +64,18 @@ pub fn render(table: &VariableTable) -> String {
         escape(&info.description),
         info.number_of_event_indicators
     );
-    let common = r#"canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false" canBeInstantiatedOnlyOncePerProcess="false" needsExecutionTool="false""#;
+    let common = r#"canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" canBeInstantiatedOnlyOncePerProcess="false" needsExecutionTool="false""#;
     if info.model_exchange {
+        // fmi2GetDirectionalDerivative: exact, for Model Exchange only (design §10.1).
         let _ = writeln!(
             x,
-            r#"  <ModelExchange modelIdentifier="{}" completedIntegratorStepNotNeeded="true" {common}/>"#,
-            info.name
+            r#"  <ModelExchange modelIdentifier="{}" completedIntegratorStepNotNeeded="true" {common} providesDirectionalDerivative="{}"/>"#,
+            info.name, info.directional_derivative
         );
     }
     let _ = writeln!(
         x,
-        r#"  <CoSimulation modelIdentifier="{}" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" {common}/>"#,
+        r#"  <CoSimulation modelIdentifier="{}" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" {common} providesDirectionalDerivative="false"/>"#,
         info.name
     );
 

@@ -174,6 +174,39 @@ pub trait FmuModel: Send {
     fn handle_event(&mut self) -> Result<Option<&'static str>, Unsupported> {
         Err(Unsupported::ModelExchange)
     }
+
+    /// Model Exchange: the directional derivative of fmi2GetDirectionalDerivative (FMI 2.0
+    /// §2.1.9), exact. `seed` yields each known with its seed (the known's change, in its
+    /// unit); `unknowns` yields the `Access::Model` number of each unknown (a state, a state
+    /// derivative or an output) with where to write its change. The instance has checked the
+    /// references, the lengths and that the seeds are finite; a model that cannot
+    /// differentiate an unknown returns its number and writes nothing. Allocation-free.
+    fn directional_derivative(
+        &self,
+        _seed: &mut dyn Iterator<Item = (Known, f64)>,
+        _unknowns: &mut dyn Iterator<Item = (u32, &mut f64)>,
+    ) -> Result<(), DerivativeRefused> {
+        Err(DerivativeRefused::Unsupported)
+    }
+}
+
+/// A known of fmi2GetDirectionalDerivative: a continuous state (its `Access::Model` number)
+/// or a real input (its `Access::Input` number).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Known {
+    State(u32),
+    Input(u32),
+}
+
+/// Why a model computed no directional derivative.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DerivativeRefused {
+    /// The model provides none.
+    Unsupported,
+    /// The model cannot differentiate the unknown with this `Access::Model` number.
+    Unknown(u32),
+    /// The known is not one the model's derivatives take.
+    Known(Known),
 }
 
 /// A model's saved dynamic state: cloned by fmi2GetFMUstate, postcard-encoded when serialised.

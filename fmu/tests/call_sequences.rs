@@ -1290,20 +1290,29 @@ impl<'a> Sequence<'a> {
                 }
             }
             "fmi2GetDirectionalDerivative" => {
-                let vr = [0u32];
+                // QuadPlant in Model Exchange provides it: d der(vx) / d pitch, or a
+                // parameter as the unknown and the known (refused). Every other subject
+                // declares providesDirectionalDerivative = false: always refused.
+                let valid = self.subject.me() && self.rng.below(2) == 0;
+                let t = &self.model.table;
+                let (unknown, known) = if valid {
+                    let at = |name: &str| t.position(name).expect("QuadPlant variable") as u32;
+                    ([at("der(vx)")], [at("pitch")])
+                } else {
+                    ([0u32], [0u32])
+                };
                 let dv = [1.0];
                 let mut out = [0.0];
                 let st = fmi2GetDirectionalDerivative(
                     c,
-                    vr.as_ptr(),
+                    unknown.as_ptr(),
                     1,
-                    vr.as_ptr(),
+                    known.as_ptr(),
                     1,
                     dv.as_ptr(),
                     out.as_mut_ptr(),
                 );
-                // providesDirectionalDerivative = false: always refused.
-                self.judge(f, None, st, true, Self::unchanged);
+                self.judge(f, None, st, !valid, Self::unchanged);
             }
             "fmi2SetRealInputDerivatives" | "fmi2GetRealOutputDerivatives" => {
                 let vr = [0u32];

@@ -1,5 +1,5 @@
 //! Platform and version, creation and destruction, logging, initialisation, termination and
-//! reset (FMI 2.0 §2.1.4 to §2.1.6), and partial derivatives (§2.1.9, not provided).
+//! reset (FMI 2.0 §2.1.4 to §2.1.6).
 
 use std::ffi::{c_char, CStr};
 
@@ -106,23 +106,4 @@ pub unsafe extern "C" fn fmi2Terminate(c: Fmi2Component) -> Fmi2Status {
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Reset(c: Fmi2Component) -> Fmi2Status {
     with(c, "fmi2Reset", |i| i.reset())
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
-    c: Fmi2Component,
-    _unknown: *const Fmi2ValueReference,
-    _n_unknown: usize,
-    _known: *const Fmi2ValueReference,
-    _n_known: usize,
-    _dv_known: *const Fmi2Real,
-    _dv_unknown: *mut Fmi2Real,
-) -> Fmi2Status {
-    const F: &str = "fmi2GetDirectionalDerivative";
-    with(c, F, |inst| {
-        inst.refuse(
-            F,
-            "not supported: this FMU declares providesDirectionalDerivative = false",
-        )
-    })
 }

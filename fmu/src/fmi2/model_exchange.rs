@@ -1,4 +1,5 @@
-//! The Model Exchange functions (FMI 2.0 §3.2).
+//! The Model Exchange functions (FMI 2.0 §3.2) and fmi2GetDirectionalDerivative (§2.1.9,
+//! provided for Model Exchange only).
 
 use super::guard::{null_arg, slice, slice_mut, with};
 use crate::ffi::*;
@@ -89,3 +90,27 @@ me_vector!(fmi2GetDerivatives, MeVector::Derivatives);
 me_vector!(fmi2GetEventIndicators, MeVector::EventIndicators);
 me_vector!(fmi2GetContinuousStates, MeVector::States);
 me_vector!(fmi2GetNominalsOfContinuousStates, MeVector::Nominals);
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
+    c: Fmi2Component,
+    unknown: *const Fmi2ValueReference,
+    n_unknown: usize,
+    known: *const Fmi2ValueReference,
+    n_known: usize,
+    dv_known: *const Fmi2Real,
+    dv_unknown: *mut Fmi2Real,
+) -> Fmi2Status {
+    const F: &str = "fmi2GetDirectionalDerivative";
+    with(c, F, |inst| {
+        match (
+            slice(unknown, n_unknown),
+            slice(known, n_known),
+            slice(dv_known, n_known),
+            slice_mut(dv_unknown, n_unknown),
+        ) {
+            (Some(u), Some(k), Some(dk), Some(du)) => inst.directional_derivative(u, k, dk, du),
+            _ => null_arg(inst, F),
+        }
+    })
+}

@@ -5,7 +5,8 @@ use super::phase::{mask, Phase};
 use super::{Check, ModelInstance};
 use crate::ffi::*;
 use crate::logging::*;
-use crate::runtime::{FmuModel, Interface};
+use crate::runtime::{DerivativeRefused, FmuModel, Interface, Known};
+use crate::variables::{Access, Causality, VarType, VariableTable};
 
 impl ModelInstance {
     /// The live model for a Model Exchange call allowed in `m`.
@@ -184,6 +185,150 @@ impl ModelInstance {
             Err(u) => self.unsupported(f, u),
         }
     }
+}
+
+impl ModelInstance {
+    /// fmi2GetDirectionalDerivative (FMI 2.0 §2.1.9): `dv_unknown = J dv_known` with J the
+    /// exact partial derivatives of the unknowns (continuous states, state derivatives,
+    /// outputs) with respect to the knowns (continuous states, real inputs) at the current
+    /// state, inputs and time. Provided for Model Exchange by the models that declare it, in
+    /// the states that allow fmi2GetDerivatives; a Co-Simulation instance is refused (its
+    /// element declares providesDirectionalDerivative = false). Every reference and seed is
+    /// checked before anything is written; nothing is allocated.
+    pub fn directional_derivative(
+        &mut self,
+        unknown: &[Fmi2ValueReference],
+        known: &[Fmi2ValueReference],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Fmi2Status {
+        const F: &str = "fmi2GetDirectionalDerivative";
+        if !self.table.info.directional_derivative {
+            return self.refuse(
+                F,
+                "not supported: this FMU declares providesDirectionalDerivative = false",
+            );
+        }
+        if self.interface == Interface::CoSimulation {
+            return self.refuse(
+                F,
+                "not supported in Co-Simulation (its CoSimulation element declares providesDirectionalDerivative = false): instantiate for Model Exchange",
+            );
+        }
+        if let Err(s) = self.allowed(F, mask::GET_ME) {
+            return s;
+        }
+        for &vr in unknown {
+            let i = match self.var_index(F, vr, VarType::Real) {
+                Ok(i) => i,
+                Err(s) => return s,
+            };
+            if unknown_id(&self.table, i).is_none() {
+                let msg = format!(
+                    "unknown vr {vr} ({}) is not a continuous state, state derivative or output",
+                    self.table.vars[i].name
+                );
+                return self.fail(F, &msg);
+            }
+        }
+        for (k, &vr) in known.iter().enumerate() {
+            let i = match self.var_index(F, vr, VarType::Real) {
+                Ok(i) => i,
+                Err(s) => return s,
+            };
+            if known_of(&self.table, i).is_none() {
+                let msg = format!(
+                    "known vr {vr} ({}) is not a continuous state or an input",
+                    self.table.vars[i].name
+                );
+                return self.fail(F, &msg);
+            }
+            if !dv_known[k].is_finite() {
+                let msg = format!("dvKnown[{k}] = {}: must be finite", dv_known[k]);
+                return self.fail(F, &msg);
+            }
+        }
+        if let Err(s) = self.built(F) {
+            return s;
+        }
+        let Some(model) = self.live.as_deref() else {
+            return Fmi2Status::Error;
+        };
+        let table = &self.table;
+        // Checked above: every reference maps; the placeholders are never reached.
+        let mut seed = known.iter().zip(dv_known).map(|(&vr, &dv)| {
+            (
+                known_of(table, vr as usize).unwrap_or(Known::State(u32::MAX)),
+                dv,
+            )
+        });
+        let mut unknowns = unknown
+            .iter()
+            .zip(dv_unknown.iter_mut())
+            .map(|(&vr, out)| (unknown_id(table, vr as usize).unwrap_or(u32::MAX), out));
+        let refused = match model.directional_derivative(&mut seed, &mut unknowns) {
+            Ok(()) => return Fmi2Status::Ok,
+            Err(r) => r,
+        };
+        let named = |access: Access| {
+            table
+                .vars
+                .iter()
+                .position(|v| v.access == access)
+                .map_or_else(|| format!("{access:?}"), |i| table.vars[i].name.clone())
+        };
+        match refused {
+            DerivativeRefused::Unsupported => self.refuse(
+                F,
+                "not supported: the model computes no directional derivatives",
+            ),
+            DerivativeRefused::Unknown(id) => {
+                let msg = format!(
+                    "{}: the model cannot differentiate it",
+                    named(Access::Model(id))
+                );
+                self.fail(F, &msg)
+            }
+            DerivativeRefused::Known(k) => {
+                let access = match k {
+                    Known::State(id) => Access::Model(id),
+                    Known::Input(id) => Access::Input(id),
+                };
+                let msg = format!("{}: the model's derivatives do not take it", named(access));
+                self.fail(F, &msg)
+            }
+        }
+    }
+}
+
+/// The model's number of the unknown at table position `i`: a real computed by the model that
+/// is an output, a state derivative or a continuous state.
+fn unknown_id(table: &VariableTable, i: usize) -> Option<u32> {
+    let v = table.vars.get(i)?;
+    let Access::Model(id) = v.access else {
+        return None;
+    };
+    let wanted =
+        v.causality == Causality::Output || v.derivative_of.is_some() || is_state(table, i);
+    (v.ty == VarType::Real && wanted).then_some(id)
+}
+
+/// The known at table position `i`: a real input, or a continuous state.
+fn known_of(table: &VariableTable, i: usize) -> Option<Known> {
+    let v = table.vars.get(i)?;
+    if v.ty != VarType::Real {
+        return None;
+    }
+    match v.access {
+        Access::Input(id) if v.causality == Causality::Input => Some(Known::Input(id)),
+        Access::Model(id) if is_state(table, i) => Some(Known::State(id)),
+        _ => None,
+    }
+}
+
+/// Whether table position `i` is a continuous state (some derivative names it).
+fn is_state(table: &VariableTable, i: usize) -> bool {
+    table.vars.iter().any(|v| v.derivative_of == Some(i))
 }
 
 /// The vectors of Model Exchange.

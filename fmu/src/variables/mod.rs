@@ -262,6 +262,10 @@ pub struct ModelInfo {
     pub description: String,
     /// Offer Model Exchange as well as Co-Simulation.
     pub model_exchange: bool,
+    /// Model Exchange provides fmi2GetDirectionalDerivative (exact partial derivatives of the
+    /// state derivatives and outputs with respect to the states and inputs); Co-Simulation
+    /// never does.
+    pub directional_derivative: bool,
     pub number_of_event_indicators: usize,
     pub default_start: f64,
     pub default_stop: f64,
@@ -387,6 +391,7 @@ mod tests {
                 name: "T",
                 description: String::new(),
                 model_exchange: false,
+                directional_derivative: false,
                 number_of_event_indicators: 0,
                 default_start: 0.0,
                 default_stop: 1.0,

@@ -319,6 +319,28 @@ impl Instance {
         call!(self, fmi2GetReal, vr.as_ptr(), vr.len(), out.as_mut_ptr())
     }
 
+    /// fmi2GetDirectionalDerivative: `dv_unknown` = ∂unknown/∂known · `dv_known`.
+    pub fn get_directional_derivative(
+        &mut self,
+        unknown: &[u32],
+        known: &[u32],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Status {
+        assert_eq!(known.len(), dv_known.len());
+        assert_eq!(unknown.len(), dv_unknown.len());
+        call!(
+            self,
+            fmi2GetDirectionalDerivative,
+            unknown.as_ptr(),
+            unknown.len(),
+            known.as_ptr(),
+            known.len(),
+            dv_known.as_ptr(),
+            dv_unknown.as_mut_ptr()
+        )
+    }
+
     pub fn get_integer(&mut self, vr: &[u32], out: &mut [i32]) -> Status {
         assert_eq!(vr.len(), out.len());
         call!(

@@ -371,6 +371,7 @@ pub fn table(start: &Scenario) -> Result<VariableTable, String> {
             name: NAME,
             description: "One quadcopter's cascade (fuzzy) PID controller exactly as in the quadform closed loop: plant state in, motor speed commands out; the leader tracks the reference, a follower its slot around the leader's measurement".into(),
             model_exchange: false,
+            directional_derivative: false,
             number_of_event_indicators: 0,
             default_start: 0.0,
             default_stop: 10.0,

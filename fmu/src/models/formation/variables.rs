@@ -218,6 +218,7 @@ pub fn table(n: usize, start: &Scenario) -> Result<VariableTable, String> {
                 "Leader-follower formation of {n} quadcopters under a cascade fuzzy PID controller (quadform): the whole closed loop as Co-Simulation"
             ),
             model_exchange: false,
+            directional_derivative: false,
             number_of_event_indicators: 0,
             default_start: 0.0,
             default_stop: start.duration,

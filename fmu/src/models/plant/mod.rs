@@ -10,6 +10,10 @@
 //! event indicator is z while airborne and k Σω² − m g while grounded (a constant 1 when ground
 //! contact is off).
 //!
+//! Model Exchange provides fmi2GetDirectionalDerivative: exact partial derivatives of the state
+//! derivatives and the state outputs with respect to the 12 states and 13 inputs
+//! ([`QuadPlant::directional_derivative`], on `Plant::derivatives_tangent` of the model crate).
+//!
 //! Files: [`variables`] (the table and start.toml), [`model`] (the live plant and its model
 //! interface), [`noise`] (the internal force and torque noise), [`package`] (the archive's
 //! reference result and notes).

@@ -9,7 +9,8 @@ use serde::{Deserialize, Serialize};
 
 use super::variables::{input_position, params_from, pos, INPUT_COUNT, STATES};
 use crate::runtime::{
-    snapshot_as, Built, Diverged, FmuModel, Interface, ModelSnapshot, Parameters, Unsupported,
+    snapshot_as, Built, DerivativeRefused, Diverged, FmuModel, Interface, Known, ModelSnapshot,
+    Parameters, Unsupported,
 };
 use crate::variables::ScalarValue;
 
@@ -172,21 +173,55 @@ impl QuadPlant {
     pub fn state_derivatives(&self) -> [f64; 12] {
         let mut s = self.state;
         s.motors = self.motor_command();
-        let d = self.plant.derivatives(&s, &self.plant_input());
-        [
-            d.position.x,
-            d.position.y,
-            d.position.z,
-            d.euler.x,
-            d.euler.y,
-            d.euler.z,
-            d.velocity.x,
-            d.velocity.y,
-            d.velocity.z,
-            d.euler_rates.x,
-            d.euler_rates.y,
-            d.euler_rates.z,
-        ]
+        table_order(&self.plant.derivatives(&s, &self.plant_input()))
+    }
+
+    /// The directional derivative of the states and their derivatives (ids 0..23) along
+    /// `seed` (see [`FmuModel::directional_derivative`]), exact: [`Plant::derivatives_tangent`]
+    /// at the current state and inputs. A state's change is its own seed (an identity); a
+    /// motor input moves its motor speed where it lies in [w_min, w_max] and nothing where
+    /// the clamp holds it (the one-sided derivative at a limit is taken from inside).
+    pub fn directional_derivative(
+        &self,
+        seed: &mut dyn Iterator<Item = (Known, f64)>,
+        unknowns: &mut dyn Iterator<Item = (u32, &mut f64)>,
+    ) -> Result<(), DerivativeRefused> {
+        let p = &self.plant.params;
+        let mut ds = PlantState::default();
+        let mut du = PlantInput::default();
+        for (known, dv) in seed {
+            match known {
+                Known::State(i) if i < 12 => *state_mut(&mut ds, i as usize) += dv,
+                Known::Input(k @ 0..=3) => {
+                    let k = k as usize;
+                    if (p.w_min..=p.w_max).contains(&self.inputs[k]) {
+                        ds.motors[k] += dv;
+                        du.motor_command[k] += dv;
+                    }
+                }
+                Known::Input(k @ 4..=6) => du.wind[k as usize - 4] += dv,
+                Known::Input(k @ 7..=9) => du.force[k as usize - 7] += dv,
+                Known::Input(k @ 10..=12) => du.torque[k as usize - 10] += dv,
+                other => return Err(DerivativeRefused::Known(other)),
+            }
+        }
+        let mut s = self.state;
+        s.motors = self.motor_command();
+        let states = table_order(&ds);
+        let derivatives = table_order(&self.plant.derivatives_tangent(
+            &s,
+            &self.plant_input(),
+            &ds,
+            &du,
+        ));
+        for (id, out) in unknowns {
+            *out = match id {
+                0..=11 => states[id as usize],
+                12..=23 => derivatives[id as usize - 12],
+                _ => return Err(DerivativeRefused::Unknown(id)),
+            };
+        }
+        Ok(())
     }
 
     fn lift_off_thrust_margin(&self) -> f64 {
@@ -449,6 +484,43 @@ impl FmuModel for QuadPlant {
 
     fn handle_event(&mut self) -> Result<Option<&'static str>, Unsupported> {
         Ok(self.ground_event())
+    }
+
+    fn directional_derivative(
+        &self,
+        seed: &mut dyn Iterator<Item = (Known, f64)>,
+        unknowns: &mut dyn Iterator<Item = (u32, &mut f64)>,
+    ) -> Result<(), DerivativeRefused> {
+        QuadPlant::directional_derivative(self, seed, unknowns)
+    }
+}
+
+/// The 12 states of `d` (or their derivatives, or tangents) in table order: position, Euler
+/// angles, velocity, Euler rates.
+fn table_order(d: &PlantState) -> [f64; 12] {
+    [
+        d.position.x,
+        d.position.y,
+        d.position.z,
+        d.euler.x,
+        d.euler.y,
+        d.euler.z,
+        d.velocity.x,
+        d.velocity.y,
+        d.velocity.z,
+        d.euler_rates.x,
+        d.euler_rates.y,
+        d.euler_rates.z,
+    ]
+}
+
+/// State `i` (table order, 0..11) of `s`.
+fn state_mut(s: &mut PlantState, i: usize) -> &mut f64 {
+    match i {
+        0..=2 => &mut s.position[i],
+        3..=5 => &mut s.euler[i - 3],
+        6..=8 => &mut s.velocity[i - 6],
+        _ => &mut s.euler_rates[i - 9],
     }
 }
 

@@ -449,6 +449,7 @@ pub fn default_table() -> VariableTable {
             name: NAME,
             description: "One quadcopter's 6-DOF plant: motor speeds and wind in, 12 states and the ground contact out; Co-Simulation (fixed-step RK4) and Model Exchange".into(),
             model_exchange: true,
+            directional_derivative: true,
             number_of_event_indicators: EVENT_INDICATORS,
             default_start: 0.0,
             default_stop: 10.0,

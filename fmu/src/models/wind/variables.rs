@@ -90,6 +90,7 @@ pub fn table(n: usize, start: &Scenario) -> Result<VariableTable, String> {
                 "The shared wind of a formation of {n} quadcopters as in the quadform closed loop: mean wind, Dryden turbulence and gust, one process driven by the leader's altitude, evaluated at each vehicle's altitude"
             ),
             model_exchange: false,
+            directional_derivative: false,
             number_of_event_indicators: 0,
             default_start: 0.0,
             default_stop: 10.0,
