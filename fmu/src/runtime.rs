@@ -180,7 +180,8 @@ pub trait FmuModel: Send {
     /// unit); `unknowns` yields the `Access::Model` number of each unknown (a state, a state
     /// derivative or an output) with where to write its change. The instance has checked the
     /// references, the lengths and that the seeds are finite; a model that cannot
-    /// differentiate an unknown returns its number and writes nothing. Allocation-free.
+    /// differentiate an unknown stops there and returns its number (the call then fails).
+    /// Allocation-free.
     fn directional_derivative(
         &self,
         _seed: &mut dyn Iterator<Item = (Known, f64)>,
