@@ -352,9 +352,10 @@ pub struct TuneArgs {
     #[arg(long, default_value = "knee", value_parser = parse_pick, value_name = "knee|weights:W1,W2")]
     pub pick: quadform_tune::front::Pick,
     /// Have an external runner evaluate the search's batches (each swarm generation, each
-    /// Nelder–Mead start simplex and step): COMMAND is run once by `sh -c` and answers one
-    /// JSON line per batch, for example `python3 tools/dask/tune_batches.py --scheduler ADDR`
-    /// (a Dask cluster). The search and its checkpoint stay here; the result is identical.
+    /// Nelder–Mead start simplex and step; with `objectives`, each NSGA-II generation):
+    /// COMMAND is run once by `sh -c` and answers one JSON line per batch, for example
+    /// `python3 tools/dask/tune_batches.py --scheduler ADDR` (a Dask cluster). The search and
+    /// its checkpoint stay here; the result is identical.
     #[arg(long, value_name = "COMMAND")]
     pub evaluator: Option<String>,
     /// What an evaluator's tasks run: evaluate chunk --chunk of this batch file (written by a

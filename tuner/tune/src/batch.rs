@@ -1,7 +1,8 @@
 //! Batches of candidates (design §11): the seam between the search and whatever evaluates
 //! its candidates. The search hands an [`Evaluate`] one batch at a time — a swarm generation,
-//! the Nelder–Mead start simplex, each later Nelder–Mead evaluation — and records the costs in
-//! batch order, so where the costs were computed never changes the result.
+//! the Nelder–Mead start simplex, each later Nelder–Mead evaluation, or a front job's NSGA-II
+//! generation ([`crate::front`]) — and records the costs in batch order, so where the costs
+//! were computed never changes the result.
 //!
 //! - [`Rayon`]: this process, the batch's candidates in parallel (the default).
 //! - [`crate::remote::Remote`]: an external batch runner (for example a Dask cluster,

@@ -7,11 +7,15 @@
 //! (mean, worst case or CVaR of the per-plant values) and a constraint's violation is its
 //! worst over the plants.
 //!
-//! One generation is one batch (evaluated in parallel, recorded in population order); after
-//! each, the solver and its population are checkpointed (`front-<hash>.bin`: magic bytes,
-//! then postcard, exact floats, written whole), so `--resume` continues bit for bit and `--time-limit` stops after the
-//! generation that passes it. The budget: ⌊max_evals / population⌋ − 1 generations after the
-//! initial population (`solver.particles` members, rounded up to even).
+//! One generation is one batch for the run's evaluator ([`crate::batch`]: this process's rayon
+//! pool, or an external runner whose tasks score the points with this module's [`FrontCost`],
+//! the wire carrying each point's objectives and violation exactly); its results are taken in
+//! population order, so where they were computed changes nothing. After each generation the
+//! solver and its population are checkpointed (`front-<hash>.bin`: magic bytes, then postcard,
+//! exact floats, written whole) by this process, so `--resume` continues bit for bit and
+//! `--time-limit` stops after the generation that passes it. The budget: ⌊max_evals /
+//! population⌋ − 1 generations after the initial population (`solver.particles` members,
+//! rounded up to even).
 //!
 //! The picked point (`--pick`): `knee` (default), the front member closest to the ideal point
 //! once every objective is scaled to [0, 1] over the front, or `weights:w1,w2[,w3]`, the
@@ -19,6 +23,7 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use argmin::core::{
@@ -27,6 +32,8 @@ use argmin::core::{
 use quadform_model::{Named, Scenario};
 use serde::{Deserialize, Serialize};
 
+use crate::batch::{Evaluate, Rayon};
+use crate::book::{Detail, PointCost};
 use crate::checkpoint::SearchStatus;
 use crate::constraint::ranked_violation;
 use crate::error::{Refusal, TuneError};
@@ -125,12 +132,33 @@ pub enum Plants<'a> {
     Sampled(&'a RobustObjective),
 }
 
-/// The objectives of a point, as NSGA-II sees them.
+impl<'a> Plants<'a> {
+    /// The plants of a job whose training objectives are `training` and, with
+    /// `[uncertainty]`, `robust` ([`crate::run::training_objectives`]).
+    pub fn of(training: &'a SimObjective, robust: Option<&'a RobustObjective>) -> Plants<'a> {
+        match robust {
+            Some(r) => Plants::Sampled(r),
+            None => Plants::Nominal(training),
+        }
+    }
+}
+
+/// A front job's scores of one normalised point: the one definition both the search's own
+/// process and an external evaluator's tasks ([`crate::remote::evaluate_chunk`]) use.
+pub struct FrontCost<'a> {
+    pub job: &'a Job,
+    pub space: &'a Space,
+    pub base: &'a Scenario,
+    pub plants: Plants<'a>,
+}
+
+/// NSGA-II's view of the job: every population is one batch of `evaluator`, numbered from
+/// `next` on.
 struct FrontProblem<'a> {
-    job: &'a Job,
-    space: &'a Space,
-    base: &'a Scenario,
-    plants: Plants<'a>,
+    cost: FrontCost<'a>,
+    evaluator: &'a dyn Evaluate,
+    /// Evaluation number of the next batch's first point.
+    next: AtomicU64,
 }
 
 /// The job's objectives on one plant: the normalised cost, or a figure's mean over the runs
@@ -163,19 +191,17 @@ fn objectives_on_plant(job: &Job, eval: &Evaluation, runs: &[RunOutcome]) -> Vec
         .collect()
 }
 
-impl CostFunction for FrontProblem<'_> {
-    type Param = Vec<f64>;
-    type Output = Objectives;
-
-    fn cost(&self, u: &Vec<f64>) -> Result<Objectives, ArgminError> {
+impl FrontCost<'_> {
+    /// The objectives (job order) and the ranked constraint violation of the point `u`.
+    pub fn objectives(&self, u: &[f64]) -> Objectives {
         let candidate = self.space.apply(self.base, u);
         match self.plants {
             Plants::Nominal(objective) => {
                 let (_, eval, runs) = objective.assess_runs(&candidate);
-                Ok(Objectives {
+                Objectives {
                     f: objectives_on_plant(self.job, &eval, &runs),
                     violation: ranked_violation(&eval.constraints),
-                })
+                }
             }
             Plants::Sampled(robust) => {
                 let per_plant: Vec<(Vec<f64>, Evaluation)> = robust
@@ -210,12 +236,127 @@ impl CostFunction for FrontProblem<'_> {
                     })
                     .collect();
                 let evals: Vec<Evaluation> = per_plant.into_iter().map(|(_, e)| e).collect();
-                Ok(Objectives {
+                Objectives {
                     f,
                     violation: ranked_violation(&worst_checks(&evals)),
-                })
+                }
             }
         }
+    }
+
+    /// [`FrontCost::objectives`] of `u` as a batch carries it ([`encode`]).
+    pub fn point_cost(&self, u: &[f64]) -> PointCost {
+        encode(&self.objectives(u))
+    }
+}
+
+/// A float of a batch result: a JSON number when finite (written shortest-round-trip, read
+/// back exactly), else its bit pattern as a `0x` string (JSON has no infinities; the pattern
+/// keeps a NaN's sign, which the ranking's total order sees).
+fn wire(v: f64) -> serde_json::Value {
+    if v.is_finite() {
+        v.into()
+    } else {
+        format!("{:#018x}", v.to_bits()).into()
+    }
+}
+
+fn unwire(v: &serde_json::Value) -> Option<f64> {
+    match v {
+        serde_json::Value::Number(n) => n.as_f64(),
+        serde_json::Value::String(s) => s
+            .strip_prefix("0x")
+            .and_then(|h| u64::from_str_radix(h, 16).ok())
+            .map(f64::from_bits)
+            .filter(|x| !x.is_finite()),
+        _ => None,
+    }
+}
+
+/// A point's scores as a batch result carries them: the first objective as its cost (what the
+/// convergence plot shows), and `objectives` and `violation` in the detail, every bit kept.
+pub fn encode(o: &Objectives) -> PointCost {
+    let mut detail = Detail::new();
+    detail.insert(
+        "objectives".into(),
+        serde_json::Value::Array(o.f.iter().map(|&v| wire(v)).collect()),
+    );
+    detail.insert("violation".into(), wire(o.violation));
+    PointCost {
+        cost: o.f.first().copied().unwrap_or(f64::NAN),
+        detail,
+    }
+}
+
+/// The scores [`encode`] wrote into `p`, `m` objectives of them.
+pub fn decode(p: &PointCost, m: usize) -> Result<Objectives, String> {
+    let f: Vec<f64> = p
+        .detail
+        .get("objectives")
+        .and_then(|v| v.as_array())
+        .ok_or("no `objectives` in its result")?
+        .iter()
+        .map(unwire)
+        .collect::<Option<_>>()
+        .ok_or("an unreadable objective value in its result")?;
+    if f.len() != m {
+        return Err(format!("{} objective values for a job of {m}", f.len()));
+    }
+    let violation = p
+        .detail
+        .get("violation")
+        .and_then(unwire)
+        .ok_or("no readable `violation` in its result")?;
+    Ok(Objectives { f, violation })
+}
+
+impl CostFunction for FrontProblem<'_> {
+    type Param = Vec<f64>;
+    type Output = Objectives;
+
+    fn cost(&self, u: &Vec<f64>) -> Result<Objectives, ArgminError> {
+        let mut one = self.bulk_cost(std::slice::from_ref(u))?;
+        Ok(one.remove(0))
+    }
+
+    /// A population: one batch of the evaluator, its scores in population order.
+    fn bulk_cost<P>(&self, params: &[P]) -> Result<Vec<Objectives>, ArgminError>
+    where
+        P: std::borrow::Borrow<Vec<f64>> + argmin::core::SyncAlias,
+        Objectives: argmin::core::SendAlias,
+        Self: argmin::core::SyncAlias,
+    {
+        let points: Vec<Vec<f64>> = params.iter().map(|p| p.borrow().clone()).collect();
+        let first = self.next.fetch_add(points.len() as u64, Ordering::SeqCst);
+        let local = |u: &[f64]| self.cost.point_cost(u);
+        let costs = self.evaluator.costs(first, &points, &local)?;
+        if costs.len() != points.len() {
+            return Err(TuneError::Runtime(format!(
+                "the evaluator returned {} results for a batch of {}",
+                costs.len(),
+                points.len()
+            ))
+            .into());
+        }
+        let m = self.cost.job.objectives.len();
+        costs
+            .iter()
+            .zip(first..)
+            .map(|(c, eval)| {
+                decode(c, m).map_err(|why| {
+                    TuneError::Runtime(format!("the evaluator's evaluation {eval}: {why}")).into()
+                })
+            })
+            .collect()
+    }
+}
+
+/// A solver's error as the tuner's: an evaluator's failure as it was, anything else as
+/// NSGA-II's.
+fn nsga_err(e: ArgminError) -> TuneError {
+    match e.downcast::<TuneError>() {
+        Ok(e) => e,
+        Err(e) => TuneError::Runtime(format!("NSGA-II: {e}")),
     }
 }
 
@@ -299,10 +440,14 @@ pub fn search_front(
         }
     }
     let problem_fn = FrontProblem {
-        job,
-        space,
-        base,
-        plants,
+        cost: FrontCost {
+            job,
+            space,
+            base,
+            plants,
+        },
+        evaluator: options.evaluator.as_deref().unwrap_or(&Rayon),
+        next: AtomicU64::new(existing.as_ref().map_or(0, |c| c.evaluations)),
     };
     let mut problem = Problem::new(problem_fn);
     let members = job.solver.particles.max(4).next_multiple_of(2);
@@ -333,7 +478,7 @@ pub fn search_front(
             );
             let (state, _) = solver
                 .init(&mut problem, PopulationState::new())
-                .map_err(|e| TuneError::Runtime(format!("NSGA-II: {e}")))?;
+                .map_err(nsga_err)?;
             let first = first_objectives(&solver.evaluated);
             (
                 solver,
@@ -374,9 +519,7 @@ pub fn search_front(
             save(&solver, &state, generation, evaluations, &first, status)?;
             break;
         }
-        let (next, _) = solver
-            .next_iter(&mut problem, state)
-            .map_err(|e| TuneError::Runtime(format!("NSGA-II: {e}")))?;
+        let (next, _) = solver.next_iter(&mut problem, state).map_err(nsga_err)?;
         state = next;
         generation += 1;
         evaluations += members as u64;
@@ -499,4 +642,50 @@ fn pick_member(pop: &[Individual], front: &[usize], pick: &Pick) -> usize {
         .copied()
         .min_by(|&a, &b| score(a).total_cmp(&score(b)).then(a.cmp(&b)))
         .unwrap_or(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Oracle: the bit patterns themselves. Scores written into a batch result, sent as JSON
+    /// text and read back, are the same bits, non-finite values (either sign of infinity and of
+    /// NaN) and a negative zero included; a result without them is refused, naming what is
+    /// missing.
+    #[test]
+    fn scores_cross_the_wire_bit_for_bit() {
+        let f = vec![
+            0.1 + 0.2,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -0.0,
+            f64::NAN,
+            -f64::NAN,
+            f64::MIN_POSITIVE / 3.0,
+            1e300,
+        ];
+        let o = Objectives {
+            f: f.clone(),
+            violation: f64::INFINITY,
+        };
+        let text = serde_json::to_string(&encode(&o).detail).unwrap();
+        let back = PointCost {
+            cost: 0.0,
+            detail: serde_json::from_str(&text).unwrap(),
+        };
+        let got = decode(&back, f.len()).unwrap();
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&got.f), bits(&f), "{text}");
+        assert_eq!(got.violation.to_bits(), f64::INFINITY.to_bits());
+        assert!(decode(&back, 2).unwrap_err().contains("8 objective values"));
+        let empty = PointCost {
+            cost: 0.0,
+            detail: Detail::new(),
+        };
+        assert!(decode(&empty, 2).unwrap_err().contains("objectives"));
+        // A finite value written as a bit pattern is not one this encoding writes.
+        let mut forged = encode(&Objectives::free(vec![1.0, 2.0]));
+        forged.detail["objectives"][0] = format!("{:#018x}", 1.0f64.to_bits()).into();
+        assert!(decode(&forged, 2).is_err());
+    }
 }

@@ -3,8 +3,9 @@
 //! non-dominated subset, and the exact hypervolume of a front of two or three objectives.
 //!
 //! Why NSGA-II and not an ε-constraint sweep over the single-objective search: one population
-//! covers the whole front in one run, its generations are batches the rayon pool evaluates in
-//! parallel (bit-identical on any thread count, results in population order), and it needs no
+//! covers the whole front in one run, its generations are batches evaluated in parallel (by
+//! the rayon pool or an external evaluator, bit-identical either way and on any thread count,
+//! results in population order), and it needs no
 //! prior range of the second objective to place the ε bounds.
 //!
 //! Every objective is minimised. Constraints enter through each point's violation (Deb's

@@ -21,6 +21,11 @@
 //! result file is written whole, so a retried chunk leaves one file. Floats travel as JSON
 //! numbers written shortest-round-trip and read back exactly, so the costs and the trace's
 //! detail fields are the local run's bits.
+//!
+//! A job with `objectives` sends each NSGA-II generation as one batch; its result lines carry
+//! every point's objectives and constraint violation in the detail ([`crate::front::encode`],
+//! non-finite values by their bit patterns), scored by the same [`FrontCost`] the local run
+//! uses, with `[uncertainty]` over the same sampled plants.
 
 use std::fmt;
 use std::io::{BufRead, BufReader, Write};
@@ -36,6 +41,7 @@ use serde::{Deserialize, Serialize};
 use crate::batch::{CandidateCost, Evaluate, PointFn};
 use crate::book::{Detail, PointCost};
 use crate::error::TuneError;
+use crate::front::{FrontCost, Plants};
 use crate::identity::job_hash;
 use crate::job::Job;
 use crate::objective::{Engine, Objective};
@@ -389,8 +395,9 @@ impl Drop for Remote {
 
 /// A task's side: evaluates chunk `chunk` of the batch file `batch` and writes its
 /// [`ResultLine`]s to `result` (whole). The job is read from the batch and must have the
-/// batch's hash; its baselines are measured here, as the driver measured them. Returns the
-/// number of points evaluated.
+/// batch's hash; its baselines (and `[uncertainty]` samples) are made here, as the driver made
+/// them. A point costs what the search's process would compute: [`CandidateCost`], or for a
+/// job with `objectives` its [`FrontCost`] scores. Returns the number of points evaluated.
 pub fn evaluate_chunk(batch: &Path, chunk: Chunk, result: &Path) -> Result<usize, TuneError> {
     let text = std::fs::read_to_string(batch).map_err(|e| TuneError::io(batch, e))?;
     let b: BatchFile = serde_json::from_str(&text).map_err(|e| TuneError::io(batch, e))?;
@@ -431,18 +438,32 @@ pub fn evaluate_chunk(batch: &Path, chunk: Chunk, result: &Path) -> Result<usize
             ),
         ));
     }
+    // The search's own definitions of a point's cost: one merit, or a front job's objectives.
     let candidate = CandidateCost {
         job: &job,
         space: &space,
         base: &base,
         objective,
     };
+    let front = FrontCost {
+        job: &job,
+        space: &space,
+        base: &base,
+        plants: Plants::of(&training, robust.as_ref()),
+    };
+    let single = |u: &[f64]| candidate.cost(u);
+    let scores = |u: &[f64]| front.point_cost(u);
+    let cost: &PointFn = if job.objectives.is_empty() {
+        &single
+    } else {
+        &scores
+    };
     let range = chunk.range(b.points.len());
     let lines: Vec<String> = range
         .clone()
         .into_par_iter()
         .map(|i| {
-            let p = candidate.cost(&b.points[i]);
+            let p = cost(&b.points[i]);
             serde_json::to_string(&ResultLine {
                 job_hash: hash.clone(),
                 eval: b.first + i as u64,

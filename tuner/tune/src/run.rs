@@ -242,13 +242,6 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
     let base = search_base(job)?;
     let hash = job_hash(job, &base);
     let front_job = !job.objectives.is_empty();
-    if front_job && request.options.evaluator.is_some() {
-        return Err(TuneError::Runtime(
-            "a job with `objectives` (a Pareto front) evaluates its generations in this \
-             process; an external evaluator runs single-objective jobs"
-                .into(),
-        ));
-    }
     let done = reported(out, &hash, front_job);
     let mut options = request.options.clone();
     options.reopen_finished |= request.write_fmu.is_some() || !done;
@@ -305,10 +298,7 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
             &hash,
             &space,
             &base,
-            match &robust {
-                Some(r) => front::Plants::Sampled(r),
-                None => front::Plants::Nominal(&training),
-            },
+            front::Plants::of(&training, robust.as_ref()),
             &options,
             &request.pick,
         )?;

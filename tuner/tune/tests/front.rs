@@ -10,10 +10,16 @@ use std::time::{Duration, Instant};
 use quadform_model::disturbance::DisturbanceKind;
 use quadform_model::report::RunReport;
 use quadform_model::{Scenario, Simulation};
-use quadform_tune::front::Pick;
+use quadform_tune::front::{decode, FrontCost, Pick, Plants};
 use quadform_tune::job::Job;
-use quadform_tune::pareto::dominates;
-use quadform_tune::{tune, Notice, RunOptions, SearchStatus, TuneRequest, TuneSummary};
+use quadform_tune::objective::Engine;
+use quadform_tune::pareto::{dominates, Objectives};
+use quadform_tune::remote::{evaluate_chunk, BatchFile, Chunk, ResultLine, BATCH_FORMAT};
+use quadform_tune::run::training_objectives;
+use quadform_tune::search::PointCost;
+use quadform_tune::{
+    job_hash, search_base, tune, Notice, RunOptions, SearchStatus, TuneRequest, TuneSummary,
+};
 
 fn scratch(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
@@ -217,6 +223,112 @@ fn a_front_over_sampled_plants_scores_each_point_by_its_worst_plant() {
         for (j, b) in front.iter().enumerate() {
             assert!(i == j || !dominates(a, b), "{a:?} dominates {b:?}");
         }
+    }
+}
+
+/// A small constrained front job (4 members, 3 generations); its energy bound rules out part
+/// of the box.
+const SMALL: &str = r#"
+max_evals = 16
+seed = 9
+objectives = ["rmse", "effort.energy"]
+[training]
+scenarios = ["nominal", "noise"]
+seeds = [5]
+duration = 1.0
+[validation]
+seeds = [7]
+duration = 1.0
+[solver]
+particles = 4
+[params.z]
+kp_min = [0.3, 4.0]
+kd_min = [0.5, 5.0]
+[[constraints]]
+figure = "effort.energy"
+max = 5.2e6
+"#;
+
+/// Regression/consistency test of the worker side: the scores an external evaluator's task
+/// writes for a front job's points (`evaluate_chunk`, what `quadform tune --evaluate-batch`
+/// runs, reading the job from the batch and making its baselines and samples anew), read back
+/// as the driver reads them, are bit for bit the local front scoring's — on the nominal plant
+/// and over sampled plants. Oracles: the final population a local run recorded (the search's
+/// own scores of those points), and for points of the box's corners and centre, which violate
+/// the bound, `FrontCost::objectives` in this process.
+#[test]
+fn regression_a_chunk_scores_front_points_as_the_local_search_does() {
+    let sampled = "[uncertainty]\nsamples = 2\nvalidation_samples = 1\naggregate = \"worst\"\n\
+                   [uncertainty.parameters]\n\"plant.m\" = { relative = 0.1 }\n";
+    for (name, extra) in [("chunk-nominal", ""), ("chunk-sampled", sampled)] {
+        let dir = scratch(name);
+        let text = format!("{SMALL}{extra}");
+        let done = run(&dir, &text, Pick::Knee);
+        let f = done.front.expect("a front job reports its front");
+        let job = Job::from_toml_str(&text).unwrap();
+        let base = search_base(&job).unwrap();
+        let hash = job_hash(&job, &base);
+        let engine = Engine::open(&job.backend).unwrap();
+        let (training, robust) = training_objectives(&job, &engine, &base).unwrap();
+        assert_eq!(robust.is_some(), !extra.is_empty());
+        let space = job.space(&base).unwrap();
+        let here = FrontCost {
+            job: &job,
+            space: &space,
+            base: &base,
+            plants: Plants::of(&training, robust.as_ref()),
+        };
+        let mut points: Vec<Vec<f64>> = f.population.iter().map(|p| p.u.clone()).collect();
+        points.extend([[0.0, 0.0], [1.0, 1.0], [0.0, 1.0], [1.0, 0.0], [0.5, 0.5]].map(Vec::from));
+        let want: Vec<Objectives> = points.iter().map(|u| here.objectives(u)).collect();
+        for (i, p) in f.population.iter().enumerate() {
+            let recorded: Vec<Option<f64>> = want[i]
+                .f
+                .iter()
+                .map(|v| v.is_finite().then_some(*v))
+                .collect();
+            assert_eq!((&recorded, want[i].violation), (&p.objectives, p.violation));
+        }
+        assert!(
+            want.iter().any(|o| o.violation > 0.0),
+            "{name}: no point violates the bound, the violation is not checked"
+        );
+        let first = 100;
+        let batch = BatchFile {
+            format: BATCH_FORMAT.into(),
+            job_hash: hash.clone(),
+            job: job.to_toml(),
+            first,
+            points: points.clone(),
+        };
+        let path = dir.join("batch.json");
+        std::fs::write(&path, serde_json::to_string(&batch).unwrap()).unwrap();
+        let mut seen = vec![false; points.len()];
+        for k in 1..=2 {
+            let result = dir.join(format!("chunk-{k}.jsonl"));
+            evaluate_chunk(&path, Chunk { k, of: 2 }, &result).unwrap();
+            for line in std::fs::read_to_string(&result).unwrap().lines() {
+                let r: ResultLine = serde_json::from_str(line).unwrap();
+                assert_eq!(r.job_hash, hash);
+                let i = (r.eval - first) as usize;
+                assert!(!std::mem::replace(&mut seen[i], true), "{name}: {i} twice");
+                let got = decode(
+                    &PointCost {
+                        cost: r.cost.unwrap_or(f64::NAN),
+                        detail: r.detail,
+                    },
+                    job.objectives.len(),
+                )
+                .unwrap();
+                let bits = |o: &Objectives| {
+                    let mut b: Vec<u64> = o.f.iter().map(|x| x.to_bits()).collect();
+                    b.push(o.violation.to_bits());
+                    b
+                };
+                assert_eq!(bits(&got), bits(&want[i]), "{name}: point {i}");
+            }
+        }
+        assert!(seen.iter().all(|&s| s), "{name}: {seen:?}");
     }
 }
 
