@@ -6,7 +6,9 @@ candidates' costs are computed must not change a bit of the search, so the trace
 checkpoint, the evaluation records and the report (less its timings, paths and command line)
 must be identical — also when a worker is killed in the middle of a batch (its chunk reruns on
 the other worker) and when the run is stopped by its time limit and resumed, in this process
-and on the cluster. A job with a Pareto front is refused.
+and on the cluster. The same for a job with a Pareto front (`objectives`, one batch per NSGA-II
+generation): its pareto.json and front checkpoint byte for byte, its report less the VOLATILE
+fields.
 
 quadform is `$QUADFORM_BIN` (tests/run exports the release binary), else `cargo run --release`.
 """
@@ -98,20 +100,21 @@ def evaluator(cluster, *extra: str) -> str:
     return shlex.join([sys.executable, str(RUNNER), "--scheduler", cluster.scheduler_address, *extra])
 
 
+def strip(v):
+    """`v` less its VOLATILE fields, at any depth."""
+    if isinstance(v, dict):
+        return {k: strip(x) for k, x in v.items() if k not in VOLATILE}
+    if isinstance(v, list):
+        return [strip(x) for x in v]
+    return v
+
+
 def outcome(out: Path) -> dict:
     """What must be identical: the trace, checkpoint and evaluation records byte for byte, the
     report less its VOLATILE fields, tuned.toml less its reproduce-with line."""
     (trace,) = out.glob("trace-*.jsonl")
     (checkpoint,) = out.glob("checkpoint-*.bin")
     (records,) = out.glob("evaluations-*.bin")
-
-    def strip(v):
-        if isinstance(v, dict):
-            return {k: strip(x) for k, x in v.items() if k not in VOLATILE}
-        if isinstance(v, list):
-            return [strip(x) for x in v]
-        return v
-
     toml = [l for l in (out / "tuned.toml").read_text().splitlines() if "quadform tune" not in l]
     return {
         "trace": trace.read_bytes(),
@@ -191,9 +194,98 @@ def test_stopped_and_resumed_here_and_on_the_cluster_is_the_local_run(cluster, l
     assert outcome(out) == want
 
 
-def test_a_front_job_is_refused(cluster, tmp_path: Path) -> None:
-    job = tmp_path / "job.toml"
-    job.write_text(JOB.replace("max_evals = 22\n", 'max_evals = 22\nobjectives = ["rmse", "effort.energy"]\n'))
-    done = tune(job, tmp_path / "out", "--evaluator", evaluator(cluster))
-    assert done.returncode != 0
-    assert "objectives" in done.stderr and "external evaluator" in done.stderr, done.stderr
+# The same runs with two objectives: 4 members, the initial population and 3 generations, one
+# batch of 4 each (evaluations 0, 4, 8 and 12 on). The energy bound rules out part of the box
+# (the unconstrained job ends elsewhere), so the violations that cross the wire steer it.
+FRONT_FREE = JOB.replace("max_evals = 22\n", 'max_evals = 16\nobjectives = ["rmse", "effort.energy"]\n')
+FRONT_JOB = FRONT_FREE + """\
+[[constraints]]
+figure = "effort.energy"
+max = 5.2e6
+"""
+
+
+def front_outcome(out: Path) -> dict:
+    """What must be identical for a front job: pareto.json and the front checkpoint byte for
+    byte, the report less its VOLATILE fields, tuned.toml less its reproduce-with line."""
+    (checkpoint,) = out.glob("front-*.bin")
+    report = strip(json.loads((out / "report.json").read_text()))
+    toml = [l for l in (out / "tuned.toml").read_text().splitlines() if "quadform tune" not in l]
+    return {
+        "pareto.json": (out / "pareto.json").read_bytes(),
+        "checkpoint": checkpoint.read_bytes(),
+        "report": report,
+        "tuned.toml": toml,
+    }
+
+
+@pytest.fixture(scope="module")
+def local_front(tmp_path_factory) -> tuple[Path, dict]:
+    tmp = tmp_path_factory.mktemp("local-front")
+    job = tmp / "job.toml"
+    job.write_text(FRONT_JOB)
+    done = tune(job, tmp / "out")
+    assert done.returncode == 0, done.stderr
+    got = front_outcome(tmp / "out")
+    pareto = json.loads(got["pareto.json"])
+    assert len(pareto["population"]) == 4 and pareto["generations"] == 3, pareto
+    free = tmp / "free.toml"
+    free.write_text(FRONT_FREE)
+    done = tune(free, tmp / "free")
+    assert done.returncode == 0, done.stderr
+    unbound = json.loads((tmp / "free" / "pareto.json").read_text())
+    assert [p["u"] for p in unbound["population"]] != [p["u"] for p in pareto["population"]]
+    return job, got
+
+
+def test_a_front_job_with_a_worker_killed_mid_generation_is_the_local_run(cluster, local_front, tmp_path: Path) -> None:
+    job, want = local_front
+    client = Client(cluster)
+    client.wait_for_workers(2, timeout=60)
+    markers = tmp_path / "markers"
+    markers.mkdir()
+    killer = tmp_path / "killer.py"
+    killer.write_text(KILLER.replace("@MARKERS@", repr(str(markers))).replace("@REAL@", repr(QUADFORM)))
+    out = tmp_path / "out"
+    done = tune(job, out, "--evaluator", evaluator(cluster, "--quadform", f"{sys.executable} {killer}", "--task-threads", "1"))
+    assert done.returncode == 0, done.stderr
+    # The first generation after the initial population: its chunk 1 died with its worker and
+    # ran again on the other one.
+    (killed,) = markers.glob("killed-*")
+    assert killed.name == "killed-4-1-of-2"
+    reran = [m for m in markers.glob("ran-4-1-of-2-*")]
+    assert len(reran) == 1 and reran[0].name.rsplit("-", 1)[1] != killed.read_text()
+    # Every generation went to the cluster, each batch as all of its chunks once (as many as the
+    # cluster had workers then: one while the killed worker was being replaced).
+    chunks: dict[int, list[tuple[int, int]]] = {}
+    for m in markers.glob("ran-*"):
+        _, first, k, _, n, _ = m.name.split("-")
+        chunks.setdefault(int(first), []).append((int(k), int(n)))
+    assert sorted(chunks) == [0, 4, 8, 12], chunks
+    for first, done_chunks in chunks.items():
+        n = done_chunks[0][1]
+        assert sorted(done_chunks) == [(k, n) for k in range(1, n + 1)], (first, done_chunks)
+    assert front_outcome(out) == want
+    assert list((out / "batches").iterdir()) == []
+    client.wait_for_workers(2, timeout=60)
+
+
+def test_a_front_job_stopped_and_resumed_here_and_on_the_cluster_is_the_local_run(cluster, local_front, tmp_path: Path) -> None:
+    job, want = local_front
+    out = tmp_path / "out"
+    counts = []
+    for extra in (
+        ["--evaluator", evaluator(cluster), "--time-limit", "0.01"],
+        ["--resume", "--time-limit", "0.01"],
+    ):
+        done = tune(job, out, *extra)
+        assert done.returncode == 0, done.stderr
+        stopped = json.loads(done.stdout)
+        assert stopped["status"] == "stopped", stopped
+        counts.append(stopped["evaluations"])
+    # A time limit stops after the generation that passes it.
+    assert counts == [8, 12], counts
+    rest = tune(job, out, "--evaluator", evaluator(cluster), "--resume")
+    assert rest.returncode == 0, rest.stderr
+    assert json.loads(rest.stdout)["resumed_at"] == 12
+    assert front_outcome(out) == want

@@ -3,7 +3,8 @@
 
 ``quadform tune --evaluator COMMAND`` starts COMMAND once and keeps the search, its checkpoint
 and its trace to itself; each batch of candidates (a swarm generation, a Nelder–Mead start
-simplex, each later Nelder–Mead step) comes as one JSON line on standard input::
+simplex, each later Nelder–Mead step, or a Pareto-front job's NSGA-II generation) comes as one
+JSON line on standard input::
 
     {"batch": PATH, "first": N, "points": COUNT, "quadform": EXE, "cwd": DIR}
 
