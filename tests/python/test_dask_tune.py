@@ -7,8 +7,8 @@ checkpoint, the evaluation records and the report (less its timings, paths and c
 must be identical — also when a worker is killed in the middle of a batch (its chunk reruns on
 the other worker) and when the run is stopped by its time limit and resumed, in this process
 and on the cluster. The same for a job with a Pareto front (`objectives`, one batch per NSGA-II
-generation): its pareto.json and front checkpoint byte for byte, its report less the VOLATILE
-fields.
+generation), also over sampled plants (`[uncertainty]`): its pareto.json and front checkpoint
+byte for byte, its report less the VOLATILE fields.
 
 quadform is `$QUADFORM_BIN` (tests/run exports the release binary), else `cargo run --release`.
 """
@@ -268,6 +268,27 @@ def test_a_front_job_with_a_worker_killed_mid_generation_is_the_local_run(cluste
     assert front_outcome(out) == want
     assert list((out / "batches").iterdir()) == []
     client.wait_for_workers(2, timeout=60)
+
+
+def test_a_front_job_over_sampled_plants_on_the_cluster_is_the_local_run(cluster, tmp_path: Path) -> None:
+    # [uncertainty]: each task draws the job's plants again and scores each point's worst case
+    # (on the heavier plant the energy bound holds nowhere, so every violation is positive).
+    job = tmp_path / "job.toml"
+    job.write_text(FRONT_JOB + """\
+[uncertainty]
+samples = 2
+validation_samples = 1
+[uncertainty.parameters]
+"plant.m" = { relative = 0.1 }
+""")
+    done = tune(job, tmp_path / "local")
+    assert done.returncode == 0, done.stderr
+    assert len(json.loads(done.stdout)["robustness"]["training_samples"]) == 2, done.stdout
+    want = front_outcome(tmp_path / "local")
+    assert all(p["violation"] > 0 for p in json.loads(want["pareto.json"])["population"])
+    done = tune(job, tmp_path / "cluster", "--evaluator", evaluator(cluster))
+    assert done.returncode == 0, done.stderr
+    assert front_outcome(tmp_path / "cluster") == want
 
 
 def test_a_front_job_stopped_and_resumed_here_and_on_the_cluster_is_the_local_run(cluster, local_front, tmp_path: Path) -> None:
