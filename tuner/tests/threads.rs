@@ -1,6 +1,7 @@
 //! Results do not depend on the thread count (design §2.6, §11, §12): the paper study, a small
-//! tuning run and a small sensitivity analysis, each run in rayon pools of 1, 2, 3 and 8 threads
-//! (more threads than this machine may have cores, and an odd count that splits work unevenly).
+//! tuning run, a small Pareto-front run and a small sensitivity analysis, each run in rayon
+//! pools of 1, 2, 3 and 8 threads (more threads than this machine may have cores, and an odd
+//! count that splits work unevenly).
 //!
 //! Oracle: the one-thread run. Every output file the runs write (reports, traces, plots) must
 //! be byte-identical across the pools, apart from the few report fields that record how the
@@ -168,13 +169,14 @@ fn tune_markdown_result(text: &str, dir: &Path) -> String {
     lines.join("\n")
 }
 
-#[test]
-fn tuning_is_identical_on_1_2_3_and_8_threads() {
-    let job = TuneJob::from_toml_str(TUNE_JOB).unwrap();
+/// Runs the tuning job `text` in every pool and requires the same results and files; the
+/// runs must make `evaluations` evaluations and write `written` among their files.
+fn tuning_is_identical_on_every_pool(what: &str, text: &str, evaluations: u64, written: &str) {
+    let job = TuneJob::from_toml_str(text).unwrap();
     let runs: Vec<(usize, Value, BTreeMap<String, Vec<u8>>)> = THREADS
         .iter()
         .map(|&threads| {
-            let dir = scratch(&format!("tune{threads}"));
+            let dir = scratch(&format!("{what}{threads}"));
             let request = TuneRequest {
                 options: RunOptions {
                     dir: dir.clone(),
@@ -188,7 +190,7 @@ fn tuning_is_identical_on_1_2_3_and_8_threads() {
                 pick: quadform_tune::front::Pick::Knee,
             };
             let summary = in_pool(threads, || tune(&job, &request)).expect("tune");
-            assert_eq!(summary.evaluations, 10);
+            assert_eq!(summary.evaluations, evaluations);
             let result = tune_report_result(&summary.report_json);
             let mut f = files(&dir);
             // Compared on its own, without the execution fields.
@@ -205,17 +207,36 @@ fn tuning_is_identical_on_1_2_3_and_8_threads() {
     for (threads, result, _) in &runs[1..] {
         assert_eq!(
             result, reference,
-            "tuning report differs between 1 and {threads} threads"
+            "{what}: report differs between 1 and {threads} threads"
         );
     }
     let files: Vec<_> = runs.into_iter().map(|(t, _, f)| (t, f)).collect();
-    // trace, checkpoint, evaluations, tuned.toml, convergence.png.
     assert!(
-        files[0].1.keys().any(|k| k == "tuned.toml"),
+        files[0].1.keys().any(|k| k == written),
         "{:?}",
         files[0].1.keys()
     );
-    same_files("tuning", &files);
+    same_files(what, &files);
+}
+
+#[test]
+fn tuning_is_identical_on_1_2_3_and_8_threads() {
+    // trace, checkpoint, evaluations, tuned.toml, convergence.png.
+    tuning_is_identical_on_every_pool("tune", TUNE_JOB, 10, "tuned.toml");
+}
+
+/// A constrained two-objective job: each NSGA-II generation is one batch of the rayon pool.
+/// Oracle, as above: the one-thread run (pareto.json, pareto.png, the front checkpoint too).
+#[test]
+fn front_tuning_is_identical_on_1_2_3_and_8_threads() {
+    let text = format!(
+        "{}[[constraints]]\nfigure = \"effort.energy\"\nmax = 5.2e6\n",
+        TUNE_JOB.replace(
+            "max_evals = 10\n",
+            "max_evals = 15\nobjectives = [\"cost\", \"effort.energy\"]\n"
+        )
+    );
+    tuning_is_identical_on_every_pool("front", &text, 12, "pareto.json");
 }
 
 const SENSITIVITY_JOB: &str = r#"
