@@ -1,8 +1,8 @@
 //! `quadform tune --evaluate-batch` (what an external evaluator's tasks run) and
 //! `quadform tune --evaluator` failing: a chunk of a batch costs its points exactly as the
 //! single-process search did; a batch of another job, a chunk outside its count and a runner
-//! that fails are refused with what went wrong. (The Dask runner itself:
-//! tests/python/test_dask_tune.py.)
+//! that fails (also in a Pareto-front job) are refused with what went wrong. (The Dask runner
+//! itself: tests/python/test_dask_tune.py.)
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -223,4 +223,56 @@ fn a_failing_runner_is_reported_and_the_job_resumes_here() {
         std::fs::read(t.unwrap()).unwrap()
     };
     assert_eq!(trace(&out), trace(&local));
+}
+
+/// A Pareto-front job whose runner fails mid-search: the run ends with the runner's own words
+/// and the batch (one NSGA-II generation), keeps the checkpoint of the generations before it,
+/// and resuming in this process gives the uninterrupted single-process run's pareto.json
+/// (oracle: that run).
+#[test]
+fn a_failing_runner_of_a_front_job_is_reported_and_the_job_resumes_here() {
+    let dir = scratch("failing-front");
+    let job = dir.join("job.toml");
+    std::fs::write(
+        &job,
+        JOB.replace(
+            "max_evals = 8\n",
+            "max_evals = 12\nobjectives = [\"cost\", \"effort.energy\"]\n",
+        ),
+    )
+    .unwrap();
+    let job = job.to_str().unwrap();
+    let local = dir.join("local");
+    let r = quadform(&["tune", "--job", job, "--out", local.to_str().unwrap()]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let out = dir.join("out");
+    let outs = out.to_str().unwrap();
+    // The initial population is evaluated here by the real quadform; the first generation
+    // after it is refused.
+    let exe = env!("CARGO_BIN_EXE_quadform");
+    let runner = format!(
+        "read line; b=$(echo \"$line\" | sed 's/.*\"batch\":\"\\([^\"]*\\)\".*/\\1/'); \
+         {exe} tune --evaluate-batch \"$b\" --result \"$b.jsonl\" >&2 && \
+         echo \"{{\\\"results\\\": [\\\"$b.jsonl\\\"]}}\"; \
+         read line; echo '{{\"error\": \"no workers\"}}'; read line"
+    );
+    let said = quadform(&["tune", "--job", job, "--out", outs, "--evaluator", &runner]);
+    assert!(!said.status.success());
+    let e = stderr(&said);
+    assert!(
+        e.contains("no workers") && e.contains("(evaluations 4..8)"),
+        "{e}"
+    );
+    // Its checkpoint holds the initial population: continuing needs --resume.
+    let again = quadform(&["tune", "--job", job, "--out", outs]);
+    assert!(!again.status.success());
+    assert!(stderr(&again).contains("--resume"), "{}", stderr(&again));
+    let r = quadform(&["tune", "--job", job, "--out", outs, "--resume", "--json"]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let report: Value = serde_json::from_slice(&r.stdout).unwrap();
+    assert_eq!(report["resumed_at"], 4);
+    assert_eq!(
+        std::fs::read(out.join("pareto.json")).unwrap(),
+        std::fs::read(local.join("pareto.json")).unwrap()
+    );
 }
