@@ -233,8 +233,21 @@ impl Report<'_> {
         report
     }
 
+    /// Whether the tuned point meets every constraint on the training and on the validation
+    /// runs: on the nominal plant and, with `[uncertainty]`, on every sampled plant of the set.
+    pub fn feasibility(&self) -> (bool, bool) {
+        let samples = |side: fn(&crate::uncertainty::RobustReport) -> bool| {
+            self.robust.as_ref().is_none_or(side)
+        };
+        (
+            self.training.after.eval.feasible() && samples(|r| r.training.after.feasible),
+            self.validation.after.eval.feasible() && samples(|r| r.validation.after.feasible),
+        )
+    }
+
     /// The constraints section of `report.json`: every constraint's check for the PID, the
-    /// start and the result on both run sets, and whether the result is feasible.
+    /// start and the result on both run sets (nominal plant), and whether the result is
+    /// feasible (there and on the sampled plants).
     fn constraints_json(&self) -> Value {
         let side = |c: &Comparison| {
             json!({
@@ -244,10 +257,7 @@ impl Report<'_> {
                 "feasible": c.after.eval.feasible(),
             })
         };
-        let (t, v) = (
-            self.training.after.eval.feasible(),
-            self.validation.after.eval.feasible(),
-        );
+        let (t, v) = self.feasibility();
         json!({
             "job": self.job.constraints,
             "training": side(&self.training),
@@ -259,10 +269,7 @@ impl Report<'_> {
 
     /// The constraints section of `report.md`.
     fn constraints_markdown(&self, s: &mut String) {
-        let (t, v) = (
-            self.training.after.eval.feasible(),
-            self.validation.after.eval.feasible(),
-        );
+        let (t, v) = self.feasibility();
         let verdict = match (t, v) {
             (true, true) => "The tuned point meets every constraint on the training and the held-out validation runs.",
             (true, false) => "**The tuned point is feasible in training but not in validation**: it violates a constraint on the held-out runs.",

@@ -377,9 +377,12 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
         validation_seeds: job.validation.seeds.clone(),
         report_json: text,
         fmu: fmu_out.map(|t| t.path),
-        feasible: (!job.constraints.is_empty()).then(|| Feasibility {
-            training: report.training.after.eval.feasible(),
-            validation: report.validation.after.eval.feasible(),
+        feasible: (!job.constraints.is_empty()).then(|| {
+            let (training, validation) = report.feasibility();
+            Feasibility {
+                training,
+                validation,
+            }
         }),
         robust,
         front,

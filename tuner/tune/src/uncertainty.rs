@@ -293,6 +293,8 @@ pub struct RobustEvaluation {
     pub worst: f64,
     /// The job's aggregate of `costs`.
     pub cost: f64,
+    /// Every constraint of the job holds on every sampled plant (true without constraints).
+    pub feasible: bool,
 }
 
 impl RobustObjective {
@@ -317,6 +319,7 @@ impl RobustObjective {
             worst: aggregate(&costs, RobustAggregate::Worst, 1.0),
             cost: aggregate(&costs, self.aggregate, self.level),
             costs,
+            feasible: evals.iter().all(Evaluation::feasible),
         };
         (summary, evals)
     }
@@ -517,6 +520,17 @@ impl RobustReport {
                 "| {name} | {:.4} | {:.4} | {:.4} | {:.4} |",
                 side.before.mean, side.before.worst, side.after.mean, side.after.worst
             );
+        }
+        for (name, side) in [
+            ("training", &self.training),
+            ("validation", &self.validation),
+        ] {
+            if !side.after.feasible {
+                let _ = writeln!(
+                    s,
+                    "\n**The tuned point violates a constraint on a {name} sample plant.**"
+                );
+            }
         }
         if self.validation.after.worst > self.validation.before.worst {
             let _ = writeln!(

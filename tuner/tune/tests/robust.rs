@@ -2,13 +2,15 @@
 //! inertia starting from the nominal-tuned `tuned` preset reports mean and worst-case costs on
 //! fresh validation plants, its validation worst case is no worse than the preset's on the
 //! same samples, and one sample's reported cost is recomputed here from its definition with the
-//! model's `Simulation` directly (RMSE per run over the PID's on the same plant).
+//! model's `Simulation` directly (RMSE per run over the PID's on the same plant). A constraint
+//! must hold on the sampled plants as well as on the nominal one.
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use quadform_model::disturbance::DisturbanceKind;
 use quadform_model::preset::Preset;
+use quadform_model::report::RunReport;
 use quadform_model::{Scenario, Simulation};
 use quadform_tune::job::Job;
 use quadform_tune::{tune, Notice, RunOptions, TuneRequest};
@@ -148,6 +150,87 @@ fn a_robust_job_reports_mean_and_worst_case_and_keeps_the_worst_case() {
     );
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(md.contains("## Robustness over sampled plants (cost aggregated by worst)"));
+}
+
+/// A job whose energy bound every candidate meets on the nominal plant but none on plants
+/// 50–60 % heavier (hover thrust, so hover energy, grows with the mass) is infeasible: a robust
+/// constraint holds on every sampled plant, not on the nominal one alone. Oracle: the bound is
+/// set from the preset's own nominal energy, measured with the model's `Simulation` directly.
+#[test]
+fn a_constraint_that_fails_on_a_sampled_plant_makes_the_robust_job_infeasible() {
+    let dir = scratch("infeasible-on-samples");
+    let mut s = Preset::Tuned.scenario().unwrap();
+    s.disturbance.kind = DisturbanceKind::Nominal;
+    s.seed = 5;
+    s.duration = 3.0;
+    let metrics = Simulation::new(&s).unwrap().run().unwrap();
+    let energy = RunReport::new(&s, metrics)
+        .figure("effort.energy")
+        .unwrap()
+        .unwrap();
+    let m = s.plant.m;
+    let text = format!(
+        r#"
+max_evals = 8
+preset = "tuned"
+[training]
+scenarios = ["nominal"]
+seeds = [5]
+duration = 3.0
+[validation]
+scenarios = ["nominal"]
+seeds = [7]
+duration = 3.0
+[solver]
+particles = 4
+[params.z]
+kp_min = [0.3, 4.0]
+[[constraints]]
+figure = "effort.energy"
+max = {bound:e}
+[uncertainty]
+samples = 2
+validation_samples = 2
+[uncertainty.parameters]
+"plant.m" = {{ range = [{lo:e}, {hi:e}] }}
+"#,
+        bound = 1.2 * energy,
+        lo = 1.5 * m,
+        hi = 1.6 * m
+    );
+    let job = Job::from_toml_str(&text).unwrap();
+    let request = TuneRequest {
+        options: RunOptions {
+            dir: dir.clone(),
+            checkpoint_interval: Duration::ZERO,
+            ..RunOptions::default()
+        },
+        write_fmu: None,
+        command: "test".into(),
+        threads: 2,
+        began: Instant::now(),
+        notify: ignore,
+        pick: quadform_tune::front::Pick::Knee,
+    };
+    let done = tune(&job, &request).unwrap();
+    let r = done.robust.as_ref().unwrap();
+    assert!(!r.training.after.feasible && !r.validation.after.feasible);
+    let f = done
+        .feasible
+        .expect("a constrained job says whether it is feasible");
+    assert!(!f.met() && !f.training && !f.validation, "{f:?}");
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("report.json")).unwrap()).unwrap();
+    assert_eq!(report["robustness"]["training"]["after"]["feasible"], false);
+    assert_eq!(report["constraints"]["feasible"], false);
+    // The nominal plant alone would have passed it.
+    assert_eq!(report["constraints"]["training"]["feasible"], true);
+    assert_eq!(report["constraints"]["validation"]["feasible"], true);
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(
+        md.contains("violates a constraint on a training sample plant"),
+        "{md}"
+    );
 }
 
 /// Bad `[uncertainty]` keys name the field, the value and what is allowed.
