@@ -11,7 +11,7 @@ use zip::write::SimpleFileOptions;
 
 use crate::model_description::{escape, render};
 use crate::runtime::FmuModel;
-use crate::variables::{format_real, Access, Causality, VarType, VariableTable};
+use crate::variables::{format_real, Access, Causality, ScalarValue, VarType, VariableTable};
 
 /// Errors while packaging.
 #[derive(Debug, thiserror::Error)]
@@ -60,13 +60,19 @@ pub struct LsRef {
     pub stride: usize,
 }
 
-/// The inputs of the default experiment: every input at its start value.
+/// The inputs of the default experiment: every input at its start value, as a number (a
+/// Boolean as 1 or 0, as CSV inputs carry it).
 fn default_inputs(t: &VariableTable) -> Vec<(String, f64)> {
     t.vars
         .iter()
         .filter(|v| v.causality == Causality::Input)
         .map(|v| {
-            let x = v.start.as_ref().and_then(|s| s.as_real()).unwrap_or(0.0);
+            let x = match &v.start {
+                Some(ScalarValue::Real(x)) => *x,
+                Some(ScalarValue::Integer(i)) => f64::from(*i),
+                Some(ScalarValue::Boolean(b)) => f64::from(u8::from(*b)),
+                Some(ScalarValue::String(_)) | None => 0.0,
+            };
             (v.name.clone(), x)
         })
         .collect()

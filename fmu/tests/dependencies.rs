@@ -1,4 +1,4 @@
-//! ModelStructure tells the truth (issue 13, item 6): the dependencies each FMU declares on its
+//! ModelStructure tells the truth: the dependencies each FMU declares on its
 //! Outputs and Derivatives equal the ones measured, entry by entry.
 //!
 //! Oracle: measurement through the FMI interface. A known (input or continuous state) is

@@ -1,4 +1,4 @@
-//! InitialUnknowns tell the truth (issue 13, item 6): the dependencies each QuadPlant initial
+//! InitialUnknowns tell the truth: the dependencies each QuadPlant initial
 //! unknown declares equal the ones measured in Initialization Mode, entry by entry.
 //! (QuadFormation's InitialUnknowns still declare none, i.e. every known.)
 //!

@@ -52,7 +52,7 @@ fn angles_are_in_rad_and_displayed_in_degrees() {
 /// Oracle: the standard log categories of FMI 2.0.4 §2.2.4, listed here from the standard.
 #[test]
 fn the_standard_log_categories_are_declared() {
-    for fmu in [plant(), formation()] {
+    for fmu in [plant(), formation(), controller(), wind_fmu()] {
         let declared: Vec<String> = fmu
             .description
             .log_categories
@@ -88,8 +88,7 @@ fn the_standard_log_categories_are_declared() {
     }
 }
 
-/// Issue 13, item 8: no description and no documentation page inside an FMU points to a
-/// document outside it. Oracle: the markers such pointers take in this project (design and
+/// No description and no documentation page inside an FMU points to a document outside it. Oracle: the markers such pointers take in this project (design and
 /// specification sections, equation and table numbers of the paper, the README, web links).
 #[test]
 fn no_text_inside_an_fmu_points_to_a_document_outside_it() {
@@ -103,7 +102,7 @@ fn no_text_inside_an_fmu_points_to_a_document_outside_it() {
         "http://",
         "https://",
     ];
-    for fmu in [plant(), formation()] {
+    for fmu in [plant(), formation(), controller(), wind_fmu()] {
         for file in ["modelDescription.xml", "documentation/index.html"] {
             let text = std::fs::read_to_string(fmu.dir().join(file)).unwrap();
             for m in markers {

@@ -179,7 +179,12 @@ fn the_full_reference_beside_the_fmu_equals_a_run_of_it() {
 /// variables with quoted names, under 1 MB; the values are checked against a run of the FMU.
 #[test]
 fn the_shipped_ls_ref_result_is_small_quoted_and_equals_a_run() {
-    for (fmu, id) in [(plant(), "QuadPlant"), (formation(), "QuadFormation")] {
+    for (fmu, id) in [
+        (plant(), "QuadPlant"),
+        (formation(), "QuadFormation"),
+        (controller(), "QuadController"),
+        (wind_fmu(), "QuadWind"),
+    ] {
         let dir = fmu.dir().join("extra/org.fmi-standard.fmi-ls-ref");
         let manifest = std::fs::read_to_string(dir.join("fmi-ls-manifest.xml")).unwrap();
         let doc = roxmltree::Document::parse(&manifest).unwrap();
@@ -227,16 +232,27 @@ fn the_shipped_ls_ref_result_is_small_quoted_and_equals_a_run() {
             parse_csv(&std::fs::read_to_string(dir.join(format!("{id}_in.csv"))).unwrap());
         assert_eq!(values.len(), 2);
         for (j, name) in inputs.iter().enumerate().skip(1) {
-            assert_eq!(values[0][j], start_real(&fmu, name), "{name}");
+            // A Boolean input (QuadController's `grounded`) as 1 or 0.
+            let start = match fmu.variable(name).unwrap().start.as_deref() {
+                Some("true") => 1.0,
+                Some("false") => 0.0,
+                _ => start_real(&fmu, name),
+            };
+            assert_eq!(values[0][j], start, "{id}: {name}");
         }
     }
 }
 
-/// Oracle: the archive's size on disk against issue 13's limit (3 MB, 3·10^6 bytes), and
-/// readelf's section list: no DWARF in the shipped library.
+/// Oracle: the archive's size on disk against the project's limit (3 MB, 3·10^6 bytes), and
+/// readelf's section list: no DWARF in the shipped library. Every FMU build-fmu writes.
 #[test]
 fn each_fmu_is_under_3_mb_and_its_library_has_no_debug_information() {
-    for (path, fmu) in [(plant_path(), plant()), (formation_path(), formation())] {
+    for (path, fmu) in [
+        (plant_path(), plant()),
+        (formation_path(), formation()),
+        (controller_path(), controller()),
+        (fmu_dir().join("QuadWind.fmu"), wind_fmu()),
+    ] {
         let size = std::fs::metadata(&path).unwrap().len();
         assert!(size < 3_000_000, "{}: {size} bytes", path.display());
         let so = fmu.binary_path(Interface::CoSimulation).unwrap();

@@ -73,6 +73,10 @@ pub fn plant() -> Fmu {
     Fmu::open(&plant_path()).expect("QuadPlant.fmu opens")
 }
 
+pub fn wind_fmu() -> Fmu {
+    Fmu::open(&fmu_dir().join("QuadWind.fmu")).expect("QuadWind.fmu opens")
+}
+
 pub fn formation() -> Fmu {
     Fmu::open(&formation_path()).expect("QuadFormation.fmu opens")
 }
