@@ -94,13 +94,6 @@ pub fn render(table: &VariableTable) -> String {
                     let _ = write!(base, r#" {label}="{e}""#);
                 }
             }
-            if u.name == "deg" {
-                let _ = write!(
-                    base,
-                    r#" factor="{}""#,
-                    format_real(std::f64::consts::PI / 180.0)
-                );
-            }
             let display = display_unit(u.name)
                 .map(|(d, factor)| {
                     format!(

@@ -238,6 +238,26 @@ fn config_string_sets_what_is_not_scalar() {
         2.0,
     );
     assert_eq!(both, run_with(&fmu, vec![], 2.0));
+    // An old, degree-named key reads in config as its rad key (oracle: deg · π/180, the
+    // literal computed outside Rust); a 2° tilt clamp binds, so the run differs from the default.
+    let old_name = run_with(
+        &fmu,
+        vec![(
+            "config".into(),
+            StartValue::String("[ctrl]\nmax_tilt_deg = 2".into()),
+        )],
+        2.0,
+    );
+    let key = run_with(
+        &fmu,
+        vec![(
+            "ctrl.max_tilt".into(),
+            StartValue::Real(0.03490658503988659),
+        )],
+        2.0,
+    );
+    assert_eq!(old_name, key);
+    assert_ne!(old_name, run_with(&fmu, vec![], 2.0));
     // Bad TOML and bad values are errors at initialisation, not crashes.
     let mut i = fmu
         .instantiate("bad", Interface::CoSimulation, false)

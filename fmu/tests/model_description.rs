@@ -14,7 +14,13 @@ fn xml(fmu: &quadform_fmi_import::Fmu) -> String {
 /// rad (variables and declared types) names that display unit; no other unit has one.
 #[test]
 fn angles_are_in_rad_and_displayed_in_degrees() {
-    for fmu in [plant(), formation()] {
+    // QuadWind's only angle is the wind azimuth (its parameter and the Angle type).
+    for (fmu, fewest) in [
+        (plant(), 3),
+        (formation(), 3),
+        (controller(), 3),
+        (wind_fmu(), 2),
+    ] {
         let text = xml(&fmu);
         let doc = roxmltree::Document::parse(&text).unwrap();
         let mut displays = std::collections::HashMap::new();
@@ -42,7 +48,7 @@ fn angles_are_in_rad_and_displayed_in_degrees() {
             }
         }
         assert!(
-            angles >= 3,
+            angles >= fewest,
             "{}: {angles} angles",
             fmu.description.model_name
         );
@@ -160,5 +166,57 @@ fn gain_parameters_have_the_units_of_the_scheduled_gain_outputs() {
             unit(&format!("fuzzy.{ch}.de_max")),
             if angle { "rad/s" } else { "m/s" }
         );
+    }
+}
+
+/// The angle settings are parameters in rad shown in degrees, under their rad names only: the
+/// degree-named keys (`ctrl.max_tilt_deg`, `disturbance.wind.direction_from_deg`) read in TOML
+/// (the `config` parameter) but are no FMU variables, and no variable or unit is in degrees.
+/// Oracle: the defaults 35° and 45° by the closed form deg · π/180 (values computed outside
+/// Rust), and FMI 2.0.4 §2.2.2 for where unit and displayUnit are declared.
+#[test]
+#[allow(clippy::approx_constant)] // 45° as computed outside Rust, not FRAC_PI_4: the oracle
+fn the_angle_settings_are_rad_parameters_displayed_in_degrees() {
+    let wanted = [
+        ("QuadFormation", "ctrl.max_tilt", 0.6108652381980153),
+        (
+            "QuadFormation",
+            "disturbance.wind.direction_from",
+            0.7853981633974483,
+        ),
+        ("QuadController", "ctrl.max_tilt", 0.6108652381980153),
+        (
+            "QuadWind",
+            "disturbance.wind.direction_from",
+            0.7853981633974483,
+        ),
+    ];
+    for fmu in [formation(), controller(), wind_fmu()] {
+        let text = xml(&fmu);
+        let doc = roxmltree::Document::parse(&text).unwrap();
+        let model = fmu.description.model_name.clone();
+        assert!(
+            !doc.descendants()
+                .any(|n| n.has_tag_name("Unit") && n.attribute("name") == Some("deg")),
+            "{model}: a unit deg"
+        );
+        for v in doc
+            .descendants()
+            .filter(|n| n.has_tag_name("ScalarVariable"))
+        {
+            let name = v.attribute("name").unwrap();
+            assert!(!name.ends_with("_deg"), "{model}: {name}");
+        }
+        for (_, key, start) in wanted.iter().filter(|(m, _, _)| *m == model) {
+            let v = doc
+                .descendants()
+                .find(|n| n.has_tag_name("ScalarVariable") && n.attribute("name") == Some(key))
+                .unwrap_or_else(|| panic!("{model}: no {key}"));
+            assert_eq!(v.attribute("causality"), Some("parameter"), "{model} {key}");
+            let real = v.children().find(|n| n.has_tag_name("Real")).unwrap();
+            assert_eq!(real.attribute("unit"), Some("rad"), "{model} {key}");
+            assert_eq!(real.attribute("displayUnit"), Some("deg"), "{model} {key}");
+            assert_eq!(start_real(&fmu, key), *start, "{model} {key}");
+        }
     }
 }

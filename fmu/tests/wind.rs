@@ -2,7 +2,7 @@
 //! dependencies against measured ones, steps other than sim.dt refused.
 //!
 //! Oracles: the power-law profile W(h) = W20·(max(h, 10 ft)/20 ft)^(1/7) blowing from
-//! `direction_from_deg` (re-derived here from the profile's definition, design §7) for the mean
+//! `direction_from` (re-derived here from the profile's definition, design §7) for the mean
 //! wind; measurement through the FMI interface for the dependencies (perturb one altitude at a
 //! communication point, read every output without stepping; an output depends on the input
 //! exactly when a bit changes), at random altitudes above the 10 ft floor (below it nothing
@@ -53,7 +53,7 @@ fn the_mean_wind_follows_the_power_law_profile_at_each_vehicle() {
         ],
     );
     let w20 = 4.0;
-    let from = start_real(&fmu, "disturbance.wind.direction_from_deg").to_radians();
+    let from = start_real(&fmu, "disturbance.wind.direction_from");
     let foot = 0.3048;
     let (zs, out) = ([0.5, 6.0, 40.0], [1, 2, 3]);
     for (k, z) in zs.iter().enumerate() {

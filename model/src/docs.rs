@@ -42,7 +42,7 @@ const DOCS: &[(&str, &str, &str)] = &[
     ("plant.w_max", "rad/s", "highest motor speed"),
     ("plant.tau_m", "s", "first-order motor time constant (0 = speeds follow the command)"),
     ("ctrl.period", "s", "control period, an integer multiple of sim.dt"),
-    ("ctrl.max_tilt_deg", "deg", "clamp on the desired roll and pitch"),
+    ("ctrl.max_tilt", "rad", "clamp on the desired roll and pitch"),
     ("ctrl.channel.<ch>", "", "law override for this channel (pid or fuzzy)"),
     ("alloc.method", "", "motor allocation: qp (weighted least squares, yaw gives way first) or inverse (clipped)"),
     ("pid.<ch>.kp", "1/s2", "PID proportional gain (m/s2 per m, or rad/s2 per rad)"),
@@ -101,7 +101,7 @@ const DOCS: &[(&str, &str, &str)] = &[
     ("disturbance.force.sigma_torque", "N.m", "stationary sigma of the external torque per body axis"),
     ("disturbance.force.cutoff", "Hz", "cut-off of the first-order low-pass shaping the force and torque noise"),
     ("disturbance.wind.w20", "m/s", "mean wind at 20 ft (absent: 4 for wind, 7.7 for wind-strong)"),
-    ("disturbance.wind.direction_from_deg", "deg", "azimuth the mean wind blows from, from +x toward +y"),
+    ("disturbance.wind.direction_from", "rad", "azimuth the mean wind blows from, from +x toward +y"),
     ("disturbance.wind.turbulence", "", "Dryden turbulence (MIL-F-8785C, low altitude) on or off"),
     ("disturbance.wind.gust.enabled", "", "1-cos gust on or off"),
     ("disturbance.wind.gust.amplitude", "m/s", "gust peak speed"),
@@ -176,6 +176,12 @@ pub fn commented(toml_text: &str) -> String {
                 } else {
                     out.push_str(&format!("# {} ({})\n", doc.text, doc.unit));
                 }
+            }
+            if let Some(a) = crate::alias::alias_of(&key) {
+                out.push_str(&format!(
+                    "# range {} to {} deg; the old key {} (in deg) also reads\n",
+                    a.range.lo_deg, a.range.hi_deg, a.name
+                ));
             }
         }
         out.push_str(line);

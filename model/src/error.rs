@@ -56,6 +56,44 @@ pub fn check_range(
     }
 }
 
+/// The allowed range of an angle setting, given in degrees (its display unit) and checked in
+/// rad, the setting's unit: the ends are converted once with `to_radians`, as a value given in
+/// degrees is, so a degree value inside the range is never refused once converted.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AngleRange {
+    pub lo_deg: f64,
+    pub hi_deg: f64,
+}
+
+impl AngleRange {
+    /// The ends in rad.
+    pub fn rad(&self) -> (f64, f64) {
+        (self.lo_deg.to_radians(), self.hi_deg.to_radians())
+    }
+
+    /// Checks an angle in rad; the error gives the range in rad and in degrees.
+    pub fn check(&self, field: &str, rad: f64) -> Result<(), ConfigError> {
+        let (lo, hi) = self.rad();
+        if rad.is_finite() && rad >= lo && rad <= hi {
+            Ok(())
+        } else {
+            Err(ConfigError::new(
+                field,
+                rad,
+                format!(
+                    "must be in [{lo}, {hi}] rad ({} to {} deg)",
+                    self.lo_deg, self.hi_deg
+                ),
+            ))
+        }
+    }
+
+    /// Checks an angle given in degrees (under a degree-named key); the error is in degrees.
+    pub fn check_deg(&self, field: &str, deg: f64) -> Result<(), ConfigError> {
+        check_range(field, deg, self.lo_deg, self.hi_deg, "deg")
+    }
+}
+
 /// Checks that `value` is finite and strictly positive.
 pub fn check_positive(field: &str, value: f64, unit: &str) -> Result<(), ConfigError> {
     if value.is_finite() && value > 0.0 {

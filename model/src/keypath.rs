@@ -110,6 +110,20 @@ pub fn replace(tree: &mut Table, key: &str, value: Value) -> Result<(), PathErro
     Ok(())
 }
 
+/// Removes the value at a dotted key of tables (no array index) and returns it.
+pub fn remove(tree: &mut Table, key: &str) -> Option<Value> {
+    let segs = segments(key).ok()?;
+    if segs.iter().any(|s| s.index.is_some()) {
+        return None;
+    }
+    let (last, parents) = segs.split_last()?;
+    let mut table = tree;
+    for seg in parents {
+        table = table.get_mut(seg.name)?.as_table_mut()?;
+    }
+    table.remove(last.name)
+}
+
 /// Writes the value at a dotted key, creating missing tables on the way (array elements must
 /// exist). `adapt` sees the old value, if any, and the new one, and returns what to store.
 pub fn set_with<E>(

@@ -3,6 +3,7 @@
 //! Pure and deterministic: no I/O, no FFI, no threads. The FMU, the CLI and the tuner all drive
 //! [`sim::Simulation`]; none of them re-implements physics. See docs/design.md for the behaviour.
 
+pub mod alias;
 pub mod allocation;
 pub mod channel;
 pub mod control;

@@ -6,6 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::alias;
 use crate::allocation::AllocConfig;
 use crate::channel::{Channel, PerChannel};
 use crate::control::config::{ControlConfig, ControllerKind, CtrlTiming};
@@ -94,7 +95,7 @@ impl Scenario {
             ));
         }
         check_range("sim.dt", self.sim.dt, 1e-5, 0.1, "s")?;
-        ControlConfig::validate_timing(self.ctrl.period, self.ctrl.max_tilt_deg)?;
+        ControlConfig::validate_timing(self.ctrl.period, self.ctrl.max_tilt)?;
         let ratio = self.ctrl.period / self.sim.dt;
         if (ratio - ratio.round()).abs() > 1e-9 * ratio.max(1.0) || ratio.round() < 1.0 {
             return Err(ConfigError::new(
@@ -126,7 +127,7 @@ impl Scenario {
             controller: self.controller,
             ki_law: self.ki_law,
             period: self.ctrl.period,
-            max_tilt_deg: self.ctrl.max_tilt_deg,
+            max_tilt: self.ctrl.max_tilt,
             overrides: self.ctrl.channel.clone(),
             pid: self.pid.clone(),
             fuzzy: self.fuzzy.clone(),
@@ -146,8 +147,10 @@ impl Scenario {
         Scenario::from_table_over(&Scenario::default(), user)
     }
 
-    /// Applies a partial TOML table on top of `base`, then validates.
-    pub fn from_table_over(base: &Scenario, user: Table) -> Result<Scenario, ConfigError> {
+    /// Applies a partial TOML table on top of `base`, then validates. Old key names
+    /// ([`alias::ALIASES`]) are read as their keys.
+    pub fn from_table_over(base: &Scenario, mut user: Table) -> Result<Scenario, ConfigError> {
+        alias::resolve(&mut user)?;
         let mut tree = base.keyed_table();
         let mut leaves = Vec::new();
         merge(&mut tree, user, &mut leaves)?;
@@ -193,30 +196,31 @@ impl Scenario {
         self.set_value(key, keypath::parse_value(value))
     }
 
-    /// Sets one dotted key to a TOML value and validates the result.
+    /// Sets one dotted key (or an old name of one, [`alias::ALIASES`]) to a TOML value and
+    /// validates the result.
     pub fn set_value(&mut self, key: &str, value: toml::Value) -> Result<(), ConfigError> {
-        let mut tree = self.keyed_table();
-        set_path(&mut tree, key, value.clone())?;
-        let s = from_tree(&tree, self, &[key.to_string()])?;
-        s.validate()?;
-        *self = s;
+        *self = self.with_settings(&[(key.to_string(), value)])?;
         Ok(())
     }
 
     /// Applies several dotted keys at once (each a TOML value, arrays indexed as `key[i]`) and
-    /// validates the result once, so their order never matters. A key given twice is an error.
+    /// validates the result once, so their order never matters. A key given twice, or given
+    /// together with its old name ([`alias::ALIASES`]), is an error.
     pub fn with_settings(
         &self,
         settings: &[(String, toml::Value)],
     ) -> Result<Scenario, ConfigError> {
+        for (n, (key, value)) in settings.iter().enumerate() {
+            if settings[..n].iter().any(|(k, _)| k == key) {
+                return Err(ConfigError::new(key.as_str(), value, "is given twice"));
+            }
+        }
+        let settings = alias::resolve_settings(settings)?;
         let mut tree = self.keyed_table();
         let mut keys: Vec<String> = Vec::with_capacity(settings.len());
         for (key, value) in settings {
-            if keys.contains(key) {
-                return Err(ConfigError::new(key.as_str(), value, "is given twice"));
-            }
-            set_path(&mut tree, key, value.clone())?;
-            keys.push(key.clone());
+            set_path(&mut tree, &key, value)?;
+            keys.push(key);
         }
         let s = from_tree(&tree, self, &keys)?;
         s.validate()?;
@@ -230,10 +234,14 @@ impl Scenario {
         keypath::flatten(&self.to_table(), Leaves::Scalars)
     }
 
-    /// The value at a dotted key, if it exists.
+    /// The value at a dotted key, if it exists; under an old name ([`alias::ALIASES`]), the
+    /// key's value in the old name's unit.
     pub fn get(&self, key: &str) -> Option<toml::Value> {
         let tree = self.keyed_table();
-        keypath::get(&tree, key).cloned()
+        match alias::alias(key) {
+            Some(a) => keypath::get(&tree, a.key).and_then(|v| a.from_key(v)),
+            None => keypath::get(&tree, key).cloned(),
+        }
     }
 }
 

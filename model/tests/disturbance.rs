@@ -145,7 +145,7 @@ fn mean_wind_profile_closed_form() {
     let mut strong = DisturbanceConfig::preset(DisturbanceKind::WindStrong);
     strong.wind.turbulence = false;
     strong.wind.gust.enabled = false;
-    strong.wind.direction_from_deg = 90.0;
+    strong.wind.direction_from = 90f64.to_radians();
     let mut d = Disturbances::new(&strong, 1, 1, 1e-3);
     d.advance(0.0, 2.0, 1e-3);
     let w = d.wind(6.096);
@@ -231,10 +231,7 @@ fn validation_names_the_field() {
         (|c| c.force.sigma_torque = -1.0, "force.sigma_torque"),
         (|c| c.force.cutoff = 0.0, "force.cutoff"),
         (|c| c.wind.w20 = Some(-4.0), "wind.w20"),
-        (
-            |c| c.wind.direction_from_deg = 400.0,
-            "wind.direction_from_deg",
-        ),
+        (|c| c.wind.direction_from = 7.0, "wind.direction_from"),
         (
             |c| c.wind.gust.amplitude = f64::INFINITY,
             "wind.gust.amplitude",

@@ -12,6 +12,7 @@ plant's physics is test_plant_reference.py.
 
 import csv
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -68,6 +69,42 @@ def fmpy_cli(*args):
 def test_fmpy_validate_finds_no_problems(fmu_dir, name):
     out = fmpy_cli("validate", str(fmu_dir / name))
     assert "No problems found." in out.stdout, out.stdout + out.stderr
+
+
+@pytest.mark.parametrize("name, keys", [
+    ("QuadFormation.fmu", ["ctrl.max_tilt", "disturbance.wind.direction_from"]),
+    ("QuadController.fmu", ["ctrl.max_tilt"]),
+    ("QuadWind.fmu", ["disturbance.wind.direction_from"]),
+])
+def test_angle_parameters_are_rad_with_a_degree_display_unit(fmu_dir, name, keys):
+    """Oracle: FMI 2.0.4 section 2.2.2 (a display unit's value is factor * value + offset; one
+    rad is 180/pi deg). The degree-named keys of the TOML tree are no FMU variables."""
+    md = read_model_description(str(fmu_dir / name))
+    by_name = {v.name: v for v in md.modelVariables}
+    units = {u.name: u for u in md.unitDefinitions}
+    assert "deg" not in units
+    [deg] = [d for d in units["rad"].displayUnits if d.name == "deg"]
+    assert deg.factor == pytest.approx(180 / math.pi, rel=1e-15)
+    assert not any(v.name.endswith("_deg") for v in md.modelVariables)
+    for key in keys:
+        v = by_name[key]
+        assert (v.causality, v.unit, v.displayUnit) == ("parameter", "rad", "deg"), key
+
+
+def test_an_angle_set_in_its_display_unit_is_the_angle_in_rad(formation):
+    """fmpy converts a start value given in deg through the declared display unit; a 2 deg tilt
+    clamp (binding: the result differs from the default 35 deg) then runs exactly as the same
+    angle given in rad (math.radians, the closed form deg * pi/180)."""
+    outputs = ["uav2.x", "uav3.y"]
+
+    def run(start_values):
+        return simulate_fmu(formation, stop_time=2.0, output=outputs, start_values=start_values)
+    in_deg = run({"ctrl.max_tilt": (2.0, "deg")})
+    in_rad = run({"ctrl.max_tilt": math.radians(2.0)})
+    default = run({})
+    for name in outputs:
+        assert np.array_equal(in_deg[name], in_rad[name]), name
+    assert any(not np.array_equal(in_deg[n], default[n]) for n in outputs)
 
 
 def reference(fmu_path, name):

@@ -32,13 +32,6 @@ pub const UNITS: &[Unit] = &[
         type_name: "Angle",
         quantity: "Angle",
     },
-    // Degrees: rendered with factor π/180 (see model_description).
-    Unit {
-        name: "deg",
-        exponents: [0, 0, 0, 1],
-        type_name: "AngleDegrees",
-        quantity: "Angle",
-    },
     Unit {
         name: "m/s",
         exponents: [0, 1, -1, 0],

@@ -84,7 +84,7 @@ impl Cascade {
             allocator: Allocator::new(params, cfg.alloc.method),
             params: params.clone(),
             ts: cfg.period,
-            max_tilt: cfg.max_tilt_deg.to_radians(),
+            max_tilt: cfg.max_tilt,
         })
     }
 

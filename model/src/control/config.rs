@@ -8,7 +8,7 @@ use super::fuzzy_pid::{FuzzyConfig, KiLaw};
 use super::pid::PidConfig;
 use crate::allocation::AllocConfig;
 use crate::channel::{Channel, PerChannel};
-use crate::error::{check_range, ConfigError};
+use crate::error::{check_range, AngleRange, ConfigError};
 use crate::names::{Choice, Named};
 
 /// Which law a channel uses (`controller`, `ctrl.channel.<ch>`); each is a file of this module
@@ -59,14 +59,21 @@ pub struct ChannelOverrides {
     pub yaw: Option<ControllerKind>,
 }
 
+/// Allowed `ctrl.max_tilt`: 1° to 80°.
+pub const MAX_TILT_RANGE: AngleRange = AngleRange {
+    lo_deg: 1.0,
+    hi_deg: 80.0,
+};
+
 /// Timing and limits of the cascade.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct CtrlTiming {
     /// Control period, s (default 0.002 = 500 Hz); an integer multiple of `sim.dt`.
     pub period: f64,
-    /// Tilt clamp on the desired roll and pitch, degrees (default 35).
-    pub max_tilt_deg: f64,
+    /// Tilt clamp on the desired roll and pitch, rad (default 35° = 0.6108652381980153,
+    /// range 1° to 80°). The old key `ctrl.max_tilt_deg` (degrees) still reads.
+    pub max_tilt: f64,
     /// Per-channel law overrides, e.g. `ctrl.channel.z = "pid"`.
     pub channel: ChannelOverrides,
 }
@@ -75,7 +82,7 @@ impl Default for CtrlTiming {
     fn default() -> Self {
         Self {
             period: 0.002,
-            max_tilt_deg: 35.0,
+            max_tilt: 35f64.to_radians(),
             channel: ChannelOverrides::default(),
         }
     }
@@ -87,7 +94,8 @@ pub struct ControlConfig {
     pub controller: ControllerKind,
     pub ki_law: KiLaw,
     pub period: f64,
-    pub max_tilt_deg: f64,
+    /// Tilt clamp, rad.
+    pub max_tilt: f64,
     pub overrides: ChannelOverrides,
     pub pid: PerChannel<PidConfig>,
     pub fuzzy: PerChannel<FuzzyConfig>,
@@ -109,9 +117,9 @@ impl ControlConfig {
         v.unwrap_or(self.controller)
     }
 
-    pub fn validate_timing(period: f64, max_tilt_deg: f64) -> Result<(), ConfigError> {
+    pub fn validate_timing(period: f64, max_tilt: f64) -> Result<(), ConfigError> {
         check_range("ctrl.period", period, 1e-4, 1.0, "s")?;
-        check_range("ctrl.max_tilt_deg", max_tilt_deg, 1.0, 80.0, "deg")?;
+        MAX_TILT_RANGE.check("ctrl.max_tilt", max_tilt)?;
         Ok(())
     }
 }

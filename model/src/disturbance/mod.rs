@@ -24,7 +24,7 @@ pub use noise::{Ar1, PoseNoise, SensorNoise};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{check_nonnegative, check_range, ConfigError};
+use crate::error::{check_nonnegative, check_range, AngleRange, ConfigError};
 use crate::names::{Choice, Named};
 use crate::sim::check;
 use dryden::Turbulence;
@@ -168,6 +168,12 @@ impl ForceNoiseConfig {
     }
 }
 
+/// Allowed `disturbance.wind.direction_from`: −360° to 360°.
+pub const DIRECTION_FROM_RANGE: AngleRange = AngleRange {
+    lo_deg: -360.0,
+    hi_deg: 360.0,
+};
+
 /// Mean wind, turbulence and gust (used by the wind cases only).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -175,9 +181,10 @@ pub struct WindConfig {
     /// Mean wind at 20 ft, m/s, range [0, 50]. Absent: the case's value, 4 (wind) or 7.7
     /// (wind-strong). Scales the mean wind and the turbulence σ.
     pub w20: Option<f64>,
-    /// Direction the wind blows from, degrees of azimuth from +x toward +y (default 45, range
-    /// [−360, 360]). The mean wind velocity is −W(h)(cos, sin, 0) of it.
-    pub direction_from_deg: f64,
+    /// Direction the wind blows from, rad of azimuth from +x toward +y (default 45°, range
+    /// −360° to 360°). The mean wind velocity is −W(h)(cos, sin, 0) of it. The old key
+    /// `direction_from_deg` (degrees) still reads.
+    pub direction_from: f64,
     /// Dryden turbulence on (default true).
     pub turbulence: bool,
     /// The 1 − cos gust.
@@ -188,7 +195,7 @@ impl Default for WindConfig {
     fn default() -> Self {
         Self {
             w20: None,
-            direction_from_deg: 45.0,
+            direction_from: 45f64.to_radians(),
             turbulence: true,
             gust: GustConfig::default(),
         }
@@ -201,13 +208,7 @@ impl WindConfig {
         if let Some(w20) = self.w20 {
             check_range("w20", w20, 0.0, 50.0, "m/s")?;
         }
-        check_range(
-            "direction_from_deg",
-            self.direction_from_deg,
-            -360.0,
-            360.0,
-            "deg",
-        )?;
+        DIRECTION_FROM_RANGE.check("direction_from", self.direction_from)?;
         self.gust.validate().map_err(|e| e.within("gust"))
     }
 }
@@ -322,7 +323,7 @@ impl Disturbances {
     pub fn new(cfg: &DisturbanceConfig, n_vehicles: usize, seed: u64, dt: f64) -> Self {
         let scale = cfg.noise_scale;
         let s = &cfg.sensor;
-        let from = cfg.wind.direction_from_deg.to_radians();
+        let from = cfg.wind.direction_from;
         let downwind = -Vector3::new(from.cos(), from.sin(), 0.0);
         let w20 = cfg.w20();
         Self {

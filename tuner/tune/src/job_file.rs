@@ -12,7 +12,7 @@
 use std::collections::BTreeMap;
 
 use quadform_model::control::{ControllerKind, KiLaw};
-use quadform_model::{keypath, ConfigError, Named, Scenario};
+use quadform_model::{alias, keypath, ConfigError, Named, Scenario};
 use serde::{Deserialize, Serialize};
 use toml::{Table, Value};
 
@@ -347,6 +347,10 @@ impl JobFile {
         let preset = self.preset.scenario().map_err(|e| e.within("preset"))?;
         let base =
             Scenario::from_table_over(&preset, self.base.clone()).map_err(|e| e.within("base"))?;
+        // The patch as the job holds and writes it: old key names (in degrees) under their
+        // rad keys, as the scenario reads them.
+        let mut patch = self.base;
+        alias::resolve(&mut patch).map_err(|e| e.within("base"))?;
         check_runs(raw, "training", &self.training)?;
         check_runs(raw, "validation", &self.validation)?;
         if self.max_evals < self.solver.particles as u64 {
@@ -372,7 +376,7 @@ impl JobFile {
             time_limit: (self.time_limit > 0.0).then_some(self.time_limit),
             backend: self.backend,
             preset: self.preset,
-            base: self.base,
+            base: patch,
             cost: self.cost,
             training: self.training,
             validation: self.validation,

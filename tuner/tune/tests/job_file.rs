@@ -578,3 +578,35 @@ fn the_preset_jobs_are_the_built_in_jobs_at_600_evaluations() {
         hash(&Job::from_toml_str("controller = \"pid\"\nmax_evals = 600").unwrap())
     );
 }
+
+/// A degree-named old key reads in a job's `[base]` and `[uncertainty.parameters]` as its rad
+/// key (oracle: deg · π/180, the literal computed outside Rust): the job, its TOML form (the
+/// rad key only) and its hash are those of the job written with the rad key.
+#[test]
+fn old_degree_keys_read_in_a_job_as_their_rad_keys() {
+    let old = Job::from_toml_str("[base.disturbance.wind]\ndirection_from_deg = 30\n").unwrap();
+    let new = Job::from_toml_str("[base.disturbance.wind]\ndirection_from = 0.5235987755982988\n")
+        .unwrap();
+    assert_eq!(old, new);
+    assert!(
+        !old.to_toml().contains("direction_from_deg"),
+        "{}",
+        old.to_toml()
+    );
+    let hash = |j: &Job| job_hash(j, &search_base(j).unwrap());
+    assert_eq!(hash(&old), hash(&new));
+    let e = Job::from_toml_str(
+        "[base.disturbance.wind]\ndirection_from_deg = 30\ndirection_from = 0.5\n",
+    )
+    .unwrap_err();
+    assert_eq!(e.field, "base.disturbance.wind.direction_from_deg", "{e}");
+    assert!(e.allowed.contains("disturbance.wind.direction_from"), "{e}");
+    // Uncertain under its old name: sampled in degrees, checked in degrees.
+    let u = "[uncertainty]\nsamples = 4\n[uncertainty.parameters]\n\"ctrl.max_tilt_deg\" = ";
+    Job::from_toml_str(&format!("{u}{{ range = [20.0, 40.0] }}\n")).unwrap();
+    let e = Job::from_toml_str(&format!("{u}{{ range = [85.0, 90.0] }}\n")).unwrap_err();
+    assert!(
+        e.allowed.contains("ctrl.max_tilt_deg") && e.allowed.contains("[1, 80] deg"),
+        "{e}"
+    );
+}

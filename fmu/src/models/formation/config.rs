@@ -1,6 +1,7 @@
 //! The scenario a QuadFormation instance runs (design §10.2): start.toml < `config` < the
 //! parameters the importer set.
 
+use quadform_model::alias;
 use quadform_model::keypath::{self, PathError};
 use quadform_model::Scenario;
 
@@ -79,8 +80,10 @@ pub fn scenario_over(
         .and_then(ScalarValue::as_str)
         .unwrap_or_default();
     if !config.trim().is_empty() {
-        let over: toml::Table = toml::from_str(config)
+        let mut over: toml::Table = toml::from_str(config)
             .map_err(|e| format!("config = {}: must be valid TOML", e.message().trim()))?;
+        // Old key names (in degrees) read as their keys before the merge.
+        alias::resolve(&mut over).map_err(|e| e.to_string())?;
         keypath::merge(&mut tree, over);
     }
     for (i, v) in table.vars.iter().enumerate() {

@@ -323,3 +323,38 @@ hi = 3.0
     };
     assert!(r[0].st.iter().all(|s| s.is_finite()));
 }
+
+/// A factor may drive a degree-named old key (`ctrl.max_tilt_deg`): its values are degrees,
+/// converted as the scenario converts them (oracle: deg · π/180, the literal computed outside
+/// Rust), and an unbounded distribution is truncated to the key's range in degrees.
+#[test]
+fn a_factor_on_an_old_degree_key_drives_the_rad_key() {
+    let text = |key: &str, lo: f64, hi: f64| {
+        format!(
+            "method = \"sobol\"\nsamples = 4\nseed = 3\noutputs = [\"rmse.mean\"]\n\
+             [[factors]]\nname = \"tilt\"\nlo = {lo:?}\nhi = {hi:?}\n\
+             [target.model]\nscenarios = [\"nominal\"]\nseeds = [5]\nduration = 1.0\n\
+             [[target.model.factors]]\nfactor = \"tilt\"\nkey = \"{key}\"\n"
+        )
+    };
+    let old = model_evaluator(&job(&text("ctrl.max_tilt_deg", 20.0, 40.0)));
+    let new = model_evaluator(&job(&text("ctrl.max_tilt", 0.3, 0.7)));
+    assert_eq!(
+        old.scenarios(&[30.0]).expect("30 deg"),
+        new.scenarios(&[0.5235987755982988])
+            .expect("the same in rad")
+    );
+    let e = old.validate(&[85.0]).expect_err("beyond 80 deg");
+    assert_eq!(
+        (e.field.as_str(), e.allowed.as_str()),
+        ("ctrl.max_tilt_deg", "must be in [1, 80] deg"),
+        "{e}"
+    );
+    // An unbounded distribution stops at the ends of the range in degrees.
+    let normal = text("ctrl.max_tilt_deg", 0.0, 0.0).replace(
+        "lo = 0.0\nhi = 0.0\n",
+        "distribution = \"normal\"\nmean = 35.0\nsd = 30.0\n",
+    );
+    let p = plan_of(&normal);
+    assert_eq!((p.factors[0].lo, p.factors[0].hi), (Some(1.0), Some(80.0)));
+}
