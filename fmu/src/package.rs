@@ -11,7 +11,9 @@ use zip::write::SimpleFileOptions;
 
 use crate::model_description::{escape, render};
 use crate::runtime::FmuModel;
-use crate::variables::{format_real, Access, Causality, ScalarValue, VarType, VariableTable};
+use crate::variables::{
+    display_unit, format_real, Access, Causality, ScalarValue, VarType, VariableTable,
+};
 
 /// Errors while packaging.
 #[derive(Debug, thiserror::Error)]
@@ -232,12 +234,31 @@ fn ls_ref_manifest(name: &str) -> String {
     )
 }
 
+/// A value in a display unit for reading: at most 9 decimals, trailing zeros dropped.
+fn displayed(x: f64) -> String {
+    let s = format!("{x:.9}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.into()
+    }
+}
+
 /// documentation/index.html: what the FMU is and every variable.
 pub fn documentation(c: &FmuContents) -> String {
     let t = c.table;
     let mut rows = String::new();
     for (vr, v) in t.vars.iter().enumerate() {
-        let start = v.start.as_ref().map(|s| s.to_text()).unwrap_or_default();
+        let display = v.unit.and_then(display_unit);
+        let mut start = v.start.as_ref().map(|s| s.to_text()).unwrap_or_default();
+        let mut unit = v.unit.unwrap_or("").to_string();
+        if let Some((shown, factor)) = display {
+            unit = format!("{unit} (displayed in {shown})");
+            if let Some(x) = v.start.as_ref().and_then(|s| s.as_real()) {
+                start = format!("{start} (= {} {shown})", displayed(factor * x));
+            }
+        }
         let depends = match &v.dependencies {
             Some(d) if d.is_empty() => "no input".to_string(),
             Some(d) => d
@@ -253,7 +274,7 @@ pub fn documentation(c: &FmuContents) -> String {
             v.ty.xml_name(),
             v.causality.xml_name(),
             v.variability.xml_name(),
-            v.unit.unwrap_or(""),
+            escape(&unit),
             escape(&start),
             escape(&depends),
             escape(&v.description)

@@ -218,5 +218,16 @@ fn the_angle_settings_are_rad_parameters_displayed_in_degrees() {
             assert_eq!(real.attribute("displayUnit"), Some("deg"), "{model} {key}");
             assert_eq!(start_real(&fmu, key), *start, "{model} {key}");
         }
+        // The documentation page shows the unit and the start value in degrees as well.
+        let page = std::fs::read_to_string(fmu.dir().join("documentation/index.html")).unwrap();
+        for (_, key, _) in wanted.iter().filter(|(m, _, _)| *m == model) {
+            let row = page
+                .lines()
+                .find(|l| l.contains(&format!("<code>{key}</code>")))
+                .unwrap_or_else(|| panic!("{model}: {key} not documented"));
+            assert!(row.contains("rad (displayed in deg)"), "{model}: {row}");
+            let deg = if key.contains("tilt") { "35" } else { "45" };
+            assert!(row.contains(&format!("(= {deg} deg)")), "{model}: {row}");
+        }
     }
 }
