@@ -179,8 +179,8 @@ def test_stopped_and_resumed_here_and_on_the_cluster_is_the_local_run(cluster, l
     # cluster again: the driver's checkpoint is the same whoever evaluated.
     counts = []
     for extra in (
-        ["--evaluator", evaluator(cluster), "--time-limit", "0.01"],
-        ["--resume", "--time-limit", "0.01"],
+        ["--evaluator", evaluator(cluster), "--time-limit", "1e-6"],
+        ["--resume", "--time-limit", "1e-6"],
     ):
         done = tune(job, out, *extra)
         assert done.returncode == 0, done.stderr
@@ -272,7 +272,8 @@ def test_a_front_job_with_a_worker_killed_mid_generation_is_the_local_run(cluste
 
 def test_a_front_job_over_sampled_plants_on_the_cluster_is_the_local_run(cluster, tmp_path: Path) -> None:
     # [uncertainty]: each task draws the job's plants again and scores each point's worst case
-    # (on the heavier plant the energy bound holds nowhere, so every violation is positive).
+    # (on the heavier plant the energy bound holds nowhere, so every violation is positive and
+    # the job ends infeasible: exit status 3, with everything written, on both sides).
     job = tmp_path / "job.toml"
     job.write_text(FRONT_JOB + """\
 [uncertainty]
@@ -282,12 +283,13 @@ validation_samples = 1
 "plant.m" = { relative = 0.1 }
 """)
     done = tune(job, tmp_path / "local")
-    assert done.returncode == 0, done.stderr
+    assert done.returncode == 3, done.stderr
+    assert "violates the job's constraints" in done.stderr, done.stderr
     assert len(json.loads(done.stdout)["robustness"]["training_samples"]) == 2, done.stdout
     want = front_outcome(tmp_path / "local")
     assert all(p["violation"] > 0 for p in json.loads(want["pareto.json"])["population"])
     done = tune(job, tmp_path / "cluster", "--evaluator", evaluator(cluster))
-    assert done.returncode == 0, done.stderr
+    assert done.returncode == 3, done.stderr
     assert front_outcome(tmp_path / "cluster") == want
 
 
@@ -296,15 +298,16 @@ def test_a_front_job_stopped_and_resumed_here_and_on_the_cluster_is_the_local_ru
     out = tmp_path / "out"
     counts = []
     for extra in (
-        ["--evaluator", evaluator(cluster), "--time-limit", "0.01"],
-        ["--resume", "--time-limit", "0.01"],
+        ["--evaluator", evaluator(cluster), "--time-limit", "1e-6"],
+        ["--resume", "--time-limit", "1e-6"],
     ):
         done = tune(job, out, *extra)
         assert done.returncode == 0, done.stderr
         stopped = json.loads(done.stdout)
         assert stopped["status"] == "stopped", stopped
         counts.append(stopped["evaluations"])
-    # A time limit stops after the generation that passes it.
+    # A time limit stops after the generation that passes it (1 µs: every generation does, so
+    # the counts do not depend on how fast this machine evaluates one).
     assert counts == [8, 12], counts
     rest = tune(job, out, "--evaluator", evaluator(cluster), "--resume")
     assert rest.returncode == 0, rest.stderr
