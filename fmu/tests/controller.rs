@@ -22,20 +22,6 @@ use quadform_fmi_import::{Causality, Fmu, Instance, Interface, Status};
 
 type Deps = BTreeMap<String, BTreeSet<String>>;
 
-const STATES: [&str; 12] = [
-    "x",
-    "y",
-    "z",
-    "roll",
-    "pitch",
-    "yaw",
-    "vx",
-    "vy",
-    "vz",
-    "roll_rate",
-    "pitch_rate",
-    "yaw_rate",
-];
 const LEADER: [&str; 4] = ["leader.x", "leader.y", "leader.z", "leader.yaw"];
 const REFERENCE: [&str; 4] = ["ref.x", "ref.y", "ref.z", "ref.yaw"];
 
@@ -59,19 +45,6 @@ fn declared(fmu: &Fmu, section: &str) -> Deps {
             )
         })
         .collect()
-}
-
-/// A small deterministic generator (xorshift64*), uniform in [lo, hi).
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        let u = (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64;
-        lo + (hi - lo) * u
-    }
 }
 
 /// An initialised CS instance with string, real and integer parameters set.

@@ -56,38 +56,6 @@ fn declared(fmu: &Fmu) -> (Declared, Declared) {
     (list("Outputs"), derivatives)
 }
 
-/// A small deterministic generator (xorshift64*), uniform in [lo, hi).
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        let u = (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64;
-        lo + (hi - lo) * u
-    }
-}
-
-const STATES: [&str; 12] = [
-    "x",
-    "y",
-    "z",
-    "roll",
-    "pitch",
-    "yaw",
-    "vx",
-    "vy",
-    "vz",
-    "roll_rate",
-    "pitch_rate",
-    "yaw_rate",
-];
-const INPUTS: [&str; 13] = [
-    "motor.w1", "motor.w2", "motor.w3", "motor.w4", "wind.x", "wind.y", "wind.z", "force.x",
-    "force.y", "force.z", "torque.x", "torque.y", "torque.z",
-];
-
 /// A QuadPlant Model Exchange instance of `model` in Continuous-Time Mode.
 fn me_plant(fmu: &Fmu, model: &str) -> Instance {
     let mut i = fmu

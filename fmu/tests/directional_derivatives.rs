@@ -23,38 +23,6 @@ mod common;
 use common::*;
 use quadform_fmi_import::{Fmu, Instance, Interface, Status};
 
-/// A small deterministic generator (xorshift64*), uniform in [lo, hi).
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        let u = (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64;
-        lo + (hi - lo) * u
-    }
-}
-
-const STATES: [&str; 12] = [
-    "x",
-    "y",
-    "z",
-    "roll",
-    "pitch",
-    "yaw",
-    "vx",
-    "vy",
-    "vz",
-    "roll_rate",
-    "pitch_rate",
-    "yaw_rate",
-];
-const INPUTS: [&str; 13] = [
-    "motor.w1", "motor.w2", "motor.w3", "motor.w4", "wind.x", "wind.y", "wind.z", "force.x",
-    "force.y", "force.z", "torque.x", "torque.y", "torque.z",
-];
-
 /// Value references: states, their derivatives, inputs.
 struct Refs {
     states: Vec<u32>,

@@ -107,19 +107,6 @@ fn initial_values(fmu: &Fmu, knowns: &[(String, Value)]) -> Option<BTreeMap<Stri
     Some(out)
 }
 
-/// A deterministic generator (xorshift64*), uniform in [lo, hi).
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        let u = (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64;
-        lo + (hi - lo) * u
-    }
-}
-
 /// The measured dependencies of the initial unknowns: union over `bases` of the knowns whose
 /// perturbation moves them. A base gives some knowns; the others keep their start values.
 fn measure(
@@ -182,25 +169,6 @@ fn measure(
     }
     (measured, skipped)
 }
-
-const STATES: [&str; 12] = [
-    "x",
-    "y",
-    "z",
-    "roll",
-    "pitch",
-    "yaw",
-    "vx",
-    "vy",
-    "vz",
-    "roll_rate",
-    "pitch_rate",
-    "yaw_rate",
-];
-const INPUTS: [&str; 13] = [
-    "motor.w1", "motor.w2", "motor.w3", "motor.w4", "wind.x", "wind.y", "wind.z", "force.x",
-    "force.y", "force.z", "torque.x", "torque.y", "torque.z",
-];
 
 #[test]
 fn quadplant_initial_unknowns_depend_on_what_they_declare() {

@@ -7,21 +7,6 @@ use common::*;
 use quadform_fmi_import::driver::{simulate_cs, simulate_me_rk4, Experiment, StartValue};
 use quadform_fmi_import::{Fmu, Instance, Interface, Status};
 
-const STATES: [&str; 12] = [
-    "x",
-    "y",
-    "z",
-    "roll",
-    "pitch",
-    "yaw",
-    "vx",
-    "vy",
-    "vz",
-    "roll_rate",
-    "pitch_rate",
-    "yaw_rate",
-];
-
 fn experiment(fmu: &Fmu, stop: f64) -> Experiment {
     let mut e = Experiment::default_for(fmu);
     e.stop = stop;

@@ -111,3 +111,38 @@ pub fn assert_close(a: &[f64], b: &[f64], tol: f64, what: &str) {
         );
     }
 }
+
+/// QuadPlant's 12 state names (its outputs; QuadController's state inputs), in state order.
+pub const STATES: [&str; 12] = [
+    "x",
+    "y",
+    "z",
+    "roll",
+    "pitch",
+    "yaw",
+    "vx",
+    "vy",
+    "vz",
+    "roll_rate",
+    "pitch_rate",
+    "yaw_rate",
+];
+
+/// QuadPlant's 13 real inputs: motor speeds, wind, force and torque disturbances.
+pub const INPUTS: [&str; 13] = [
+    "motor.w1", "motor.w2", "motor.w3", "motor.w4", "wind.x", "wind.y", "wind.z", "force.x",
+    "force.y", "force.z", "torque.x", "torque.y", "torque.z",
+];
+
+/// A small deterministic generator (xorshift64*), uniform in [lo, hi).
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        let u = (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64;
+        lo + (hi - lo) * u
+    }
+}

@@ -125,6 +125,23 @@ pub(crate) fn command_line() -> String {
         .join(" ")
 }
 
+/// The first line of a finished or stopped tuning run: job, status, evaluations, wall time.
+pub(crate) fn job_line(
+    job_hash: &str,
+    status: SearchStatus,
+    evaluations: u64,
+    wall_time: f64,
+    threads: usize,
+) -> CliResult<()> {
+    crate::outln!(
+        "job {job_hash}: {} after {evaluations} evaluations in {wall_time:.1} s ({threads} threads)",
+        match status {
+            SearchStatus::Finished => "finished",
+            _ => "stopped by the time limit (--resume continues)",
+        }
+    )
+}
+
 /// A notice of the run, worded for the command line.
 pub(crate) fn note(n: &Notice) {
     match n {
@@ -240,16 +257,12 @@ pub fn run(args: &TuneArgs) -> CliResult<()> {
         crate::outln!("{}", done.report_json)?;
     } else {
         let (t, v) = (&done.training, &done.validation);
-        crate::outln!(
-            "job {}: {} after {} evaluations in {:.1} s ({} threads)",
-            done.job_hash,
-            match done.status {
-                SearchStatus::Finished => "finished",
-                _ => "stopped by the time limit (--resume continues)",
-            },
+        job_line(
+            &done.job_hash,
+            done.status,
             done.evaluations,
             done.wall_time,
-            threads
+            threads,
         )?;
         crate::outln!(
             "training cost   {:.4} -> {:.4}   (PID = {:.4})",

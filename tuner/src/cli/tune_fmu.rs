@@ -12,7 +12,7 @@ use crate::cli::tune::{command_line, note, on_command_line};
 use crate::cli::TuneArgs;
 use quadform_tune::error::{Refusal, TuneError};
 use quadform_tune::foreign::{is_foreign, tune_foreign, ForeignJob};
-use quadform_tune::{RunOptions, SearchStatus, TuneRequest};
+use quadform_tune::{RunOptions, TuneRequest};
 
 /// The job file's table when it is a foreign-FMU job (it has an `[fmu]` table).
 pub fn foreign_table(args: &TuneArgs) -> CliResult<Option<toml::Table>> {
@@ -129,16 +129,12 @@ pub fn run(args: &TuneArgs, table: toml::Table, began: Instant) -> CliResult<()>
         crate::outln!("{}", done.report_json)?;
         return Ok(());
     }
-    crate::outln!(
-        "job {}: {} after {} evaluations in {:.1} s ({} threads)",
-        done.job_hash,
-        match done.status {
-            SearchStatus::Finished => "finished",
-            _ => "stopped by the time limit (--resume continues)",
-        },
+    super::tune::job_line(
+        &done.job_hash,
+        done.status,
         done.evaluations,
         done.wall_time,
-        threads
+        threads,
     )?;
     crate::outln!(
         "cost over {} cases {:.6} -> {:.6}",

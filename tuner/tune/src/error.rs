@@ -97,6 +97,27 @@ pub enum Refusal {
     Directory { path: PathBuf },
 }
 
+impl Refusal {
+    /// A finished search whose reports are not all in the output directory (`reported` is
+    /// false) is [`Refusal::Unreported`], not [`Refusal::Finished`]; any other refusal as is.
+    pub fn unless_reported(self, reported: bool) -> Refusal {
+        match self {
+            Refusal::Finished {
+                job,
+                evaluations,
+                checkpoint,
+                dir,
+            } if !reported => Refusal::Unreported {
+                job,
+                evaluations,
+                checkpoint,
+                dir,
+            },
+            r => r,
+        }
+    }
+}
+
 /// Why no FMU library was found (see [`crate::write_fmu`]).
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum LibraryProblem {

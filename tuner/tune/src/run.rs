@@ -257,20 +257,7 @@ pub fn tune(job: &Job, request: &TuneRequest) -> Result<TuneSummary, TuneError> 
         checkpoint::survey::<Phase>(&JobFiles::new(out, &hash), out, &hash, policy)
     };
     match survey {
-        Err(TuneError::Refused(Refusal::Finished {
-            job,
-            evaluations,
-            checkpoint,
-            dir,
-        })) if !done => {
-            return Err(Refusal::Unreported {
-                job,
-                evaluations,
-                checkpoint,
-                dir,
-            }
-            .into())
-        }
+        Err(TuneError::Refused(r)) => return Err(r.unless_reported(done).into()),
         Err(e) => return Err(e),
         Ok(None) if options.resume && !options.fresh && !front_job => {
             (request.notify)(&Notice::NothingToResume {

@@ -92,20 +92,7 @@ pub fn tune_foreign(job: &ForeignJob, request: &TuneRequest) -> Result<ForeignSu
         reopen_finished: options.reopen_finished,
     };
     match checkpoint::survey::<Phase>(&JobFiles::new(out, &hash), out, &hash, policy) {
-        Err(TuneError::Refused(Refusal::Finished {
-            job,
-            evaluations,
-            checkpoint,
-            dir,
-        })) if !done => {
-            return Err(Refusal::Unreported {
-                job,
-                evaluations,
-                checkpoint,
-                dir,
-            }
-            .into())
-        }
+        Err(TuneError::Refused(r)) => return Err(r.unless_reported(done).into()),
         Err(e) => return Err(e),
         Ok(None) if options.resume && !options.fresh => {
             (request.notify)(&Notice::NothingToResume {
