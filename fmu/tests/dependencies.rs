@@ -265,7 +265,7 @@ fn quadformation_outputs_depend_on_no_input_at_a_communication_point() {
         out
     };
     // At t = 0 the first update waits for the inputs (design §10.2): the reference moves the
-    // outputs there, which is why InitialUnknowns declare no restriction.
+    // outputs there, which InitialUnknowns declare (tests/initial_dependencies.rs).
     let before = read(&mut i);
     assert_eq!(i.set_real(&[fmu.vr("ref.x").unwrap()], &[1.5]), Status::Ok);
     assert_ne!(read(&mut i), before, "ref.x takes part in the t = 0 update");

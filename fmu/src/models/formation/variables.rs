@@ -10,8 +10,8 @@ use quadform_model::Scenario;
 
 use crate::runtime::Found;
 use crate::variables::{
-    fmi_settings, Causality, Initial, ModelInfo, ScalarValue, ScalarVariable, VarType, Variability,
-    VariableTable,
+    fmi_settings, Causality, DependencyKind, Initial, ModelInfo, ScalarValue, ScalarVariable,
+    VarType, Variability, VariableTable,
 };
 
 /// Largest formation a QuadFormation FMU is built for (`build-fmu --vehicles`).
@@ -211,6 +211,7 @@ pub fn table(n: usize, start: &Scenario) -> Result<VariableTable, String> {
         );
     }
     vars.extend(fmi_settings());
+    declare_initial_dependencies(&mut vars);
     let t = VariableTable {
         info: ModelInfo {
             name: NAME,
@@ -229,6 +230,94 @@ pub fn table(n: usize, start: &Scenario) -> Result<VariableTable, String> {
     };
     t.check()?;
     Ok(t)
+}
+
+/// The reference inputs the t = 0 value of a vehicle's component `c` (x, y, z, yaw of its
+/// target, setpoint or error) follows when `reference.kind = "external"`: the leader's own
+/// component; a follower's slot `r + Rz(yaw) · offset` (followers that follow the reference;
+/// followers of the measurement do not read the inputs at all) also turns with the yaw.
+fn reference_inputs(leader: bool, c: &str) -> &'static [&'static str] {
+    match (c, leader) {
+        ("x", true) => &["ref.x"],
+        ("y", true) => &["ref.y"],
+        ("x", false) => &["ref.x", "ref.yaw"],
+        ("y", false) => &["ref.y", "ref.yaw"],
+        ("z", _) => &["ref.z"],
+        _ => &["ref.yaw"],
+    }
+}
+
+/// Which knowns of Initialization Mode (parameters, inputs) an output's t = 0 value depends
+/// on, as names, or `None` for every parameter and the inputs returned.
+///
+/// - A vehicle starts at rest on the ground at its offset (design §5): z, attitude and rates
+///   depend on nothing, a follower's x and y on the offsets (`formation.d`,
+///   `formation.shape`, custom offsets in `config`); the leader sits at the origin.
+/// - The pair distance errors |p_i − p_j| − |dP_i − dP_j| vanish unless custom offsets
+///   (`config`, `formation.shape`) lift a vehicle off the ground plane.
+/// - Everything the t = 0 control update computes (targets, setpoints, errors, scheduled
+///   gains, motor commands, the running MSE) depends on the reference inputs through the
+///   channels of the cascade (design §15: the outer x, y, z channels each on their own
+///   component, roll and pitch on all three through the thrust-vector inversion, yaw on the
+///   yaw) and, conservatively, on every parameter: where the fuzzy partition, a saturation
+///   or a limit enters depends on the values themselves.
+fn initial_knowns(name: &str, followers: bool) -> (Vec<&'static str>, bool) {
+    let segs: Vec<&str> = name.split('.').collect();
+    let union = |parts: &[&[&'static str]]| {
+        let mut v: Vec<&'static str> = parts.iter().flat_map(|p| p.iter().copied()).collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    };
+    let all_refs = || union(&[&["ref.x", "ref.y", "ref.z", "ref.yaw"]]);
+    match segs.as_slice() {
+        ["formation", _] => (vec!["config", "formation.shape"], false),
+        ["mse", c] => (union(&[reference_inputs(!followers, c)]), true),
+        [_, "motor", _] => (all_refs(), true),
+        [u, "ref" | "setpoint" | "err", c] => (union(&[reference_inputs(*u == "uav1", c)]), true),
+        [u, "gain", ch, _] => {
+            let r = |c| reference_inputs(*u == "uav1", c);
+            let v = match *ch {
+                "roll" | "pitch" => union(&[r("x"), r("y"), r("z")]),
+                c => union(&[r(c)]),
+            };
+            (v, true)
+        }
+        [u, "x" | "y"] if *u != "uav1" => (vec!["config", "formation.d", "formation.shape"], false),
+        _ => (Vec::new(), false),
+    }
+}
+
+/// Sets the InitialUnknowns dependencies of every output from [`initial_knowns`].
+fn declare_initial_dependencies(vars: &mut [ScalarVariable]) {
+    let position = |vars: &[ScalarVariable], name: &str| {
+        vars.iter()
+            .position(|v| v.name == name)
+            .unwrap_or_else(|| panic!("{name}: not in the QuadFormation table"))
+    };
+    let parameters: Vec<usize> = (0..vars.len())
+        .filter(|&i| {
+            vars[i].causality == Causality::Parameter && vars[i].initial == Some(Initial::Exact)
+        })
+        .collect();
+    let followers = vars.iter().any(|v| v.name == "uav2.x");
+    for i in 0..vars.len() {
+        if vars[i].causality != Causality::Output {
+            continue;
+        }
+        let (names, every_parameter) = initial_knowns(&vars[i].name, followers);
+        let mut deps: Vec<usize> = names.iter().map(|n| position(vars, n)).collect();
+        if every_parameter {
+            deps.extend(&parameters);
+        }
+        deps.sort_unstable();
+        deps.dedup();
+        let deps = deps
+            .into_iter()
+            .map(|d| (d, DependencyKind::Dependent))
+            .collect();
+        vars[i].initial_dependencies = Some(deps);
+    }
 }
 
 /// For a GUID: the QuadFormation table it names (start values from start.toml or, when it is
