@@ -9,7 +9,7 @@ use crate::ffi::*;
 use crate::logging::*;
 use crate::registry;
 use crate::runtime::Interface;
-use crate::variables::MAX_STEP;
+use crate::variables::{VarType, MAX_STEP};
 
 impl ModelInstance {
     /// fmi2Instantiate: checks the GUID, callbacks and interface, reads start.toml.
@@ -135,6 +135,11 @@ impl ModelInstance {
             strings: Vec::new(),
             base_config,
             max_step_at,
+            real_access: table
+                .vars
+                .iter()
+                .map(|v| (v.ty == VarType::Real).then_some(v.access))
+                .collect(),
             table,
         };
         inst.logger.log(

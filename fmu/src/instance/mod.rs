@@ -26,7 +26,7 @@ use crate::ffi::*;
 use crate::logging::*;
 use crate::registry::ModelId;
 use crate::runtime::{FmuModel, Interface, Parameters, Unsupported};
-use crate::variables::{ScalarValue, VarType, VariableTable};
+use crate::variables::{Access, ScalarValue, VarType, VariableTable};
 
 /// Result of an internal check: `Err` carries the status to return.
 pub type Check = Result<(), Fmi2Status>;
@@ -58,6 +58,9 @@ pub struct ModelInstance {
     base_config: Option<String>,
     /// Table position of `fmu.max_step` (design §10.1).
     max_step_at: Option<usize>,
+    /// For each value reference: where a Real is read (`None` for the other types), so that
+    /// fmi2GetReal, the hot path of a communication step, touches 8 bytes per value.
+    real_access: Vec<Option<Access>>,
 }
 
 impl ModelInstance {

@@ -28,33 +28,41 @@ impl ModelInstance {
         }
     }
 
-    /// fmi2GetReal: the hot path of a communication step. The live model is looked up at the
-    /// first computed variable (building it in initialization mode), then read without cloning.
+    /// fmi2GetReal: the hot path of a communication step. Every value reference is checked
+    /// before anything is written; the live model is looked up once (built in initialization
+    /// mode) when a computed variable is asked for, then read without cloning.
     pub fn get_real(&mut self, vrs: &[Fmi2ValueReference], out: &mut [f64]) -> Fmi2Status {
         const F: &str = "fmi2GetReal";
         if let Err(s) = self.allowed(F, mask::GET) {
             return s;
         }
-        let mut built = false;
-        for (k, vr) in vrs.iter().enumerate() {
-            let i = match self.var_index(F, *vr, VarType::Real) {
-                Ok(i) => i,
-                Err(s) => return s,
-            };
-            out[k] = match self.table.vars[i].access {
-                Access::Model(id) => {
-                    if !built {
-                        if let Err(s) = self.built(F) {
-                            return s;
-                        }
-                        built = true;
-                    }
-                    match self.live.as_deref() {
-                        Some(m) => m.get_real(id),
-                        None => return Fmi2Status::Error,
-                    }
+        let mut computed = false;
+        for vr in vrs {
+            match self.real_access.get(*vr as usize) {
+                Some(Some(access)) => computed |= matches!(access, Access::Model(_)),
+                // Unknown, or not a Real: var_index says which.
+                _ => {
+                    return self
+                        .var_index(F, *vr, VarType::Real)
+                        .err()
+                        .unwrap_or(Fmi2Status::Error)
                 }
-                _ => self.values[i].as_real().unwrap_or(f64::NAN),
+            }
+        }
+        if computed {
+            if let Err(s) = self.built(F) {
+                return s;
+            }
+        }
+        let (live, values) = (self.live.as_deref(), &self.values);
+        for (x, vr) in out.iter_mut().zip(vrs) {
+            let i = *vr as usize;
+            *x = match self.real_access[i] {
+                Some(Access::Model(id)) => match live {
+                    Some(m) => m.get_real(id),
+                    None => return Fmi2Status::Error,
+                },
+                _ => values[i].as_real().unwrap_or(f64::NAN),
             };
         }
         Fmi2Status::Ok
