@@ -231,7 +231,7 @@ struct MotorTerms {
     torque: Vector3<f64>,
     /// ω_δ = ω1 − ω2 + ω3 − ω4, rad/s.
     w_delta: f64,
-    /// `paper`: ((Iyy − Izz)/Ixx, (Izz − Ixx)/Iyy, (Ixx − Iyy)/Izz).
+    /// `paper` (zero for `full`): ((Iyy − Izz)/Ixx, (Izz − Ixx)/Iyy, (Ixx − Iyy)/Izz).
     coupling: Vector3<f64>,
     /// `paper`: (I_M ω_δ / Ixx, I_M ω_δ / Iyy, 0), 1/s.
     gyro: Vector3<f64>,
@@ -249,8 +249,20 @@ impl MotorTerms {
             p.b * (w2[0] - w2[1] + w2[2] - w2[3]) + input.torque.z,
         );
         let w_delta = w[0] - w[1] + w[2] - w[3];
+        let thrust = p.k * (w2[0] + w2[1] + w2[2] + w2[3]);
+        if p.model == PlantModel::Full {
+            // The full model's equations use none of the `paper` factors.
+            return Self {
+                thrust,
+                torque,
+                w_delta,
+                coupling: Vector3::zeros(),
+                gyro: Vector3::zeros(),
+                torque_acc: Vector3::zeros(),
+            };
+        }
         Self {
-            thrust: p.k * (w2[0] + w2[1] + w2[2] + w2[3]),
+            thrust,
             torque,
             w_delta,
             coupling: Vector3::new(
