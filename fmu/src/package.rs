@@ -12,7 +12,8 @@ use zip::write::SimpleFileOptions;
 use crate::model_description::{escape, render};
 use crate::runtime::FmuModel;
 use crate::variables::{
-    display_unit, format_real, Access, Causality, ScalarValue, VarType, VariableTable,
+    display_unit, format_real, Access, Causality, DependencyKind, Initial, ScalarValue, VarType,
+    VariableTable,
 };
 
 /// Errors while packaging.
@@ -245,6 +246,29 @@ fn displayed(x: f64) -> String {
     }
 }
 
+/// An InitialUnknowns dependency list for reading: "nothing", or the knowns by name, with
+/// "every parameter" in place of a list that holds all of them.
+fn initial_knowns_text(t: &VariableTable, deps: &[(usize, DependencyKind)]) -> String {
+    if deps.is_empty() {
+        return "nothing".into();
+    }
+    let is_parameter = |i: usize| {
+        t.vars[i].causality == Causality::Parameter && t.vars[i].initial == Some(Initial::Exact)
+    };
+    let parameters = (0..t.vars.len()).filter(|&i| is_parameter(i)).count();
+    let listed = deps.iter().filter(|(i, _)| is_parameter(*i)).count();
+    let every = parameters > 1 && listed == parameters;
+    let mut names: Vec<&str> = deps
+        .iter()
+        .filter(|(i, _)| !(every && is_parameter(*i)))
+        .map(|(i, _)| t.vars[*i].name.as_str())
+        .collect();
+    if every {
+        names.push("every parameter");
+    }
+    names.join(", ")
+}
+
 /// documentation/index.html: what the FMU is and every variable.
 pub fn documentation(c: &FmuContents) -> String {
     let t = c.table;
@@ -268,8 +292,13 @@ pub fn documentation(c: &FmuContents) -> String {
                 .join(", "),
             None => String::new(),
         };
+        let at_start = v
+            .initial_dependencies
+            .as_ref()
+            .map(|d| initial_knowns_text(t, d))
+            .unwrap_or_default();
         rows.push_str(&format!(
-            "<tr><td><code>{}</code></td><td>{vr}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            "<tr><td><code>{}</code></td><td>{vr}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
             escape(&v.name),
             v.ty.xml_name(),
             v.causality.xml_name(),
@@ -277,6 +306,7 @@ pub fn documentation(c: &FmuContents) -> String {
             escape(&unit),
             escape(&start),
             escape(&depends),
+            escape(&at_start),
             escape(&v.description)
         ));
     }
@@ -297,8 +327,9 @@ Binaries: <code>binaries/{platform}</code> only.</p>
 <h2>Variables</h2>
 <p>"Depends on" is the ModelStructure's dependencies of an output or a state derivative: the
 inputs and continuous states its value is computed from at a communication point or in
-Continuous-Time Mode.</p>
-<table><tr><th>name</th><th>vr</th><th>type</th><th>causality</th><th>variability</th><th>unit</th><th>start</th><th>depends on</th><th>description</th></tr>
+Continuous-Time Mode. "In Initialization Mode" is its InitialUnknowns entry: the inputs and
+parameters its initial value is computed from.</p>
+<table><tr><th>name</th><th>vr</th><th>type</th><th>causality</th><th>variability</th><th>unit</th><th>start</th><th>depends on</th><th>in Initialization Mode</th><th>description</th></tr>
 {rows}</table>
 </body></html>
 "#,

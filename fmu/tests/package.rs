@@ -270,3 +270,71 @@ fn each_fmu_is_under_3_mb_and_its_library_has_no_debug_information() {
         );
     }
 }
+
+/// The documentation page's "in Initialization Mode" column says what each InitialUnknowns
+/// entry of modelDescription.xml (read with roxmltree) lists, "every parameter" standing for
+/// all parameters with initial = "exact", "nothing" for an empty list.
+#[test]
+fn documentation_lists_what_each_initial_unknown_depends_on() {
+    for fmu in [plant(), formation(), controller(), wind_fmu()] {
+        let xml = std::fs::read_to_string(fmu.dir().join("modelDescription.xml")).unwrap();
+        let doc = roxmltree::Document::parse(&xml).unwrap();
+        let vars: Vec<roxmltree::Node> = doc
+            .descendants()
+            .filter(|n| n.has_tag_name("ScalarVariable"))
+            .collect();
+        let name = |i: &str| {
+            vars[i.parse::<usize>().unwrap() - 1]
+                .attribute("name")
+                .unwrap()
+        };
+        let parameters: std::collections::BTreeSet<&str> = vars
+            .iter()
+            .filter(|v| {
+                v.attribute("causality") == Some("parameter")
+                    && v.attribute("initial").unwrap_or("exact") == "exact"
+            })
+            .map(|v| v.attribute("name").unwrap())
+            .collect();
+        let page = std::fs::read_to_string(fmu.dir().join("documentation/index.html")).unwrap();
+        let cell = |var: &str| -> String {
+            let row = page
+                .lines()
+                .find(|l| l.starts_with(&format!("<tr><td><code>{var}</code></td>")))
+                .unwrap_or_else(|| panic!("{var}: no row"));
+            row.split("</td><td>").nth(8).unwrap().to_string()
+        };
+        let unknowns: Vec<roxmltree::Node> = doc
+            .descendants()
+            .find(|n| n.has_tag_name("InitialUnknowns"))
+            .unwrap()
+            .children()
+            .filter(|n| n.has_tag_name("Unknown"))
+            .collect();
+        assert!(!unknowns.is_empty());
+        for u in unknowns {
+            let var = name(u.attribute("index").unwrap());
+            let want: std::collections::BTreeSet<&str> = u
+                .attribute("dependencies")
+                .unwrap_or_else(|| panic!("{var}: no dependencies attribute"))
+                .split_whitespace()
+                .map(name)
+                .collect();
+            let text = cell(var);
+            let mut shown = std::collections::BTreeSet::new();
+            if text != "nothing" {
+                for item in text.split(", ") {
+                    if item == "every parameter" {
+                        shown.extend(parameters.iter().copied());
+                    } else {
+                        shown.insert(item);
+                    }
+                }
+            }
+            assert_eq!(
+                shown, want,
+                "{var}: page (left) vs modelDescription (right)"
+            );
+        }
+    }
+}
