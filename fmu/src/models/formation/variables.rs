@@ -155,8 +155,17 @@ pub(crate) fn scenario_parameter(
     )
 }
 
-/// The QuadFormation table for `n` vehicles with start values from `start`.
+/// The QuadFormation table for `n` vehicles with start values from `start`, its
+/// InitialUnknowns dependencies declared.
 pub fn table(n: usize, start: &Scenario) -> Result<VariableTable, String> {
+    let mut t = structure(n, start)?;
+    declare_initial_dependencies(&mut t.vars)?;
+    Ok(t)
+}
+
+/// [`table`] without the InitialUnknowns dependencies (which the GUID does not cover): what a
+/// GUID lookup compares.
+fn structure(n: usize, start: &Scenario) -> Result<VariableTable, String> {
     let canon = canonical_scenario(n);
     let start_tree = start.to_table();
     let mut vars = Vec::new();
@@ -211,7 +220,6 @@ pub fn table(n: usize, start: &Scenario) -> Result<VariableTable, String> {
         );
     }
     vars.extend(fmi_settings());
-    declare_initial_dependencies(&mut vars);
     let t = VariableTable {
         info: ModelInfo {
             name: NAME,
@@ -289,24 +297,32 @@ fn initial_knowns(name: &str, followers: bool) -> (Vec<&'static str>, bool) {
 }
 
 /// Sets the InitialUnknowns dependencies of every output from [`initial_knowns`].
-fn declare_initial_dependencies(vars: &mut [ScalarVariable]) {
-    let position = |vars: &[ScalarVariable], name: &str| {
-        vars.iter()
-            .position(|v| v.name == name)
-            .unwrap_or_else(|| panic!("{name}: not in the QuadFormation table"))
-    };
+fn declare_initial_dependencies(vars: &mut [ScalarVariable]) -> Result<(), String> {
+    let positions: std::collections::HashMap<String, usize> = vars
+        .iter()
+        .enumerate()
+        .map(|(i, v)| (v.name.clone(), i))
+        .collect();
     let parameters: Vec<usize> = (0..vars.len())
         .filter(|&i| {
             vars[i].causality == Causality::Parameter && vars[i].initial == Some(Initial::Exact)
         })
         .collect();
-    let followers = vars.iter().any(|v| v.name == "uav2.x");
-    for i in 0..vars.len() {
-        if vars[i].causality != Causality::Output {
+    let followers = positions.contains_key("uav2.x");
+    for var in vars.iter_mut() {
+        if var.causality != Causality::Output {
             continue;
         }
-        let (names, every_parameter) = initial_knowns(&vars[i].name, followers);
-        let mut deps: Vec<usize> = names.iter().map(|n| position(vars, n)).collect();
+        let (names, every_parameter) = initial_knowns(&var.name, followers);
+        let mut deps = names
+            .iter()
+            .map(|n| {
+                positions
+                    .get(*n)
+                    .copied()
+                    .ok_or_else(|| format!("{n}: not in the QuadFormation table"))
+            })
+            .collect::<Result<Vec<usize>, String>>()?;
         if every_parameter {
             deps.extend(&parameters);
         }
@@ -316,8 +332,9 @@ fn declare_initial_dependencies(vars: &mut [ScalarVariable]) {
             .into_iter()
             .map(|d| (d, DependencyKind::Dependent))
             .collect();
-        vars[i].initial_dependencies = Some(deps);
+        var.initial_dependencies = Some(deps);
     }
+    Ok(())
 }
 
 /// For a GUID: the QuadFormation table it names (start values from start.toml or, when it is
@@ -329,7 +346,7 @@ pub fn for_guid(
 ) -> Result<Option<(VariableTable, String)>, String> {
     let scan = || -> Result<Option<usize>, String> {
         for n in 1..=MAX_VEHICLES {
-            if table(n, &canonical_scenario(n))?.guid() == guid {
+            if structure(n, &canonical_scenario(n))?.guid() == guid {
                 return Ok(Some(n));
             }
         }
@@ -338,8 +355,12 @@ pub fn for_guid(
     match start {
         Some(text) => match Scenario::from_toml_str(text) {
             Ok(scenario) => {
-                let t = table(scenario.formation.count(), &scenario)?;
-                Ok((t.guid() == guid).then(|| (t, text.to_string())))
+                let mut t = structure(scenario.formation.count(), &scenario)?;
+                if t.guid() != guid {
+                    return Ok(None);
+                }
+                declare_initial_dependencies(&mut t.vars)?;
+                Ok(Some((t, text.to_string())))
             }
             // Only an error if the GUID is a formation's: then start.toml is at fault.
             Err(e) => match scan()? {
@@ -380,6 +401,39 @@ mod tests {
                 .filter(|v| v.causality == Causality::Output)
                 .count();
             assert_eq!(outputs, SignalTable::new(n).len());
+        }
+    }
+
+    /// The InitialUnknowns rules measured on the 3-vehicle FMU (tests/initial_dependencies.rs)
+    /// applied to other sizes: a lone leader's running MSE follows only its own component; a
+    /// fifth vehicle's slot turns with the reference yaw; the GUID lookup finds the same table
+    /// with the dependencies declared.
+    #[test]
+    fn initial_dependencies_follow_the_same_rules_for_any_size() {
+        let inputs_of = |t: &VariableTable, name: &str| -> Vec<String> {
+            let v = &t.vars[t.position(name).unwrap()];
+            v.initial_dependencies
+                .as_ref()
+                .unwrap()
+                .iter()
+                .map(|(i, _)| t.vars[*i].name.clone())
+                .filter(|n| n.starts_with("ref.") || n.starts_with("wind."))
+                .collect()
+        };
+        let one = table(1, &canonical_scenario(1)).unwrap();
+        assert_eq!(inputs_of(&one, "mse.x"), ["ref.x"]);
+        assert_eq!(inputs_of(&one, "uav1.err.x"), ["ref.x"]);
+        let five = table(5, &canonical_scenario(5)).unwrap();
+        assert_eq!(inputs_of(&five, "mse.x"), ["ref.x", "ref.yaw"]);
+        assert_eq!(inputs_of(&five, "uav5.ref.y"), ["ref.y", "ref.yaw"]);
+        assert_eq!(
+            inputs_of(&five, "uav5.gain.pitch.kp"),
+            ["ref.x", "ref.y", "ref.z", "ref.yaw"]
+        );
+        assert!(inputs_of(&five, "uav5.z").is_empty());
+        let (found, _) = for_guid(&five.guid(), None).unwrap().unwrap();
+        for (a, b) in found.vars.iter().zip(&five.vars) {
+            assert_eq!(a.initial_dependencies, b.initial_dependencies, "{}", a.name);
         }
     }
 
