@@ -75,6 +75,16 @@ fn set(i: &mut Instance, vr: u32, v: &Value) {
 /// The initial unknowns (by name, as bits) in Initialization Mode after setting `knowns`, or
 /// `None` when the FMU refuses the values (out of range, unordered membership functions).
 fn initial_values(fmu: &Fmu, knowns: &[(String, Value)]) -> Option<BTreeMap<String, u64>> {
+    initial_values_with(fmu, knowns, &[])
+}
+
+/// [`initial_values`] with `late` set in Initialization Mode (FMI 2.0 allows inputs and
+/// parameters there too).
+fn initial_values_with(
+    fmu: &Fmu,
+    knowns: &[(String, Value)],
+    late: &[(String, Value)],
+) -> Option<BTreeMap<String, u64>> {
     let interface = if fmu.description.me_identifier.is_some() {
         Interface::ModelExchange
     } else {
@@ -87,6 +97,9 @@ fn initial_values(fmu: &Fmu, knowns: &[(String, Value)]) -> Option<BTreeMap<Stri
     assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
     if i.enter_initialization_mode() != Status::Ok {
         return None;
+    }
+    for (name, v) in late {
+        set(&mut i, fmu.vr(name).unwrap(), v);
     }
     let vars = &fmu.description.variables;
     let mut out = BTreeMap::new();
@@ -402,4 +415,31 @@ fn quadformation_initial_unknowns_depend_on_what_they_declare() {
     assert!(wrong.is_empty(), "{}", wrong.join("\n"));
     // 3 × 12 states and 3 pair errors.
     assert_eq!(placement, 39);
+}
+
+/// Knowns set in Initialization Mode count as those set before it: QuadFormation's initial
+/// unknowns after setting the reference inputs and a parameter there are those of setting
+/// them first, bit for bit, and differ from the start values' (so the late values arrive).
+#[test]
+fn quadformation_knowns_set_in_initialization_mode_count_as_set_before() {
+    let fmu = formation();
+    let early = vec![
+        ("reference.kind".to_string(), Value::String("external")),
+        ("formation.follow".to_string(), Value::String("reference")),
+    ];
+    let late = vec![
+        ("ref.x".to_string(), Value::Real(0.75)),
+        ("ref.y".to_string(), Value::Real(0.7)),
+        ("ref.z".to_string(), Value::Real(1.5)),
+        ("ref.yaw".to_string(), Value::Real(0.45)),
+        ("fuzzy.x.kd_max".to_string(), Value::Real(1.7)),
+    ];
+    let all: Vec<_> = early.iter().chain(&late).cloned().collect();
+    let before = initial_values(&fmu, &all).unwrap();
+    let during = initial_values_with(&fmu, &early, &late).unwrap();
+    assert_eq!(before, during);
+    assert_ne!(before, initial_values(&fmu, &early).unwrap());
+    // The late parameter took effect too.
+    let without: Vec<_> = all[..all.len() - 1].to_vec();
+    assert_ne!(during, initial_values(&fmu, &without).unwrap());
 }
