@@ -111,7 +111,7 @@ impl Plant {
     /// [`Plant::derivatives`] with the sines and cosines of `s.euler` and the motor terms of
     /// `s.motors` given (the angles enter the equations only through them, the motor speeds
     /// only through the terms).
-    #[inline]
+    #[inline(always)]
     fn derivatives_with(
         &self,
         s: &PlantState,
