@@ -17,20 +17,7 @@ use nalgebra::{Complex, SMatrix};
 use quadform_fmi_import::{Fmu, Instance, Interface, Status};
 
 /// The 12 states in the FMU's order.
-pub const STATES: [&str; 12] = [
-    "x",
-    "y",
-    "z",
-    "roll",
-    "pitch",
-    "yaw",
-    "vx",
-    "vy",
-    "vz",
-    "roll_rate",
-    "pitch_rate",
-    "yaw_rate",
-];
+pub const STATES: [&str; 12] = quadform_fmu::models::plant::variables::STATE_NAMES;
 
 /// The motor inputs, B's columns.
 pub const MOTORS: [&str; 4] = ["motor.w1", "motor.w2", "motor.w3", "motor.w4"];

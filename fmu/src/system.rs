@@ -18,20 +18,7 @@ use crate::models::{controller, plant, wind};
 pub const NAME: &str = "QuadFormationSystem";
 
 /// The 12 state outputs of QuadPlant, the same names as QuadController's state inputs.
-pub const STATES: [&str; 12] = [
-    "x",
-    "y",
-    "z",
-    "roll",
-    "pitch",
-    "yaw",
-    "vx",
-    "vy",
-    "vz",
-    "roll_rate",
-    "pitch_rate",
-    "yaw_rate",
-];
+pub const STATES: [&str; 12] = plant::variables::STATE_NAMES;
 
 /// The leader pose a follower's controller takes from the leader controller's `measured.*`.
 pub const LEADER_POSE: [&str; 4] = ["x", "y", "z", "yaw"];

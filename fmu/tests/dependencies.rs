@@ -56,23 +56,6 @@ fn declared(fmu: &Fmu) -> (Declared, Declared) {
     (list("Outputs"), derivatives)
 }
 
-/// A QuadPlant Model Exchange instance of `model` in Continuous-Time Mode.
-fn me_plant(fmu: &Fmu, model: &str) -> Instance {
-    let mut i = fmu
-        .instantiate("deps", Interface::ModelExchange, false)
-        .unwrap();
-    assert_eq!(
-        i.set_string(&[fmu.vr("plant.model").unwrap()], &[model]),
-        Status::Ok
-    );
-    assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
-    assert_eq!(i.enter_initialization_mode(), Status::Ok);
-    assert_eq!(i.exit_initialization_mode(), Status::Ok);
-    assert_eq!(i.new_discrete_states().0, Status::Ok);
-    assert_eq!(i.enter_continuous_time_mode(), Status::Ok);
-    i
-}
-
 /// The derivatives at states `x` and inputs `u`.
 fn derivatives(i: &mut Instance, input_vrs: &[u32], x: &[f64], u: &[f64]) -> Vec<f64> {
     assert_eq!(i.set_real(input_vrs, u), Status::Ok);
@@ -95,30 +78,7 @@ fn quadplant_derivatives_depend_on_what_it_declares_at_random_airborne_states() 
     for model in ["paper", "full"] {
         let mut i = me_plant(&fmu, model);
         for _ in 0..100 {
-            let x: Vec<f64> = [
-                (-5.0, 5.0),
-                (-5.0, 5.0),
-                (1.0, 5.0),
-                (-0.6, 0.6),
-                (-0.6, 0.6),
-                (-3.0, 3.0),
-                (-3.0, 3.0),
-                (-3.0, 3.0),
-                (-2.0, 2.0),
-                (-2.0, 2.0),
-                (-2.0, 2.0),
-                (-2.0, 2.0),
-            ]
-            .iter()
-            .map(|&(lo, hi)| rng.uniform(lo, hi))
-            .collect();
-            let u: Vec<f64> = (0..INPUTS.len())
-                .map(|k| match k {
-                    0..=3 => rng.uniform(400.0, 900.0),
-                    4..=9 => rng.uniform(-3.0, 3.0),
-                    _ => rng.uniform(-0.05, 0.05),
-                })
-                .collect();
+            let (x, u) = random_airborne_point(&mut rng);
             let base = derivatives(&mut i, &input_vrs, &x, &u);
             for (j, known) in STATES.iter().chain(INPUTS.iter()).enumerate() {
                 let (mut xp, mut up) = (x.clone(), u.clone());

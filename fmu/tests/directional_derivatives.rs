@@ -55,23 +55,6 @@ impl Refs {
     }
 }
 
-/// A QuadPlant Model Exchange instance of `model` in Continuous-Time Mode.
-fn me_plant(fmu: &Fmu, model: &str) -> Instance {
-    let mut i = fmu
-        .instantiate("dd", Interface::ModelExchange, false)
-        .unwrap();
-    assert_eq!(
-        i.set_string(&[fmu.vr("plant.model").unwrap()], &[model]),
-        Status::Ok
-    );
-    assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
-    assert_eq!(i.enter_initialization_mode(), Status::Ok);
-    assert_eq!(i.exit_initialization_mode(), Status::Ok);
-    assert_eq!(i.new_discrete_states().0, Status::Ok);
-    assert_eq!(i.enter_continuous_time_mode(), Status::Ok);
-    i
-}
-
 /// The unknowns (derivatives, then state outputs) at states `x` and inputs `u`.
 fn unknowns_at(i: &mut Instance, r: &Refs, x: &[f64], u: &[f64]) -> Vec<f64> {
     assert_eq!(i.set_real(&r.inputs, u), Status::Ok);
@@ -89,36 +72,6 @@ fn last_message(i: &Instance) -> String {
         .last()
         .map(|l| l.message.clone())
         .unwrap_or_default()
-}
-
-/// A random airborne state (roll and pitch well inside ±π/2) and inputs (motor speeds inside
-/// [w_min, w_max] = [100, 1000] rad/s by more than any difference step, 0.9 rad/s).
-fn random_point(rng: &mut Rng) -> (Vec<f64>, Vec<f64>) {
-    let x = [
-        (-5.0, 5.0),
-        (-5.0, 5.0),
-        (1.0, 5.0),
-        (-0.6, 0.6),
-        (-0.6, 0.6),
-        (-3.0, 3.0),
-        (-3.0, 3.0),
-        (-3.0, 3.0),
-        (-2.0, 2.0),
-        (-2.0, 2.0),
-        (-2.0, 2.0),
-        (-2.0, 2.0),
-    ]
-    .iter()
-    .map(|&(lo, hi)| rng.uniform(lo, hi))
-    .collect();
-    let u = (0..INPUTS.len())
-        .map(|k| match k {
-            0..=3 => rng.uniform(400.0, 900.0),
-            4..=9 => rng.uniform(-3.0, 3.0),
-            _ => rng.uniform(-0.05, 0.05),
-        })
-        .collect();
-    (x, u)
 }
 
 #[test]
@@ -139,7 +92,7 @@ fn directional_derivatives_agree_with_central_differences_for_both_models() {
     for model in ["paper", "full"] {
         let mut i = me_plant(&fmu, model);
         for point in 0..100 {
-            let (x, u) = random_point(&mut rng);
+            let (x, u) = random_airborne_point(&mut rng);
             let mut columns = Vec::with_capacity(knowns.len());
             for (j, &known) in knowns.iter().enumerate() {
                 // The directional derivative along known j, at (x, u).
@@ -209,7 +162,7 @@ fn state_outputs_are_identities_and_clamped_motors_have_no_effect() {
     let fmu = plant();
     let r = Refs::of(&fmu);
     let mut i = me_plant(&fmu, "full");
-    let (x, mut u) = random_point(&mut Rng(42));
+    let (x, mut u) = random_airborne_point(&mut Rng(42));
     // Motor 1 above w_max = 1000 rad/s: the clamp holds it, so it moves nothing.
     u[0] = 1200.0;
     unknowns_at(&mut i, &r, &x, &u);

@@ -220,20 +220,6 @@ fn measure(
 fn quadplant_initial_unknowns_depend_on_what_they_declare() {
     let fmu = plant();
     let mut rng = Rng(0x2545_F491_4F6C_DD1D);
-    let ranges = [
-        (-5.0, 5.0),
-        (-5.0, 5.0),
-        (1.0, 5.0),
-        (-0.6, 0.6),
-        (-0.6, 0.6),
-        (-3.0, 3.0),
-        (-3.0, 3.0),
-        (-3.0, 3.0),
-        (-2.0, 2.0),
-        (-2.0, 2.0),
-        (-2.0, 2.0),
-        (-2.0, 2.0),
-    ];
     let mut bases = Vec::new();
     // Airborne random points, with the motors inside their limits, below w_min (100 rad/s),
     // above w_max (1000 rad/s) and on either side so that the clamping shows; then at z = 0 with ground
@@ -250,7 +236,7 @@ fn quadplant_initial_unknowns_depend_on_what_they_declare() {
             ((800.0, 900.0), true),
         ] {
             let mut b = vec![("plant.model".to_string(), Value::String(model))];
-            for (s, (lo, hi)) in STATES.iter().zip(ranges) {
+            for (s, (lo, hi)) in STATES.iter().zip(AIRBORNE) {
                 let v = if ground && *s == "z" {
                     0.0
                 } else {

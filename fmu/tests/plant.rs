@@ -364,18 +364,7 @@ fn force_and_torque_inputs_accelerate_the_vehicle_as_newton_and_euler_say() {
     let ixx = start_real(&fmu, "plant.ixx");
     let az = start_real(&fmu, "plant.az");
     for model in ["paper", "full"] {
-        let mut i = fmu
-            .instantiate("dist", Interface::ModelExchange, false)
-            .unwrap();
-        assert_eq!(
-            i.set_string(&[fmu.vr("plant.model").unwrap()], &[model]),
-            Status::Ok
-        );
-        assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
-        assert_eq!(i.enter_initialization_mode(), Status::Ok);
-        assert_eq!(i.exit_initialization_mode(), Status::Ok);
-        assert_eq!(i.new_discrete_states().0, Status::Ok);
-        assert_eq!(i.enter_continuous_time_mode(), Status::Ok);
+        let mut i = me_plant(&fmu, model);
         let f = fmu.vr("force.x").unwrap();
         let tau = fmu.vr("torque.x").unwrap();
         assert_eq!(i.set_real(&[f, tau], &[0.3, 0.01]), Status::Ok);

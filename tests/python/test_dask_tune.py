@@ -172,11 +172,9 @@ def test_a_worker_killed_mid_batch_changes_nothing(cluster, local, tmp_path: Pat
     assert set(client.scheduler_info()["workers"]) != before
 
 
-def test_stopped_and_resumed_here_and_on_the_cluster_is_the_local_run(cluster, local, tmp_path: Path) -> None:
-    job, want = local
-    out = tmp_path / "out"
-    # On the cluster until the time limit, one more iteration in this process, the rest on the
-    # cluster again: the driver's checkpoint is the same whoever evaluated.
+def stop_on_cluster_then_here(job: Path, out: Path, cluster) -> list[int]:
+    """Runs `job` into `out` on the cluster until a 1 µs time limit, then resumes it in this
+    process under the same limit; each run must stop. The evaluation counts at the stops."""
     counts = []
     for extra in (
         ["--evaluator", evaluator(cluster), "--time-limit", "1e-6"],
@@ -187,6 +185,15 @@ def test_stopped_and_resumed_here_and_on_the_cluster_is_the_local_run(cluster, l
         stopped = json.loads(done.stdout)
         assert stopped["status"] == "stopped", stopped
         counts.append(stopped["evaluations"])
+    return counts
+
+
+def test_stopped_and_resumed_here_and_on_the_cluster_is_the_local_run(cluster, local, tmp_path: Path) -> None:
+    job, want = local
+    out = tmp_path / "out"
+    # On the cluster until the time limit, one more iteration in this process, the rest on the
+    # cluster again: the driver's checkpoint is the same whoever evaluated.
+    counts = stop_on_cluster_then_here(job, out, cluster)
     assert 0 < counts[0] < counts[1] < 22, counts
     rest = tune(job, out, "--evaluator", evaluator(cluster), "--resume")
     assert rest.returncode == 0, rest.stderr
@@ -296,16 +303,7 @@ validation_samples = 1
 def test_a_front_job_stopped_and_resumed_here_and_on_the_cluster_is_the_local_run(cluster, local_front, tmp_path: Path) -> None:
     job, want = local_front
     out = tmp_path / "out"
-    counts = []
-    for extra in (
-        ["--evaluator", evaluator(cluster), "--time-limit", "1e-6"],
-        ["--resume", "--time-limit", "1e-6"],
-    ):
-        done = tune(job, out, *extra)
-        assert done.returncode == 0, done.stderr
-        stopped = json.loads(done.stdout)
-        assert stopped["status"] == "stopped", stopped
-        counts.append(stopped["evaluations"])
+    counts = stop_on_cluster_then_here(job, out, cluster)
     # A time limit stops after the generation that passes it (1 µs: every generation does, so
     # the counts do not depend on how fast this machine evaluates one).
     assert counts == [8, 12], counts

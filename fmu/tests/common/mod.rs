@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-use quadform_fmi_import::Fmu;
+use quadform_fmi_import::{Fmu, Instance, Interface, Status};
 
 pub fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -113,26 +113,10 @@ pub fn assert_close(a: &[f64], b: &[f64], tol: f64, what: &str) {
 }
 
 /// QuadPlant's 12 state names (its outputs; QuadController's state inputs), in state order.
-pub const STATES: [&str; 12] = [
-    "x",
-    "y",
-    "z",
-    "roll",
-    "pitch",
-    "yaw",
-    "vx",
-    "vy",
-    "vz",
-    "roll_rate",
-    "pitch_rate",
-    "yaw_rate",
-];
+pub const STATES: [&str; 12] = quadform_fmu::models::plant::variables::STATE_NAMES;
 
 /// QuadPlant's 13 real inputs: motor speeds, wind, force and torque disturbances.
-pub const INPUTS: [&str; 13] = [
-    "motor.w1", "motor.w2", "motor.w3", "motor.w4", "wind.x", "wind.y", "wind.z", "force.x",
-    "force.y", "force.z", "torque.x", "torque.y", "torque.z",
-];
+pub const INPUTS: [&str; 13] = quadform_fmu::models::plant::variables::INPUT_NAMES;
 
 /// A small deterministic generator (xorshift64*), uniform in [lo, hi).
 pub struct Rng(pub u64);
@@ -145,4 +129,56 @@ impl Rng {
         let u = (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64;
         lo + (hi - lo) * u
     }
+}
+
+/// Ranges (lo, hi) of QuadPlant's 12 states at a random airborne point: positions in m (z
+/// above the ground), roll and pitch well inside ±π/2, yaw, velocities and rates.
+pub const AIRBORNE: [(f64, f64); 12] = [
+    (-5.0, 5.0),
+    (-5.0, 5.0),
+    (1.0, 5.0),
+    (-0.6, 0.6),
+    (-0.6, 0.6),
+    (-3.0, 3.0),
+    (-3.0, 3.0),
+    (-3.0, 3.0),
+    (-2.0, 2.0),
+    (-2.0, 2.0),
+    (-2.0, 2.0),
+    (-2.0, 2.0),
+];
+
+/// A random airborne state (in [`AIRBORNE`]) and inputs: motor speeds in [400, 900] rad/s,
+/// inside [w_min, w_max] = [100, 1000] by more than any difference step, wind ±3 m/s,
+/// force and torque ±0.05.
+pub fn random_airborne_point(rng: &mut Rng) -> (Vec<f64>, Vec<f64>) {
+    let x = AIRBORNE
+        .iter()
+        .map(|&(lo, hi)| rng.uniform(lo, hi))
+        .collect();
+    let u = (0..INPUTS.len())
+        .map(|k| match k {
+            0..=3 => rng.uniform(400.0, 900.0),
+            4..=9 => rng.uniform(-3.0, 3.0),
+            _ => rng.uniform(-0.05, 0.05),
+        })
+        .collect();
+    (x, u)
+}
+
+/// A QuadPlant Model Exchange instance of `model` in Continuous-Time Mode.
+pub fn me_plant(fmu: &Fmu, model: &str) -> Instance {
+    let mut i = fmu
+        .instantiate("me-plant", Interface::ModelExchange, false)
+        .unwrap();
+    assert_eq!(
+        i.set_string(&[fmu.vr("plant.model").unwrap()], &[model]),
+        Status::Ok
+    );
+    assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
+    assert_eq!(i.enter_initialization_mode(), Status::Ok);
+    assert_eq!(i.exit_initialization_mode(), Status::Ok);
+    assert_eq!(i.new_discrete_states().0, Status::Ok);
+    assert_eq!(i.enter_continuous_time_mode(), Status::Ok);
+    i
 }

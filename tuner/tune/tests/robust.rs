@@ -56,6 +56,23 @@ aggregate = "worst"
 
 fn ignore(_: &Notice) {}
 
+/// A two-thread run in `dir` that checkpoints every evaluation and shows nothing.
+fn request(dir: &Path) -> TuneRequest {
+    TuneRequest {
+        options: RunOptions {
+            dir: dir.to_path_buf(),
+            checkpoint_interval: Duration::ZERO,
+            ..RunOptions::default()
+        },
+        write_fmu: None,
+        command: "test".into(),
+        threads: 2,
+        began: Instant::now(),
+        notify: ignore,
+        pick: quadform_tune::front::Pick::Knee,
+    }
+}
+
 /// Mean RMSE over x, y, z of one run of `s` on case `kind`, seed `seed`, 6 s.
 fn rmse(s: &Scenario, kind: DisturbanceKind, seed: u64) -> f64 {
     let mut s = s.clone();
@@ -75,19 +92,7 @@ fn rmse(s: &Scenario, kind: DisturbanceKind, seed: u64) -> f64 {
 fn a_robust_job_reports_mean_and_worst_case_and_keeps_the_worst_case() {
     let dir = scratch("mass-inertia");
     let job = Job::from_toml_str(JOB).unwrap();
-    let request = TuneRequest {
-        options: RunOptions {
-            dir: dir.clone(),
-            checkpoint_interval: Duration::ZERO,
-            ..RunOptions::default()
-        },
-        write_fmu: None,
-        command: "test".into(),
-        threads: 2,
-        began: Instant::now(),
-        notify: ignore,
-        pick: quadform_tune::front::Pick::Knee,
-    };
+    let request = request(&dir);
     let done = tune(&job, &request).unwrap();
     let r = done.robust.expect("a robust job reports its samples");
     assert_eq!(r.training_samples.len(), 4);
@@ -199,19 +204,7 @@ validation_samples = 2
         hi = 1.6 * m
     );
     let job = Job::from_toml_str(&text).unwrap();
-    let request = TuneRequest {
-        options: RunOptions {
-            dir: dir.clone(),
-            checkpoint_interval: Duration::ZERO,
-            ..RunOptions::default()
-        },
-        write_fmu: None,
-        command: "test".into(),
-        threads: 2,
-        began: Instant::now(),
-        notify: ignore,
-        pick: quadform_tune::front::Pick::Knee,
-    };
+    let request = request(&dir);
     let done = tune(&job, &request).unwrap();
     let r = done.robust.as_ref().unwrap();
     assert!(!r.training.after.feasible && !r.validation.after.feasible);

@@ -270,24 +270,18 @@ fn reference_inputs(leader: bool, c: &str) -> &'static [&'static str] {
 ///   yaw) and, conservatively, on every parameter: where the fuzzy partition, a saturation
 ///   or a limit enters depends on the values themselves.
 fn initial_knowns(name: &str, followers: bool) -> (Vec<&'static str>, bool) {
+    // Names may repeat (roll and pitch take a follower's yaw twice): the caller dedups.
     let segs: Vec<&str> = name.split('.').collect();
-    let union = |parts: &[&[&'static str]]| {
-        let mut v: Vec<&'static str> = parts.iter().flat_map(|p| p.iter().copied()).collect();
-        v.sort_unstable();
-        v.dedup();
-        v
-    };
-    let all_refs = || union(&[&["ref.x", "ref.y", "ref.z", "ref.yaw"]]);
     match segs.as_slice() {
         ["formation", _] => (vec!["config", "formation.shape"], false),
-        ["mse", c] => (union(&[reference_inputs(!followers, c)]), true),
-        [_, "motor", _] => (all_refs(), true),
-        [u, "ref" | "setpoint" | "err", c] => (union(&[reference_inputs(*u == "uav1", c)]), true),
+        ["mse", c] => (reference_inputs(!followers, c).to_vec(), true),
+        [_, "motor", _] => (vec!["ref.x", "ref.y", "ref.z", "ref.yaw"], true),
+        [u, "ref" | "setpoint" | "err", c] => (reference_inputs(*u == "uav1", c).to_vec(), true),
         [u, "gain", ch, _] => {
             let r = |c| reference_inputs(*u == "uav1", c);
             let v = match *ch {
-                "roll" | "pitch" => union(&[r("x"), r("y"), r("z")]),
-                c => union(&[r(c)]),
+                "roll" | "pitch" => [r("x"), r("y"), r("z")].concat(),
+                c => r(c).to_vec(),
             };
             (v, true)
         }

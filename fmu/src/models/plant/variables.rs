@@ -113,6 +113,32 @@ pub const DISTURBANCE_INPUTS: [(&str, &str, &str); 6] = [
 /// Every input: [`INPUTS`] then [`DISTURBANCE_INPUTS`].
 pub const INPUT_COUNT: usize = INPUTS.len() + DISTURBANCE_INPUTS.len();
 
+/// The names of [`STATES`] (QuadPlant's state outputs, QuadController's state inputs).
+pub const STATE_NAMES: [&str; 12] = {
+    let mut names = [""; 12];
+    let mut i = 0;
+    while i < names.len() {
+        names[i] = STATES[i].0;
+        i += 1;
+    }
+    names
+};
+
+/// The names of every real input, [`INPUTS`] then [`DISTURBANCE_INPUTS`].
+pub const INPUT_NAMES: [&str; INPUT_COUNT] = {
+    let mut names = [""; INPUT_COUNT];
+    let mut i = 0;
+    while i < INPUT_COUNT {
+        names[i] = if i < INPUTS.len() {
+            INPUTS[i].0
+        } else {
+            DISTURBANCE_INPUTS[i - INPUTS.len()].0
+        };
+        i += 1;
+    }
+    names
+};
+
 /// What each state derivative depends on, in state order: states (`s:` position in
 /// [`STATES`]) and inputs (`i:` input number, [`INPUTS`] then [`DISTURBANCE_INPUTS`]), read off the equations of both plant
 /// models airborne (model/src/plant.rs): d(position)/dt = velocity and d(angles)/dt = rates
